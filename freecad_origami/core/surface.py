@@ -151,7 +151,7 @@ class Surface:
             bad = ~np.isin(a, ASSIGNMENTS)
             if bad.any():
                 e = int(np.flatnonzero(bad)[0])
-                raise InvalidSurfaceError(f"edge {e}: unknown assignment {a[e]!r}")
+                raise InvalidSurfaceError(f"edge {e}: unknown assignment {str(a[e])!r}")
             a.setflags(write=False)
             new._assignment = a
         if fold_angle is not None:
@@ -639,7 +639,8 @@ class Surface:
             if bad.any():
                 e = int(np.flatnonzero(bad)[0])
                 raise InvalidSurfaceError(
-                    f"edge {e} {tuple(self.edges[e])}: unknown assignment {out[e]!r} "
+                    f"edge {e} ({int(self.edges[e, 0])}, {int(self.edges[e, 1])}): unknown "
+                    f"assignment {str(out[e])!r} "
                     f"(expected one of {', '.join(ASSIGNMENTS)})")
         return out
 

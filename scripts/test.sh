@@ -1,0 +1,35 @@
+#!/usr/bin/env bash
+# All test tiers; exits non-zero if any tier fails or runs no test.
+#   core (venv: current numpy/scipy), core-system (Debian's Python: numpy 1.24 / scipy 1.10, the
+#   versions FreeCAD embeds), app (freecadcmd headless), gui (FreeCAD under Xvfb).
+set -uo pipefail
+cd "$(dirname "$0")/.."
+mkdir -p test-output
+status=0
+summary=()
+
+run_pytest() {  # name python
+  local name=$1 py=$2
+  echo "=== tier $name: $($py -c 'import sys, numpy, scipy; print("python", sys.version.split()[0], "numpy", numpy.__version__, "scipy", scipy.__version__)') ==="
+  $py -m pytest tests/core -q -p no:cacheprovider 2>&1 | tee "test-output/$name.log"
+  local rc=${PIPESTATUS[0]}
+  # pytest exit 5 = no tests collected: a failure here
+  if [ "$rc" -ne 0 ]; then status=1; summary+=("$name: FAILED (pytest exit $rc)"); else summary+=("$name: ok"); fi
+}
+
+run_pytest core .venv/bin/python
+run_pytest core-system /usr/bin/python3
+
+for tier in app gui; do
+  echo "=== tier $tier ==="
+  if [ ! -f "tests/$tier/run.sh" ]; then
+    echo "tier $tier: tests/$tier/run.sh is missing"; status=1; summary+=("$tier: MISSING"); continue
+  fi
+  bash "tests/$tier/run.sh"
+  rc=$?
+  if [ "$rc" -ne 0 ]; then status=1; summary+=("$tier: FAILED (exit $rc)"); else summary+=("$tier: ok"); fi
+done
+
+echo "=== summary ==="
+printf '%s\n' "${summary[@]}"
+exit $status
