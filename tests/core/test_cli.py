@@ -1,0 +1,101 @@
+"""The command line, run as a user runs it: ``python -m freecad_origami …`` in a subprocess."""
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+SHARED = Path(os.environ.get("ORIGAMI_SHARED", ROOT.parent / "shared"))
+EXTERNAL = SHARED / "data" / "external"
+
+REQUIRED_KEYS = ("vertices", "faces", "edges", "foldlines", "interior_vertices", "boundary_loops",
+                 "holes", "kind", "euler_characteristic")
+
+
+def run(*args, check=True):
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    p = subprocess.run([sys.executable, "-m", "freecad_origami", *map(str, args)],
+                       capture_output=True, text=True, env=env, cwd=ROOT, timeout=300)
+    if check and p.returncode != 0:
+        raise AssertionError(f"exit {p.returncode}\nstdout:{p.stdout}\nstderr:{p.stderr}")
+    return p
+
+
+@pytest.mark.parametrize("rel", [
+    "fold-spec/box.fold",
+    "fold-spec/squaretwist.fold",
+    "origami-simulator/miura-ori.svg",
+    "origami-simulator/BoxPleatPyramid.fold",
+])
+def test_info_json(rel):
+    p = run("info", EXTERNAL / rel, "--json")
+    lines = [l for l in p.stdout.splitlines() if l.strip()]
+    assert len(lines) == 1, p.stdout
+    info = json.loads(lines[0])
+    for k in REQUIRED_KEYS:
+        assert k in info, k
+    assert info["vertices"] > 0 and info["faces"] > 0
+    # Euler's formula from the reported counts (all vertices used in these files)
+    assert info["euler_characteristic"] == info["vertices"] - info["edges"] + info["faces"]
+    # foldlines + boundary edges = edges
+    assert info["foldlines"] + info["boundary_edges"] == info["edges"]
+
+
+def test_info_counts_of_a_known_file():
+    # box.fold: an open box crease pattern; the counts must be those of the planar graph
+    info = json.loads(run("info", EXTERNAL / "fold-spec/box.fold", "--json").stdout)
+    assert info["kind"] == "disk"
+    assert info["boundary_loops"] == 1 and info["holes"] == 0
+
+
+def test_convert_fold_obj_roundtrip(tmp_path):
+    src = EXTERNAL / "fold-spec/squaretwist.fold"
+    obj = tmp_path / "sq.obj"
+    back = tmp_path / "sq.fold"
+    run("convert", src, obj)
+    run("convert", obj, back)
+    a = json.loads(run("info", src, "--json").stdout)
+    b = json.loads(run("info", back, "--json").stdout)
+    for k in REQUIRED_KEYS:
+        assert a[k] == b[k], k
+    assert a["assignments"] == b["assignments"]
+
+
+def test_convert_svg_to_fold(tmp_path):
+    out = tmp_path / "miura.fold"
+    run("convert", EXTERNAL / "origami-simulator/miura-ori.svg", out)
+    data = json.loads(out.read_text())
+    assert len(data["vertices_coords"]) > 0 and len(data["faces_vertices"]) > 0
+    assert set(data["edges_assignment"]) >= {"M", "V", "B"}
+
+
+def test_bad_input_gives_one_clear_line(tmp_path):
+    bad = tmp_path / "broken.fold"
+    bad.write_text("{ not json")
+    p = run("info", bad, "--json", check=False)
+    assert p.returncode == 2
+    assert p.stderr.startswith("error: ") and "broken.fold" in p.stderr
+    assert "Traceback" not in p.stderr
+    missing = run("info", tmp_path / "nope.fold", check=False)
+    assert missing.returncode == 2 and "Traceback" not in missing.stderr
+    unknown = tmp_path / "x.stl"
+    unknown.write_text("solid x")
+    p = run("info", unknown, check=False)
+    assert p.returncode == 2 and "Traceback" not in p.stderr
+
+
+def test_demo_writes_outputs(tmp_path):
+    out = tmp_path / "demo"
+    p = run("demo", "--out", out)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["failures"] == []
+    n_external = len([f for f in EXTERNAL.rglob("*") if f.suffix in (".fold", ".svg", ".obj")])
+    externals = [r for r in summary["surfaces"] if r["source"] == "external"]
+    assert len(externals) == n_external
+    for r in summary["surfaces"]:
+        for o in r["outputs"]:
+            assert (out / o).stat().st_size > 0
+    assert "failures" in p.stdout
