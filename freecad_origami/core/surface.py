@@ -274,11 +274,25 @@ class Surface:
         """(E_in, 2) panels (f, g) of each foldline: f left of u→v, g right of it."""
         return self.edge_panels[self.foldlines]
 
+    @cached_property
+    def _edge_keys(self):
+        return self.edges[:, 0] * max(self.n_vertices, 1) + self.edges[:, 1]
+
+    def edge_indices(self, pairs):
+        """Vectorised :meth:`edge_index` for an (n, 2) array of vertex pairs; −1 where absent."""
+        pairs = np.asarray(pairs, dtype=np.int64).reshape(-1, 2)
+        lo, hi = pairs.min(axis=1), pairs.max(axis=1)
+        key = lo * max(self.n_vertices, 1) + hi
+        keys = self._edge_keys
+        i = np.clip(np.searchsorted(keys, key), 0, max(len(keys) - 1, 0))
+        ok = (len(keys) > 0) & (keys[i] == key) if len(keys) else np.zeros(len(key), bool)
+        return np.where(ok, i, -1)
+
     def edge_index(self, u, v):
         """Index in :attr:`edges` of the edge {u, v}; KeyError if absent."""
         a, b = (u, v) if u < v else (v, u)
         key = a * max(self.n_vertices, 1) + b
-        keys = self.edges[:, 0] * max(self.n_vertices, 1) + self.edges[:, 1]
+        keys = self._edge_keys
         i = np.searchsorted(keys, key)
         if i < len(keys) and keys[i] == key:
             return int(i)
@@ -756,7 +770,7 @@ class Surface:
 
 _TOPOLOGY_KEYS = (
     "panel_sizes", "panel_offsets", "halfedges", "halfedge_panel", "halfedge_next",
-    "halfedge_prev", "_edge_table", "edges", "halfedge_edge", "halfedge_twin", "edge_panels",
+    "halfedge_prev", "_edge_table", "_edge_keys", "edges", "halfedge_edge", "halfedge_twin", "edge_panels",
     "is_boundary_edge", "boundary_edges", "foldlines", "foldline_vertices", "foldline_panels",
     "used_vertices", "is_boundary_vertex", "interior_vertices", "vertex_degree", "vertex_fans",
     "nonmanifold_vertices", "boundary_loops", "euler_characteristic", "genus",
