@@ -1,0 +1,385 @@
+"""The ``OrigamiSurface`` document object: a :class:`~freecad_origami.core.surface.Surface`
+stored in a FreeCAD document.
+
+The proxy is stateless: every piece of data lives in a typed property, so the object is
+saved and restored by FreeCAD itself (nothing is pickled; ``dumps`` returns None).
+
+Properties (group "Origami")
+----------------------------
+``Vertices`` (PropertyVectorList)
+    The vertex coordinates, in model units (mm in FreeCAD).
+``PanelSizes``, ``PanelIndices`` (PropertyIntegerList)
+    The panels, flattened CSR style: panel ``f`` is
+    ``PanelIndices[offset_f : offset_f + PanelSizes[f]]`` with ``offset_f = sum(PanelSizes[:f])``,
+    counter-clockwise.
+``EdgeVertices`` (PropertyIntegerList)
+    The edges as flattened vertex pairs ``u0, v0, u1, v1, …`` (``u < v``). The edge data below
+    is aligned with this list, so it stays meaningful even if a later version orders edges
+    differently; edges of the panels that are missing here get the default letter (B on the
+    boundary, U inside).
+``Assignment`` (PropertyString)
+    One FOLD letter per edge of ``EdgeVertices`` (B, M, V, F, U, C, J), e.g. ``"BBMVV…"``.
+    A single string keeps large models compact and is easy to read in the property editor.
+``FoldAngles`` (PropertyFloatList)
+    Target fold angle per edge of ``EdgeVertices`` in degrees (valley +, mountain −), NaN where
+    unknown; may be empty (all unknown).
+``SourceFile`` (PropertyFile)
+    The file the surface was imported from (informative; the document holds the data).
+
+Group "Summary" (read-only, recomputed by ``execute``): ``NumVertices``, ``NumPanels``,
+``NumEdges``, ``NumFoldlines``, ``NumHoles``, ``Kind``. Hidden: ``SchemaVersion``.
+
+``execute`` rebuilds ``Shape`` as a compound of the planar panels (edges shared between panels),
+so the object renders with Part's display modes and exports to STEP/IGES/BREP. Inconsistent
+property data raises :class:`~freecad_origami.errors.InvalidSurfaceError` naming the object
+and the offending property; FreeCAD then marks the object invalid and reports the message,
+and no property is changed.
+
+This module imports FreeCAD and Part but nothing from the GUI.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+import FreeCAD
+
+from ..errors import InvalidSurfaceError, OrigamiError
+from ..core.surface import Surface, ASSIGNMENTS
+
+#: current layout of the properties; bump it and extend :func:`migrate` when it changes
+SCHEMA_VERSION = 1
+
+#: the object's type name (proxy ``Type``)
+TYPE = "OrigamiSurface"
+
+#: (type, name, group, tooltip, editor mode) of every property; mode 1 read-only, 2 hidden
+_PROPERTIES = (
+    ("App::PropertyVectorList", "Vertices", "Origami", "Vertex coordinates", 0),
+    ("App::PropertyIntegerList", "PanelSizes", "Origami",
+     "Number of vertices of each panel (panels are stored flattened in PanelIndices)", 0),
+    ("App::PropertyIntegerList", "PanelIndices", "Origami",
+     "Vertex indices of all panels, concatenated, counter-clockwise", 0),
+    ("App::PropertyIntegerList", "EdgeVertices", "Origami",
+     "Edges as flattened vertex pairs u0, v0, u1, v1, ... (u < v); "
+     "Assignment and FoldAngles are aligned with it", 0),
+    ("App::PropertyString", "Assignment", "Origami",
+     "One FOLD assignment letter per edge of EdgeVertices: B boundary, M mountain, V valley, "
+     "F flat, U unassigned, C cut, J join", 0),
+    ("App::PropertyFloatList", "FoldAngles", "Origami",
+     "Target fold angle per edge of EdgeVertices in degrees (valley +, mountain -), "
+     "nan where unknown; empty means all unknown", 0),
+    ("App::PropertyFile", "SourceFile", "Origami", "File the surface was imported from", 0),
+    ("App::PropertyInteger", "NumVertices", "Summary", "Number of vertices", 1),
+    ("App::PropertyInteger", "NumPanels", "Summary", "Number of panels", 1),
+    ("App::PropertyInteger", "NumEdges", "Summary", "Number of edges", 1),
+    ("App::PropertyInteger", "NumFoldlines", "Summary",
+     "Number of foldlines (interior edges shared by two panels)", 1),
+    ("App::PropertyInteger", "NumHoles", "Summary", "Number of holes (inner boundary loops)", 1),
+    ("App::PropertyString", "Kind", "Summary",
+     "Topological kind: disk, disk with holes, closed or other", 1),
+    ("App::PropertyInteger", "SchemaVersion", "Base",
+     "Layout version of this object's properties (for migrations)", 2),
+)
+_SUMMARY = ("NumVertices", "NumPanels", "NumEdges", "NumFoldlines", "NumHoles", "Kind")
+#: Prop_Output: writing these in execute() does not touch the object again
+_PROP_OUTPUT = 8
+
+
+def _add_properties(obj):
+    """Add the missing properties and set their editor modes (idempotent)."""
+    have = set(obj.PropertiesList)
+    for typ, name, group, tip, mode in _PROPERTIES:
+        if name not in have:
+            attr = _PROP_OUTPUT if group == "Summary" else 0
+            obj.addProperty(typ, name, group, tip, attr)
+        obj.setEditorMode(name, mode)
+
+
+class OrigamiSurface:
+    """Proxy of a ``Part::FeaturePython`` holding an origami surface.
+
+    Stateless: create it with ``OrigamiSurface(obj)``; all data is in ``obj``'s properties.
+    The module path ``freecad_origami.app.surface_object`` and the class name are stored in
+    .FCStd files: keep an alias here if either ever moves.
+    """
+
+    Type = TYPE
+
+    def __init__(self, obj):
+        _add_properties(obj)
+        obj.SchemaVersion = SCHEMA_VERSION
+        obj.Proxy = self
+
+    # ------------------------------------------------------------ lifecycle
+    def onDocumentRestored(self, obj):
+        migrate(obj)
+
+    def execute(self, obj):
+        # compute everything first, then write: a failure leaves the object unchanged
+        try:
+            surface = surface_from_object(obj)
+            shape = surface_to_shape(surface)
+        except OrigamiError as exc:
+            # one clear line in the report view; re-raising makes FreeCAD mark the object
+            # invalid ("Recompute failed") and keeps the previous Shape
+            FreeCAD.Console.PrintError(f"Origami: {exc}\n")
+            raise
+        obj.Shape = shape
+        summary = {
+            "NumVertices": int(surface.n_vertices),
+            "NumPanels": int(surface.n_panels),
+            "NumEdges": int(len(surface.edges)),
+            "NumFoldlines": int(len(surface.foldlines)),
+            "NumHoles": int(len(surface.holes)),
+            "Kind": str(surface.kind),
+        }
+        for k, v in summary.items():
+            if getattr(obj, k) != v:
+                setattr(obj, k, v)
+
+    def onChanged(self, obj, prop):
+        pass
+
+    # -------------------------------------------------------- serialization
+    def dumps(self):
+        return None
+
+    def loads(self, state):
+        return None
+
+    # 0.20.2 calls __getstate__/__setstate__, 1.x prefers dumps/loads
+    __getstate__ = dumps
+    __setstate__ = loads
+
+
+def migrate(obj):
+    """Bring an object restored from an older file to :data:`SCHEMA_VERSION` (idempotent).
+
+    * version 0 (no ``SchemaVersion`` / no ``EdgeVertices``): ``Assignment`` and ``FoldAngles``
+      were aligned with ``Surface.edges`` (sorted ``u < v`` pairs of the panels); the edge list
+      is written out explicitly.
+    * any version: missing properties are added and editor modes reset.
+    """
+    had = set(obj.PropertiesList)
+    version = obj.SchemaVersion if "SchemaVersion" in had else 0
+    _add_properties(obj)
+    if version < 1 and "EdgeVertices" not in had:
+        try:
+            edges = _panels_surface(obj, validate=False).edges
+            obj.EdgeVertices = [int(x) for x in edges.ravel()]
+        except OrigamiError as exc:
+            FreeCAD.Console.PrintWarning(
+                f"Origami: {obj.Label}: could not migrate the edge list ({exc})\n")
+    if obj.SchemaVersion != SCHEMA_VERSION:
+        obj.SchemaVersion = SCHEMA_VERSION
+
+
+# ---------------------------------------------------------------- conversions
+def _where(obj):
+    return f"OrigamiSurface '{obj.Label}'"
+
+
+def _panels_from_properties(obj):
+    sizes = np.asarray(list(obj.PanelSizes), dtype=np.int64)
+    idx = np.asarray(list(obj.PanelIndices), dtype=np.int64)
+    if len(sizes) == 0:
+        raise InvalidSurfaceError(f"{_where(obj)}: PanelSizes is empty (no panels)")
+    small = np.flatnonzero(sizes < 3)
+    if len(small):
+        f = int(small[0])
+        raise InvalidSurfaceError(
+            f"{_where(obj)}: PanelSizes[{f}] = {int(sizes[f])} (a panel needs at least 3 vertices)")
+    if int(sizes.sum()) != len(idx):
+        raise InvalidSurfaceError(
+            f"{_where(obj)}: PanelSizes add up to {int(sizes.sum())} but PanelIndices has "
+            f"{len(idx)} entries")
+    nv = len(obj.Vertices)
+    bad = np.flatnonzero((idx < 0) | (idx >= nv))
+    if len(bad):
+        k = int(bad[0])
+        f = int(np.searchsorted(np.cumsum(sizes), k, side="right"))
+        raise InvalidSurfaceError(
+            f"{_where(obj)}: PanelIndices[{k}] = {int(idx[k])} (panel {f}) is out of range: "
+            f"there are {nv} Vertices")
+    return np.split(idx, np.cumsum(sizes)[:-1])
+
+
+def _panels_surface(obj, validate=True):
+    X = np.array([(v.x, v.y, v.z) for v in obj.Vertices], dtype=float).reshape(-1, 3)
+    panels = _panels_from_properties(obj)
+    try:
+        return Surface(X, panels, validate=validate, orient=validate, name=obj.Label)
+    except InvalidSurfaceError as exc:
+        raise InvalidSurfaceError(f"{_where(obj)}: {exc}") from None
+
+
+def _edge_keys(edges, n):
+    return edges[:, 0].astype(np.int64) * max(n, 1) + edges[:, 1]
+
+
+def surface_from_object(obj):
+    """The :class:`Surface` stored in an ``OrigamiSurface`` object (validated).
+
+    Raises :class:`InvalidSurfaceError` naming the object and the property when the data
+    is inconsistent (wrong lengths, indices out of range, unknown letters, edges that are
+    not edges of the panels, or an invalid surface).
+    """
+    base = _panels_surface(obj)
+    where = _where(obj)
+    E = len(base.edges)
+    ev = np.asarray(list(obj.EdgeVertices), dtype=np.int64)
+    letters = obj.Assignment or ""
+    angles = np.asarray(list(obj.FoldAngles), dtype=float)
+    if len(ev) % 2:
+        raise InvalidSurfaceError(f"{where}: EdgeVertices has an odd number of entries ({len(ev)})")
+    stored = ev.reshape(-1, 2)
+    ns = len(stored)
+    if letters and len(letters) != ns:
+        raise InvalidSurfaceError(
+            f"{where}: Assignment has {len(letters)} letters but EdgeVertices lists {ns} edges")
+    if len(angles) and len(angles) != ns:
+        raise InvalidSurfaceError(
+            f"{where}: FoldAngles has {len(angles)} values but EdgeVertices lists {ns} edges")
+    out = np.flatnonzero(np.isfinite(angles) & (np.abs(angles) > 180.0))
+    if len(out):
+        i = int(out[0])
+        raise InvalidSurfaceError(
+            f"{where}: FoldAngles[{i}] = {angles[i]:g} degrees is outside [-180, 180]")
+    bad = [i for i, c in enumerate(letters) if c not in ASSIGNMENTS]
+    if bad:
+        raise InvalidSurfaceError(
+            f"{where}: Assignment letter {bad[0]} is {letters[bad[0]]!r} "
+            f"(expected one of {', '.join(ASSIGNMENTS)})")
+    assignment = np.where(base.is_boundary_edge, "B", "U").astype("<U1")
+    fold = np.full(E, np.nan)
+    if ns:
+        lo, hi = np.minimum(stored[:, 0], stored[:, 1]), np.maximum(stored[:, 0], stored[:, 1])
+        n = base.n_vertices
+        keys = _edge_keys(base.edges, n)
+        skeys = lo * max(n, 1) + hi
+        pos = np.searchsorted(keys, skeys)
+        pos_c = np.minimum(pos, max(E - 1, 0))
+        missing = np.flatnonzero((pos >= E) | (keys[pos_c] != skeys))
+        if len(missing):
+            i = int(missing[0])
+            raise InvalidSurfaceError(
+                f"{where}: EdgeVertices pair {i} ({int(stored[i, 0])}, {int(stored[i, 1])}) "
+                f"is not an edge of the panels")
+        u, first, counts = np.unique(skeys, return_index=True, return_counts=True)
+        if (counts > 1).any():
+            i = int(np.flatnonzero(skeys == u[counts > 1][0])[1])
+            raise InvalidSurfaceError(
+                f"{where}: EdgeVertices pair {i} ({int(stored[i, 0])}, {int(stored[i, 1])}) "
+                f"is listed twice")
+        if letters:
+            assignment[pos_c] = np.array(list(letters), dtype="<U1")
+        if len(angles):
+            fold[pos_c] = angles
+    try:
+        surface = base.with_edge_data(assignment=assignment, fold_angle=fold)
+    except InvalidSurfaceError as exc:
+        raise InvalidSurfaceError(f"{where}: {exc}") from None
+    if obj.SourceFile:
+        surface.metadata["source_file"] = obj.SourceFile
+    return surface
+
+
+def write_surface(obj, surface):
+    """Write ``surface`` into ``obj``'s properties (does not recompute)."""
+    if not isinstance(surface, Surface):
+        raise TypeError(f"expected a Surface, got {type(surface).__name__}")
+    X = surface.vertices
+    obj.Vertices = [FreeCAD.Vector(float(x), float(y), float(z)) for x, y, z in X]
+    obj.PanelSizes = [int(s) for s in surface.panel_sizes]
+    obj.PanelIndices = [int(i) for p in surface.panels for i in p]
+    obj.EdgeVertices = [int(i) for i in surface.edges.ravel()]
+    obj.Assignment = "".join(str(a) for a in surface.assignment)
+    fa = np.asarray(surface.fold_angle, dtype=float)
+    obj.FoldAngles = [] if np.isnan(fa).all() else [float(a) for a in fa]
+
+
+def make_surface_object(doc, surface, name="Surface", label=None, source_file=""):
+    """Add an ``OrigamiSurface`` holding ``surface`` to ``doc``, recompute it, return it.
+
+    ``name`` is the internal object name (FreeCAD makes it unique), ``label`` the visible one
+    (default: ``surface.name``, else ``name``).
+
+    The surface is checked before anything is added; if writing or recomputing fails the
+    object is removed again, so the document is never left half-changed. When the GUI is up
+    and the workbench's GUI module has been imported, the Origami view provider is attached.
+    """
+    if not isinstance(surface, Surface):
+        raise TypeError(f"make_surface_object: expected a Surface, got {type(surface).__name__}")
+    obj = doc.addObject("Part::FeaturePython", name)
+    try:
+        OrigamiSurface(obj)
+        if label or surface.name:
+            obj.Label = label or surface.name
+        write_surface(obj, surface)
+        if source_file:
+            obj.SourceFile = source_file
+        if FreeCAD.GuiUp and _VIEW_PROVIDER_FACTORY is not None:
+            _VIEW_PROVIDER_FACTORY(obj.ViewObject)
+        doc.recompute([obj])
+        if not obj.isValid():
+            raise InvalidSurfaceError(f"{_where(obj)}: recompute failed")
+    except Exception:
+        doc.removeObject(obj.Name)
+        raise
+    return obj
+
+
+def is_surface_object(obj):
+    """True for an ``OrigamiSurface`` document object."""
+    return getattr(getattr(obj, "Proxy", None), "Type", None) == TYPE
+
+
+# -------------------------------------------------------------------- shapes
+def surface_to_shape(surface):
+    """A ``Part.Compound`` of one planar face per panel; neighbouring faces share their edge.
+
+    Faces are built from one ``Part`` vertex per surface vertex and one edge per surface
+    edge, so the compound is topologically connected (``Part.Shell(shape.Faces)`` needs no
+    sewing; STEP/BREP keep the shared edges); a compound is returned because building a
+    ``Part.Shell`` costs about a second per 5,000 panels more. Each face's normal follows
+    the panel's orientation. A panel that OpenCASCADE does not accept as one planar face
+    (non-planar beyond its tolerance) becomes a fan of triangles, so the shape always
+    covers the surface.
+    """
+    import Part
+
+    X = surface.vertices
+    pts = [FreeCAD.Vector(float(x), float(y), float(z)) for x, y, z in X]
+    # one vertex and one edge object each, so that neighbouring faces share them
+    vertex_shapes = [Part.Vertex(p) for p in pts]
+    edge_shapes = [Part.Edge(vertex_shapes[u], vertex_shapes[v]) for u, v in surface.edges]
+    he_edge = surface.halfedge_edge
+    off = surface.panel_offsets
+    normals = surface.panel_normals
+    faces = []
+    for f, p in enumerate(surface.panels):
+        wire_edges = [edge_shapes[int(e)] for e in he_edge[off[f]:off[f + 1]]]
+        try:
+            face = Part.Face(Part.Wire(wire_edges))
+            if face.Area <= 0:
+                raise ValueError("empty face")
+        except Exception:
+            for k in range(1, len(p) - 1):
+                tri = [pts[int(p[0])], pts[int(p[k])], pts[int(p[k + 1])]]
+                faces.append(Part.Face(Part.makePolygon(tri + [tri[0]])))
+            continue
+        n = face.normalAt(0, 0)
+        if n.x * normals[f, 0] + n.y * normals[f, 1] + n.z * normals[f, 2] < 0:
+            face.reverse()
+        faces.append(face)
+    return Part.Compound(faces)
+
+
+#: set by freecad_origami.gui (``set_view_provider_factory``); app/ never imports the GUI
+_VIEW_PROVIDER_FACTORY = None
+
+
+def set_view_provider_factory(factory):
+    """Register ``factory(view_object)`` that attaches the GUI view provider to new objects."""
+    global _VIEW_PROVIDER_FACTORY
+    _VIEW_PROVIDER_FACTORY = factory

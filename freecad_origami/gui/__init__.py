@@ -1,0 +1,19 @@
+"""FreeCAD GUI layer: workbench set-up, commands, view providers (needs FreeCADGui).
+
+Importing this package registers the Origami view provider with
+:mod:`freecad_origami.app.surface_object`, so objects made by ``make_surface_object`` get it
+(the app layer never imports the GUI itself).
+"""
+
+
+def _attach_view_provider(vobj):
+    from .surface_viewprovider import attach_view_provider
+    return attach_view_provider(vobj)
+
+
+def _register():
+    from ..app import surface_object
+    surface_object.set_view_provider_factory(_attach_view_provider)
+
+
+_register()

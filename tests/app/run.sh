@@ -1,0 +1,82 @@
+#!/usr/bin/env bash
+# Tier 2: the FreeCAD document-object layer, headless (freecadcmd).
+#
+#   tests/app/run.sh            from any directory
+#
+# HOME: a fresh temporary HOME per run (so the run never reads or changes the user's FreeCAD
+# configuration, and the Mod link is made inside it); set ORIGAMI_TEST_HOME=/some/dir to
+# use that directory instead (e.g. your real $HOME to test your own set-up).
+# Requirements missing (freecadcmd): with CI=true always a failure; otherwise a failure
+# too, unless SKIP_FREECAD=1 (then the tier is skipped with exit 0).
+# ORIGAMI_APP_TESTS=test_app.TestSurfaceObject runs a subset (any unittest name).
+# Output: test-output/app.log; last line "app: N passed, M failed".
+set -u
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
+cd "$ROOT"
+OUT="$ROOT/test-output"
+LOG="$OUT/app.log"
+mkdir -p "$OUT"
+
+FREECADCMD="${FREECADCMD:-$(command -v freecadcmd || command -v FreeCADCmd || true)}"
+if [ -z "$FREECADCMD" ]; then
+    echo "!!! app tier: freecadcmd not found (apt-get install -y freecad)" >&2
+    if [ "${CI:-}" = "true" ] || [ "${SKIP_FREECAD:-}" != "1" ]; then
+        echo "app: 0 passed, 1 failed"
+        exit 1
+    fi
+    echo "!!! app tier SKIPPED (SKIP_FREECAD=1)" >&2
+    echo "app: 0 passed, 0 failed (skipped)"
+    exit 0
+fi
+
+if [ -n "${ORIGAMI_TEST_HOME:-}" ]; then
+    export HOME="$ORIGAMI_TEST_HOME"
+    CLEAN_HOME=""
+else
+    export HOME="$(mktemp -d -t origami-home-XXXXXX)"
+    CLEAN_HOME="$HOME"
+fi
+trap '[ -n "$CLEAN_HOME" ] && rm -rf "$CLEAN_HOME"' EXIT
+
+{
+    echo "== app tier: $(date -u +%FT%TZ), HOME=$HOME, $FREECADCMD"
+    # link the checkout into the Mod folder of *this* HOME (FreeCAD resolves it)
+    "$FREECADCMD" "$ROOT/tools/link_mod.py" 2>&1 | tail -n 1
+} > "$LOG"
+MODLINK="$(tail -n 1 "$LOG")"
+if [ ! -L "$MODLINK" ]; then
+    echo "!!! app tier: tools/link_mod.py did not create the Mod link (got: $MODLINK)" >&2
+    cat "$LOG" >&2
+    echo "app: 0 passed, 1 failed"
+    exit 1
+fi
+
+# -t must be the FIRST argument (freecad-notes); the test module is found via PYTHONPATH
+set +e
+PYTHONPATH="$ROOT/tests/app${PYTHONPATH:+:$PYTHONPATH}" \
+    "$FREECADCMD" -t "${ORIGAMI_APP_TESTS:-test_app}" >> "$LOG" 2>&1
+RC=$?
+set -e
+
+RAN="$(grep -Eo '^Ran [0-9]+ tests?' "$LOG" | tail -n 1 | grep -Eo '[0-9]+' || true)"
+RAN="${RAN:-0}"
+FAILURES="$(grep -Eo '^FAILED \(.*\)' "$LOG" | tail -n 1 | grep -Eo 'failures=[0-9]+' | grep -Eo '[0-9]+' || true)"
+ERRORS="$(grep -Eo '^FAILED \(.*\)' "$LOG" | tail -n 1 | grep -Eo 'errors=[0-9]+' | grep -Eo '[0-9]+' || true)"
+FAILED=$(( ${FAILURES:-0} + ${ERRORS:-0} ))
+PASSED=$(( RAN - FAILED ))
+STATUS=0
+REASONS=()
+if [ "$RC" -ne 0 ]; then STATUS=1; REASONS+=("freecadcmd exit code $RC"); fi
+if grep -q "Traceback" "$LOG"; then STATUS=1; REASONS+=("a Traceback in the output"); fi
+if [ "$RAN" -le 0 ]; then STATUS=1; REASONS+=("no test ran"); fi
+if [ "$FAILED" -gt 0 ]; then STATUS=1; fi
+if ! grep -Eq '^OK( \(.*\))?$' "$LOG"; then STATUS=1; REASONS+=("no unittest OK line"); fi
+
+# show the unittest report (the part after the banner)
+sed -n '/^test_/,$p' "$LOG" | grep -Ev '^\s*$' | tail -n 60
+if [ "$STATUS" -ne 0 ]; then
+    echo "!!! app tier FAILED: $(IFS=";"; echo "${REASONS[*]:-test failures}") (log: $LOG)" >&2
+    [ "$FAILED" -eq 0 ] && FAILED=1 && PASSED=$(( RAN > 0 ? RAN - 1 : 0 ))
+fi
+echo "app: $PASSED passed, $FAILED failed"
+exit "$STATUS"

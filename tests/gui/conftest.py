@@ -1,0 +1,2 @@
+# These tests run inside the FreeCAD GUI under Xvfb (tests/gui/run.sh), not in pytest.
+collect_ignore = ["test_gui.py", "gui_driver.py"]

@@ -1,0 +1,40 @@
+"""Run the GUI tests inside a started FreeCAD: ``freecad tests/gui/gui_driver.py``.
+
+FreeCAD executes this file once its main window is up. It runs the unittest names in
+ORIGAMI_GUI_TESTS (default ``test_gui``), prints the usual unittest report to stdout,
+closes every document (an unsaved one would block the exit on a dialog) and leaves with
+``os._exit(0)`` on success, 1 on failure, 2 if the tests could not even be loaded.
+"""
+import os
+import sys
+import traceback
+import unittest
+
+
+def _main():
+    here = os.environ.get("ORIGAMI_GUI_TESTS_DIR")
+    if not here:
+        try:
+            here = os.path.dirname(os.path.abspath(__file__))
+        except NameError:
+            here = os.getcwd()
+    if here not in sys.path:
+        sys.path.insert(0, here)
+    code = 2
+    try:
+        import FreeCAD
+        names = os.environ.get("ORIGAMI_GUI_TESTS", "test_gui").split()
+        suite = unittest.defaultTestLoader.loadTestsFromNames(names)
+        result = unittest.TextTestRunner(stream=sys.stdout, verbosity=2).run(suite)
+        code = 0 if result.wasSuccessful() and result.testsRun > 0 else 1
+        for name in list(FreeCAD.listDocuments()):
+            FreeCAD.closeDocument(name)
+    except BaseException:
+        traceback.print_exc(file=sys.stdout)
+    finally:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)
+
+
+_main()

@@ -1,0 +1,106 @@
+#!/usr/bin/env bash
+# Tier 3: the workbench in a real FreeCAD GUI under Xvfb.
+#
+#   tests/gui/run.sh            from any directory
+#
+# Starts   HOME=<temp> QTWEBENGINE_DISABLE_SANDBOX=1 xvfb-run -a -s "-screen 0 1280x1024x24" \
+#              freecad tests/gui/gui_driver.py
+# The driver runs tests/gui/test_gui.py with unittest and leaves with os._exit(0|1); FreeCAD's
+# own exit status is captured inside the xvfb-run command (xvfb-run's may differ).
+# HOME: a fresh temporary HOME per run (the Mod link is made inside it; the user's FreeCAD
+# configuration is never touched); ORIGAMI_TEST_HOME=/dir uses that directory instead.
+# ORIGAMI_GUI_TESTS="test_gui.TestWorkbench.test_3_example_miura_screenshot" runs a subset.
+# Requirements missing (freecad, xvfb-run): with CI=true always a failure; otherwise a
+# failure too, unless SKIP_FREECAD=1 (then the tier is skipped with exit 0).
+# Output: test-output/gui.log, screenshots in test-output/gui/ (miura.png, miura_folded.png,
+# window.png); last line "gui: N passed, M failed".
+set -u
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
+cd "$ROOT"
+OUT="$ROOT/test-output"
+SHOTS="$OUT/gui"
+LOG="$OUT/gui.log"
+mkdir -p "$SHOTS"
+
+FREECAD="${FREECAD:-$(command -v freecad || command -v FreeCAD || true)}"
+FREECADCMD="${FREECADCMD:-$(command -v freecadcmd || command -v FreeCADCmd || true)}"
+XVFB_RUN="$(command -v xvfb-run || true)"
+MISSING=()
+[ -z "$FREECAD" ] && MISSING+=("freecad (apt-get install -y freecad)")
+[ -z "$XVFB_RUN" ] && MISSING+=("xvfb-run (apt-get install -y xvfb xauth)")
+if [ "${#MISSING[@]}" -gt 0 ]; then
+    echo "!!! gui tier: missing $(IFS=";"; echo "${MISSING[*]}")" >&2
+    if [ "${CI:-}" = "true" ] || [ "${SKIP_FREECAD:-}" != "1" ]; then
+        echo "gui: 0 passed, 1 failed"
+        exit 1
+    fi
+    echo "!!! gui tier SKIPPED (SKIP_FREECAD=1)" >&2
+    echo "gui: 0 passed, 0 failed (skipped)"
+    exit 0
+fi
+command -v import >/dev/null || echo "note: ImageMagick 'import' not found; window.png is grabbed with Qt" >&2
+
+if [ -n "${ORIGAMI_TEST_HOME:-}" ]; then
+    export HOME="$ORIGAMI_TEST_HOME"
+    CLEAN_HOME=""
+else
+    export HOME="$(mktemp -d -t origami-home-XXXXXX)"
+    CLEAN_HOME="$HOME"
+fi
+trap '[ -n "$CLEAN_HOME" ] && rm -rf "$CLEAN_HOME"' EXIT
+
+{
+    echo "== gui tier: $(date -u +%FT%TZ), HOME=$HOME, $FREECAD"
+    if [ -n "$FREECADCMD" ]; then
+        "$FREECADCMD" "$ROOT/tools/link_mod.py" 2>&1 | tail -n 1
+    else
+        /usr/bin/python3 "$ROOT/tools/link_mod.py" 2>&1 | tail -n 1
+    fi
+} > "$LOG"
+MODLINK="$(tail -n 1 "$LOG")"
+if [ ! -L "$MODLINK" ]; then
+    echo "!!! gui tier: tools/link_mod.py did not create the Mod link (got: $MODLINK)" >&2
+    cat "$LOG" >&2
+    echo "gui: 0 passed, 1 failed"
+    exit 1
+fi
+
+rm -f "$SHOTS"/*.png
+export ORIGAMI_GUI_TESTS_DIR="$ROOT/tests/gui" ORIGAMI_GUI_OUT="$SHOTS" ORIGAMI_NO_DIALOGS=1
+export QTWEBENGINE_DISABLE_SANDBOX=1
+set +e
+timeout "${ORIGAMI_GUI_TIMEOUT:-900}" "$XVFB_RUN" -a -s "-screen 0 1280x1024x24" \
+    sh -c '"$0" "$1"; echo "FREECAD_EXIT=$?"' "$FREECAD" "$ROOT/tests/gui/gui_driver.py" \
+    >> "$LOG" 2>&1
+XRC=$?
+set -e
+
+RC="$(grep -Eo '^FREECAD_EXIT=[0-9]+' "$LOG" | tail -n 1 | cut -d= -f2)"
+RAN="$(grep -Eo '^Ran [0-9]+ tests?' "$LOG" | tail -n 1 | grep -Eo '[0-9]+' || true)"
+RAN="${RAN:-0}"
+LASTFAIL="$(grep -Eo '^FAILED \(.*\)' "$LOG" | tail -n 1)"
+FAILURES="$(echo "$LASTFAIL" | grep -Eo 'failures=[0-9]+' | grep -Eo '[0-9]+' || true)"
+ERRORS="$(echo "$LASTFAIL" | grep -Eo 'errors=[0-9]+' | grep -Eo '[0-9]+' || true)"
+FAILED=$(( ${FAILURES:-0} + ${ERRORS:-0} ))
+PASSED=$(( RAN - FAILED ))
+STATUS=0
+REASONS=()
+if [ -z "$RC" ]; then STATUS=1; REASONS+=("FreeCAD did not finish (xvfb-run/timeout exit $XRC)")
+elif [ "$RC" -ne 0 ]; then STATUS=1; REASONS+=("freecad exit code $RC"); fi
+if grep -q "Traceback" "$LOG"; then STATUS=1; REASONS+=("a Traceback in the output"); fi
+if [ "$RAN" -le 0 ]; then STATUS=1; REASONS+=("no test ran"); fi
+if [ "$FAILED" -gt 0 ]; then STATUS=1; fi
+if ! grep -Eq '^OK( \(.*\))?$' "$LOG"; then STATUS=1; REASONS+=("no unittest OK line"); fi
+for png in miura.png window.png; do
+    if [ ! -s "$SHOTS/$png" ] && [ -z "${ORIGAMI_GUI_TESTS:-}" ]; then
+        STATUS=1; REASONS+=("$png missing")
+    fi
+done
+
+sed -n '/^test_/,$p' "$LOG" | grep -Ev '^\s*$' | tail -n 60
+if [ "$STATUS" -ne 0 ]; then
+    echo "!!! gui tier FAILED: $(IFS=";"; echo "${REASONS[*]:-test failures}") (log: $LOG)" >&2
+    [ "$FAILED" -eq 0 ] && FAILED=1 && PASSED=$(( RAN > 0 ? RAN - 1 : 0 ))
+fi
+echo "gui: $PASSED passed, $FAILED failed"
+exit "$STATUS"
