@@ -33,12 +33,19 @@ fi
 if [ ! -f "$STAMP" ] || [ pyproject.toml -nt "$STAMP" ] || \
    ! .venv/bin/python -c "import numpy, scipy, ezdxf, pytest, freecad_origami" 2>/dev/null; then
   echo "setup: installing Python dependencies into .venv"
-  .venv/bin/python -m pip install -q --upgrade pip >/dev/null
-  .venv/bin/python -m pip install -q -e ".[test]"
+  mkdir -p test-output
+  if ! { .venv/bin/python -m pip install -q --upgrade pip && \
+         .venv/bin/python -m pip install -q -e ".[test]"; } > test-output/pip.log 2>&1; then
+    cat test-output/pip.log; echo "setup: pip install failed"; exit 1
+  fi
   touch "$STAMP"
 fi
 
 # Link the workbench into FreeCAD's user Mod folder (resolved by FreeCAD itself).
 if [ -f tools/link_mod.py ] && command -v freecadcmd >/dev/null; then
-  freecadcmd tools/link_mod.py 2>&1 | grep -E "^(link_mod|Origami)" || true
+  link=$(freecadcmd tools/link_mod.py 2>&1 | tail -n 1)
+  case "$link" in
+    */Mod/*) echo "setup: workbench linked at $link" ;;
+    *) echo "setup: linking the workbench into FreeCAD's Mod folder failed: $link"; exit 1 ;;
+  esac
 fi
