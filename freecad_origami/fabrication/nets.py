@@ -1,0 +1,615 @@
+"""Nets of polyhedra: unfold any surface into non-overlapping 2D islands with cuts and tabs.
+
+A closed polyhedron (or any surface that is not a developable disk) cannot be unfolded in
+one piece without cuts. :func:`net` chooses a spanning tree of the dual graph (breadth-
+first, or the tree of longest edges, which minimises the total cut length), places each
+panel from its own planar shape (exact 3D edge lengths and angles, see
+:func:`~freecad_origami.fabrication.unfold.panel_frames`) next to its parent, and checks
+every newly placed panel against the panels already placed in its island:
+
+* the overlap test is a separating-axis test between convex pieces (a convex panel is one
+  piece, a non-convex one is ear-clipped into triangles); polygons that only touch along
+  an edge or at a vertex (within ``1e-9`` of the model scale) do not overlap;
+* when a panel would overlap, it is attached across another foldline to any already
+  placed neighbour where it fits (re-rooting that branch); if there is none it starts a
+  new island and its subtree follows it there. Several islands are allowed and reported.
+
+Edges: a foldline joining two panels of an island is drawn once with the sign of its 3D
+dihedral (M < 0, V > 0, F ≈ 0; fold angle in degrees, valley +); every other foldline is
+a *cut pair*: two C copies, one per panel, with the same ``pair_id``; boundary edges of an
+open surface are B. Optional trapezoid glue tabs sit on one copy of each cut pair,
+outside its panel, and are checked against every panel and tab of the island (the other
+copy, then lower tabs with steeper sides are tried, else the pair is listed in
+``tab_failures``). The tab's
+base then becomes a fold (its sign is that of the edge's dihedral: the tab lies against
+the neighbouring panel).
+
+Islands are packed in rows with a gap; each island's outline (a closed loop with the
+material on the left, tabs included) is walked topologically, so it is well defined even
+where the outline touches itself at a vertex. The panels are seen from the side their
+normals point to (the outside of a closed surface): a convex edge is a mountain.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import breadth_first_order, minimum_spanning_tree
+
+from ..errors import InvalidSurfaceError
+from .. import tolerances as tol
+from .unfold import PLANAR_REL, LineDrawing, panel_frames, place_on_edge
+
+__all__ = ["Net", "Tab", "net", "polygons_overlap", "convex_pieces", "find_overlaps"]
+
+#: relative (to the model scale) slack under which touching polygons are not overlapping
+TOUCH_REL = 1e-9
+
+
+# --------------------------------------------------------------------------- geometry
+def _signed_area(P):
+    x, y = P[:, 0], P[:, 1]
+    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
+
+
+def _is_convex(P, eps):
+    d = np.roll(P, -1, axis=0) - P
+    dn = np.roll(d, -1, axis=0)
+    cr = d[:, 0] * dn[:, 1] - d[:, 1] * dn[:, 0]
+    return bool((cr >= -eps * np.hypot(d[:, 0], d[:, 1]).max()).all())
+
+
+def _ear_clip(P):
+    """Triangles (index triples) of a simple counter-clockwise polygon."""
+    idx = list(range(len(P)))
+    tris = []
+
+    def cross(o, a, b):
+        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+    guard = 0
+    while len(idx) > 3 and guard < 10 * len(P) ** 2:
+        guard += 1
+        n = len(idx)
+        for k in range(n):
+            i0, i1, i2 = idx[k - 1], idx[k], idx[(k + 1) % n]
+            a, b, c = P[i0], P[i1], P[i2]
+            if cross(a, b, c) <= 0:
+                continue
+            inside = False
+            for j in idx:
+                if j in (i0, i1, i2):
+                    continue
+                q = P[j]
+                if cross(a, b, q) >= 0 and cross(b, c, q) >= 0 and cross(c, a, q) >= 0:
+                    inside = True
+                    break
+            if not inside:
+                tris.append((i0, i1, i2))
+                idx.pop(k)
+                break
+        else:  # no ear found (degenerate polygon): fan the rest
+            break
+    for k in range(1, len(idx) - 1):
+        tris.append((idx[0], idx[k], idx[k + 1]))
+    return tris
+
+
+def convex_pieces(P, eps=0.0):
+    """A list of convex polygons covering the simple CCW polygon ``P`` (itself if convex)."""
+    P = np.asarray(P, float)
+    if _is_convex(P, 1e-12):
+        return [P]
+    return [P[list(t)] for t in _ear_clip(P)]
+
+
+def polygons_overlap(A, B, eps):
+    """True if the interiors of the convex polygons A and B overlap by more than ``eps``
+    (separating-axis test over the edge normals of both)."""
+    for Q in (A, B):
+        d = np.roll(Q, -1, axis=0) - Q
+        L = np.hypot(d[:, 0], d[:, 1])
+        ok = L > 0
+        n = np.column_stack([-d[ok, 1], d[ok, 0]]) / L[ok, None]
+        pa = A @ n.T
+        pb = B @ n.T
+        sep = (pa.max(axis=0) <= pb.min(axis=0) + eps) | (pb.max(axis=0) <= pa.min(axis=0) + eps)
+        if sep.any():
+            return False
+    return True
+
+
+class _PieceIndex:
+    """A uniform grid of convex pieces with bounding boxes, for overlap queries."""
+
+    def __init__(self, cell, eps):
+        self.cell = float(cell)
+        self.eps = float(eps)
+        self.grid = {}
+        self.pieces = []  # (polygon, bbox, owner)
+
+    def _cells(self, bb):
+        c = self.cell
+        x0, y0 = int(math.floor(bb[0] / c)), int(math.floor(bb[1] / c))
+        x1, y1 = int(math.floor(bb[2] / c)), int(math.floor(bb[3] / c))
+        for i in range(x0, x1 + 1):
+            for j in range(y0, y1 + 1):
+                yield (i, j)
+
+    def add(self, pieces, owner):
+        for Q in pieces:
+            bb = (Q[:, 0].min(), Q[:, 1].min(), Q[:, 0].max(), Q[:, 1].max())
+            k = len(self.pieces)
+            self.pieces.append((Q, bb, owner))
+            for c in self._cells(bb):
+                self.grid.setdefault(c, []).append(k)
+
+    def hits(self, pieces, skip=()):
+        """Owners of stored pieces overlapping any of ``pieces``."""
+        e = self.eps
+        out = []
+        for Q in pieces:
+            bb = (Q[:, 0].min(), Q[:, 1].min(), Q[:, 0].max(), Q[:, 1].max())
+            seen = set()
+            for c in self._cells(bb):
+                for k in self.grid.get(c, ()):
+                    if k in seen:
+                        continue
+                    seen.add(k)
+                    R, rb, owner = self.pieces[k]
+                    if owner in skip or owner in out:
+                        continue
+                    if rb[0] >= bb[2] - e or bb[0] >= rb[2] - e or \
+                            rb[1] >= bb[3] - e or bb[1] >= rb[3] - e:
+                        continue
+                    if polygons_overlap(Q, R, e):
+                        out.append(owner)
+        return out
+
+
+def find_overlaps(polygons, eps):
+    """All pairs (i, j), i < j, of the simple CCW polygons whose interiors overlap."""
+    sizes = [max(np.ptp(P[:, 0]), np.ptp(P[:, 1])) for P in polygons] or [1.0]
+    idx = _PieceIndex(max(float(np.median(sizes)), eps, 1e-300) * 2, eps)
+    out = set()
+    for i, P in enumerate(polygons):
+        pcs = convex_pieces(P)
+        for j in idx.hits(pcs):
+            out.add((min(i, j), max(i, j)))
+        idx.add(pcs, i)
+    return sorted(out)
+
+
+# --------------------------------------------------------------------------- result
+@dataclass
+class Tab:
+    """A trapezoid glue tab on one copy of a cut pair."""
+    #: (4, 2) CCW: the base end b, the base start a (a→b is the C copy, its panel on the
+    #: left), the top corner near a, the top corner near b
+    polygon: np.ndarray
+    pair_id: int
+    panel: int
+    segment: int  # index (in Net.segments) of the C copy it sits on
+
+
+@dataclass
+class Net:
+    """A net: panels placed in 2D islands, with cut pairs, folds and optional tabs.
+
+    Attributes
+    ----------
+    polygons : list of (k, 2) arrays
+        Each panel's corners in 2D (same order as the surface's panel), final layout.
+    islands : list of int arrays
+        The panels of each island, in placement order (the first is its root).
+    panel_island : (F,) int
+    parent, parent_edge : (F,) int
+        The tree: the panel each panel was attached to and across which edge (−1 at roots).
+    segments : (S, 2, 2) float; kinds : (S,) str ('M', 'V', 'F', 'C', 'B');
+    segment_edge : (S,) int  — the surface edge of each segment;
+    segment_panel : (S,) int — the panel whose copy it is (for a fold: the panel left of u→v);
+    pair_id : (S,) int — the cut-pair id of a C copy (both copies share it), −1 otherwise;
+    fold_angle : (S,) float — dihedral in degrees (valley +) of folds and cut edges, NaN on B.
+    tabs : list of :class:`Tab`
+    tab_failures : list of int
+        Cut pairs that asked for a tab but had no room on either side.
+    outlines : list of (k, 2) arrays
+        The closed cut outlines (tabs included), material on the left: one outer loop
+        (counter-clockwise) per island, plus a clockwise loop per hole of an island.
+    outline_island : (K,) int
+        The island of each outline.
+    rejoined : (R,) int
+        Foldlines outside the tree whose two copies coincide in their island (around a
+        developable vertex): glued back and drawn as folds, not cut. So the cut pairs number
+        (interior edges) − (F − islands) − R.
+    overlaps : list of tuples
+        Overlapping pairs found by the final check over all panels and tabs
+        (("panel", i) or ("tab", k)); empty for a valid net.
+    """
+    polygons: list
+    islands: list
+    panel_island: np.ndarray
+    parent: np.ndarray
+    parent_edge: np.ndarray
+    segments: np.ndarray
+    kinds: np.ndarray
+    segment_edge: np.ndarray
+    segment_panel: np.ndarray
+    pair_id: np.ndarray
+    fold_angle: np.ndarray
+    tabs: list = field(default_factory=list)
+    tab_failures: list = field(default_factory=list)
+    outlines: list = field(default_factory=list)
+    outline_island: np.ndarray = None
+    rejoined: np.ndarray = None
+    overlaps: list = field(default_factory=list)
+    scale: float = 1.0
+    name: str = ""
+
+    @property
+    def n_islands(self):
+        return len(self.islands)
+
+    @property
+    def n_cut_pairs(self):
+        p = self.pair_id[self.pair_id >= 0]
+        return int(len(np.unique(p)))
+
+    @property
+    def overlap_free(self):
+        return not self.overlaps
+
+    def drawing(self):
+        """A :class:`LineDrawing`: folds, cut copies, boundary, tab outlines (T) and tab
+        hinges (the tabbed C copy drawn as a fold of the edge's dihedral sign)."""
+        segs = [self.segments]
+        kinds = self.kinds.copy()
+        angle = self.fold_angle.copy()
+        on = np.isin(kinds, ("C", "B"))
+        for t in self.tabs:
+            a = angle[t.segment]
+            kinds[t.segment] = "V" if a > 0 else "M"
+            on[t.segment] = False
+        extra_s, extra_k = [], []
+        for t in self.tabs:
+            T = t.polygon
+            for a, b in ((T[1], T[2]), (T[2], T[3]), (T[3], T[0])):
+                if np.hypot(*(b - a)) > 0:
+                    extra_s.append([a, b])
+                    extra_k.append("T")
+        if extra_s:
+            segs.append(np.asarray(extra_s, float))
+        S = np.concatenate(segs, axis=0) if len(segs) > 1 else self.segments.copy()
+        k = np.concatenate([kinds, np.asarray(extra_k, dtype="<U1")])
+        ang = np.concatenate([angle, np.full(len(extra_k), np.nan)])
+        on = np.concatenate([on, np.ones(len(extra_k), dtype=bool)])
+        return LineDrawing(S, k, ang, outlines=[o.copy() for o in self.outlines], on_outline=on)
+
+
+# --------------------------------------------------------------------------- net
+def _tree(surface, root, method):
+    A = surface.dual_adjacency
+    if method == "bfs":
+        order, pred = breadth_first_order(A, root, directed=False, return_predecessors=True)
+        return order, pred
+    if method == "longest":
+        fl = surface.foldlines
+        fp = surface.foldline_panels
+        L = surface.edge_lengths[fl]
+        w = (L.max() * 1.001 + 1e-300) - L  # positive: the MST of w keeps the longest edges
+        n = surface.n_panels
+        W = sp.coo_matrix((np.r_[w, w], (np.r_[fp[:, 0], fp[:, 1]], np.r_[fp[:, 1], fp[:, 0]])),
+                          shape=(n, n)).tocsr()
+        T = minimum_spanning_tree(W)
+        T = T + T.T
+        order, pred = breadth_first_order(T, root, directed=False, return_predecessors=True)
+        return order, pred
+    raise ValueError(f"net: unknown tree method {method!r} (expected 'bfs' or 'longest')")
+
+
+def net(surface, *, tabs=False, tab_width=None, tab_angle=45.0, root=0, tree="bfs",
+        gap=None, strict=True):
+    """Unfold ``surface`` into a non-overlapping net.
+
+    Parameters
+    ----------
+    surface : Surface
+        Any connected surface with planar panels (closed polyhedra are the usual case).
+    tabs : bool
+        Add a trapezoid glue tab on one copy of each cut pair.
+    tab_width : float, optional
+        Tab height (distance from its edge), default 0.2 × the mean edge length; reduced
+        on short edges so the tab's top keeps a positive length.
+    tab_angle : float
+        Angle in degrees between a tab's sides and its base (default 45°).
+    root : int
+        The first panel placed.
+    tree : 'bfs' or 'longest'
+        Breadth-first tree, or the spanning tree of longest edges (shortest total cut).
+    gap : float, optional
+        Space between islands (default half the mean edge length plus two tab widths).
+    strict : bool
+        Raise :class:`InvalidSurfaceError` for a non-planar panel.
+
+    Returns
+    -------
+    Net
+    """
+    F = surface.n_panels
+    if F == 0:
+        raise InvalidSurfaceError("net: the surface has no panels")
+    scale = float(surface.scale)
+    eps = TOUCH_REL * scale
+    if strict:
+        pe = surface.planarity_error
+        bad = np.flatnonzero(pe > PLANAR_REL * scale)
+        if len(bad):
+            f = int(bad[np.argmax(pe[bad])])
+            raise InvalidSurfaceError(f"net: panel {f} is not planar (deviation {pe[f]:.3g})")
+    root = int(root)
+    if not 0 <= root < F:
+        raise InvalidSurfaceError(f"net: root panel {root} out of range 0..{F - 1}")
+    if tab_width is None:
+        tab_width = 0.2 * scale
+    tab_width = float(tab_width)
+    if tabs and not tab_width > 0:
+        raise ValueError(f"net: tab_width must be positive, got {tab_width}")
+    if not 0.0 < tab_angle < 90.0:
+        raise ValueError(f"net: tab_angle must be in (0, 90) degrees, got {tab_angle}")
+
+    local = panel_frames(surface)
+    order, pred = _tree(surface, root, tree)
+    if len(order) != F:
+        raise InvalidSurfaceError("net: the panels are not connected across foldlines")
+
+    E = surface.edges
+    he_edge = surface.halfedge_edge
+    he_twin = surface.halfedge_twin
+    he_panel = surface.halfedge_panel
+    off = surface.panel_offsets
+    # (f, g) → list of shared edges
+    shared = {}
+    for e, (f, g) in zip(surface.foldlines, surface.foldline_panels):
+        shared.setdefault((int(f), int(g)), []).append(int(e))
+        shared.setdefault((int(g), int(f)), []).append(int(e))
+    nbrs = [[] for _ in range(F)]
+    for (f, g) in shared:
+        nbrs[f].append(g)
+
+    pos_in = [{int(w): k for k, w in enumerate(p)} for p in surface.panels]
+    placed = [None] * F
+    island_of = np.full(F, -1, dtype=np.int64)
+    parent = np.full(F, -1, dtype=np.int64)
+    parent_edge = np.full(F, -1, dtype=np.int64)
+    islands = []
+    indexes = []
+    cell = 2.0 * scale
+
+    def attach(f, g, e):
+        u, v = E[e]
+        P = placed[g]
+        return place_on_edge(local[f], pos_in[f][int(u)], pos_in[f][int(v)],
+                             P[pos_in[g][int(u)]], P[pos_in[g][int(v)]])
+
+    for f in order:
+        f = int(f)
+        tp = int(pred[f])
+        cands = []
+        if tp >= 0:
+            cands.append(tp)
+        cands += sorted((g for g in nbrs[f] if placed[g] is not None and g != tp),
+                        key=lambda g: (island_of[g] != island_of[tp] if tp >= 0 else 0, g))
+        done = False
+        for g in cands:
+            if placed[g] is None:
+                continue
+            for e in shared[(f, g)]:
+                P = attach(f, g, e)
+                pcs = convex_pieces(P)
+                I = int(island_of[g])
+                if not indexes[I].hits(pcs):
+                    placed[f] = P
+                    island_of[f] = I
+                    parent[f] = g
+                    parent_edge[f] = e
+                    islands[I].append(f)
+                    indexes[I].add(pcs, ("panel", f))
+                    done = True
+                    break
+            if done:
+                break
+        if not done:  # a new island
+            P = local[f].copy()
+            placed[f] = P
+            island_of[f] = len(islands)
+            islands.append([f])
+            idx = _PieceIndex(cell, eps)
+            idx.add(convex_pieces(P), ("panel", f))
+            indexes.append(idx)
+
+    # ---------------------------------------------------------------- edges
+    joined = set()
+    for f in range(F):
+        if parent[f] >= 0:
+            joined.add(int(parent_edge[f]))
+    # a foldline whose two copies landed on each other in the same island (e.g. around a
+    # developable vertex) is glued back: the paper is continuous there, it is a fold
+    rejoined = []
+    ep = surface.edge_panels
+    for e in surface.foldlines:
+        e = int(e)
+        if e in joined:
+            continue
+        f, g = int(ep[e, 0]), int(ep[e, 1])
+        if island_of[f] != island_of[g]:
+            continue
+        u, v = int(E[e, 0]), int(E[e, 1])
+        du = np.hypot(*(placed[f][pos_in[f][u]] - placed[g][pos_in[g][u]]))
+        dv = np.hypot(*(placed[f][pos_in[f][v]] - placed[g][pos_in[g][v]]))
+        if max(du, dv) <= eps:
+            rejoined.append(e)
+    joined.update(rejoined)
+    dihedral = np.degrees(surface.fold_angles)
+    angle_tol = 1e3 * tol.ANGLE_ABS
+    seg, kind, s_edge, s_panel, s_pair, s_angle = [], [], [], [], [], []
+    seg_of_he = np.full(len(he_edge), -1, dtype=np.int64)
+    pair_of_edge = {}
+    for f in range(F):
+        P = placed[f]
+        k = len(P)
+        for i in range(k):
+            h = int(off[f] + i)
+            e = int(he_edge[h])
+            t = int(he_twin[h])
+            a, b = P[i], P[(i + 1) % k]
+            if t < 0:
+                seg_of_he[h] = len(seg)
+                seg.append([a, b]); kind.append("B"); s_edge.append(e); s_panel.append(f)
+                s_pair.append(-1); s_angle.append(np.nan)
+                continue
+            g = int(he_panel[t])
+            if e in joined:
+                if f != int(ep[e, 0]):  # draw the fold once, from the panel left of u→v
+                    continue
+                rho = dihedral[e]
+                kd = "F" if abs(math.radians(rho)) <= angle_tol else ("V" if rho > 0 else "M")
+                seg_of_he[h] = len(seg)
+                seg.append([a, b]); kind.append(kd); s_edge.append(e); s_panel.append(f)
+                s_pair.append(-1); s_angle.append(rho)
+                continue
+            pid = pair_of_edge.setdefault(e, len(pair_of_edge))
+            seg_of_he[h] = len(seg)
+            seg.append([a, b]); kind.append("C"); s_edge.append(e); s_panel.append(f)
+            s_pair.append(pid); s_angle.append(dihedral[e])
+    seg = np.asarray(seg, float).reshape(-1, 2, 2)
+
+    # ---------------------------------------------------------------- tabs
+    tab_list, failures = [], []
+    tab_of_he = {}
+    if tabs:
+        by_pair = {}
+        for s, pid in enumerate(s_pair):
+            if pid >= 0:
+                by_pair.setdefault(pid, []).append(s)
+        he_of_seg = {int(s): h for h, s in enumerate(seg_of_he) if s >= 0}
+        # full tab first; then lower and steeper ones (a tab's sides leave the corners at
+        # the side angle, so only a smaller angle fits into a narrow gap between panels)
+        configs = [(1.0, tab_angle), (0.5, tab_angle), (1.0, tab_angle / 2),
+                   (0.5, tab_angle / 2), (0.5, tab_angle / 4), (0.25, tab_angle / 8)]
+        for pid in sorted(by_pair):
+            copies = sorted(by_pair[pid], key=lambda s: s_panel[s])
+            ok = False
+            for frac, ang in configs:
+                tan = math.tan(math.radians(ang))
+                for s in copies:
+                    a, b = seg[s]
+                    d = b - a
+                    L = float(np.hypot(*d))
+                    if L <= 0:
+                        continue
+                    d = d / L
+                    nr = np.array([d[1], -d[0]])  # right of a→b: outside the panel
+                    h = min(frac * tab_width, 0.4 * L * tan)
+                    inset = h / tan
+                    # CCW: a→b runs clockwise around the tab (it is outside), so start at b
+                    T = np.array([b, a, a + h * nr + inset * d, b + h * nr - inset * d])
+                    I = int(island_of[s_panel[s]])
+                    if indexes[I].hits([T]):
+                        continue
+                    indexes[I].add([T], ("tab", len(tab_list)))
+                    tab_of_he[he_of_seg[s]] = len(tab_list)
+                    tab_list.append(Tab(polygon=T, pair_id=pid, panel=int(s_panel[s]),
+                                        segment=int(s)))
+                    ok = True
+                    break
+                if ok:
+                    break
+            if not ok:
+                failures.append(pid)
+
+    # ---------------------------------------------------------------- outlines (local)
+    def is_joined_he(h):
+        return int(he_twin[h]) >= 0 and int(he_edge[h]) in joined
+
+    nxt = surface.halfedge_next
+    outlines, outline_island = [], []
+    for I, members in enumerate(islands):
+        visited = set()
+        for f0 in members:
+            for i0 in range(len(surface.panels[f0])):
+                start = int(off[f0] + i0)
+                if start in visited or is_joined_he(start):
+                    continue
+                loop = []
+                h = start
+                while True:
+                    visited.add(h)
+                    f = int(he_panel[h])
+                    loop.append(placed[f][h - int(off[f])])
+                    if h in tab_of_he:
+                        T = tab_list[tab_of_he[h]].polygon
+                        loop.append(T[2])
+                        loop.append(T[3])
+                    h2 = int(nxt[h])
+                    while is_joined_he(h2):
+                        h2 = int(nxt[int(he_twin[h2])])
+                    h = h2
+                    if h == start or h in visited:
+                        break
+                outlines.append(np.asarray(loop, float))
+                outline_island.append(I)
+    outline_island = np.asarray(outline_island, dtype=np.int64)
+
+    # ---------------------------------------------------------------- layout
+    if gap is None:
+        gap = 0.5 * scale + (2 * tab_width if tabs else 0.0)
+    boxes = []
+    for I, members in enumerate(islands):
+        pts = [placed[f] for f in members] + [outlines[k] for k in
+                                              np.flatnonzero(outline_island == I)]
+        Q = np.vstack(pts)
+        boxes.append((Q[:, 0].min(), Q[:, 1].min(), Q[:, 0].max(), Q[:, 1].max()))
+    shift = [np.zeros(2) for _ in islands]
+    if len(islands) > 1:
+        total = sum((b[2] - b[0] + gap) * (b[3] - b[1] + gap) for b in boxes)
+        width = max(max(b[2] - b[0] for b in boxes), 1.3 * math.sqrt(total))
+        order_i = sorted(range(len(islands)), key=lambda I: -(boxes[I][3] - boxes[I][1]))
+        x = y = 0.0
+        row_h = 0.0
+        for I in order_i:
+            b = boxes[I]
+            w, hgt = b[2] - b[0], b[3] - b[1]
+            if x > 0 and x + w > width:
+                x = 0.0
+                y -= row_h + gap
+                row_h = 0.0
+            shift[I] = np.array([x - b[0], y - b[3]])
+            x += w + gap
+            row_h = max(row_h, hgt)
+    for I, members in enumerate(islands):
+        for f in members:
+            placed[f] = placed[f] + shift[I]
+    outlines = [o + shift[int(I)] for o, I in zip(outlines, outline_island)]
+    for t in tab_list:
+        t.polygon = t.polygon + shift[int(island_of[t.panel])]
+    if len(seg):
+        sh = np.array([shift[int(island_of[f])] for f in s_panel])
+        seg = seg + sh[:, None, :]
+
+    # ---------------------------------------------------------------- final check
+    polys = list(placed) + [t.polygon for t in tab_list]
+    names = [("panel", f) for f in range(F)] + [("tab", k) for k in range(len(tab_list))]
+    overlaps = [(names[i], names[j]) for i, j in find_overlaps(polys, eps)]
+
+    return Net(
+        polygons=placed, islands=[np.asarray(m, dtype=np.int64) for m in islands],
+        panel_island=island_of, parent=parent, parent_edge=parent_edge, segments=seg,
+        kinds=np.asarray(kind, dtype="<U1"), segment_edge=np.asarray(s_edge, dtype=np.int64),
+        segment_panel=np.asarray(s_panel, dtype=np.int64),
+        pair_id=np.asarray(s_pair, dtype=np.int64), fold_angle=np.asarray(s_angle, float),
+        tabs=tab_list, tab_failures=failures, outlines=outlines,
+        outline_island=outline_island, rejoined=np.asarray(rejoined, dtype=np.int64),
+        overlaps=overlaps,
+        scale=scale, name=surface.name)

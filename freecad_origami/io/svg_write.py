@@ -1,0 +1,135 @@
+"""Write crease patterns and nets as Origami Simulator SVG.
+
+Palette (``docs/formats.md``): ``#ff0000`` mountain, ``#0000ff`` valley, ``#000000``
+boundary, ``#00ff00`` cut (net cut copies and glue-tab outlines too), ``#ffff00``
+facet/flat (F and J), ``#ff00ff`` undriven hinge (U). A mountain or valley line carries
+its fold angle as ``opacity = |angle| / 180`` (1 when the angle is unknown), so Origami
+Simulator folds it to ``±opacity · 180°``; other lines have opacity 1.
+
+Coordinates: one SVG user unit is ``scale`` model units; **y is flipped** (an SVG point is
+(x, −y)) because SVG's y axis points down, so a reader that flips back
+(:func:`freecad_origami.io.svg.read_svg` maps (x, y) to (x, −y)) gets the pattern exactly,
+unmirrored. The ``viewBox`` frames the drawing with a margin; numbers are written with 17
+significant digits (exact round trip). The file is written atomically.
+"""
+from __future__ import annotations
+
+import math
+import os
+import tempfile
+from xml.sax.saxutils import escape
+
+import numpy as np
+
+from ..fabrication.unfold import as_drawing
+
+__all__ = ["write_crease_svg", "PALETTE"]
+
+#: Origami Simulator stroke colours by drawing kind
+PALETTE = {"M": "#ff0000", "V": "#0000ff", "B": "#000000", "C": "#00ff00", "T": "#00ff00",
+           "F": "#ffff00", "J": "#ffff00", "U": "#ff00ff"}
+
+#: drawing order: boundary and cuts under the creases
+_ORDER = {"B": 0, "C": 1, "T": 1, "F": 2, "J": 2, "U": 3, "V": 4, "M": 5}
+
+
+def _num(x):
+    x = float(x)
+    if x == 0:
+        return "0"
+    return format(x, ".17g")
+
+
+def write_crease_svg(pattern, path, *, stroke_width=None, scale=1.0, margin=None, unit=None,
+                     title=None):
+    """Write ``pattern`` (CreasePattern2D, Net, LineDrawing or a developable Surface) as an
+    Origami Simulator SVG.
+
+    Parameters
+    ----------
+    stroke_width : float, optional
+        In SVG user units; default 0.2 % of the drawing's diagonal.
+    scale : float
+        SVG user units per model unit.
+    margin : float, optional
+        Space around the drawing in the viewBox (default 2 % of the diagonal).
+    unit : str, optional
+        If given (e.g. ``"mm"``), ``width``/``height`` are written in that unit so one user
+        unit is one ``unit``.
+    title : str, optional
+        A ``<title>`` element.
+
+    Returns
+    -------
+    dict
+        ``path`` and ``counts`` (lines per kind).
+    """
+    dr = as_drawing(pattern)
+    if not scale > 0:
+        raise ValueError(f"write_crease_svg: scale must be positive, got {scale}")
+    S = dr.segments * float(scale)
+    S = S.copy()
+    S[:, :, 1] *= -1.0  # SVG y points down
+    if len(S):
+        lo = S.reshape(-1, 2).min(axis=0)
+        hi = S.reshape(-1, 2).max(axis=0)
+    else:
+        lo = np.zeros(2)
+        hi = np.ones(2)
+    diag = float(np.linalg.norm(hi - lo)) or 1.0
+    if stroke_width is None:
+        stroke_width = 0.002 * diag
+    if margin is None:
+        margin = 0.02 * diag
+    x0, y0 = lo - margin
+    w, h = hi - lo + 2 * margin
+    size = ""
+    if unit:
+        size = f' width="{_num(w)}{unit}" height="{_num(h)}{unit}"'
+    lines = []
+    counts = {}
+    order = sorted(range(len(S)), key=lambda i: _ORDER.get(dr.kinds[i], 2))
+    tiny = 1e-12 * diag
+    for i in order:
+        k = str(dr.kinds[i])
+        (ax, ay), (bx, by) = S[i]
+        if math.hypot(bx - ax, by - ay) <= tiny:
+            continue
+        colour = PALETTE.get(k, PALETTE["F"])
+        op = ""
+        if k in ("M", "V"):
+            a = dr.fold_angle[i]
+            o = 1.0 if not np.isfinite(a) else min(1.0, abs(float(a)) / 180.0)
+            op = f' opacity="{_num(o)}"'
+        lines.append(f'    <line x1="{_num(ax)}" y1="{_num(ay)}" x2="{_num(bx)}" y2="{_num(by)}" '
+                     f'stroke="{colour}"{op}/>')
+        counts[k] = counts.get(k, 0) + 1
+    head = [
+        '<?xml version="1.0" encoding="UTF-8"?>',
+        f'<svg xmlns="http://www.w3.org/2000/svg" version="1.1"{size} '
+        f'viewBox="{_num(x0)} {_num(y0)} {_num(w)} {_num(h)}">',
+    ]
+    if title:
+        head.append(f"  <title>{escape(str(title))}</title>")
+    head.append(f'  <g fill="none" stroke-width="{_num(stroke_width)}" '
+                f'stroke-linecap="round">')
+    text = "\n".join(head + lines + ["  </g>", "</svg>", ""])
+    _write_text_atomic(path, text)
+    return {"path": os.fspath(path), "counts": counts}
+
+
+def _write_text_atomic(path, text):
+    path = os.fspath(path)
+    folder = os.path.dirname(os.path.abspath(path))
+    fd, tmp = tempfile.mkstemp(prefix="." + os.path.basename(path) + ".", suffix=".tmp",
+                               dir=folder)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
