@@ -1,0 +1,597 @@
+"""Solvers of paper §3: the two-step initial solution and the constrained drag step.
+
+Everything works in *normalised* variables ζ = z / D with D = [ℓ_ref (3V), α (E_in)]
+(:attr:`DesignState.variable_scale`) and with the dimensionless residuals of
+:mod:`freecad_origami.core.constraints`, so one tolerance (``RESIDUAL_REL``) and one metric serve
+models of any size.
+
+Initial solution (:func:`initial_solution`)
+-------------------------------------------
+Paper §3: (1) minimise U over W with X fixed, (2) minimise over X and W together. Both steps
+use a sparse Levenberg–Marquardt iteration (:func:`_levenberg_marquardt`) on the stacked
+residuals: hard rows (Eq. 11 / Eq. 10, hole closure, planarity, …) and the Eq. 12 margin rows
+max(0, 1 − s_e w_e/α). The margin rows are piecewise linear, so Gauss–Newton on them *is* an
+active-set method: each step solves the least-squares problem with the currently violated
+margins as equations, and the set settles after a few steps. Each step solves
+(JᵀJ + λ diag(JᵀJ)) δ = −Jᵀ r with a sparse LU factorisation (SuperLU); on the problem sizes
+of interest (≤ 10⁴ variables) this converges to machine precision in far fewer iterations than
+conjugate gradients (used in the paper) or scipy's ``least_squares(trf, lsmr)``, whose inexact
+steps stall around U ≈ 1e-16. Step 1 is linear in W (except the quadratic area rows of Eq. 10),
+so it converges in a handful of iterations. Step 2 adds the soft closeness term
+μ Σ |x_v − x_v⁰|²/ℓ² whose weight decays stage by stage (``closeness``·``decay``^k) down to 0,
+with the scale fixed (method-notes §6.6); a final rank-truncated Gauss–Newton projection
+(the same as the drag step's corrector) brings the hard residuals to ≤ ``tol``. If the last
+stage stalls at a positive U (no flexible configuration near the start, pitfall 9) the result
+says so: ``success=False`` and the reached ``U``.
+
+Drag step (:func:`drag_step`)
+-----------------------------
+Eq. 16: Δ = (I − C⁺C) Δ₀ with C the Jacobian of the active hard constraints, then Newton–Raphson
+back onto the constraint set. Both need a pseudo-inverse *truncated at the numerical rank*
+(pitfall 1). It is computed sparsely, without any dense (3V+E)² or m² matrix:
+
+* K = C Cᵀ + ε² I (m × m, sparse) is factorised once per step by SuperLU with a symmetric
+  fill-reducing ordering and no numerical pivoting (for this SPD matrix, an LDLᵀ);
+  ε = ``rank_rel`` · max_i ‖C_i‖ is the truncation threshold on the singular values of C.
+* The minimum-norm solution of C x = b is x = Cᵀ y; iterated Tikhonov refinement
+  x ← x + Cᵀ K⁻¹ (b − C x), ``refine`` times, applies the spectral filter
+  φ(σ) = 1 − (ε²/(σ² + ε²))^refine to each singular component: ≈ 1 for σ ≫ ε (exact
+  pseudo-inverse there) and ≈ refine·σ²/ε² → 0 for σ ≪ ε, i.e. a sharp truncation at the
+  numerical rank. The rank reported is the number of eigenvalues σ² + ε² of K above 100 ε²
+  (σ > 10 ε); the LDLᵀ pivots tell cheaply when there is no candidate null direction,
+  otherwise the few smallest eigenvalues of K are computed (Lanczos on K⁻¹ with the same
+  factorisation). A solved state has a clear gap: the redundant constraints' singular values
+  are O(residual).
+* C is evaluated at the *solved* state the step starts from, where the redundant directions are
+  singular to O(1e-10), and that factorisation is reused by the Newton corrector (a chord
+  Newton method). This is what makes the truncation rank-stable: re-linearising at the
+  off-manifold predictor would turn those directions into O(h) singular values that an
+  untruncated (or too finely truncated) inverse would invert. If the chord iteration
+  converges too slowly the Jacobian is refreshed once at the current iterate.
+* Eq. 12 is kept exactly by exploiting homogeneity: every hard constraint is homogeneous in W
+  (Eq. 11 and hole rows linear, Eq. 10 area rows quadratic, G constraints independent of W), so
+  after the corrector W is rescaled by max(1, α / min_e s_e w_e). A step that would flip the
+  sign of a constrained w (a mountain becoming a valley) is rejected, as is one that makes an
+  edge shorter than ``min_edge_rel`` × the mean edge length.
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from ..errors import SolverError
+from .. import tolerances as tol
+from . import constraints as cs
+from .constraints import DesignError
+
+__all__ = ["SolveResult", "StepResult", "initial_solution", "drag_step", "translation",
+           "rotation", "MinNormSolver", "weight_modes"]
+
+
+#: SuperLU column ordering for K = C Cᵀ + ε² I (COLAMD gave ~25% less fill than MMD(AᵀA+A) and
+#: 2-3× faster factorisations on 1,000-vertex quad meshes)
+_ORDERING = "COLAMD"
+
+
+class _Result(dict):
+    """A dict with attribute access (like scipy.optimize.OptimizeResult)."""
+
+    def __getattr__(self, name):
+        try:
+            return self[name]
+        except KeyError:
+            raise AttributeError(name) from None
+
+    __setattr__ = dict.__setitem__
+
+    def __repr__(self):
+        keys = [k for k in self if k not in ("x", "state", "history", "displacement")]
+        return f"{type(self).__name__}(" + ", ".join(f"{k}={self[k]!r}" for k in keys) + ")"
+
+
+class SolveResult(_Result):
+    """Result of :func:`initial_solution`.
+
+    Attributes: ``x`` (z vector), ``state`` (DesignState), ``success``, ``message``, ``U``
+    (dimensionless objective), ``residual`` (max |hard row|), ``equilibrium_residual``
+    (max |Eq. 11/10 row|), ``margin_ok``, ``iterations`` (total LM iterations), ``steps`` (1 or 2),
+    ``rank`` (numerical rank of the hard-constraint Jacobian at the result), ``time``,
+    ``history`` (list of (stage, μ, U)).
+    """
+
+
+class StepResult(_Result):
+    """Result of :func:`drag_step`.
+
+    Attributes: ``state`` (the new state, or the old one when rejected), ``success``,
+    ``message``, ``residual`` (max |hard row| of ``state``), ``rank``, ``newton_iterations``,
+    ``displacement`` (V, 3) the applied vertex motion, ``time``.
+    """
+
+
+# --------------------------------------------------------------------- linear algebra
+class MinNormSolver:
+    """Rank-truncated minimum-norm solves with a sparse C (m × n); see the module docstring."""
+
+    def __init__(self, C, rank_rel=1e-7, refine=3):
+        self.C = sp.csr_matrix(C)
+        self.CT = self.C.T.tocsr()
+        self.refine = int(refine)
+        m = self.C.shape[0]
+        self.m = m
+        if m == 0:
+            self.eps2 = 0.0
+            self._rank = 0
+            self._lu = None
+            self.pivots = np.zeros(0)
+            return
+        rn2 = np.asarray(self.C.multiply(self.C).sum(axis=1)).ravel()
+        big = float(rn2.max()) if rn2.size else 0.0
+        self.eps2 = (rank_rel ** 2) * big if big > 0 else 1e-300
+        K = (self.C @ self.CT + sp.identity(m, format="csr") * self.eps2).tocsc()
+        try:
+            self._lu = spla.splu(K, permc_spec=_ORDERING, diag_pivot_thresh=0.0,
+                                 options=dict(SymmetricMode=True))
+        except RuntimeError as exc:  # pragma: no cover - K is SPD, should not happen
+            raise SolverError(f"factorisation of C Cᵀ failed: {exc}") from None
+        #: LDLᵀ pivots (a null direction y of C gives a pivot ≈ ε²/y_k² ≥ ε²)
+        self.pivots = np.abs(self._lu.U.diagonal())
+        self._K = K
+        self._rank = None
+
+    @property
+    def rank(self):
+        """Numerical rank of C: the number of eigenvalues σ² + ε² of K above 100 ε².
+
+        Cheap when the LDLᵀ pivots show no candidate null direction (all > 10⁶ ε²); otherwise
+        the smallest eigenvalues of K are computed (dense for m ≤ 400, else Lanczos on K⁻¹
+        with the existing factorisation)."""
+        if self._rank is None:
+            self._rank = self._estimate_rank()
+        return self._rank
+
+    def _estimate_rank(self):
+        m = self.m
+        if m == 0:
+            return 0
+        cut = 100.0 * self.eps2
+        cand = int((self.pivots < 1e6 * self.eps2).sum())
+        if cand == 0:
+            return m
+        if m <= 400:
+            lam = np.linalg.eigvalsh(self._K.toarray())
+            return int((lam > cut).sum())
+        k = min(m - 2, 2 * cand + 6)
+        op = spla.LinearOperator((m, m), matvec=self._lu.solve, dtype=float)
+        while True:
+            mu = spla.eigsh(op, k=k, which="LA", return_eigenvectors=False, tol=1e-8)
+            null = int((1.0 / mu < cut).sum())
+            if null < k or k >= m - 2:
+                return m - null
+            k = min(m - 2, 2 * k)
+
+    def solve(self, b, refine=None):
+        """x ≈ C⁺ b (truncated): the minimum-norm x with C x = b on the well-conditioned part.
+
+        ``refine`` (default: the solver's) iterated-Tikhonov sweeps, each one LU solve."""
+        if self.m == 0:
+            return np.zeros(self.C.shape[1])
+        b = np.asarray(b, dtype=float)
+        x = self.CT @ self._lu.solve(b)
+        for _ in range(max(1, self.refine if refine is None else int(refine)) - 1):
+            x = x + self.CT @ self._lu.solve(b - self.C @ x)
+        return x
+
+    def project(self, d):
+        """(I − C⁺C) d: the component of d in the (numerical) null space of C."""
+        if self.m == 0:
+            return np.array(d, dtype=float)
+        return d - self.solve(self.C @ d)
+
+
+def _scaled_jacobian(state, z, constraints, D):
+    if not constraints:
+        return sp.csr_matrix((0, len(z)))
+    J = sp.vstack([c.jacobian(z) for c in constraints], format="csr")
+    return J @ sp.diags(D)
+
+
+def _stacked_residual(constraints, z):
+    if not constraints:
+        return np.zeros(0)
+    return np.concatenate([c.residual(z) for c in constraints])
+
+
+def _levenberg_marquardt(fun, jac, zeta, free, *, max_iter=100, U_tol=1e-24, rel_tol=1e-13,
+                         lam=1e-4):
+    """Sparse LM in normalised variables. ``fun(ζ) -> r``, ``jac(ζ) -> sparse J`` (all columns);
+    only the columns in ``free`` (bool mask) move. Returns (ζ, U, iterations, converged, stalled)."""
+    zeta = zeta.copy()
+    r = fun(zeta)
+    U = float(r @ r)
+    it = 0
+    small = 0
+    free_idx = np.flatnonzero(free)
+    for it in range(1, max_iter + 1):
+        if U <= U_tol:
+            return zeta, U, it - 1, True, False
+        J = jac(zeta).tocsc()[:, free_idx]
+        g = J.T @ r
+        A = (J.T @ J).tocsc()
+        d = A.diagonal()
+        dmax = float(d.max()) if d.size else 1.0
+        Dg = np.maximum(d, 1e-10 * max(dmax, 1e-300))
+        accepted = False
+        while lam < 1e12:
+            M = (A + sp.diags(lam * Dg)).tocsc()
+            try:
+                # M is symmetric positive definite: symmetric ordering, no pivoting
+                step = -spla.splu(M, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                                  options=dict(SymmetricMode=True)).solve(g)
+            except RuntimeError:
+                lam *= 10
+                continue
+            zt = zeta.copy()
+            zt[free_idx] += step
+            rt = fun(zt)
+            Ut = float(rt @ rt)
+            if np.isfinite(Ut) and Ut < U:
+                dec = (U - Ut) / max(U, 1e-300)
+                zeta, r, U = zt, rt, Ut
+                lam = max(lam / 10.0, 1e-12)
+                accepted = True
+                small = small + 1 if dec < rel_tol else 0
+                break
+            lam *= 8.0
+        if not accepted:
+            return zeta, U, it, U <= U_tol, True
+        if small >= 3:
+            return zeta, U, it, U <= U_tol, True
+    return zeta, U, it, U <= U_tol, False
+
+
+def _newton(fun, zeta, mn, jac=None, *, tol_r, max_iter=10, refresh=False, rank_rel=1e-7,
+            refine=3):
+    """Chord Newton with minimum-norm rank-truncated steps: ζ ← ζ − C⁺ r(ζ).
+
+    ``mn`` is a :class:`MinNormSolver` for the Jacobian at a solved point near ζ (one LU solve
+    per iteration: the outer iteration itself does the Tikhonov refinement). With ``refresh``
+    and ``jac``, the Jacobian is re-factorised once if the contraction is poor.
+    Returns (ζ, residual, iterations, converged, solver)."""
+    r = fun(zeta)
+    res = float(np.abs(r).max()) if len(r) else 0.0
+    first = res
+    it = 0
+    refreshed = False
+    slow = 0
+    for it in range(1, max_iter + 1):
+        if res <= tol_r:
+            return zeta, res, it - 1, True, mn
+        zeta = zeta - mn.solve(r, refine=1)
+        r = fun(zeta)
+        new = float(np.abs(r).max()) if len(r) else 0.0
+        if not np.isfinite(new) or new > 1e3 * max(first, tol_r):
+            return zeta, new, it, False, mn
+        if new > 0.5 * res and new > tol_r:
+            if refresh and jac is not None and not refreshed:
+                mn = MinNormSolver(jac(zeta), rank_rel=rank_rel, refine=refine)
+                refreshed = True
+            else:
+                slow += 1
+                if slow >= 3:
+                    return zeta, new, it, False, mn
+        res = new
+    return zeta, res, it, res <= tol_r, mn
+
+
+# --------------------------------------------------------------------- margin helpers
+def _margin_rescale(state, W):
+    """Rescale W so that every constrained foldline has s_e w_e ≥ α. Returns (W, ok, msg)."""
+    m = state.margin
+    if m.n_rows == 0:
+        return W, True, ""
+    w = W[m.edges]
+    s = m.signs
+    nan = np.isnan(s)
+    sw = np.where(nan, np.abs(w), s * w)
+    bad = np.flatnonzero(sw <= 0)
+    if len(bad):
+        e = int(m.edges[bad[0]])
+        want = "valley" if s[bad[0]] > 0 else ("mountain" if s[bad[0]] < 0 else "nonzero")
+        return W, False, (f"foldline {e} (edge {int(state.surface.foldlines[e])}) would lose "
+                          f"its {want} sign (w = {W[e]:.3g})")
+    k = state.alpha / float(sw.min())
+    if k > 1.0:
+        W = W * k
+    return W, True, ""
+
+
+def _min_edge_ok(state, X, min_edge_rel):
+    E = state.surface.edges
+    d = X[E[:, 1]] - X[E[:, 0]]
+    L = np.sqrt(np.einsum("ij,ij->i", d, d))
+    if not len(L):
+        return True, ""
+    i = int(np.argmin(L))
+    if L[i] < min_edge_rel * L.mean():
+        return False, (f"edge {i} ({int(E[i, 0])}, {int(E[i, 1])}) would shrink to "
+                       f"{L[i] / L.mean():.3g} of the mean edge length")
+    return True, ""
+
+
+# --------------------------------------------------------------------- initial solution
+def initial_solution(state, *, closeness=1e-2, decay=1e-2, min_closeness=1e-10,
+                     max_iter=200, stage_iter=8, tol_residual=tol.RESIDUAL_REL, rank_rel=1e-7,
+                     step2=True, vertex_weights=None):
+    """Paper §3 two-step initial solution. Returns a :class:`SolveResult`.
+
+    Step 1: minimise U over W with X fixed (sparse LM = active-set least squares).
+    If every hard residual is then ≤ ``tol_residual`` (e.g. a triangulated disk, 3V < E),
+    step 2 is skipped. Step 2: minimise U + μ Σ|x − x⁰|²/ℓ² over X and W, μ = ``closeness``,
+    ``closeness``·``decay``, … down to ``min_closeness`` then 0, followed by a rank-truncated
+    Gauss–Newton projection onto the hard constraints and the W rescaling that keeps Eq. 12.
+    Success requires max |hard residual| ≤ ``tol_residual`` and all margins held.
+    ``stage_iter`` caps the LM iterations of each closeness stage (they need not converge; the
+    last, μ = 0, stage gets ``max_iter``). ``vertex_weights`` (V,) weights the closeness term
+    per vertex (weighted closeness to the original shape).
+    """
+    t0 = time.perf_counter()
+    D = state.variable_scale
+    z0 = state.z
+    zeta = z0 / D
+    V3 = 3 * state.n_vertices
+    hard = state.constraints
+    margin = state.margin
+    history = []
+    total_it = 0
+
+    def make(extra):
+        cl = hard + [margin] + extra
+        fun = lambda q: _stacked_residual(cl, q * D)
+        jac = lambda q: _scaled_jacobian(state, q * D, cl, D)
+        return fun, jac
+
+    # ---- step 1: W only
+    wdep = [c for c in hard if isinstance(c, (cs.Equilibrium, cs.HoleClosure,
+                                              cs.FlatSecondOrder))]
+    cl1 = wdep + [margin]
+    fun1 = lambda q: _stacked_residual(cl1, q * D)
+    jac1 = lambda q: _scaled_jacobian(state, q * D, cl1, D)
+    free = np.zeros(len(zeta), dtype=bool)
+    free[V3:] = True
+    if free.any() and cl1:
+        zeta, U1, it1, _, _ = _levenberg_marquardt(fun1, jac1, zeta, free, max_iter=max_iter)
+        total_it += it1
+        history.append(("step 1", None, U1))
+    st = state.with_W(zeta[V3:] * D[V3:])  # X exactly as given
+    steps = 1
+    if st.max_residual() > tol_residual or not st.margin_ok() or not step2:
+        if step2:
+            steps = 2
+            X0 = state.X.copy()
+            mu = float(closeness)
+            free = np.ones(len(zeta), dtype=bool)
+            while True:
+                wv = mu if vertex_weights is None else mu * np.asarray(vertex_weights, float)
+                extra = ([cs.Closeness(state.surface, X0, weight=wv, length=state.ref_length)]
+                         if mu > 0 else [])
+                fun, jac = make(extra)
+                zeta, U2, it2, _, _ = _levenberg_marquardt(
+                    fun, jac, zeta, free, max_iter=stage_iter if mu > 0 else max_iter,
+                    rel_tol=1e-6 if mu > 0 else 1e-13)
+                total_it += it2
+                history.append(("step 2", mu, U2, it2))
+                if mu == 0:
+                    break
+                mu = mu * decay
+                if mu < min_closeness:
+                    mu = 0.0
+            st = state.with_z(zeta * D)
+    # ---- polish: rank-truncated Gauss–Newton on the hard rows, then keep Eq. 12 by scaling W
+    z = st.z
+    funh = lambda q: _stacked_residual(hard, q * D)
+    jach = lambda q: _scaled_jacobian(state, q * D, hard, D)
+    rank = None
+    if hard and steps == 2:  # (step 1 alone keeps X fixed: no polish over X)
+        zeta = z / D
+        r = funh(zeta)
+        if np.abs(r).max() > tol_residual and np.abs(r).max() < 1e-3:
+            mn = MinNormSolver(jach(zeta), rank_rel=rank_rel)
+            zeta_n, res, itn, ok, mn = _newton(funh, zeta, mn, jach, tol_r=tol_residual,
+                                               max_iter=15, refresh=True, rank_rel=rank_rel)
+            if ok:
+                z = zeta_n * D
+                history.append(("polish", None, res))
+    W, ok_sign, msg = _margin_rescale(st, z[V3:])
+    z = np.concatenate([z[:V3], W])
+    st = state.with_z(z)
+    if hard:
+        mn = MinNormSolver(jach(z / D), rank_rel=rank_rel, refine=_DRAG_REFINE)
+        rank = mn.rank
+        st._model[_solver_key(rank_rel, _DRAG_REFINE)] = mn  # reused by the first drag step
+    res = st.max_residual()
+    U = st.U()
+    success = bool(res <= tol_residual and st.margin_ok() and ok_sign)
+    if success:
+        message = (f"converged in step {steps}: max residual {res:.2e}, U = {U:.2e}")
+    else:
+        name, where, val = st.worst_row()
+        why = msg or (f"largest residual {val:.3g} ({where})" if where else "")
+        message = (f"step {steps} stalled at U = {U:.3g} (max residual {res:.3g}); {why}. "
+                   f"No flexible configuration was found near the start (pitfall 9: try "
+                   f"another mountain/valley assignment or fewer constraints).")
+    return SolveResult(x=z, state=st, success=success, message=message, U=U, residual=res,
+                       equilibrium_residual=st.equilibrium_residual(), margin_ok=st.margin_ok(),
+                       iterations=total_it, steps=steps, rank=rank,
+                       time=time.perf_counter() - t0, history=history)
+
+
+# --------------------------------------------------------------------- drag step
+#: iterated-Tikhonov sweeps of the drag projection (the Newton corrector refines further)
+_DRAG_REFINE = 2
+
+
+def _solver_key(rank_rel, refine):
+    return ("drag solver", float(rank_rel), int(refine))
+
+
+def _as_displacement(state, displacement, weights):
+    V = state.n_vertices
+    if isinstance(displacement, dict):
+        d = np.zeros((V, 3))
+        for v, vec in displacement.items():
+            d[int(v)] = np.asarray(vec, dtype=float).reshape(3)
+    else:
+        a = np.asarray(displacement, dtype=float)
+        if a.shape == (3,):
+            if weights is None:
+                raise DesignError("a single displacement vector needs per-vertex weights")
+            d = np.tile(a, (V, 1))
+        elif a.shape == (V, 3):
+            d = a.copy()
+        else:
+            raise DesignError(f"displacement must be (V, 3), a dict or (3,), got {a.shape}")
+    if weights is not None:
+        w = np.zeros(V)
+        if isinstance(weights, dict):
+            for v, x in weights.items():
+                w[int(v)] = float(x)
+        else:
+            w = np.asarray(weights, dtype=float).reshape(V)
+        d = d * w[:, None]
+    return d
+
+
+def translation(state, vector, weights):
+    """Weighted point-set translation: Δx_v = weights_v · vector ((V, 3) displacement).
+
+    ``weights`` is a (V,) array or a dict {vertex: weight} (others 0)."""
+    return _as_displacement(state, np.asarray(vector, float).reshape(3), weights)
+
+
+def rotation(state, axis, angle, pivot, weights):
+    """Weighted rotation about the line through ``pivot`` along ``axis`` by ``angle`` (rad):
+    Δx_v = weights_v · (R(x_v − pivot) + pivot − x_v)."""
+    axis = np.asarray(axis, dtype=float).reshape(3)
+    axis = axis / np.linalg.norm(axis)
+    p = np.asarray(pivot, dtype=float).reshape(3)
+    K = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+    R = np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * (K @ K)
+    Y = state.X - p
+    d = Y @ R.T - Y
+    V = state.n_vertices
+    if isinstance(weights, dict):
+        w = np.zeros(V)
+        for v, x in weights.items():
+            w[int(v)] = float(x)
+    else:
+        w = np.asarray(weights, dtype=float).reshape(V)
+    return d * w[:, None]
+
+
+def drag_step(state, displacement, *, weights=None, tol_residual=tol.RESIDUAL_REL,
+              rank_rel=1e-7, refine=None, max_newton=12, min_edge_rel=0.01, solver=None,
+              reuse=True, max_chord_iterations=4):
+    """One constrained drag step (paper Eq. 13–16). Returns a :class:`StepResult`.
+
+    ``displacement``: (V, 3) array, dict {vertex: (3,)} or a (3,) vector (then ``weights``, a
+    (V,) array or dict {vertex: weight}, makes it a weighted point-set translation; with a
+    (V, 3) array or dict the weights multiply per vertex). The requested vertex motion ΔX₀
+    (ΔW₀ = 0) is projected onto the tangent space of the active hard constraints with a
+    rank-truncated pseudo-inverse (Δ = (I − C⁺C) Δ₀, Eq. 16), applied, and corrected by chord
+    Newton steps to max |residual| ≤ ``tol_residual``; W is then rescaled to keep Eq. 12. A
+    step that cannot be satisfied is rejected: ``success=False`` and ``state`` is the
+    unchanged input state.
+
+    Factorisation reuse (``reuse=True``): the :class:`MinNormSolver` of the last factorised
+    solved state is cached in the states' shared model and reused by later steps (a chord
+    method across steps: the projection uses a slightly older tangent space, Newton removes
+    the difference). When that takes more than ``max_chord_iterations`` Newton iterations or
+    fails, the step is retried with a fresh factorisation at the current state, which then
+    becomes the cached one. ``solver``: an explicit :class:`MinNormSolver` to use instead.
+    """
+    t0 = time.perf_counter()
+    refine = _DRAG_REFINE if refine is None else int(refine)
+    D = state.variable_scale
+    V3 = 3 * state.n_vertices
+    hard = state.constraints
+    d0 = _as_displacement(state, displacement, weights)
+    zeta0 = state.z / D
+    fun = lambda q: _stacked_residual(hard, q * D)
+    jac = lambda q: _scaled_jacobian(state, q * D, hard, D)
+
+    def reject(msg, rank=None, it=0):
+        return StepResult(state=state, success=False, message=msg,
+                          residual=state.max_residual(), rank=rank, newton_iterations=it,
+                          displacement=np.zeros_like(d0), refactorized=refactorized,
+                          time=time.perf_counter() - t0)
+
+    refactorized = False
+    if not np.isfinite(d0).all():
+        return reject("the displacement is not finite")
+    key = _solver_key(rank_rel, refine)
+    mn = solver
+    if mn is None and reuse:
+        mn = state._model.get(key)
+    if mn is None:
+        mn = MinNormSolver(jac(zeta0), rank_rel=rank_rel, refine=refine)
+        refactorized = True
+    delta0 = np.zeros(len(zeta0))
+    delta0[:V3] = d0.ravel() / state.ref_length
+    total_it = 0
+    while True:
+        delta = mn.project(delta0)
+        zeta, res, it, ok, _ = _newton(fun, zeta0 + delta, mn, tol_r=tol_residual,
+                                       max_iter=max_newton)
+        total_it += it
+        if (ok and it <= max_chord_iterations) or refactorized or solver is not None:
+            break
+        mn = MinNormSolver(jac(zeta0), rank_rel=rank_rel, refine=refine)
+        refactorized = True
+    if reuse and solver is None:
+        state._model[key] = mn
+    if not ok:
+        return reject(f"Newton–Raphson did not reach the constraint set (residual {res:.3g} "
+                      f"after {it} iterations); try a smaller displacement", mn.rank, total_it)
+    z = zeta * D
+    W, ok_sign, msg = _margin_rescale(state, z[V3:])
+    if not ok_sign:
+        return reject(msg, mn.rank, total_it)
+    X = z[:V3].reshape(-1, 3)
+    ok_edge, msg = _min_edge_ok(state, X, min_edge_rel)
+    if not ok_edge:
+        return reject(msg, mn.rank, total_it)
+    new = state.with_z(np.concatenate([z[:V3], W]))
+    res = new.max_residual()
+    if res > tol_residual:
+        return reject(f"residual {res:.3g} after the margin rescaling", mn.rank, total_it)
+    return StepResult(state=new, success=True, message="ok", residual=res, rank=mn.rank,
+                      newton_iterations=total_it, displacement=X - state.X,
+                      refactorized=refactorized, time=time.perf_counter() - t0)
+
+
+# --------------------------------------------------------------------- analysis helper
+def weight_modes(state, rel_tol=1e-8, dense_limit=4000):
+    """First-order modes at fixed X: the null space of ∂(Eq. 11/10 + hole rows)/∂W.
+
+    Returns (nullity, singular values ascending, basis (k, E_in) of fold-rate weight vectors,
+    gap = smallest kept / largest dropped singular value). Dense SVD: for small models only.
+    """
+    J = state.weight_jacobian()
+    E = J.shape[1]
+    if E > dense_limit:
+        raise SolverError(f"weight_modes: {E} foldlines is too many for a dense SVD")
+    A = J.toarray() * state.alpha  # normalised W columns
+    if A.shape[0] == 0:
+        return E, np.zeros(E), np.eye(E), np.inf
+    _, s, vt = np.linalg.svd(A, full_matrices=True)
+    s_full = np.concatenate([s, np.zeros(E - len(s))]) if len(s) < E else s[:E]
+    smax = s_full.max() if s_full.max() > 0 else 1.0
+    null = s_full <= rel_tol * smax
+    k = int(null.sum())
+    kept = s_full[~null]
+    gap = (kept.min() / max(s_full[null].max(), 1e-300)) if k and len(kept) else np.inf
+    return k, np.sort(s_full), vt[E - k:], gap
