@@ -35,7 +35,7 @@ if [ ! -f "$STAMP" ] || [ pyproject.toml -nt "$STAMP" ] || \
   echo "setup: installing Python dependencies into .venv"
   mkdir -p test-output
   if ! { .venv/bin/python -m pip install -q --upgrade pip && \
-         .venv/bin/python -m pip install -q -e ".[test]"; } > test-output/pip.log 2>&1; then
+         .venv/bin/python -m pip install -q -e ".[test,step]"; } > test-output/pip.log 2>&1; then
     cat test-output/pip.log; echo "setup: pip install failed"; exit 1
   fi
   touch "$STAMP"

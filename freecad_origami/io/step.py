@@ -1,0 +1,180 @@
+"""STEP output of the fabrication solids (numpy :class:`Polyhedron` objects).
+
+Two back ends, both imported lazily inside the functions:
+
+* cadquery / OCP (``pip install cadquery``; optional, never imported inside FreeCAD — it
+  ships its own OpenCASCADE): :func:`write_step`, :func:`read_step_volumes`,
+  :func:`read_step_solids`;
+* FreeCAD's Part (inside FreeCAD, app tier): :func:`polyhedra_to_part_shapes`,
+  :func:`write_step_freecad`, :func:`read_step_volumes_freecad`.
+
+Each solid is built from its planar faces: polygon wire → planar face → sewn shell →
+solid, checked with ``isValid()`` and a closed shell; one compound holds all solids.
+Lengths are written as they are (the STEP unit is millimetre).
+"""
+from __future__ import annotations
+
+
+from ..errors import FileFormatError, OrigamiError
+
+
+def _solid_list(solids):
+    """Accept a Polyhedron, a list of them, or an object with ``.solids`` (ThickPanels)."""
+    from ..fabrication.polyhedron import Polyhedron
+    if isinstance(solids, Polyhedron):
+        return [solids]
+    if hasattr(solids, "solids") and not isinstance(solids, (list, tuple)):
+        solids = solids.solids
+    out = []
+    for s in solids:
+        if isinstance(s, Polyhedron):
+            out.append(s)
+        elif hasattr(s, "solid") and isinstance(s.solid, Polyhedron):   # hinge pieces
+            out.append(s.solid)
+        else:
+            raise OrigamiError(f"not a Polyhedron: {type(s).__name__}")
+    if not out:
+        raise OrigamiError("no solids to write")
+    return out
+
+
+def _sew_tolerance(P):
+    return 1e-7 * P.scale
+
+
+# ------------------------------------------------------------------- cadquery
+def _import_cadquery():
+    try:
+        import cadquery as cq
+    except ImportError as exc:
+        raise OrigamiError(
+            "STEP export through cadquery needs the optional package cadquery "
+            "(pip install cadquery); inside FreeCAD use write_step_freecad") from exc
+    return cq
+
+
+def polyhedra_to_cadquery(solids):
+    """cadquery ``Solid`` objects, one per polyhedron (validated)."""
+    cq = _import_cadquery()
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_Sewing
+    from OCP.ShapeFix import ShapeFix_Solid
+    from OCP.TopAbs import TopAbs_SHELL
+    from OCP.TopExp import TopExp_Explorer
+    from OCP.TopoDS import TopoDS
+    out = []
+    for k, P in enumerate(_solid_list(solids)):
+        label = P.name or f"solid {k}"
+        X = P.vertices
+        sew = BRepBuilderAPI_Sewing(_sew_tolerance(P))
+        for f in P.faces:
+            wire = cq.Wire.makePolygon([cq.Vector(*map(float, X[i])) for i in f], close=True)
+            face = cq.Face.makeFromWires(wire)
+            sew.Add(face.wrapped)
+        sew.Perform()
+        sewn = sew.SewedShape()
+        exp = TopExp_Explorer(sewn, TopAbs_SHELL)
+        shells = []
+        while exp.More():
+            shells.append(TopoDS.Shell_s(exp.Current()))
+            exp.Next()
+        if len(shells) != 1:
+            raise OrigamiError(f"{label}: sewing its faces gave {len(shells)} shells")
+        shell = cq.Shell(shells[0])
+        if not shell.Closed():
+            raise OrigamiError(f"{label}: its faces do not form a closed shell")
+        solid = cq.Solid(ShapeFix_Solid().SolidFromShell(shells[0]))
+        if not solid.isValid():
+            raise OrigamiError(f"{label}: OpenCASCADE reports an invalid solid")
+        if abs(solid.Volume() - P.volume) > 1e-6 * max(abs(P.volume), 1e-300):
+            raise OrigamiError(f"{label}: OpenCASCADE volume {solid.Volume():.9g} differs "
+                               f"from the polyhedron's {P.volume:.9g}")
+        out.append(solid)
+    return out
+
+
+def write_step(solids, path):
+    """Write the polyhedra as one compound of solids to a STEP file (cadquery/OCP).
+
+    Returns the number of solids written.
+    """
+    cq = _import_cadquery()
+    cs = polyhedra_to_cadquery(solids)
+    comp = cq.Compound.makeCompound(cs)
+    try:
+        comp.exportStep(str(path))
+    except Exception as exc:            # OCP raises plain exceptions
+        raise FileFormatError(f"{path}: STEP export failed: {exc}") from exc
+    return len(cs)
+
+
+def read_step_solids(path):
+    """[(volume, is_valid, closed)] of every solid in a STEP file (cadquery importer)."""
+    cq = _import_cadquery()
+    try:
+        wp = cq.importers.importStep(str(path))
+    except Exception as exc:
+        raise FileFormatError(f"{path}: cannot read STEP: {exc}") from exc
+    out = []
+    for s in wp.solids().vals():
+        closed = all(sh.Closed() for sh in s.Shells())
+        out.append((float(s.Volume()), bool(s.isValid()), bool(closed)))
+    return out
+
+
+def read_step_volumes(path):
+    """Volumes of the solids of a STEP file (cadquery importer)."""
+    return [v for v, _, _ in read_step_solids(path)]
+
+
+# -------------------------------------------------------------------- FreeCAD
+def polyhedra_to_part_shapes(solids):
+    """FreeCAD ``Part.Solid`` objects, one per polyhedron (needs FreeCAD's Part)."""
+    import FreeCAD
+    import Part
+    out = []
+    for k, P in enumerate(_solid_list(solids)):
+        label = P.name or f"solid {k}"
+        X = P.vertices
+        faces = []
+        for f in P.faces:
+            pts = [FreeCAD.Vector(*map(float, X[i])) for i in f]
+            faces.append(Part.Face(Part.makePolygon(pts + [pts[0]])))
+        shell = Part.Shell(faces)
+        shell.sewShape()
+        if not shell.isClosed():
+            shell = Part.makeShell(faces)
+            shell.sewShape()
+        if not shell.isClosed():
+            raise OrigamiError(f"{label}: its faces do not form a closed shell")
+        solid = Part.Solid(shell)
+        if solid.Volume < 0:
+            solid.reverse()
+        if not solid.isValid():
+            raise OrigamiError(f"{label}: FreeCAD reports an invalid solid")
+        if abs(solid.Volume - P.volume) > 1e-6 * max(abs(P.volume), 1e-300):
+            raise OrigamiError(f"{label}: FreeCAD volume {solid.Volume:.9g} differs from "
+                               f"the polyhedron's {P.volume:.9g}")
+        out.append(solid)
+    return out
+
+
+def write_step_freecad(solids, path):
+    """Write the polyhedra as one compound to STEP through FreeCAD's Part; returns the count."""
+    import Part
+    shapes = polyhedra_to_part_shapes(solids)
+    try:
+        Part.makeCompound(shapes).exportStep(str(path))
+    except Exception as exc:
+        raise FileFormatError(f"{path}: STEP export failed: {exc}") from exc
+    return len(shapes)
+
+
+def read_step_volumes_freecad(path):
+    """Volumes of the solids of a STEP file, read with FreeCAD's Part."""
+    import Part
+    shape = Part.Shape()
+    try:
+        shape.read(str(path))
+    except Exception as exc:
+        raise FileFormatError(f"{path}: cannot read STEP: {exc}") from exc
+    return [float(s.Volume) for s in shape.Solids]
