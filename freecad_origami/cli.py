@@ -2,9 +2,14 @@
 
 Commands
 --------
-info FILE [--json] [--frame K]   topology of a FOLD, OBJ or SVG file
-convert IN OUT [--frame K]       FOLD/OBJ/SVG in, FOLD/OBJ out
-demo [--out DIR]                 the main job: every built-in example and shared data file
+info FILE [--json] [--frame K]             topology of a FOLD, OBJ or SVG file
+convert IN OUT [--frame K]                 FOLD/OBJ/SVG in, FOLD/OBJ out
+design (--example NAME | --from FILE) --out OUT.fold [--reciprocal R.obj] [--tensegrity T.json]
+                                           a first-order flexible form (paper §3)
+analyze FILE [--json]                      first-order modes, self-stresses, classification
+fold FILE --to DEG --frames N --out OUT.fold   rigid-folding simulation written as file_frames
+export FILE [--dxf D] [--svg S] [--step P] [--thickness T] …   crease patterns and panel solids
+demo [--out DIR]                           the main job: every built-in example and shared file
 
 Every error the package raises on purpose (:class:`~freecad_origami.errors.OrigamiError`) is
 printed as one line ``error: …`` and gives exit status 2; nothing is left half-written.
@@ -16,7 +21,7 @@ import json
 import sys
 import warnings
 
-from .errors import OrigamiError
+from .errors import OrigamiError, SolverError
 
 
 def _cmd_info(args):
@@ -38,6 +43,153 @@ def _cmd_convert(args):
     io.write(surface, args.output)
     print(f"wrote {args.output} ({surface.n_vertices} vertices, {surface.n_panels} panels)")
     return 0
+
+
+def _dump(obj):
+    print(json.dumps(obj, default=_json_default))
+
+
+def _json_default(o):
+    import numpy as np
+    if isinstance(o, np.generic):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
+
+
+def _cmd_design(args):
+    from . import io
+    from .io import fold as fold_io
+    from .core import recipes
+    from .core.reciprocal import reciprocal_figure
+    from .core.tensegrity import tensegrity
+    options = {}
+    if args.flat:
+        options["flat"] = True
+    if args.developable:
+        options["developable"] = None if args.developable == "none" else "all"
+    if args.flat_foldable:
+        options["flat_foldable"] = None if args.flat_foldable == "none" else "all"
+    if args.example:
+        if options:
+            from .core.generators import make_example
+            d = recipes.design_surface(make_example(args.example), name=args.example,
+                                       preset=args.example, options=options)
+        else:
+            d = recipes.design_example(args.example)
+    else:
+        src = io.read(args.source, frame=args.frame)
+        d = recipes.design_surface(src, options=options or None)
+    surface = d.surface
+    fig = reciprocal_figure(d.state)
+    extra = d.fold_extra()
+    summary = d.summary()
+    summary["reciprocal_closure_error"] = fig.relative_closure_error
+    extra["file_origami:design"] = summary
+    data = fold_io.write_fold(surface, None, extra=extra)
+    frames = list(data.get("file_frames", []))
+    frames.append(dict(fig.fold_frame(), frame_parent=0, frame_inherit=False))
+    data["file_frames"] = frames
+    fold_io.write_fold_data(data, args.out)
+    if args.reciprocal:
+        fig.write_obj(args.reciprocal)
+    if args.tensegrity:
+        t = tensegrity(surface, d.weights)
+        if str(args.tensegrity).lower().endswith(".csv"):
+            t.write_csv(args.tensegrity)
+        else:
+            t.write_json(args.tensegrity)
+    summary["out"] = args.out
+    if args.json:
+        _dump(summary)
+    else:
+        print(f"designed {summary['name']}: Eq. 11/10 residual {summary['equilibrium_residual']:.2e}, "
+              f"{summary['first_order_modes']} first-order mode(s), "
+              f"{summary['iterations']} iterations in {summary['seconds']:.2f} s -> {args.out}")
+    return 0
+
+
+def _cmd_analyze(args):
+    from . import io
+    from .core.analysis import analyze_file_report
+    surface = io.read(args.file, frame=args.frame)
+    rep = analyze_file_report(surface)
+    rep["file"] = args.file
+    if args.json:
+        _dump(rep)
+    else:
+        for k in ("classification", "dof", "first_order_modes", "self_stresses", "flat"):
+            if k in rep:
+                print(f"{k:>18}: {rep[k]}")
+    return 0
+
+
+def _cmd_fold(args):
+    from . import io
+    from .io import fold as fold_io
+    from .core.folding import simulate_folding
+    surface = io.read(args.file, frame=args.frame)
+    res = simulate_folding(surface, to_degrees=args.to, frames=args.frames)
+    if not res.frames:
+        raise SolverError(f"fold: {res.message or res.stopped_because}")
+    fold_io.write_fold(surface.with_vertices(res.frames[0]), args.out,
+                       frames=res.surfaces()[1:],
+                       extra={"file_origami:folding": res.to_dict()})
+    info = res.to_dict()
+    info["out"] = args.out
+    if args.json:
+        _dump(info)
+    else:
+        a = info["driver_angles"]
+        print(f"folded {len(res.frames)} frames, driver {a[0]:.1f}° -> {a[-1]:.1f}°, "
+              f"stopped: {res.stopped_because}; max residual {info['max_residual']:.2e} -> {args.out}")
+        for w in res.warnings:
+            print(f"warning: {w}")
+    return 0 if res.success else 1
+
+
+def _cmd_export(args):
+    from . import io
+    from .fabrication.unfold import unfold
+    surface = io.read(args.file, frame=args.frame)
+    done = {}
+    if args.dxf or args.svg:
+        if args.net:
+            from .fabrication.nets import net
+            pattern = net(surface, tabs=args.tabs)
+        else:
+            pattern = unfold(surface)
+        if args.dxf:
+            from .io.dxf import write_crease_dxf
+            done["dxf"] = write_crease_dxf(pattern, args.dxf, profile=args.profile,
+                                           kerf=args.kerf)
+        if args.svg:
+            from .io.svg_write import write_crease_svg
+            done["svg"] = write_crease_svg(pattern, args.svg)
+    if args.step:
+        from .fabrication.thick import thick_panels
+        from .io.step import write_step
+        tp = thick_panels(surface, args.thickness, method=args.method,
+                          rho_max=args.rho_max, hinge_gap=args.hinge_gap, kerf=args.kerf)
+        write_step(tp, args.step)
+        done["step"] = {"solids": len(tp.solids), "volume": float(tp.total_volume)}
+    if not done:
+        raise OrigamiError("export: nothing to do (give --dxf, --svg and/or --step)")
+    if args.json:
+        _dump({k: _jsonable(v) for k, v in done.items()})
+    else:
+        for k in done:
+            print(f"wrote {getattr(args, k)}")
+    return 0
+
+
+def _jsonable(v):
+    try:
+        json.dumps(v, default=_json_default)
+        return v
+    except TypeError:
+        return str(v)
 
 
 def _cmd_demo(args):
@@ -62,6 +214,53 @@ def build_parser():
     s.add_argument("output")
     s.add_argument("--frame", type=int, default=None)
     s.set_defaults(func=_cmd_convert)
+
+    s = sub.add_parser("design", help="design a first-order flexible form (paper §3)")
+    g = s.add_mutually_exclusive_group(required=True)
+    g.add_argument("--example", help="a built-in example (snub-dodecahedron, tower, tube, miura, curved, …)")
+    g.add_argument("--from", dest="source", help="a surface file (FOLD/OBJ/SVG) with its assignments")
+    s.add_argument("--out", required=True, help="the designed surface as FOLD")
+    s.add_argument("--frame", type=int, default=None)
+    s.add_argument("--flat", action="store_true", help="keep it flat: use Eq. 10 (second order)")
+    s.add_argument("--developable", choices=["all", "none"], default=None)
+    s.add_argument("--flat-foldable", dest="flat_foldable", choices=["all", "none"], default=None)
+    s.add_argument("--reciprocal", help="write the reciprocal figure as OBJ line segments")
+    s.add_argument("--tensegrity", help="write the cable/strut members and forces (.json or .csv)")
+    s.add_argument("--json", action="store_true")
+    s.set_defaults(func=_cmd_design)
+
+    s = sub.add_parser("analyze", help="first-order modes, self-stresses and classification")
+    s.add_argument("file")
+    s.add_argument("--frame", type=int, default=None)
+    s.add_argument("--json", action="store_true")
+    s.set_defaults(func=_cmd_analyze)
+
+    s = sub.add_parser("fold", help="simulate rigid folding; frames written as FOLD file_frames")
+    s.add_argument("file")
+    s.add_argument("--to", type=float, default=None, help="target fold angle of the driving crease (degrees)")
+    s.add_argument("--frames", type=int, default=20)
+    s.add_argument("--out", required=True)
+    s.add_argument("--frame", type=int, default=None)
+    s.add_argument("--json", action="store_true")
+    s.set_defaults(func=_cmd_fold)
+
+    s = sub.add_parser("export", help="crease-pattern DXF/SVG and thick-panel STEP")
+    s.add_argument("file")
+    s.add_argument("--frame", type=int, default=None)
+    s.add_argument("--dxf")
+    s.add_argument("--svg")
+    s.add_argument("--step", help="STEP of thick panels (cadquery: pip install '.[step]')")
+    s.add_argument("--profile", choices=["plain", "laser", "oripa"], default="plain")
+    s.add_argument("--kerf", type=float, default=0.0)
+    s.add_argument("--net", action="store_true", help="a net (cut edges) for non-developable surfaces")
+    s.add_argument("--tabs", action="store_true", help="glue tabs on the net's cut edges")
+    s.add_argument("--thickness", type=float, default=1.0, help="panel thickness per side")
+    s.add_argument("--method", choices=["tapered", "offset"], default="tapered")
+    s.add_argument("--rho-max", dest="rho_max", type=float, default=None,
+                   help="largest fold angle (degrees) the panels must allow")
+    s.add_argument("--hinge-gap", dest="hinge_gap", type=float, default=0.0)
+    s.add_argument("--json", action="store_true")
+    s.set_defaults(func=_cmd_export)
 
     s = sub.add_parser("demo", help="run the demo pipeline on the built-in examples")
     s.add_argument("--out", default="out/demo", help="output folder (created)")

@@ -62,6 +62,52 @@ class ReciprocalFigure:
         """(E_in,) segment lengths = |Δρ_e| = |w_e| ℓ_e."""
         return np.sqrt((self.vectors ** 2).sum(axis=1))
 
+    def placed_segments(self, offset=None):
+        """Segments scaled to the surface's size and moved beside it (for drawing next to it).
+
+        The figure's own scale is that of the angular velocities; it is scaled so its bounding
+        box matches the surface's and shifted along x by 1.3 × the surface's width (or by
+        ``offset``, a 3-vector)."""
+        X = self.surface.vertices
+        seg = self.segments.reshape(-1, 3)
+        size = float(np.ptp(X, axis=0).max()) or 1.0
+        fsize = float(np.ptp(seg, axis=0).max()) if len(seg) else 1.0
+        k = size / fsize if fsize > 0 else 1.0
+        c = seg.mean(axis=0) if len(seg) else np.zeros(3)
+        if offset is None:
+            offset = X.mean(axis=0) + [1.3 * float(np.ptp(X[:, 0])) or 1.3 * size, 0, 0]
+        return ((self.segments - c) * k + np.asarray(offset, float))
+
+    def write_obj(self, path, *, placed=True):
+        """Write the figure as OBJ line elements (``v`` per node, ``l f g`` per foldline)."""
+        nodes = self.nodes
+        if placed:
+            seg = self.placed_segments()
+            nodes = np.zeros_like(self.nodes)
+            fp = self.surface.foldline_panels
+            nodes[fp[:, 0]] = seg[:, 0]
+            nodes[fp[:, 1]] = seg[:, 1]
+        fp = self.surface.foldline_panels
+        lines = ["# reciprocal figure (freecad-origami): one node per panel, one line per foldline",
+                 f"# closure error {self.closure_error:.6g} (relative {self.relative_closure_error:.3g})"]
+        lines += [f"v {x:.17g} {y:.17g} {z:.17g}" for x, y, z in nodes]
+        lines += [f"l {f + 1} {g + 1}" for f, g in fp]
+        from ..io.atomic import atomic_write_text
+        atomic_write_text(path, "\n".join(lines) + "\n")
+
+    def fold_frame(self):
+        """The figure as a FOLD frame (frame_classes ["graph"]): nodes and foldline edges."""
+        fp = self.surface.foldline_panels
+        return {
+            "frame_title": "reciprocal figure",
+            "frame_classes": ["graph"],
+            "frame_attributes": ["3D"],
+            "vertices_coords": self.nodes.tolist(),
+            "edges_vertices": fp.tolist(),
+            "edges_assignment": ["U"] * len(fp),
+            "origami:closureError": self.closure_error,
+        }
+
     def __repr__(self):
         return (f"<ReciprocalFigure nodes={len(self.nodes)} segments={len(self.segments)} "
                 f"closure_error={self.closure_error:.3g}>")
@@ -124,3 +170,4 @@ def reciprocal_figure(surface_or_state, W=None, *, root=0, origin=(0.0, 0.0, 0.0
     segments = np.stack([nodes[fg[:, 0]], nodes[fg[:, 1]]], axis=1)
     mismatch = np.sqrt(((segments[:, 0] - segments[:, 1] - vec) ** 2).sum(axis=1))
     return ReciprocalFigure(nodes, segments, vec, mismatch, tree, surface)
+

@@ -30,10 +30,10 @@ from __future__ import annotations
 
 import math
 import os
-import tempfile
 
 import numpy as np
 
+from .atomic import atomic_path
 from ..errors import FileFormatError
 from ..fabrication.unfold import as_drawing
 
@@ -275,26 +275,10 @@ def write_crease_dxf(pattern, path, *, profile="plain", kerf=0.0, dash=5.0, gap=
             else:
                 line(a, b, "CUT")
 
-    _save_atomic(doc, path)
+    with atomic_path(path) as tmp:
+        doc.saveas(tmp)
     return {"path": os.fspath(path), "profile": profile, "dxfversion": doc.dxfversion,
             "entities": counts, "outlines": n_outlines, "skipped": skipped}
-
-
-def _save_atomic(doc, path):
-    path = os.fspath(path)
-    folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(prefix="." + os.path.basename(path) + ".", suffix=".tmp",
-                               dir=folder)
-    os.close(fd)
-    try:
-        doc.saveas(tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
 
 
 # --------------------------------------------------------------------------- reader

@@ -76,11 +76,11 @@ import json
 import math
 import operator
 import os
-import tempfile
 import warnings
 
 import numpy as np
 
+from .atomic import atomic_write_text
 from ..errors import FileFormatError, InvalidSurfaceError, OrigamiWarning
 from ..core.surface import ASSIGNMENTS, Surface
 from .. import tolerances as tol
@@ -770,7 +770,7 @@ def write_fold(surface, path=None, *, frames=None, extra=None, frame_unit=None):
             OrigamiWarning, stacklevel=2)
     out = _jsonable(out, "write_fold")
     if path is not None:
-        _atomic_write(path, _dumps(out))
+        atomic_write_text(path, _dumps(out))
     return out
 
 
@@ -916,25 +916,7 @@ def _dumps(data):
     return "{\n" + ",\n".join(lines) + "\n}\n"
 
 
-def _atomic_write(path, text):
-    """Write text to path via a temporary file in the same folder and os.replace."""
-    path = os.fspath(path)
-    folder = os.path.dirname(os.path.abspath(path))
-    tmp = None
-    try:
-        fd, tmp = tempfile.mkstemp(dir=folder, prefix="." + os.path.basename(path) + ".",
-                                   suffix=".tmp")
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-        tmp = None
-    except OSError as exc:
-        raise FileFormatError(f"{path}: cannot write the file: {exc.strerror or exc}") from exc
-    finally:
-        if tmp is not None and os.path.exists(tmp):
-            try:
-                os.unlink(tmp)
-            except OSError:
-                pass
+def write_fold_data(data, path):
+    """Write an already-built FOLD dict (e.g. from :func:`write_fold` plus extra frames) as a
+    ``.fold`` file, atomically, in the same layout as :func:`write_fold`."""
+    atomic_write_text(path, _dumps(_jsonable(data, os.fspath(path))))

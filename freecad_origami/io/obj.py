@@ -33,7 +33,7 @@ import numpy as np
 
 from ..errors import FileFormatError, InvalidSurfaceError, OrigamiWarning
 from ..core.surface import ASSIGNMENTS, Surface
-from .fold import _atomic_write
+from .atomic import atomic_write_text
 
 #: ``#e`` type → FOLD assignment
 TYPE_TO_ASSIGNMENT = {0: "B", 1: "F", 2: "V", 3: "M"}
@@ -373,4 +373,4 @@ def write_obj(surface, path, *, crease_pattern=None):
         if a in ("U", "C", "J"):
             line += " " + a
         out.append(line)
-    _atomic_write(path, "\n".join(out) + "\n")
+    atomic_write_text(path, "\n".join(out) + "\n")

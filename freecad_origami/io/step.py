@@ -15,6 +15,7 @@ Lengths are written as they are (the STEP unit is millimetre).
 from __future__ import annotations
 
 
+from .atomic import atomic_path
 from ..errors import FileFormatError, OrigamiError
 
 
@@ -101,7 +102,10 @@ def write_step(solids, path):
     cs = polyhedra_to_cadquery(solids)
     comp = cq.Compound.makeCompound(cs)
     try:
-        comp.exportStep(str(path))
+        with atomic_path(path) as tmp:
+            comp.exportStep(tmp)
+    except FileFormatError:
+        raise
     except Exception as exc:            # OCP raises plain exceptions
         raise FileFormatError(f"{path}: STEP export failed: {exc}") from exc
     return len(cs)
@@ -163,7 +167,10 @@ def write_step_freecad(solids, path):
     import Part
     shapes = polyhedra_to_part_shapes(solids)
     try:
-        Part.makeCompound(shapes).exportStep(str(path))
+        with atomic_path(path) as tmp:
+            Part.makeCompound(shapes).exportStep(tmp)
+    except FileFormatError:
+        raise
     except Exception as exc:
         raise FileFormatError(f"{path}: STEP export failed: {exc}") from exc
     return len(shapes)

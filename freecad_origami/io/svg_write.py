@@ -16,10 +16,11 @@ from __future__ import annotations
 
 import math
 import os
-import tempfile
 from xml.sax.saxutils import escape
 
 import numpy as np
+
+from .atomic import atomic_write_text
 
 from ..fabrication.unfold import as_drawing
 
@@ -114,22 +115,7 @@ def write_crease_svg(pattern, path, *, stroke_width=None, scale=1.0, margin=None
     head.append(f'  <g fill="none" stroke-width="{_num(stroke_width)}" '
                 f'stroke-linecap="round">')
     text = "\n".join(head + lines + ["  </g>", "</svg>", ""])
-    _write_text_atomic(path, text)
+    atomic_write_text(path, text)
     return {"path": os.fspath(path), "counts": counts}
 
 
-def _write_text_atomic(path, text):
-    path = os.fspath(path)
-    folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(prefix="." + os.path.basename(path) + ".", suffix=".tmp",
-                               dir=folder)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise

@@ -8,7 +8,8 @@
 # use that directory instead (e.g. your real $HOME to test your own set-up).
 # Requirements missing (freecadcmd): with CI=true always a failure; otherwise a failure
 # too, unless SKIP_FREECAD=1 (then the tier is skipped with exit 0).
-# ORIGAMI_APP_TESTS=test_app.TestSurfaceObject runs a subset (any unittest name).
+# ORIGAMI_APP_TESTS=test_app.TestSurfaceObject runs a subset (unittest names, space separated;
+# default: test_app, then every other tests/app/test_*.py module; one freecadcmd run per name).
 # Output: test-output/app.log; last line "app: N passed, M failed".
 set -u
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
@@ -53,15 +54,21 @@ fi
 
 # -t must be the FIRST argument (freecad-notes); the test module is found via PYTHONPATH
 set +e
-PYTHONPATH="$ROOT/tests/app${PYTHONPATH:+:$PYTHONPATH}" \
-    "$FREECADCMD" -t "${ORIGAMI_APP_TESTS:-test_app}" >> "$LOG" 2>&1
-RC=$?
+RC=0
+NRUNS=0
+DEFAULT_TESTS="test_app $(cd "$ROOT/tests/app" && ls test_*.py | sed 's/\.py$//' | grep -vx test_app | tr '\n' ' ')"
+for T in ${ORIGAMI_APP_TESTS:-$DEFAULT_TESTS}; do
+    NRUNS=$(( NRUNS + 1 ))
+    PYTHONPATH="$ROOT/tests/app${PYTHONPATH:+:$PYTHONPATH}" \
+        "$FREECADCMD" -t "$T" >> "$LOG" 2>&1 || RC=$?
+done
 set -e
 
-RAN="$(grep -Eo '^Ran [0-9]+ tests?' "$LOG" | tail -n 1 | grep -Eo '[0-9]+' || true)"
-RAN="${RAN:-0}"
-FAILURES="$(grep -Eo '^FAILED \(.*\)' "$LOG" | tail -n 1 | grep -Eo 'failures=[0-9]+' | grep -Eo '[0-9]+' || true)"
-ERRORS="$(grep -Eo '^FAILED \(.*\)' "$LOG" | tail -n 1 | grep -Eo 'errors=[0-9]+' | grep -Eo '[0-9]+' || true)"
+# totals over all runs
+total() { grep -Eo "$1" | grep -Eo '[0-9]+' | awk '{s += $1} END {print s + 0}'; }
+RAN="$(grep -Eo '^Ran [0-9]+ tests?' "$LOG" | total '[0-9]+')"
+FAILURES="$(grep -E '^FAILED \(.*\)' "$LOG" | total 'failures=[0-9]+')"
+ERRORS="$(grep -E '^FAILED \(.*\)' "$LOG" | total 'errors=[0-9]+')"
 FAILED=$(( ${FAILURES:-0} + ${ERRORS:-0} ))
 PASSED=$(( RAN - FAILED ))
 STATUS=0
@@ -70,7 +77,7 @@ if [ "$RC" -ne 0 ]; then STATUS=1; REASONS+=("freecadcmd exit code $RC"); fi
 if grep -q "Traceback" "$LOG"; then STATUS=1; REASONS+=("a Traceback in the output"); fi
 if [ "$RAN" -le 0 ]; then STATUS=1; REASONS+=("no test ran"); fi
 if [ "$FAILED" -gt 0 ]; then STATUS=1; fi
-if ! grep -Eq '^OK( \(.*\))?$' "$LOG"; then STATUS=1; REASONS+=("no unittest OK line"); fi
+if [ "$(grep -Ec '^OK( \(.*\))?$' "$LOG")" -lt "$NRUNS" ]; then STATUS=1; REASONS+=("a run without a unittest OK line"); fi
 
 # show the unittest report (the part after the banner)
 sed -n '/^test_/,$p' "$LOG" | grep -Ev '^\s*$' | tail -n 60

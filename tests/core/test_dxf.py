@@ -196,7 +196,7 @@ def test_atomic_write_leaves_no_temp_files(tmp_path, miura_cp):
     write_crease_dxf(miura_cp, path)
     assert sorted(os.listdir(tmp_path)) == ["a.dxf"]
     assert read_crease_dxf(path)["lines"]
-    with pytest.raises(OSError):
+    with pytest.raises(FileFormatError, match="cannot write"):
         write_crease_dxf(miura_cp, tmp_path / "missing" / "x.dxf")
     with pytest.raises(ValueError):
         write_crease_dxf(miura_cp, path, profile="cnc")

@@ -1,0 +1,295 @@
+"""The ``OrigamiCreasePattern`` document object: the 2D crease pattern (or net) of a surface.
+
+A ``Part::FeaturePython`` whose ``Shape`` is a compound of straight edges in a plane
+parallel to XY, placed beside its source (to the right of its bounding box, at its lowest
+z), so pattern and surface are both visible. It follows its ``Source`` (an
+``OrigamiSurface`` or any object with the same surface properties, e.g. an
+``OrigamiDesign``) through the link.
+
+Modes
+-----
+``unfold``
+    :func:`freecad_origami.fabrication.unfold.unfold`: the isometric crease pattern of a
+    developable disk (folded or flat), in one piece.
+``net``
+    :func:`freecad_origami.fabrication.nets.net`: non-overlapping islands with cut pairs and
+    (``Tabs``) glue tabs, for closed or non-developable surfaces.
+
+Properties (group "Crease pattern"): ``Source``, ``Mode``, ``Tabs``, ``TabWidth`` (0 =
+automatic). Group "Summary" (read-only): ``NumSegments``, ``NumIslands``, ``NumCutPairs``,
+``ClosureError`` (unfold: relative closure error; net: 0), ``Offset`` (where the pattern's
+own origin was placed). Group "Drawing" (hidden, for the view provider): ``Segments`` (two
+points per segment, as placed), ``Kinds`` (one letter per segment: B M V F U C J, T for tab
+outlines), ``PanelPoints`` / ``PanelSizes`` (the panel polygons, as placed). Hidden:
+``SchemaVersion``.
+
+:func:`export` writes the pattern (in its own coordinates, not the display offset) as DXF
+(profiles plain / laser / oripa, :func:`freecad_origami.io.dxf.write_crease_dxf`) or SVG
+(:func:`freecad_origami.io.svg_write.write_crease_svg`), chosen by the file extension.
+
+This module imports FreeCAD and Part but nothing from the GUI.
+"""
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+import FreeCAD
+
+from ..errors import OrigamiError, FileFormatError
+
+SCHEMA_VERSION = 1
+TYPE = "OrigamiCreasePattern"
+MODES = ["unfold", "net"]
+DXF_PROFILES = ("plain", "laser", "oripa")
+EXPORT_EXTENSIONS = (".dxf", ".svg")
+
+_GROUP = "Crease pattern"
+_PROPERTIES = (
+    ("App::PropertyLink", "Source", _GROUP,
+     "The origami surface (or design) to unfold; the pattern follows its changes", 0),
+    ("App::PropertyEnumeration", "Mode", _GROUP,
+     "unfold: isometric crease pattern of a developable disk; net: islands with cuts "
+     "(any surface)", 0),
+    ("App::PropertyBool", "Tabs", _GROUP, "Net mode: add glue tabs on the cut pairs", 0),
+    ("App::PropertyLength", "TabWidth", _GROUP, "Height of the glue tabs; 0 = automatic", 0),
+    ("App::PropertyInteger", "NumSegments", "Summary", "Number of line segments", 1),
+    ("App::PropertyInteger", "NumIslands", "Summary", "Number of separate pieces", 1),
+    ("App::PropertyInteger", "NumCutPairs", "Summary", "Number of cut pairs (net mode)", 1),
+    ("App::PropertyFloat", "ClosureError", "Summary",
+     "Unfold mode: largest disagreement of a vertex's 2D positions, relative to the mean "
+     "edge length (developable: about 1e-12)", 1),
+    ("App::PropertyVector", "Offset", "Summary",
+     "Where the pattern's own origin is drawn (beside the source)", 1),
+    ("App::PropertyVectorList", "Segments", "Drawing",
+     "Segment end points, two per segment, as drawn", 2),
+    ("App::PropertyString", "Kinds", "Drawing",
+     "One letter per segment: B boundary, M mountain, V valley, F flat, U unassigned, "
+     "C cut, J join, T tab outline", 2),
+    ("App::PropertyVectorList", "PanelPoints", "Drawing", "Panel corners, as drawn", 2),
+    ("App::PropertyIntegerList", "PanelSizes", "Drawing", "Corners per panel", 2),
+    ("App::PropertyInteger", "SchemaVersion", "Base",
+     "Layout version of this object's properties (for migrations)", 2),
+)
+_PROP_OUTPUT = 8
+_OUTPUT_GROUPS = ("Summary", "Drawing")
+
+
+def _add_properties(obj):
+    have = set(obj.PropertiesList)
+    for typ, name, group, tip, mode in _PROPERTIES:
+        if name not in have:
+            obj.addProperty(typ, name, group, tip,
+                            _PROP_OUTPUT if group in _OUTPUT_GROUPS else 0)
+            if name == "Mode":
+                obj.Mode = MODES
+                obj.Mode = "unfold"
+        obj.setEditorMode(name, mode)
+
+
+class OrigamiCreasePattern:
+    """Proxy of a ``Part::FeaturePython`` holding a crease pattern (stateless).
+
+    Module path and class name are stored in .FCStd files: keep an alias if they move."""
+
+    Type = TYPE
+
+    def __init__(self, obj):
+        _add_properties(obj)
+        obj.SchemaVersion = SCHEMA_VERSION
+        obj.Proxy = self
+
+    def onDocumentRestored(self, obj):
+        migrate(obj)
+
+    def execute(self, obj):
+        try:
+            shape, values = build(obj)
+        except OrigamiError as exc:
+            FreeCAD.Console.PrintError(f"Origami: {exc}\n")
+            raise
+        for k, v in values.items():
+            setattr(obj, k, v)
+        obj.Shape = shape  # last: the view provider redraws on "Shape" from the data above
+
+    def onChanged(self, obj, prop):
+        pass
+
+    def dumps(self):
+        return None
+
+    def loads(self, state):
+        return None
+
+    __getstate__ = dumps
+    __setstate__ = loads
+
+
+def migrate(obj):
+    """Bring a restored object to :data:`SCHEMA_VERSION` (idempotent)."""
+    _add_properties(obj)
+    if list(obj.getEnumerationsOfProperty("Mode")) != MODES:
+        cur = obj.Mode
+        obj.Mode = MODES
+        obj.Mode = cur if cur in MODES else MODES[0]
+    if obj.SchemaVersion != SCHEMA_VERSION:
+        obj.SchemaVersion = SCHEMA_VERSION
+
+
+def _where(obj):
+    return f"{TYPE} '{obj.Label}'"
+
+
+def is_crease_pattern_object(obj):
+    return getattr(getattr(obj, "Proxy", None), "Type", None) == TYPE
+
+
+# -------------------------------------------------------------------- pattern
+def pattern_of(obj, surface=None):
+    """The numpy pattern of ``obj``: a CreasePattern2D (unfold) or a Net (net)."""
+    from .thick_object import surface_of
+    if surface is None:
+        if obj.Source is None:
+            raise OrigamiError(f"{_where(obj)}: Source is empty (link an origami surface)")
+        try:
+            surface = surface_of(obj.Source)
+        except OrigamiError as exc:
+            raise type(exc)(f"{_where(obj)}: Source: {exc}") from None
+    mode = str(obj.Mode)
+    try:
+        if mode == "unfold":
+            from ..fabrication.unfold import unfold
+            return unfold(surface)
+        if mode == "net":
+            from ..fabrication.nets import net
+            w = float(obj.TabWidth.Value)
+            return net(surface, tabs=bool(obj.Tabs), tab_width=(w if w > 0 else None))
+    except OrigamiError as exc:
+        hint = " (Mode 'net' unfolds any surface with cuts)" if mode == "unfold" else ""
+        raise type(exc)(f"{_where(obj)}: {exc}{hint}") from None
+    raise OrigamiError(f"{_where(obj)}: unknown Mode {mode!r} ({', '.join(MODES)})")
+
+
+def _polygons(pattern):
+    if hasattr(pattern, "points2d"):
+        return [pattern.points2d[np.asarray(p)] for p in pattern.panels]
+    return [np.asarray(p, float) for p in pattern.polygons]
+
+
+def _placement_offset(obj, drawing):
+    """Where to draw the pattern's origin: right of the source's bounding box."""
+    x0, y0, x1, y1 = drawing.bounds()
+    src = obj.Source
+    bb = None
+    shape = getattr(src, "Shape", None)
+    if shape is not None and not shape.isNull():
+        bb = shape.BoundBox
+    if bb is not None and bb.isValid():
+        sx1, sy0, sz0 = bb.XMax, bb.YMin, bb.ZMin
+        size = max(bb.XLength, bb.YLength, x1 - x0, y1 - y0)
+    else:
+        X = np.array([(v.x, v.y, v.z) for v in src.Vertices], float).reshape(-1, 3)
+        sx1, sy0, sz0 = X[:, 0].max(), X[:, 1].min(), X[:, 2].min()
+        size = max(float(np.ptp(X[:, 0])), float(np.ptp(X[:, 1])), x1 - x0, y1 - y0)
+    gap = 0.15 * size if size > 0 else 1.0
+    return FreeCAD.Vector(float(sx1 + gap - x0), float(sy0 - y0), float(sz0))
+
+
+def build(obj):
+    """``(shape, property values)`` of ``obj``, computed without changing it."""
+    import Part
+
+    pattern = pattern_of(obj)
+    dr = pattern.drawing()
+    off = _placement_offset(obj, dr)
+    ox, oy, oz = off.x, off.y, off.z
+    segs, kinds, edges = [], [], []
+    for (a, b), k in zip(dr.segments, dr.kinds):
+        p = FreeCAD.Vector(float(a[0]) + ox, float(a[1]) + oy, oz)
+        q = FreeCAD.Vector(float(b[0]) + ox, float(b[1]) + oy, oz)
+        if (p - q).Length <= 0:
+            continue
+        segs += [p, q]
+        kinds.append(str(k))
+        edges.append(Part.LineSegment(p, q).toShape())
+    if not edges:
+        raise OrigamiError(f"{_where(obj)}: the pattern has no segments")
+    polys = _polygons(pattern)
+    pts = [FreeCAD.Vector(float(x) + ox, float(y) + oy, oz) for P in polys for x, y in P]
+    islands = int(getattr(pattern, "n_islands", 1))
+    values = {
+        "NumSegments": len(kinds),
+        "NumIslands": islands,
+        "NumCutPairs": int(getattr(pattern, "n_cut_pairs", 0)),
+        "ClosureError": float(getattr(pattern, "closure_error", 0.0)),
+        "Offset": off,
+        "Segments": segs,
+        "Kinds": "".join(kinds),
+        "PanelPoints": pts,
+        "PanelSizes": [len(P) for P in polys],
+    }
+    return Part.makeCompound(edges), values
+
+
+# --------------------------------------------------------------------- export
+def export(obj, path, profile="plain", **kw):
+    """Write the crease pattern of ``obj`` to ``path``: ``.dxf`` (``profile`` plain, laser
+    or oripa; further keywords go to ``write_crease_dxf``, e.g. ``kerf``) or ``.svg``
+    (keywords go to ``write_crease_svg``). Returns the writer's result (DXF: its summary
+    dict; SVG: whatever ``write_crease_svg`` returns)."""
+    p = os.fspath(path)
+    ext = os.path.splitext(p)[1].lower()
+    if ext not in EXPORT_EXTENSIONS:
+        raise FileFormatError(f"{p}: a crease pattern exports to "
+                              f"{', '.join(EXPORT_EXTENSIONS)}, not {ext or '(none)'!r}")
+    pattern = pattern_of(obj)
+    if ext == ".dxf":
+        if profile not in DXF_PROFILES:
+            raise OrigamiError(f"unknown DXF profile {profile!r} ({', '.join(DXF_PROFILES)})")
+        from ..io.dxf import write_crease_dxf
+        return write_crease_dxf(pattern, p, profile=profile, **kw)
+    from ..io.svg_write import write_crease_svg
+    kw.setdefault("unit", "mm")
+    kw.setdefault("title", obj.Label)
+    return write_crease_svg(pattern, p, **kw)
+
+
+# -------------------------------------------------------------------- factory
+def make_crease_pattern(doc, source, mode="unfold", tabs=False, tab_width=0.0,
+                        name="CreasePattern", label=None):
+    """Add an ``OrigamiCreasePattern`` of ``source`` to ``doc``, recompute it, return it.
+
+    The pattern is computed before the object is kept; on any failure the object is
+    removed again and the error raised."""
+    from .thick_object import surface_of
+    surface_of(source)
+    if mode not in MODES:
+        raise OrigamiError(f"unknown crease-pattern mode {mode!r} ({', '.join(MODES)})")
+    obj = doc.addObject("Part::FeaturePython", name)
+    try:
+        OrigamiCreasePattern(obj)
+        obj.Label = label or f"{source.Label} {'net' if mode == 'net' else 'crease pattern'}"
+        obj.Source = source
+        obj.Mode = mode
+        obj.Tabs = bool(tabs)
+        obj.TabWidth = float(tab_width)
+        if FreeCAD.GuiUp and _VIEW_PROVIDER_FACTORY is not None:
+            _VIEW_PROVIDER_FACTORY(obj.ViewObject)
+        build(obj)  # a clear error now, not a recompute traceback
+        doc.recompute([obj])
+        if not obj.isValid():
+            raise OrigamiError(f"{_where(obj)}: recompute failed")
+    except Exception:
+        doc.removeObject(obj.Name)
+        raise
+    return obj
+
+
+_VIEW_PROVIDER_FACTORY = None
+
+
+def set_view_provider_factory(factory):
+    """Register ``factory(view_object)`` that attaches the GUI view provider."""
+    global _VIEW_PROVIDER_FACTORY
+    _VIEW_PROVIDER_FACTORY = factory

@@ -1,0 +1,424 @@
+"""The ``OrigamiThickPanels`` document object: thick-panel solids of an origami surface.
+
+A ``Part::FeaturePython`` whose ``Shape`` is a compound of closed ``Part`` solids, one per
+panel (a non-convex panel gives several touching convex pieces), built by
+:func:`freecad_origami.fabrication.thick.thick_panels` from the surface in its current,
+possibly folded, state, plus optional hinge pieces (:mod:`freecad_origami.fabrication.hinges`).
+The numpy polyhedra become ``Part`` solids through
+:func:`freecad_origami.io.step.polyhedra_to_part_shapes` (each checked: closed, valid, same
+volume as the polyhedron).
+
+``Source`` is a link to an ``OrigamiSurface``, an ``OrigamiDesign`` or any object carrying
+the same ``Vertices``/``PanelSizes``/``PanelIndices``/``EdgeVertices``/``Assignment``
+properties (``FoldAngles`` optional): the link makes FreeCAD recompute the thick panels
+whenever the source changes, so they follow the design. The shape takes the source's
+``Placement``.
+
+Properties (group "Thick panels")
+---------------------------------
+``Source`` (PropertyLink), ``Thickness`` (PropertyLength: the *total* panel thickness; the
+tapered method puts half of it on each side of the ideal surface, the offset method all of
+it on one side), ``Method`` (tapered / offset), ``RhoMax`` (PropertyAngle: largest fold
+angle the bevels allow; 0 = the design's own fold range, i.e. the current fold angles and
+the target ``FoldAngles``), ``HingeGap`` and ``Kerf`` (PropertyLength), ``Hinges`` (none /
+knuckle / membrane), ``HingeSize`` (PropertyLength: knuckle radius or membrane width,
+0 = automatic from the thickness).
+
+Group "Summary" (read-only, written by ``execute``): ``NumSolids`` (all solids of the
+compound, hinge pieces included), ``NumPanelSolids``, ``Volume`` (all solids),
+``MinClearance`` (signed: the smallest clearance between two panel solids that share no
+vertex of the surface in its current state; negative = they interpenetrate by that depth;
+panels sharing a crease or a vertex touch by construction and are not counted).
+Hidden: ``SchemaVersion``.
+
+Bad parameters (no source, thickness ≤ 0, a fold range a tapered bevel cannot reach, ...)
+raise :class:`~freecad_origami.errors.OrigamiError` naming the object and the property:
+FreeCAD marks the object invalid, keeps the previous shape and reports the message.
+
+This module imports FreeCAD and Part but nothing from the GUI.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+import FreeCAD
+
+from ..errors import OrigamiError, InvalidSurfaceError
+
+#: current layout of the properties; bump it and extend :func:`migrate` when it changes
+SCHEMA_VERSION = 1
+#: the object's type name (proxy ``Type``)
+TYPE = "OrigamiThickPanels"
+
+METHODS = ["tapered", "offset"]
+HINGES = ["none", "knuckle", "membrane"]
+#: the properties a source object must have (an OrigamiSurface or an OrigamiDesign);
+#: ``FoldAngles`` (target angles) and ``SourceFile`` are optional
+SOURCE_PROPERTIES = ("Vertices", "PanelSizes", "PanelIndices", "EdgeVertices", "Assignment")
+
+_GROUP = "Thick panels"
+#: (type, name, group, tooltip, editor mode); mode 1 read-only, 2 hidden
+_PROPERTIES = (
+    ("App::PropertyLink", "Source", _GROUP,
+     "The origami surface (or design) the panels are built on; they follow its changes", 0),
+    ("App::PropertyLength", "Thickness", _GROUP,
+     "Total panel thickness (tapered: half on each side of the ideal surface; "
+     "offset: all on one side)", 0),
+    ("App::PropertyEnumeration", "Method", _GROUP,
+     "tapered: bevelled slab centred on the surface; offset: one-sided slab on the side "
+     "away from which the panel folds", 0),
+    ("App::PropertyAngle", "RhoMax", _GROUP,
+     "Largest fold angle the bevels must allow (below 180 deg); 0 = the design's own fold "
+     "range (current fold angles and target FoldAngles)", 0),
+    ("App::PropertyLength", "HingeGap", _GROUP,
+     "Clear gap between the side faces of neighbouring panels at each crease", 0),
+    ("App::PropertyLength", "Kerf", _GROUP,
+     "Material removed by the cutter: every panel edge is pulled in by Kerf/2", 0),
+    ("App::PropertyEnumeration", "Hinges", _GROUP,
+     "Hinge pieces added as separate solids: none, knuckle (barrel with pin) or membrane "
+     "(strip across each crease)", 0),
+    ("App::PropertyLength", "HingeSize", _GROUP,
+     "Knuckle radius or membrane width; 0 = automatic from the thickness", 0),
+    ("App::PropertyInteger", "NumSolids", "Summary",
+     "Number of solids in the shape (panel solids and hinge pieces)", 1),
+    ("App::PropertyInteger", "NumPanelSolids", "Summary",
+     "Number of panel solids (one per convex panel, several for a non-convex panel)", 1),
+    ("App::PropertyVolume", "Volume", "Summary", "Total volume of all solids", 1),
+    ("App::PropertyDistance", "MinClearance", "Summary",
+     "Smallest signed clearance between panel solids that share no vertex, in the current "
+     "state (negative: interpenetration depth)", 1),
+    ("App::PropertyInteger", "SchemaVersion", "Base",
+     "Layout version of this object's properties (for migrations)", 2),
+)
+_SUMMARY = ("NumSolids", "NumPanelSolids", "Volume", "MinClearance")
+#: Prop_Output: writing these in execute() does not touch the object again
+_PROP_OUTPUT = 8
+
+
+def _add_properties(obj):
+    """Add the missing properties, set enumerations and editor modes (idempotent)."""
+    have = set(obj.PropertiesList)
+    for typ, name, group, tip, mode in _PROPERTIES:
+        if name not in have:
+            obj.addProperty(typ, name, group, tip, _PROP_OUTPUT if group == "Summary" else 0)
+            if name == "Method":
+                obj.Method = METHODS
+                obj.Method = "tapered"
+            elif name == "Hinges":
+                obj.Hinges = HINGES
+                obj.Hinges = "none"
+        obj.setEditorMode(name, mode)
+
+
+class OrigamiThickPanels:
+    """Proxy of a ``Part::FeaturePython`` holding thick panels (stateless).
+
+    The module path ``freecad_origami.app.thick_object`` and the class name are stored in
+    .FCStd files: keep an alias here if either ever moves.
+    """
+
+    Type = TYPE
+
+    def __init__(self, obj):
+        _add_properties(obj)
+        obj.SchemaVersion = SCHEMA_VERSION
+        obj.Proxy = self
+
+    def onDocumentRestored(self, obj):
+        migrate(obj)
+
+    def execute(self, obj):
+        try:
+            shape, summary, placement = build(obj)
+        except OrigamiError as exc:
+            FreeCAD.Console.PrintError(f"Origami: {exc}\n")
+            raise
+        if placement is not None and not _same_placement(obj.Placement, placement):
+            obj.Placement = placement
+        obj.Shape = shape
+        for k, v in summary.items():
+            cur = getattr(obj, k)
+            cur = getattr(cur, "Value", cur)
+            if cur != v:
+                setattr(obj, k, v)
+
+    def onChanged(self, obj, prop):
+        pass
+
+    def dumps(self):
+        return None
+
+    def loads(self, state):
+        return None
+
+    __getstate__ = dumps
+    __setstate__ = loads
+
+
+def migrate(obj):
+    """Bring an object restored from an older file to :data:`SCHEMA_VERSION` (idempotent):
+    missing properties are added with their defaults, enumerations and editor modes reset."""
+    _add_properties(obj)
+    for name, items in (("Method", METHODS), ("Hinges", HINGES)):
+        cur = getattr(obj, name)
+        if list(obj.getEnumerationsOfProperty(name)) != items:
+            setattr(obj, name, items)
+            setattr(obj, name, cur if cur in items else items[0])
+    if obj.SchemaVersion != SCHEMA_VERSION:
+        obj.SchemaVersion = SCHEMA_VERSION
+
+
+def _same_placement(a, b):
+    ma, mb = a.toMatrix(), b.toMatrix()
+    return all(abs(x - y) <= 1e-12 for x, y in zip(ma.A, mb.A))
+
+
+# ---------------------------------------------------------------- the source
+def _where(obj):
+    return f"{TYPE} '{obj.Label}'"
+
+
+def is_surface_like(obj):
+    """True for an object carrying the surface properties (OrigamiSurface, OrigamiDesign)."""
+    if obj is None:
+        return False
+    try:
+        props = set(obj.PropertiesList)
+    except Exception:
+        return False
+    return all(p in props for p in SOURCE_PROPERTIES)
+
+
+class _SourceView:
+    """The surface properties of an object, plus the optional ones surface_from_object reads
+    (``FoldAngles``, ``SourceFile``) as empty when the object lacks them."""
+
+    def __init__(self, obj):
+        props = set(obj.PropertiesList)
+        self.Label = obj.Label
+        for p in SOURCE_PROPERTIES:
+            setattr(self, p, getattr(obj, p))
+        self.FoldAngles = list(obj.FoldAngles) if "FoldAngles" in props else []
+        self.SourceFile = obj.SourceFile if "SourceFile" in props else ""
+
+
+def surface_of(source):
+    """The validated :class:`~freecad_origami.core.surface.Surface` of a surface-like object
+    (in its own coordinates, without its Placement): an ``OrigamiDesign`` through its own
+    ``surface_from_design``, anything else through ``surface_from_object``."""
+    from .surface_object import surface_from_object
+    if not is_surface_like(source):
+        name = getattr(source, "Label", type(source).__name__)
+        raise InvalidSurfaceError(
+            f"'{name}' is not an origami surface (it lacks one of the properties "
+            f"{', '.join(SOURCE_PROPERTIES)})")
+    try:
+        from . import design_object
+    except ImportError:
+        design_object = None
+    if design_object is not None and design_object.is_design_object(source):
+        return design_object.surface_from_design(source)
+    props = set(source.PropertiesList)
+    view = source if {"SourceFile", "FoldAngles"} <= props else _SourceView(source)
+    return surface_from_object(view)
+
+
+def source_surface(obj):
+    """The surface of ``obj.Source`` (raises a clear error when the link is empty/wrong)."""
+    src = obj.Source
+    if src is None:
+        raise OrigamiError(f"{_where(obj)}: Source is empty (link an origami surface)")
+    try:
+        return surface_of(src)
+    except OrigamiError as exc:
+        raise type(exc)(f"{_where(obj)}: Source: {exc}") from None
+
+
+# -------------------------------------------------------------------- build
+def parameters(obj):
+    """The keyword arguments of :func:`thick_panels` this object stands for, checked:
+    ``(thickness, dict(method=, rho_max=, hinge_gap=, kerf=, side=))``."""
+    where = _where(obj)
+    T = float(obj.Thickness.Value)
+    if not (T > 0 and math.isfinite(T)):
+        raise OrigamiError(f"{where}: Thickness must be > 0, got {T:g} mm")
+    rho = float(obj.RhoMax.Value)
+    if not (0.0 <= rho < 180.0):
+        raise OrigamiError(f"{where}: RhoMax must be in [0, 180) degrees (0 = the design's "
+                           f"fold range), got {rho:g} deg")
+    gap, kerf = float(obj.HingeGap.Value), float(obj.Kerf.Value)
+    if gap < 0 or kerf < 0:
+        raise OrigamiError(f"{where}: HingeGap and Kerf must be >= 0")
+    method = str(obj.Method)
+    if method not in METHODS:
+        raise OrigamiError(f"{where}: unknown Method {method!r}")
+    if method == "tapered":
+        t, side = 0.5 * T, "both"
+    else:
+        t, side = T, "auto"
+    return t, dict(method=method, rho_max=(rho if rho > 0 else None), hinge_gap=gap,
+                   kerf=kerf, side=side)
+
+
+def thick_panels_of(obj, surface=None):
+    """The numpy :class:`~freecad_origami.fabrication.thick.ThickPanels` of ``obj`` (from its
+    source in the source's current state, or from ``surface``)."""
+    from ..fabrication.thick import thick_panels
+    if surface is None:
+        surface = source_surface(obj)
+    t, kw = parameters(obj)
+    try:
+        return thick_panels(surface, t, **kw)
+    except OrigamiError as exc:
+        extra = ""
+        if kw["rho_max"] is None and "180" in str(exc):
+            extra = (" -- the design's fold range reaches 180 deg (flat-folded targets): "
+                     "set RhoMax below 180 deg, e.g. 150")
+        raise type(exc)(f"{_where(obj)}: {exc}{extra}") from None
+
+
+def hinge_pieces_of(obj, surface):
+    """The hinge pieces (list of :class:`~freecad_origami.fabrication.hinges.HingePiece`)."""
+    from ..fabrication import hinges
+    kind = str(obj.Hinges)
+    if kind == "none" or len(surface.foldlines) == 0:
+        return []
+    T = float(obj.Thickness.Value)
+    size = float(obj.HingeSize.Value)
+    try:
+        if kind == "knuckle":
+            r = size if size > 0 else 0.5 * T
+            return hinges.knuckle_hinges(surface, r, pin_radius=0.4 * r, segments=3,
+                                         clearance=0.05 * r)
+        width = size if size > 0 else 3.0 * T
+        return hinges.membrane_hinges(surface, width, 0.1 * T, end_margin=0.5 * T)
+    except OrigamiError as exc:
+        raise type(exc)(f"{_where(obj)}: Hinges {kind}: {exc}") from None
+
+
+def min_clearance(tp, surface):
+    """Smallest signed clearance between panel solids of panels sharing no vertex (inf if
+    there is no such pair). Pairs are visited by increasing bounding-box gap and the search
+    stops once that lower bound exceeds the best clearance found."""
+    from ..fabrication.polyhedron import ConvexPart, convex_clearance, aabb_gap
+    parts = [[ConvexPart(s) for s in ss] for ss in tp.panel_solids]
+    F = len(parts)
+    if F < 2:
+        return math.inf
+    lo = np.array([np.min([p.lo for p in ps], axis=0) for ps in parts])
+    hi = np.array([np.max([p.hi for p in ps], axis=0) for ps in parts])
+    f, g = np.triu_indices(F, 1)
+    gap = np.linalg.norm(np.maximum(np.maximum(lo[f] - hi[g], lo[g] - hi[f]), 0.0), axis=1)
+    # panels sharing a vertex touch by construction
+    verts = [set(int(v) for v in p) for p in surface.panels]
+    order = np.argsort(gap, kind="stable")
+    best = math.inf
+    for k in order:
+        if gap[k] > best:
+            break
+        a, b = int(f[k]), int(g[k])
+        if verts[a] & verts[b]:
+            continue
+        for A in parts[a]:
+            for B in parts[b]:
+                c = aabb_gap(A, B)
+                if c <= 0:
+                    c = convex_clearance(A, B)[0]
+                best = min(best, c)
+    return best
+
+
+def build(obj):
+    """Compute ``(shape, summary, placement)`` for ``obj`` without changing it."""
+    import Part
+    from ..io.step import polyhedra_to_part_shapes
+
+    surface = source_surface(obj)
+    tp = thick_panels_of(obj, surface)
+    problems = tp.check()
+    if problems:
+        raise OrigamiError(f"{_where(obj)}: invalid panel solid: {problems[0]}")
+    pieces = hinge_pieces_of(obj, surface)
+    try:
+        solids = polyhedra_to_part_shapes(tp.solids)
+        hinge_solids = polyhedra_to_part_shapes([p.solid for p in pieces]) if pieces else []
+    except OrigamiError as exc:
+        raise OrigamiError(f"{_where(obj)}: {exc}") from None
+    shape = Part.makeCompound(solids + hinge_solids)
+    clearance = min_clearance(tp, surface)
+    summary = {
+        "NumSolids": len(solids) + len(hinge_solids),
+        "NumPanelSolids": len(solids),
+        "Volume": float(sum(s.Volume for s in solids + hinge_solids)),
+        "MinClearance": float(clearance) if math.isfinite(clearance) else 0.0,
+    }
+    src = obj.Source
+    placement = getattr(src, "Placement", None)
+    placement = FreeCAD.Placement(placement) if placement is not None else None
+    return shape, summary, placement
+
+
+# ------------------------------------------------------------------- factory
+def is_thick_object(obj):
+    """True for an ``OrigamiThickPanels`` document object."""
+    return getattr(getattr(obj, "Proxy", None), "Type", None) == TYPE
+
+
+def default_thickness(surface):
+    """A sensible total thickness: 8 % of the mean edge length, rounded to 2 digits."""
+    t = 0.08 * float(surface.scale)
+    if t <= 0:
+        return 1.0
+    e = math.floor(math.log10(t)) - 1
+    return round(t, -e)
+
+
+def make_thick_panels(doc, source, thickness=None, method="tapered", rho_max=0.0,
+                      hinge_gap=0.0, kerf=0.0, hinges="none", hinge_size=0.0,
+                      name="ThickPanels", label=None):
+    """Add an ``OrigamiThickPanels`` on ``source`` to ``doc``, recompute it, return it.
+
+    ``thickness`` None: :func:`default_thickness` of the source. ``rho_max`` in degrees
+    (0 = the design's fold range). On a failure the object is removed again and the error
+    raised, so the document is never left half-changed.
+    """
+    surface = surface_of(source)  # a clear error before anything is added
+    if method not in METHODS:
+        raise OrigamiError(f"unknown thick-panel method {method!r} ({', '.join(METHODS)})")
+    if hinges not in HINGES:
+        raise OrigamiError(f"unknown hinge kind {hinges!r} ({', '.join(HINGES)})")
+    obj = doc.addObject("Part::FeaturePython", name)
+    try:
+        OrigamiThickPanels(obj)
+        obj.Label = label or f"{source.Label} thick"
+        obj.Source = source
+        obj.Thickness = float(default_thickness(surface) if thickness is None else thickness)
+        obj.Method = method
+        obj.RhoMax = float(rho_max or 0.0)
+        obj.HingeGap = float(hinge_gap)
+        obj.Kerf = float(kerf)
+        obj.Hinges = hinges
+        obj.HingeSize = float(hinge_size)
+        if FreeCAD.GuiUp and _VIEW_PROVIDER_FACTORY is not None:
+            _VIEW_PROVIDER_FACTORY(obj.ViewObject)
+        # check first (a failing recompute would print FreeCAD's traceback)
+        build(obj)
+        doc.recompute([obj])
+        if not obj.isValid():
+            raise OrigamiError(f"{_where(obj)}: recompute failed")
+    except Exception:
+        doc.removeObject(obj.Name)
+        raise
+    return obj
+
+
+#: set by freecad_origami.gui.fabrication_commands; app/ never imports the GUI
+_VIEW_PROVIDER_FACTORY = None
+
+
+def set_view_provider_factory(factory):
+    """Register ``factory(view_object)`` that attaches the GUI view provider to new objects."""
+    global _VIEW_PROVIDER_FACTORY
+    _VIEW_PROVIDER_FACTORY = factory

@@ -1,0 +1,187 @@
+"""Design recipes: which constraints each kind of model needs, and the designed result.
+
+The solver (:mod:`.solver`) is general; a recipe says how to set it up for a model:
+
+* a closed polyhedron (``snub-dodecahedron``): Eq. 11 at every vertex, planar panels, scale
+  fixed (method-notes §6.9);
+* the ``tower`` (paper Fig. 7): the same, plus developability at its side vertices;
+* an annulus (``tube``, ``square-tube``): Eq. 11 plus the hole closure (method-notes §2);
+* a flat quadrivalent crease pattern (``miura``, ``curved``; paper §5): the flat second-order
+  condition Eq. 10 with developability and flat-foldability at every interior vertex, kept flat.
+
+:func:`design_surface` picks the recipe from the surface itself (closed / holes / flat) when no
+preset is given, so ``design --from FILE`` works on any surface file with its assignments.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import OrigamiError, SolverError
+from .design import DesignState
+from .solver import initial_solution, drag_step, weight_modes
+from .surface import Surface
+
+
+@dataclass
+class Design:
+    """A designed surface: the input, the solved state and what was measured."""
+    name: str
+    source: Surface
+    state: DesignState
+    result: object                      #: the :class:`~.solver.SolveResult`
+    options: dict = field(default_factory=dict)
+    first_order_modes: int = -1
+    mode_gap: float = float("nan")
+
+    @property
+    def success(self):
+        return bool(self.result.success)
+
+    @property
+    def surface(self):
+        """The designed surface (new coordinates, the source's assignments)."""
+        return self.state.current_surface()
+
+    @property
+    def weights(self):
+        """(E_in,) w per foldline, in ``surface.foldlines`` order."""
+        return np.asarray(self.state.W, dtype=float)
+
+    @property
+    def fold_rates(self):
+        """(E_in,) first-order fold-angle rates Δρ_e = w_e ℓ_e (paper §3), unit-free."""
+        s = self.surface
+        return self.weights * s.edge_lengths[s.foldlines]
+
+    def summary(self):
+        """A JSON-ready dict of the design's measurements."""
+        s = self.surface
+        r = self.result
+        L = s.edge_lengths
+        return {
+            "name": self.name,
+            "success": self.success,
+            "message": str(r.message),
+            "U": float(r.U),
+            "equilibrium_residual": float(self.state.equilibrium_residual()),
+            "max_residual": float(self.state.max_residual()),
+            "iterations": int(r.iterations),
+            "steps": int(r.steps),
+            "seconds": float(r.time),
+            "first_order_modes": int(self.first_order_modes),
+            "mode_gap": float(self.mode_gap),
+            "max_planarity_error": float(s.planarity_error.max() / s.scale),
+            "shortest_edge_rel": float(L.min() / L.mean()),
+            "max_vertex_move_rel": float(np.abs(s.vertices - self.source.vertices).max()
+                                         / self.source.scale),
+            "vertices": int(s.n_vertices),
+            "foldlines": int(len(s.foldlines)),
+            "options": {k: v for k, v in self.options.items() if k != "fixed"},
+        }
+
+    def fold_extra(self):
+        """Per-edge FOLD arrays of this project's data (``origami:`` prefix), in ``edges`` order."""
+        s = self.surface
+        E = len(s.edges)
+        w = [None] * E
+        rate = [None] * E
+        for k, e in enumerate(s.foldlines):
+            w[e] = float(self.weights[k])
+            rate[e] = float(self.fold_rates[k])
+        return {"edges_origami:weight": w, "edges_origami:foldAngleRate": rate,
+                "file_origami:design": self.summary()}
+
+
+def recipe_options(surface, preset=None):
+    """DesignState keyword options for ``surface`` (``preset`` = an example name, or None: auto)."""
+    if preset == "tower":
+        # the intermediate rings (paper Fig. 7; see generators.tower for why not every ring)
+        from .generators import tower_side_vertices
+        return {"developable": list(map(int, tower_side_vertices(surface)))}
+    if preset in ("miura", "curved", "generalized-miura", "eggbox") or \
+            (preset is None and surface.kind != "closed" and surface.is_flat
+             and len(surface.interior_vertices) > 0):
+        return {"flat": True, "developable": "all", "flat_foldable": "all"}
+    dev = surface.metadata.get("developable_vertices")
+    if dev is not None and preset is None:
+        return {"developable": list(map(int, dev))}
+    return {}
+
+
+def design_surface(surface, *, name=None, preset=None, options=None, **solve_kw):
+    """Run the two-step initial solution (paper §3) on ``surface`` with the recipe's constraints.
+
+    ``options`` override the recipe's DesignState options. Returns a :class:`Design`; raises
+    :class:`~freecad_origami.errors.SolverError` when no flexible form was reached (the message says
+    how far it got) — a stalled solve is never returned as a design.
+    """
+    opts = recipe_options(surface, preset)
+    if options:
+        opts.update(options)
+    state = DesignState(surface, **opts)
+    res = initial_solution(state, **solve_kw)
+    d = Design(name=name or surface.name or "design", source=surface, state=res.state,
+               result=res, options=opts)
+    if not res.success:
+        raise SolverError(f"design of {d.name!r} did not converge: {res.message} "
+                          f"(U = {res.U:.3g} after {res.iterations} iterations)")
+    if surface.n_vertices <= 3000:
+        k, _, _, gap = weight_modes(res.state)
+        d.first_order_modes, d.mode_gap = int(k), float(gap)
+    return d
+
+
+def design_example(name, **solve_kw):
+    """Make example ``name`` (see :data:`generators.EXAMPLES`) and design it."""
+    from .generators import make_example
+    if name == "snub-dodecahedron-freeform":
+        return freeform_variation(design_example("snub-dodecahedron", **solve_kw))
+    s = make_example(name)
+    return design_surface(s, name=name, preset=name, **solve_kw)
+
+
+def freeform_variation(design, *, steps=40, amplitude=0.02, seed=3):
+    """A freeform variation reached by dragging (paper Fig. 6 right): pull a group of vertices
+    repeatedly along a fixed direction with constrained drag steps (Eq. 13–16); every accepted step
+    keeps Eq. 11 and panel planarity to the solver's tolerance. Returns a new :class:`Design`."""
+    st = design.state
+    rng = np.random.default_rng(seed)
+    X0 = st.X
+    centre = X0.mean(axis=0)
+    # the vertices nearest to one random direction, pulled outwards and sideways
+    axis = rng.standard_normal(3)
+    axis /= np.linalg.norm(axis)
+    proj = (X0 - centre) @ axis
+    pulled = np.argsort(proj)[-5:]
+    side = np.cross(axis, [0.0, 0.0, 1.0])
+    side = side / (np.linalg.norm(side) or 1.0)
+    accepted = 0
+    scale = design.surface.scale
+    for k in range(steps):
+        d = np.zeros_like(X0)
+        d[pulled] = amplitude * scale * (axis + 0.5 * side)
+        r = drag_step(st, d)
+        if r.success:
+            st = r.state
+            accepted += 1
+    if accepted == 0:
+        raise SolverError("freeform variation: no drag step was accepted")
+    res = design.result
+    out = Design(name=design.name + "-freeform", source=design.source, state=st, result=res,
+                 options=dict(design.options, drag_steps=accepted))
+    if st.n_vertices <= 3000:
+        k, _, _, gap = weight_modes(st)
+        out.first_order_modes, out.mode_gap = int(k), float(gap)
+    return out
+
+
+def example_names():
+    """Names accepted by :func:`design_example`."""
+    from .generators import example_names as names
+    return sorted(set(names()) | {"snub-dodecahedron-freeform"})
+
+
+__all__ = ["Design", "recipe_options", "design_surface", "design_example", "freeform_variation",
+           "example_names", "OrigamiError"]

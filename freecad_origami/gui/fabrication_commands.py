@@ -1,0 +1,375 @@
+"""Fabrication commands of the Origami workbench.
+
+Each command is a thin GUI shell around a plain function that tests and macros can call:
+
+* ``Origami_ThickPanels`` → :func:`make_thick_panels` (an ``OrigamiThickPanels`` on the
+  selected surface or design)
+* ``Origami_CreasePattern`` → :func:`make_crease_pattern` (an ``OrigamiCreasePattern``:
+  the unfolded pattern of a developable disk, else a net)
+* ``Origami_Export`` → :func:`export_object` (DXF plain / laser / ORIPA, SVG, FOLD, STEP;
+  STEP through FreeCAD's Part, never cadquery)
+* ``Origami_Fold`` → :func:`open_fold` (the Fold task panel, :mod:`.fold_taskpanel`)
+
+Importing this module registers the commands with ``FreeCADGui.addCommand``; their names
+are in :data:`COMMANDS` (the workbench adds them to its toolbar and menu). Message boxes and
+file dialogs are suppressed when the environment variable ``ORIGAMI_NO_DIALOGS`` is set
+(messages then go to the report view only; ``Origami_Export`` then writes to
+``$ORIGAMI_EXPORT_PATH`` if that is set).
+"""
+from __future__ import annotations
+
+import math
+import os
+import traceback
+
+import FreeCAD
+import FreeCADGui
+
+from ..errors import OrigamiError, FileFormatError
+from . import thick_viewprovider  # noqa: F401  (registers the view-provider factories)
+
+#: export formats: (filter text, extension, DXF profile)
+EXPORT_FORMATS = (
+    ("DXF crease pattern, plain layers (*.dxf)", ".dxf", "plain"),
+    ("DXF crease pattern for laser cutting (*.dxf)", ".dxf", "laser"),
+    ("DXF crease pattern for ORIPA (*.dxf)", ".dxf", "oripa"),
+    ("SVG crease pattern, Origami Simulator colours (*.svg)", ".svg", None),
+    ("FOLD (*.fold)", ".fold", None),
+    ("STEP solids (*.step *.stp)", ".step", None),
+)
+_PARAMS = "User parameter:BaseApp/Preferences/Mod/Origami"
+
+
+def _icon(name):
+    import freecad_origami
+    return os.path.join(freecad_origami.ICONS_DIR, name)
+
+
+def _qt():
+    from PySide import QtCore, QtGui
+    try:
+        from PySide import QtWidgets
+    except ImportError:  # FreeCAD 0.20 has no PySide.QtWidgets
+        QtWidgets = QtGui
+    return QtCore, QtGui, QtWidgets
+
+
+def _dialogs():
+    return FreeCAD.GuiUp and not os.environ.get("ORIGAMI_NO_DIALOGS")
+
+
+def _report(title, message, error=True):
+    (FreeCAD.Console.PrintError if error else FreeCAD.Console.PrintWarning)(
+        f"Origami: {title}: {message}\n")
+    if _dialogs():
+        _, _, QtWidgets = _qt()
+        QtWidgets.QMessageBox.warning(FreeCADGui.getMainWindow(), f"Origami: {title}",
+                                      str(message))
+
+
+# ------------------------------------------------------------------ selection
+def _is_surface_like(obj):
+    from ..app.thick_object import is_surface_like
+    return is_surface_like(obj)
+
+
+def selected_source():
+    """The first selected surface-like object (OrigamiSurface, OrigamiDesign), or None."""
+    for obj in FreeCADGui.Selection.getSelection():
+        if _is_surface_like(obj):
+            return obj
+    return None
+
+
+def _exportable(obj):
+    from ..app.crease_pattern_object import is_crease_pattern_object
+    return obj is not None and (_is_surface_like(obj) or is_crease_pattern_object(obj)
+                                or hasattr(obj, "Shape"))
+
+
+def _source_or_selection(source):
+    if source is None:
+        source = selected_source()
+    if source is None:
+        raise OrigamiError("select an origami surface (or design) first")
+    return source
+
+
+def _hide(obj):
+    vobj = getattr(obj, "ViewObject", None)
+    if FreeCAD.GuiUp and vobj is not None:
+        vobj.Visibility = False
+
+
+# -------------------------------------------------------------- thick panels
+def _fallback_rho(surface):
+    """A tapered RhoMax for a design whose own range reaches 180° (flat-folded targets):
+    the current largest fold angle plus 10°, at least 120°, at most 170°."""
+    import numpy as np
+    fl = surface.foldlines
+    cur = float(np.degrees(np.abs(surface.fold_angles[fl])).max()) if len(fl) else 0.0
+    return float(min(170.0, max(120.0, 10.0 * math.ceil(cur / 10.0) + 10.0)))
+
+
+def make_thick_panels(source=None, doc=None, thickness=None, method="tapered", rho_max=None,
+                      hinge_gap=0.0, kerf=0.0, hinges="none", hinge_size=0.0):
+    """Add an ``OrigamiThickPanels`` on ``source`` (default: the selection) as one undoable
+    step; hides the source in the GUI. Returns the new object.
+
+    ``rho_max`` None: the design's own fold range when thick panels can reach it, else
+    (e.g. flat-folded targets of ±180°) :func:`_fallback_rho`, with a note in the report view.
+    """
+    from ..app import thick_object
+    source = _source_or_selection(source)
+    doc = doc or source.Document
+    surface = thick_object.surface_of(source)
+    rho = 0.0 if rho_max is None else float(rho_max)
+    if rho_max is None:
+        from ..fabrication.thick import thick_panels
+        t = thickness if thickness is not None else thick_object.default_thickness(surface)
+        try:
+            thick_panels(surface, 0.5 * t if method == "tapered" else t, method=method,
+                         side="both" if method == "tapered" else "auto")
+        except OrigamiError as exc:
+            if "180" not in str(exc):
+                raise
+            rho = _fallback_rho(surface)
+            FreeCAD.Console.PrintMessage(
+                f"Origami: the fold range of '{source.Label}' reaches 180 deg (flat-folded), "
+                f"which thick {method} panels cannot; RhoMax set to {rho:g} deg\n")
+    doc.openTransaction("Thick panels")
+    try:
+        obj = thick_object.make_thick_panels(
+            doc, source, thickness=thickness, method=method, rho_max=rho,
+            hinge_gap=hinge_gap, kerf=kerf, hinges=hinges, hinge_size=hinge_size)
+        _hide(source)
+    except Exception:
+        doc.abortTransaction()
+        raise
+    doc.commitTransaction()
+    return obj
+
+
+# ------------------------------------------------------------ crease pattern
+def make_crease_pattern(source=None, doc=None, mode=None, tabs=False, tab_width=0.0):
+    """Add an ``OrigamiCreasePattern`` of ``source`` (default: the selection) as one
+    undoable step. ``mode`` None: ``"unfold"`` when the surface unfolds in one piece, else
+    ``"net"``. Returns the new object."""
+    from ..app import crease_pattern_object as cpo
+    from ..app.thick_object import surface_of
+    source = _source_or_selection(source)
+    doc = doc or source.Document
+    if mode is None:
+        from ..fabrication.unfold import unfold
+        try:
+            unfold(surface_of(source))
+            mode = "unfold"
+        except OrigamiError:
+            mode = "net"
+    doc.openTransaction("Crease pattern")
+    try:
+        obj = cpo.make_crease_pattern(doc, source, mode=mode, tabs=tabs, tab_width=tab_width)
+    except Exception:
+        doc.abortTransaction()
+        raise
+    doc.commitTransaction()
+    if FreeCAD.GuiUp:
+        gdoc = FreeCADGui.getDocument(doc.Name)
+        view = getattr(gdoc, "ActiveView", None) if gdoc else None
+        if view is not None and hasattr(view, "fitAll"):
+            view.fitAll()
+    return obj
+
+
+# -------------------------------------------------------------------- export
+def export_object(obj, path, profile="plain", frames=None):
+    """Export ``obj`` to ``path`` by extension; returns a summary dict.
+
+    * ``.dxf`` (``profile`` plain / laser / oripa) and ``.svg``: the crease pattern of an
+      ``OrigamiCreasePattern``, or the unfolded pattern of a surface.
+    * ``.fold``: a surface or design (``frames``: an optional motion written as
+      ``file_frames``), or the flat pattern of an unfold-mode crease pattern.
+    * ``.step`` / ``.stp``: any object with a shape (thick panels, surfaces, patterns),
+      through FreeCAD's Part.
+    """
+    from ..app import crease_pattern_object as cpo
+    from ..app.thick_object import surface_of, is_thick_object
+    if obj is None:
+        raise OrigamiError("nothing to export: select an object")
+    p = os.fspath(path)
+    ext = os.path.splitext(p)[1].lower()
+    label = obj.Label
+    if ext in (".dxf", ".svg"):
+        if cpo.is_crease_pattern_object(obj):
+            res = cpo.export(obj, p, profile=profile)
+        elif _is_surface_like(obj):
+            from ..fabrication.unfold import unfold
+            pattern = unfold(surface_of(obj))
+            if ext == ".dxf":
+                from ..io.dxf import write_crease_dxf
+                res = write_crease_dxf(pattern, p, profile=profile)
+            else:
+                from ..io.svg_write import write_crease_svg
+                res = write_crease_svg(pattern, p, unit="mm", title=label)
+        else:
+            raise OrigamiError(f"'{label}' has no crease pattern to write as {ext} "
+                               f"(select a surface or a crease pattern)")
+        return {"path": p, "format": ext[1:], "profile": profile if ext == ".dxf" else None,
+                "result": res}
+    if ext == ".fold":
+        from ..io.fold import write_fold
+        if _is_surface_like(obj):
+            surface = surface_of(obj)
+        elif cpo.is_crease_pattern_object(obj) and str(obj.Mode) == "unfold":
+            surface = cpo.pattern_of(obj).to_surface()
+        else:
+            raise OrigamiError(f"'{label}' cannot be written as FOLD (select a surface, a "
+                               f"design or an unfold-mode crease pattern)")
+        write_fold(surface, p, frames=frames)
+        return {"path": p, "format": "fold", "vertices": int(surface.n_vertices),
+                "panels": int(surface.n_panels)}
+    if ext in (".step", ".stp"):
+        import Part
+        shape = getattr(obj, "Shape", None)
+        if shape is None or shape.isNull():
+            raise OrigamiError(f"'{label}' has no shape to write as STEP")
+        try:
+            Part.export([obj], p)
+        except Exception as exc:
+            try:
+                shape.exportStep(p)
+            except Exception:
+                raise FileFormatError(f"{p}: STEP export failed: {exc}") from None
+        if not os.path.isfile(p):
+            raise FileFormatError(f"{p}: STEP export wrote no file")
+        return {"path": p, "format": "step", "solids": len(shape.Solids),
+                "thick": bool(is_thick_object(obj))}
+    raise FileFormatError(f"{p}: unknown export extension {ext or '(none)'!r} "
+                          f"(.dxf, .svg, .fold, .step)")
+
+
+# ---------------------------------------------------------------------- fold
+def open_fold(source=None, frames=24, motion=None):
+    """Open the Fold task panel on ``source`` (default: the selection); returns it."""
+    from .fold_taskpanel import open_fold_panel
+    source = _source_or_selection(source)
+    return open_fold_panel(source, frames=frames, motion=motion)
+
+
+# ------------------------------------------------------------------ commands
+class _Command:
+    name = ""
+    icon = ""
+    menu = ""
+    tooltip = ""
+
+    def GetResources(self):
+        return {"Pixmap": _icon(self.icon), "MenuText": self.menu, "ToolTip": self.tooltip}
+
+    def IsActive(self):
+        return FreeCAD.ActiveDocument is not None and selected_source() is not None
+
+    def Activated(self):
+        try:
+            self.run()
+        except OrigamiError as exc:
+            _report(self.menu.replace("&", "").rstrip("."), exc)
+        except Exception as exc:
+            FreeCAD.Console.PrintError(traceback.format_exc())
+            _report(self.menu.replace("&", "").rstrip("."), f"unexpected error: {exc}")
+
+    def run(self):
+        raise NotImplementedError
+
+
+class ThickPanelsCommand(_Command):
+    name = "Origami_ThickPanels"
+    icon = "Origami_ThickPanels.svg"
+    menu = "&Thick panels"
+    tooltip = ("Make thick-panel solids (tapered or offset, optional hinges) from the "
+               "selected origami surface; they follow later changes of the surface")
+
+    def run(self):
+        make_thick_panels()
+
+
+class CreasePatternCommand(_Command):
+    name = "Origami_CreasePattern"
+    icon = "Origami_CreasePattern.svg"
+    menu = "&Crease pattern"
+    tooltip = ("Unfold the selected origami surface into its 2D crease pattern (a net with "
+               "cuts when it does not unfold in one piece), drawn beside it")
+
+    def run(self):
+        make_crease_pattern()
+
+
+class ExportCommand(_Command):
+    name = "Origami_Export"
+    icon = "Origami_Export.svg"
+    menu = "&Export..."
+    tooltip = ("Export the selected object: crease pattern as DXF (plain, laser, ORIPA) or "
+               "SVG, surface as FOLD, solids as STEP")
+
+    def IsActive(self):
+        sel = FreeCADGui.Selection.getSelection() if FreeCAD.ActiveDocument else []
+        return any(_exportable(o) for o in sel)
+
+    def run(self):
+        sel = [o for o in FreeCADGui.Selection.getSelection() if _exportable(o)]
+        if not sel:
+            raise OrigamiError("select an object to export")
+        obj = sel[0]
+        if not _dialogs():
+            path = os.environ.get("ORIGAMI_EXPORT_PATH")
+            if not path:
+                FreeCAD.Console.PrintWarning(
+                    "Origami: Export: dialogs are off (ORIGAMI_NO_DIALOGS) and "
+                    "ORIGAMI_EXPORT_PATH is not set; nothing written\n")
+                return
+            profile = os.environ.get("ORIGAMI_EXPORT_PROFILE", "plain")
+        else:
+            _, _, QtWidgets = _qt()
+            params = FreeCAD.ParamGet(_PARAMS)
+            start = params.GetString("LastExportDir", os.path.expanduser("~"))
+            filters = ";;".join(f for f, _e, _p in EXPORT_FORMATS)
+            path, chosen = QtWidgets.QFileDialog.getSaveFileName(
+                FreeCADGui.getMainWindow(), "Export origami", os.path.join(start, obj.Label),
+                filters)
+            if not path:
+                return
+            params.SetString("LastExportDir", os.path.dirname(path))
+            fmt = next((f for f in EXPORT_FORMATS if f[0] == chosen), None)
+            if fmt is not None and not os.path.splitext(path)[1]:
+                path += fmt[1]
+            profile = fmt[2] if fmt is not None and fmt[2] else "plain"
+        res = export_object(obj, path, profile=profile)
+        FreeCAD.Console.PrintMessage(f"Origami: exported '{obj.Label}' to {res['path']}\n")
+
+
+class FoldCommand(_Command):
+    name = "Origami_Fold"
+    icon = "Origami_Fold.svg"
+    menu = "&Fold..."
+    tooltip = ("Scrub or play the simulated rigid folding motion of the selected surface; "
+               "optionally apply the shown state")
+
+    def IsActive(self):
+        return (super().IsActive() and not FreeCADGui.Control.activeDialog())
+
+    def run(self):
+        open_fold()
+
+
+COMMAND_CLASSES = (ThickPanelsCommand, CreasePatternCommand, ExportCommand, FoldCommand)
+#: command names, in toolbar order
+COMMANDS = [c.name for c in COMMAND_CLASSES]
+
+
+def register():
+    """Register the commands with FreeCADGui (idempotent)."""
+    for cls in COMMAND_CLASSES:
+        FreeCADGui.addCommand(cls.name, cls())
+
+
+register()
