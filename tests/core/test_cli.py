@@ -99,3 +99,82 @@ def test_demo_writes_outputs(tmp_path):
         for o in r["outputs"]:
             assert (out / o).stat().st_size > 0
     assert "failures" in p.stdout
+
+
+# ------------------------------------------------------------------ design / analyze / fold / export
+def test_design_example_writes_weights_reciprocal_and_tensegrity(tmp_path):
+    out, rec, ten = tmp_path / "snub.fold", tmp_path / "snub-recip.obj", tmp_path / "snub-t.json"
+    p = run("design", "--example", "snub-dodecahedron", "--out", out, "--reciprocal", rec,
+            "--tensegrity", ten, "--json")
+    summary = json.loads(p.stdout)
+    assert summary["success"] and summary["first_order_modes"] == 1
+    assert summary["equilibrium_residual"] <= 1e-10
+    data = json.loads(out.read_text())
+    w = data["edges_origami:weight"]
+    assert len(w) == len(data["edges_vertices"]) == 150 and all(x is not None for x in w)
+    assert min(abs(x) for x in w) > 0
+    assert data["file_origami:design"]["reciprocal_closure_error"] <= 1e-9
+    frame = data["file_frames"][-1]
+    assert frame["frame_title"] == "reciprocal figure" and len(frame["vertices_coords"]) == 92
+    lines = rec.read_text().splitlines()
+    assert sum(l.startswith("v ") for l in lines) == 92
+    assert sum(l.startswith("l ") for l in lines) == 150
+    t = json.loads(ten.read_text())
+    assert len(t["members"]) == 150 and {m["kind"] for m in t["members"]} == {"cable", "strut"}
+    # the written design reads back as the same surface, and analyze calls it shaky
+    a = json.loads(run("analyze", out, "--json").stdout)
+    for k in ("first_order_modes", "self_stresses", "dof", "classification", "singular_values"):
+        assert k in a
+    assert a["first_order_modes"] == 1 and a["classification"] == "infinitesimal"
+    assert a["dof"] == 0
+
+
+def test_design_from_file(tmp_path):
+    from freecad_origami import io
+    from freecad_origami.core.generators import make_example
+    src = tmp_path / "tube.fold"
+    io.write(make_example("tube"), src)
+    out = tmp_path / "tube-designed.fold"
+    summary = json.loads(run("design", "--from", src, "--out", out, "--json").stdout)
+    assert summary["success"] and summary["equilibrium_residual"] <= 1e-10
+    info = json.loads(run("info", out, "--json").stdout)
+    assert info["holes"] == 1 and info["kind"] == "disk with holes"
+
+
+def test_design_failure_is_one_clear_line(tmp_path):
+    p = run("design", "--example", "snub-dodecahedron-convex", "--out", tmp_path / "x.fold",
+            check=False)
+    assert p.returncode == 2 and p.stderr.startswith("error: ") and "Traceback" not in p.stderr
+    assert not (tmp_path / "x.fold").exists()
+    p = run("design", "--example", "no-such-thing", "--out", tmp_path / "y.fold", check=False)
+    assert p.returncode == 2 and "snub-dodecahedron" in p.stderr  # lists the valid names
+
+
+def test_analyze_folded_miura_is_finite(tmp_path):
+    from freecad_origami import io
+    from freecad_origami.core.generators import make_example
+    src = tmp_path / "miura-folded.fold"
+    io.write(make_example("miura-folded"), src)
+    a = json.loads(run("analyze", src, "--json").stdout)
+    assert a["classification"] == "finite" and a["dof"] == 1
+
+
+def test_fold_and_export(tmp_path):
+    from freecad_origami import io
+    from freecad_origami.core.generators import make_example
+    src = tmp_path / "miura.fold"
+    io.write(make_example("miura-folded"), src)
+    out = tmp_path / "motion.fold"
+    info = json.loads(run("fold", src, "--to", 120, "--frames", 6, "--out", out, "--json").stdout)
+    assert info["success"] and info["max_residual"] <= 1e-8
+    data = json.loads(out.read_text())
+    assert len(data["file_frames"]) >= 5
+    frames = io.fold.read_fold_frames(out)
+    assert len(frames) == len(data["file_frames"]) + 1
+    dxf, svg = tmp_path / "cp.dxf", tmp_path / "cp.svg"
+    run("export", src, "--dxf", dxf, "--svg", svg, "--profile", "laser", "--kerf", "0.1")
+    from freecad_origami.io.dxf import read_crease_dxf
+    d = read_crease_dxf(dxf)
+    assert d["insunits"] == 4 and d["lines"]
+    back = io.read(svg)
+    assert back.n_panels == make_example("miura-folded").n_panels
