@@ -414,12 +414,15 @@ def initial_solution(state, *, closeness=1e-2, decay=1e-2, min_closeness=1e-10,
         st._model[_solver_key(rank_rel, _DRAG_REFINE)] = mn  # reused by the first drag step
     res = st.max_residual()
     U = st.U()
-    success = bool(res <= tol_residual and st.margin_ok() and ok_sign)
+    degenerate = _degeneracy(st)
+    success = bool(res <= tol_residual and st.margin_ok() and ok_sign and not degenerate)
     if success:
         message = (f"converged in step {steps}: max residual {res:.2e}, U = {U:.2e}")
     else:
         name, where, val = st.worst_row()
         why = msg or (f"largest residual {val:.3g} ({where})" if where else "")
+        if degenerate and res <= tol_residual:
+            why = f"the constraints hold but the shape degenerated: {degenerate}"
         message = (f"step {steps} stalled at U = {U:.3g} (max residual {res:.3g}); {why}. "
                    f"No flexible configuration was found near the start (pitfall 9: try "
                    f"another mountain/valley assignment or fewer constraints).")
@@ -574,6 +577,33 @@ def drag_step(state, displacement, *, weights=None, tol_residual=tol.RESIDUAL_RE
 
 
 # --------------------------------------------------------------------- analysis helper
+def _degeneracy(state, min_edge_rel=0.01):
+    """Why a solved shape is degenerate (pitfall 6), or "" when it is fine.
+
+    Eq. 11 is homogeneous in X: a shape collapsed onto a line or a plane, or with an edge shrunk
+    to nothing, satisfies it trivially. Such a result is not a design."""
+    X = state.X
+    s = state.surface
+    E = s.edges
+    L = np.linalg.norm(X[E[:, 1]] - X[E[:, 0]], axis=1)
+    if len(L) and L.min() < min_edge_rel * L.mean():
+        e = int(np.argmin(L))
+        return (f"edge ({E[e, 0]}, {E[e, 1]}) shrank to {L[e] / L.mean():.2g} of the mean edge")
+    c = X - X.mean(axis=0)
+    sv = np.linalg.svd(c, compute_uv=False)
+    if sv[0] <= 0:
+        return "all vertices coincide"
+    if sv[1] < 1e-6 * sv[0]:
+        return "all vertices lie on one line"
+    if s.kind == "closed" and sv[2] < 1e-6 * sv[0]:
+        return "the closed polyhedron collapsed into a plane"
+    cur = state.current_surface()
+    small = np.flatnonzero(cur.panel_areas < 1e-8 * float(L.mean()) ** 2)
+    if len(small):
+        return f"panel {int(small[0])} collapsed (area {cur.panel_areas[small[0]]:.2g})"
+    return ""
+
+
 def weight_modes(state, rel_tol=1e-8, dense_limit=4000):
     """First-order modes at fixed X: the null space of ∂(Eq. 11/10 + hole rows)/∂W.
 

@@ -125,10 +125,13 @@ def offset_polygon(P, distance, *, miter_limit=4.0):
 def dash_segments(a, b, dash, gap, skip):
     """Dash segments on the segment a→b: ``skip`` kept free at both ends, dashes of length
     ``dash`` separated by ``gap``, the pattern centred; one solid piece when ``dash`` is
-    None/0 or longer than the usable length. Empty if nothing is left."""
+    None/0 or longer than the usable length. ``skip`` is capped at a tenth of the length."""
     a = np.asarray(a, float)
     b = np.asarray(b, float)
     L = float(np.hypot(*(b - a)))
+    # a crease shorter than the corner allowance still gets a scored piece: the skip shrinks to
+    # a tenth of the crease at most (a crease must never vanish from a cutting file)
+    skip = min(float(skip), 0.1 * L)
     U = L - 2.0 * skip
     if L <= 0 or U <= 1e-9 * max(L, 1.0):
         return []

@@ -137,3 +137,14 @@ def test_flat_patterns_designed_with_second_order_condition(name):
     iv = s.interior_vertices
     assert np.abs(s.angle_defects[iv]).max() <= 1e-9
     assert np.nanmax(s.kawasaki_error()[iv]) <= 1e-9
+
+
+def test_collapsed_shape_is_not_a_design():
+    """Eq. 11 and developability hold trivially on a shape collapsed onto a line (pitfall 6):
+    the solver must not call that a success."""
+    from freecad_origami.core.solver import initial_solution
+    s = gen.tower(cap="alternate")
+    n, L = s.metadata["n"], s.metadata["levels"]
+    res = initial_solution(DesignState(s, developable=list(range(n * (L + 1)))))
+    assert not res.success
+    assert "degenerated" in res.message or "stalled" in res.message

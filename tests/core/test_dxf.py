@@ -236,7 +236,9 @@ def test_dash_segments():
     assert len(d) == 3
     assert d[0][0][0] == pytest.approx(1.0 + (18 - 16) / 2)
     assert d[-1][1][0] == pytest.approx(19.0 - 1.0)
-    assert dash_segments((0, 0), (1.5, 0), 4.0, 2.0, 1.0) == []
+    # a crease shorter than the corner allowance keeps one piece, a tenth free at each end
+    (a, b), = dash_segments((0, 0), (1.5, 0), 4.0, 2.0, 1.0)
+    assert a[0] == pytest.approx(0.15) and b[0] == pytest.approx(1.35)
     (a, b), = dash_segments((0, 0), (10, 0), None, None, 1.0)
     assert a[0] == pytest.approx(1) and b[0] == pytest.approx(9)
 
