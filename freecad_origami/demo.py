@@ -44,6 +44,144 @@ def _examples():
     return EXAMPLES
 
 
+DESIGNS = ("snub-dodecahedron", "tower", "tube", "square-tube", "miura", "curved")
+
+
+def _pipeline(out, failures):
+    """Design → reciprocal figure / tensegrity → analysis → folding → fabrication files."""
+    from .core import recipes
+    from .core.reciprocal import reciprocal_figure
+    from .core.tensegrity import tensegrity
+    from .io import fold as fold_io
+    stages = []
+
+    def stage(kind, name, fn):
+        t0 = time.perf_counter()
+        try:
+            result = fn()
+            stages.append({"stage": kind, "name": name, "result": result,
+                           "seconds": round(time.perf_counter() - t0, 3)})
+            return True
+        except Exception as exc:  # a stage failing is reported, the demo goes on
+            failures.append({"source": kind, "name": name, "error": f"{type(exc).__name__}: {exc}",
+                             "trace": traceback.format_exc()})
+            return False
+
+    d_out = out / "designs"
+    d_out.mkdir(parents=True, exist_ok=True)
+    designs = {}
+    for name in DESIGNS + ("snub-dodecahedron-freeform",):
+        def fn(name=name):
+            if name.endswith("-freeform"):
+                d = recipes.freeform_variation(designs["snub-dodecahedron"])
+            else:
+                d = recipes.design_example(name)
+            designs[name] = d
+            fig = reciprocal_figure(d.state)
+            extra = d.fold_extra()
+            data = fold_io.write_fold(d.surface, None, extra=extra)
+            data.setdefault("file_frames", []).append(
+                dict(fig.fold_frame(), frame_parent=0, frame_inherit=False))
+            fold_io.write_fold_data(data, d_out / f"{name}.fold")
+            fig.write_obj(d_out / f"{name}-reciprocal.obj")
+            if d.surface.kind == "closed":
+                tensegrity(d.surface, d.weights).write_json(d_out / f"{name}-tensegrity.json")
+            sm = d.summary()
+            return (f"residual {sm['equilibrium_residual']:.1e}, {sm['first_order_modes']} mode(s), "
+                    f"{sm['seconds']:.2f} s")
+        stage("design", name, fn)
+
+    # analysis: the designs, judged independently of the solver's own matrices
+    try:
+        from .core.analysis import analyze
+    except ImportError:
+        analyze = None
+    analysis = {}
+    if analyze is not None:
+        for name, d in designs.items():
+            def fn(name=name, d=d):
+                rep = analyze(d.surface).to_dict()
+                analysis[name] = rep
+                return f"{rep['classification']}, dof {rep['dof']}, {rep['first_order_modes']} first-order mode(s)"
+            stage("analyze", name, fn)
+        with open(out / "analysis.json", "w") as fh:
+            json.dump(analysis, fh, indent=1, default=str)
+
+    # folding: the finitely foldable crease patterns
+    m_out = out / "motions"
+    m_out.mkdir(exist_ok=True)
+    motions = {}
+    try:
+        from .core.folding import simulate_folding
+    except ImportError:
+        simulate_folding = None
+    if simulate_folding is not None:
+        for name in ("miura", "curved"):
+            if name not in designs:
+                continue
+            def fn(name=name):
+                s = designs[name].surface
+                res = simulate_folding(s, to_degrees=150.0, frames=12)
+                if not res.frames:
+                    raise RuntimeError(res.message or res.stopped_because)
+                motions[name] = res
+                fold_io.write_fold(s, m_out / f"{name}-motion.fold", frames=res.surfaces()[1:])
+                a = res.to_dict()["driver_angles"]
+                return (f"{len(res.frames)} frames to {a[-1]:.0f}°, stopped: {res.stopped_because}, "
+                        f"max residual {max(res.residuals):.1e}")
+            stage("fold", name, fn)
+
+    # fabrication: crease patterns (DXF laser/oripa, SVG), a net, thick panels and STEP
+    f_out = out / "fabrication"
+    f_out.mkdir(exist_ok=True)
+    from .fabrication.unfold import unfold
+    from .io.dxf import write_crease_dxf
+    from .io.svg_write import write_crease_svg
+    for name in ("miura", "curved"):
+        if name not in designs:
+            continue
+        def fn(name=name):
+            s = designs[name].surface
+            if name in motions:  # the crease pattern with the motion's mountain/valley letters
+                s = s.with_vertices(motions[name].frames[len(motions[name].frames) // 2])
+            cp = unfold(s)
+            write_crease_dxf(cp, f_out / f"{name}-laser.dxf", profile="laser", kerf=0.0,
+                             dash=0.2, gap=0.1, corner_skip=0.05)
+            write_crease_dxf(cp, f_out / f"{name}-oripa.dxf", profile="oripa")
+            write_crease_svg(cp, f_out / f"{name}.svg")
+            return f"crease pattern closure {cp.closure_error:.1e}: laser/oripa DXF, SVG"
+        stage("export", name, fn)
+    if "snub-dodecahedron" in designs:
+        def fn():
+            from .fabrication.nets import net
+            n = net(designs["snub-dodecahedron"].surface, tabs=True)
+            write_crease_dxf(n, f_out / "snub-dodecahedron-net.dxf", profile="laser")
+            write_crease_svg(n, f_out / "snub-dodecahedron-net.svg")
+            return (f"net: {n.n_islands} island(s), {n.n_cut_pairs} cut pairs, "
+                    f"overlap-free {n.overlap_free}")
+        stage("export", "snub-dodecahedron-net", fn)
+    if "miura" in motions:
+        def fn():
+            from .fabrication.thick import thick_panels, interference
+            res = motions["miura"]
+            surfaces = res.surfaces()
+            folded = surfaces[len(surfaces) // 2]
+            t = 0.02 * folded.scale
+            tp = thick_panels(folded, t, frames=surfaces)
+            msg = f"{len(tp.solids)} solids, volume {tp.total_volume:.4g}"
+            rep = interference(surfaces[::3], lambda S: thick_panels(S, t, frames=surfaces))
+            msg += f", worst clearance {rep.min_clearance:.2g} over {len(surfaces[::3])} states"
+            try:
+                from .io.step import write_step
+                write_step(tp, f_out / "miura-thick.step")
+                msg += ", STEP written"
+            except ImportError:
+                msg += ", STEP skipped (cadquery not installed: pip install '.[step]')"
+            return msg
+        stage("thick", "miura", fn)
+    return stages
+
+
 def run_demo(out, shared=None):
     """Run the demo into folder ``out``; returns the process exit status (0 when all went well)."""
     from . import io
@@ -83,7 +221,9 @@ def run_demo(out, shared=None):
                        "outputs": [f"external/{stem}.fold", f"external/{stem}.obj"]}
         record("external", path.name, fn)
 
-    summary = {"outputs": str(out), "surfaces": rows, "failures": failures}
+    stages = _pipeline(out, failures)
+
+    summary = {"outputs": str(out), "surfaces": rows, "stages": stages, "failures": failures}
     with open(out / "summary.json", "w") as fh:
         json.dump(summary, fh, indent=1, default=str)
 
@@ -94,6 +234,9 @@ def run_demo(out, shared=None):
     for r in rows:
         print(f"{r['source']:<9} {r['name'][:30]:<30} {r['kind']:<16} {r['vertices']:>6} "
               f"{r['faces']:>6} {r['foldlines']:>6} {r['interior_vertices']:>6} {r['holes']:>5}")
+    print()
+    for st in stages:
+        print(f"{st['stage']:<9} {st['name']:<30} {st['result']}")
     for f in failures:
         print(f"FAILED {f['source']} {f['name']}: {f['error']}")
     print(f"{len(rows)} surfaces written, {len(failures)} failures; details in {out}/summary.json")
