@@ -1,2 +1,6 @@
-# These tests run inside FreeCAD (tests/app/run.sh → freecadcmd -t test_app), not in pytest.
-collect_ignore = ["test_app.py"]
+# These tests run inside FreeCAD (tests/app/run.sh → freecadcmd -t <module>), not in pytest.
+import glob
+import os
+
+collect_ignore = [os.path.basename(p) for p in glob.glob(os.path.join(os.path.dirname(__file__), "*.py"))
+                  if os.path.basename(p) != "conftest.py"]

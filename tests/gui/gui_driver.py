@@ -1,9 +1,9 @@
 """Run the GUI tests inside a started FreeCAD: ``freecad tests/gui/gui_driver.py``.
 
 FreeCAD executes this file once its main window is up. It runs the unittest names in
-ORIGAMI_GUI_TESTS (default ``test_gui``), prints the usual unittest report to stdout,
-closes every document (an unsaved one would block the exit on a dialog) and leaves with
-``os._exit(0)`` on success, 1 on failure, 2 if the tests could not even be loaded.
+ORIGAMI_GUI_TESTS (default ``test_gui test_design_gui test_fabrication_gui``), prints the
+usual unittest report to stdout, closes every document (an unsaved one would block the exit
+on a dialog) and leaves with ``os._exit(0)`` on success, 1 on failure, 2 if the tests could not even be loaded.
 """
 import os
 import sys
@@ -23,7 +23,8 @@ def _main():
     code = 2
     try:
         import FreeCAD
-        names = os.environ.get("ORIGAMI_GUI_TESTS", "test_gui").split()
+        names = os.environ.get("ORIGAMI_GUI_TESTS",
+                               "test_gui test_design_gui test_fabrication_gui").split()
         suite = unittest.defaultTestLoader.loadTestsFromNames(names)
         result = unittest.TextTestRunner(stream=sys.stdout, verbosity=2).run(suite)
         code = 0 if result.wasSuccessful() and result.testsRun > 0 else 1

@@ -12,12 +12,13 @@
 # ORIGAMI_GUI_TESTS="test_gui.TestWorkbench.test_3_example_miura_screenshot" runs a subset.
 # Requirements missing (freecad, xvfb-run): with CI=true always a failure; otherwise a
 # failure too, unless SKIP_FREECAD=1 (then the tier is skipped with exit 0).
-# Output: test-output/gui.log, screenshots in test-output/gui/ (miura.png, miura_folded.png,
-# window.png); last line "gui: N passed, M failed".
+# Output (ORIGAMI_TEST_OUTPUT, default test-output): gui.log, screenshots in test-output/gui/ (miura.png, miura_folded.png,
+# window.png, shaky_snub.png, drag_window.png, ...); last line "gui: N passed, M failed".
+# The driver runs test_gui (surfaces) and test_design_gui (design, solve, drag panel).
 set -u
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 cd "$ROOT"
-OUT="$ROOT/test-output"
+OUT="${ORIGAMI_TEST_OUTPUT:-$ROOT/test-output}"  # another folder for parallel runs
 SHOTS="$OUT/gui"
 LOG="$OUT/gui.log"
 mkdir -p "$SHOTS"
@@ -91,7 +92,7 @@ if grep -q "Traceback" "$LOG"; then STATUS=1; REASONS+=("a Traceback in the outp
 if [ "$RAN" -le 0 ]; then STATUS=1; REASONS+=("no test ran"); fi
 if [ "$FAILED" -gt 0 ]; then STATUS=1; fi
 if ! grep -Eq '^OK( \(.*\))?$' "$LOG"; then STATUS=1; REASONS+=("no unittest OK line"); fi
-for png in miura.png window.png; do
+for png in miura.png window.png shaky_snub.png drag_window.png; do
     if [ ! -s "$SHOTS/$png" ] && [ -z "${ORIGAMI_GUI_TESTS:-}" ]; then
         STATUS=1; REASONS+=("$png missing")
     fi

@@ -100,7 +100,8 @@ class TestWorkbench(unittest.TestCase):
             res = cls().GetResources()
             self.assertTrue(os.path.isfile(res["Pixmap"]), res["Pixmap"])
             self.assertTrue(res["ToolTip"])
-            self.assertTrue(cls().IsActive())
+            if cls.name in ("Origami_ImportSurface", "Origami_NewExample"):
+                self.assertTrue(cls().IsActive())  # the others need a selection
         _, _, QtWidgets = _qt()
         mw = FreeCADGui.getMainWindow()
         bars = [tb for tb in mw.findChildren(QtWidgets.QToolBar)

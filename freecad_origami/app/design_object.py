@@ -1,0 +1,570 @@
+"""The ``OrigamiDesign`` document object: a design state of paper §3 (vertex coordinates X,
+foldline weights W, the active constraint set) stored in a FreeCAD document.
+
+The proxy is stateless: every piece of data lives in a typed property (``dumps`` returns None).
+
+Properties
+----------
+Group "Design" (inputs)
+    ``Base`` (PropertyLink) — the ``OrigamiSurface`` the design was made from (informative: the
+    design holds its own copy of the topology, so it keeps working if the base is edited or
+    deleted; :func:`reset_from_base` copies it again).
+    ``Vertices`` (PropertyVectorList) — X, the designed vertex coordinates.
+    ``Weights`` (PropertyFloatList) — W, one w_e = Δρ_e/ℓ_e per foldline (``Surface.foldlines``
+    order of the stored topology); empty before the first solve.
+    ``PanelSizes``, ``PanelIndices``, ``EdgeVertices``, ``Assignment`` — the topology, stored
+    like in ``OrigamiSurface`` (CSR panels, edges as flattened pairs, one FOLD letter per edge).
+Group "Constraints" (switches)
+    ``Planarity`` (panels with ≥ 4 vertices stay planar, default True), ``Developability``
+    (Σθ = 2π at every interior vertex), ``FlatFoldability`` (Kawasaki at every interior vertex),
+    ``HoleClosure`` (True: the hole closure rows when the surface has holes — "auto"; False:
+    never), ``FlatSecondOrder`` (Eq. 10 instead of Eq. 11, for flat crease patterns; the
+    pattern then stays in its plane), ``FixedVertices`` (PropertyIntegerList, pinned at their
+    current position), ``Rate`` (reference fold rate c, α = c / ℓ_ref).
+Group "Result" (read-only; written by :func:`solve` and the drag)
+    ``Residual`` (max |hard residual|, dimensionless, relative to the model size), ``U``
+    (objective of §3), ``FirstOrderModes`` (nullity of ∂F/∂W at the current X), ``Rank``
+    (numerical rank of the constraint Jacobian C), ``Status`` (one line: "solved: …",
+    "failed: …", "not solved"), ``SolveTime`` (seconds), ``ReciprocalSegments``
+    (PropertyVectorList, 2 points per foldline, the reciprocal figure, in figure units:
+    recomputed by ``execute``), ``ReciprocalClosure`` (relative closure error of the figure).
+Hidden
+    ``SchemaVersion``; ``Reference`` (PropertyFloatList, saved exactly) — the reference
+    quantities of the DesignState: length ℓ_ref, origin (3), plane frame (3 × 3), fixed by the
+    solve so that later drag steps see the same constraints (:func:`ref_length`).
+
+``execute`` rebuilds ``Shape`` (a compound of the planar panels, like ``OrigamiSurface``) and the
+reciprocal figure from ``Vertices`` and ``Weights``. :func:`solve` runs the two-step initial
+solution and writes the result in ONE transaction; on failure it writes nothing but ``Status``
+(outside any transaction) and raises :class:`~freecad_origami.errors.SolverError`.
+:class:`DragSession` is the GUI-free core of the interactive drag (paper §3): picked vertices,
+constrained steps, commit as one transaction, cancel.
+
+This module imports FreeCAD (and Part lazily) but nothing from the GUI.
+"""
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+import FreeCAD
+
+from ..errors import InvalidSurfaceError, OrigamiError, SolverError
+from ..core.surface import Surface
+
+SCHEMA_VERSION = 1
+TYPE = "OrigamiDesign"
+
+#: Prop_Output (8) | Prop_NoRecompute? — only Output: writing results never touches the object
+_PROP_OUTPUT = 8
+
+#: (type, name, group, tooltip, editor mode, output?)
+_PROPERTIES = (
+    ("App::PropertyLink", "Base", "Design", "The OrigamiSurface this design was made from", 0, 0),
+    ("App::PropertyVectorList", "Vertices", "Design", "Designed vertex coordinates X", 0, 0),
+    ("App::PropertyFloatList", "Weights", "Design",
+     "Foldline weights W (w = fold rate / length), one per foldline; empty before solving", 0, 0),
+    ("App::PropertyIntegerList", "PanelSizes", "Topology", "Number of vertices of each panel", 1, 0),
+    ("App::PropertyIntegerList", "PanelIndices", "Topology",
+     "Vertex indices of all panels, concatenated, counter-clockwise", 1, 0),
+    ("App::PropertyIntegerList", "EdgeVertices", "Topology",
+     "Edges as flattened vertex pairs (u < v), aligned with Assignment", 1, 0),
+    ("App::PropertyString", "Assignment", "Topology",
+     "One FOLD letter per edge of EdgeVertices (M mountain, V valley, B boundary, ...)", 0, 0),
+    ("App::PropertyBool", "Planarity", "Constraints", "Keep panels with 4+ vertices planar", 0, 0),
+    ("App::PropertyBool", "Developability", "Constraints",
+     "Sector angles sum to 360 degrees at every interior vertex", 0, 0),
+    ("App::PropertyBool", "FlatFoldability", "Constraints",
+     "Kawasaki condition at every interior vertex", 0, 0),
+    ("App::PropertyBool", "HoleClosure", "Constraints",
+     "Hole closure conditions when the surface has holes (automatic); off: never", 0, 0),
+    ("App::PropertyBool", "FlatSecondOrder", "Constraints",
+     "Flat crease pattern: use the flat-state condition (Eq. 10) and keep the pattern flat", 0, 0),
+    ("App::PropertyIntegerList", "FixedVertices", "Constraints",
+     "Vertices pinned at their current position", 0, 0),
+    ("App::PropertyFloat", "Rate", "Constraints",
+     "Reference fold rate c; the weight margin is alpha = c / mean edge length", 0, 0),
+    ("App::PropertyFloat", "Residual", "Result",
+     "Largest constraint residual (dimensionless, relative to the model size)", 1, 1),
+    ("App::PropertyFloat", "U", "Result", "Objective U of the initial solution", 1, 1),
+    ("App::PropertyInteger", "FirstOrderModes", "Result",
+     "Number of first-order folding modes (weight null space at the current shape)", 1, 1),
+    ("App::PropertyInteger", "Rank", "Result", "Numerical rank of the constraint Jacobian", 1, 1),
+    ("App::PropertyString", "Status", "Result", "Outcome of the last solve or drag", 1, 1),
+    ("App::PropertyFloat", "SolveTime", "Result", "Duration of the last solve in seconds", 1, 1),
+    ("App::PropertyVectorList", "ReciprocalSegments", "Result",
+     "Reciprocal figure: two points per foldline (figure units: fold rates)", 1, 1),
+    ("App::PropertyFloat", "ReciprocalClosure", "Result",
+     "Relative closure error of the reciprocal figure", 1, 1),
+    ("App::PropertyFloatList", "Reference", "Reference",
+     "Reference quantities of the design state: length, origin (3), plane frame e1, e2, n (9); "
+     "a float list because it is saved exactly", 2, 0),
+    ("App::PropertyInteger", "SchemaVersion", "Base",
+     "Layout version of this object's properties (for migrations)", 2, 0),
+)
+_DEFAULTS = {"Planarity": True, "HoleClosure": True, "Rate": 1.0, "Status": "not solved"}
+RESULT_PROPERTIES = ("Residual", "U", "FirstOrderModes", "Rank", "Status", "SolveTime")
+
+
+def _add_properties(obj):
+    have = set(obj.PropertiesList)
+    for typ, name, group, tip, mode, out in _PROPERTIES:
+        if name not in have:
+            obj.addProperty(typ, name, group, tip, _PROP_OUTPUT if out else 0)
+            if name in _DEFAULTS:
+                setattr(obj, name, _DEFAULTS[name])
+        obj.setEditorMode(name, mode)
+
+
+class OrigamiDesign:
+    """Proxy of a ``Part::FeaturePython`` holding a design state (see the module docstring).
+
+    Stateless. The module path ``freecad_origami.app.design_object`` and the class name are
+    stored in .FCStd files: keep an alias here if either ever moves.
+    """
+
+    Type = TYPE
+
+    def __init__(self, obj):
+        _add_properties(obj)
+        obj.SchemaVersion = SCHEMA_VERSION
+        obj.Proxy = self
+
+    def onDocumentRestored(self, obj):
+        migrate(obj)
+
+    def execute(self, obj):
+        from .surface_object import surface_to_shape
+        try:
+            surface = surface_from_design(obj)
+            shape = surface_to_shape(surface)
+            segs, closure = _reciprocal(obj, surface)
+        except OrigamiError as exc:
+            FreeCAD.Console.PrintError(f"Origami: {exc}\n")
+            raise
+        obj.Shape = shape
+        if len(obj.ReciprocalSegments) != len(segs) or _changed(obj.ReciprocalSegments, segs):
+            obj.ReciprocalSegments = segs
+        if obj.ReciprocalClosure != closure:
+            obj.ReciprocalClosure = closure
+
+    def onChanged(self, obj, prop):
+        pass
+
+    def dumps(self):
+        return None
+
+    def loads(self, state):
+        return None
+
+    __getstate__ = dumps
+    __setstate__ = loads
+
+
+def _changed(old, new):
+    return any((a.x, a.y, a.z) != (b.x, b.y, b.z) for a, b in zip(old, new))
+
+
+def migrate(obj):
+    """Bring a restored object to :data:`SCHEMA_VERSION` (idempotent): add missing properties
+    (with their defaults) and reset the editor modes."""
+    _add_properties(obj)
+    if obj.SchemaVersion != SCHEMA_VERSION:
+        obj.SchemaVersion = SCHEMA_VERSION
+
+
+def is_design_object(obj):
+    return getattr(getattr(obj, "Proxy", None), "Type", None) == TYPE
+
+
+def _where(obj):
+    return f"OrigamiDesign '{obj.Label}'"
+
+
+# ---------------------------------------------------------------- conversions
+def _vec(p):
+    return FreeCAD.Vector(float(p[0]), float(p[1]), float(p[2]))
+
+
+def vertices_array(obj):
+    return np.array([(v.x, v.y, v.z) for v in obj.Vertices], dtype=float).reshape(-1, 3)
+
+
+def surface_from_design(obj, X=None):
+    """The :class:`Surface` of the design's stored topology with vertices ``X`` (default:
+    ``Vertices``). Raises :class:`InvalidSurfaceError` naming the object and property."""
+    where = _where(obj)
+    X = vertices_array(obj) if X is None else np.asarray(X, dtype=float)
+    sizes = np.asarray(list(obj.PanelSizes), dtype=np.int64)
+    idx = np.asarray(list(obj.PanelIndices), dtype=np.int64)
+    if len(sizes) == 0:
+        raise InvalidSurfaceError(f"{where}: PanelSizes is empty (no panels)")
+    if (sizes < 3).any():
+        f = int(np.flatnonzero(sizes < 3)[0])
+        raise InvalidSurfaceError(f"{where}: PanelSizes[{f}] = {int(sizes[f])} (< 3)")
+    if int(sizes.sum()) != len(idx):
+        raise InvalidSurfaceError(f"{where}: PanelSizes add up to {int(sizes.sum())} but "
+                                  f"PanelIndices has {len(idx)} entries")
+    if len(idx) and (idx.min() < 0 or idx.max() >= len(X)):
+        k = int(np.flatnonzero((idx < 0) | (idx >= len(X)))[0])
+        raise InvalidSurfaceError(f"{where}: PanelIndices[{k}] = {int(idx[k])} is out of range "
+                                  f"({len(X)} Vertices)")
+    panels = np.split(idx, np.cumsum(sizes)[:-1])
+    ev = list(obj.EdgeVertices)
+    letters = obj.Assignment or ""
+    if len(ev) % 2 or (letters and len(letters) != len(ev) // 2):
+        raise InvalidSurfaceError(f"{where}: Assignment has {len(letters)} letters for "
+                                  f"{len(ev) // 2} EdgeVertices pairs")
+    assignment = {(min(ev[2 * i], ev[2 * i + 1]), max(ev[2 * i], ev[2 * i + 1])): c
+                  for i, c in enumerate(letters)}
+    try:
+        return Surface(X, panels, assignment=assignment, orient=False, name=obj.Label)
+    except (InvalidSurfaceError, KeyError, ValueError) as exc:
+        raise InvalidSurfaceError(f"{where}: {exc}") from None
+
+
+def write_topology(obj, surface):
+    """Copy ``surface`` (topology, assignment and vertices) into the design; clears W."""
+    obj.Vertices = [_vec(p) for p in surface.vertices]
+    obj.PanelSizes = [int(s) for s in surface.panel_sizes]
+    obj.PanelIndices = [int(i) for p in surface.panels for i in p]
+    obj.EdgeVertices = [int(i) for i in surface.edges.ravel()]
+    obj.Assignment = "".join(str(a) for a in surface.assignment)
+    obj.Weights = []
+    obj.Reference = []
+
+
+def ref_length(obj):
+    """The design's reference length ℓ_ref (0 before the first solve)."""
+    ref = list(obj.Reference)
+    return float(ref[0]) if len(ref) == 13 else 0.0
+
+
+def design_state_from_object(obj, X=None, W=None, *, fixed=None, developable=None,
+                             flat_foldable=None, planarity=None, fresh=False):
+    """The :class:`~freecad_origami.core.design.DesignState` stored in ``obj``.
+
+    ``X``/``W`` override the stored coordinates / weights; the other keywords override the
+    constraint switches (``fixed``: a list of vertices pinned at their position in X).
+    ``fresh=True`` ignores the stored weights and reference quantities (a new solve).
+    """
+    from ..core.design import DesignState
+    surface = surface_from_design(obj, X)
+    X = surface.vertices
+    Wl = list(obj.Weights) if W is None else list(np.asarray(W, float))
+    nf = len(surface.foldlines)
+    if fresh or len(Wl) != nf:
+        Wl = None
+    ref = {}
+    rv = np.asarray(list(obj.Reference), dtype=float)
+    if not fresh and len(rv) == 13 and rv[0] > 0:
+        ref = dict(ref_length=float(rv[0]), origin=rv[1:4].copy(),
+                   frame=rv[4:13].reshape(3, 3).copy())
+    fixed = list(obj.FixedVertices) if fixed is None else list(fixed)
+    bad = [v for v in fixed if not 0 <= int(v) < len(X)]
+    if bad:
+        raise InvalidSurfaceError(f"{_where(obj)}: FixedVertices contains {bad[0]} "
+                                  f"(there are {len(X)} vertices)")
+    dev = obj.Developability if developable is None else developable
+    ff = obj.FlatFoldability if flat_foldable is None else flat_foldable
+    pl = obj.Planarity if planarity is None else planarity
+    interior = len(surface.interior_vertices) > 0
+    try:
+        return DesignState(
+            surface, X, None if Wl is None else np.asarray(Wl, float),
+            holes="auto" if obj.HoleClosure else False, flat=bool(obj.FlatSecondOrder),
+            planarity=bool(pl), developable="all" if (dev and interior) else None,
+            flat_foldable="all" if (ff and interior) else None,
+            fixed={int(v): X[int(v)].copy() for v in fixed} or None,
+            rate=float(obj.Rate) if obj.Rate > 0 else 1.0, **ref)
+    except OrigamiError as exc:
+        raise SolverError(f"{_where(obj)}: {exc}") from None
+
+
+def _results(state, rank=None):
+    from ..core.solver import weight_modes
+    try:
+        k = int(weight_modes(state)[0])
+    except (OrigamiError, np.linalg.LinAlgError):
+        k = -1
+    return {"Residual": float(state.max_residual()), "U": float(state.U()),
+            "FirstOrderModes": k, "Rank": int(rank) if rank is not None else -1}
+
+
+def write_design_state(obj, state, *, results=None, status=None):
+    """Write X, W and the reference quantities of ``state`` (and result values) into ``obj``
+    (no transaction, no recompute)."""
+    if state.n_vertices != len(obj.Vertices):
+        raise InvalidSurfaceError(f"{_where(obj)}: the state has {state.n_vertices} vertices, "
+                                  f"the object {len(obj.Vertices)}")
+    obj.Vertices = [_vec(p) for p in state.X]
+    obj.Weights = [float(w) for w in state.W]
+    obj.Reference = ([float(state.ref["length"])]
+                     + [float(v) for v in np.asarray(state.ref["origin"]).ravel()]
+                     + [float(v) for v in np.asarray(state.ref["frame"]).ravel()])
+    for k, v in (results or {}).items():
+        setattr(obj, k, v)
+    if status is not None:
+        obj.Status = status
+
+
+def _reciprocal(obj, surface):
+    """(segment points, relative closure error) of the stored W; empty without weights."""
+    W = list(obj.Weights)
+    if len(W) != len(surface.foldlines) or not len(W):
+        return [], 0.0
+    from ..core.reciprocal import reciprocal_figure
+    try:
+        rf = reciprocal_figure(surface, np.asarray(W, float))
+    except OrigamiError:
+        return [], 0.0
+    pts = [_vec(p) for p in rf.segments.reshape(-1, 3)]
+    c = rf.relative_closure_error
+    return pts, float(c) if math.isfinite(c) else -1.0
+
+
+# ------------------------------------------------------------------- creation
+def make_design_object(doc, base=None, surface=None, name="Design", label=None):
+    """Add an ``OrigamiDesign`` to ``doc`` from an ``OrigamiSurface`` ``base`` (linked, its
+    surface copied) or from a :class:`Surface`; recompute it and return it (not solved).
+
+    No transaction is opened here (callers do). On failure the object is removed again.
+    """
+    from .surface_object import surface_from_object, is_surface_object
+    if base is not None:
+        if not is_surface_object(base):
+            raise InvalidSurfaceError(f"'{getattr(base, 'Label', base)}' is not an Origami "
+                                      f"surface")
+        surface = surface_from_object(base)
+    if not isinstance(surface, Surface):
+        raise TypeError("make_design_object needs an OrigamiSurface object or a Surface")
+    obj = doc.addObject("Part::FeaturePython", name)
+    try:
+        OrigamiDesign(obj)
+        obj.Label = label or (f"{base.Label} design" if base is not None
+                              else f"{surface.name or 'Origami'} design")
+        if base is not None:
+            obj.Base = base
+        write_topology(obj, surface)
+        obj.FlatSecondOrder = bool(surface.is_flat and len(surface.interior_vertices))
+        if FreeCAD.GuiUp and _VIEW_PROVIDER_FACTORY is not None:
+            _VIEW_PROVIDER_FACTORY(obj.ViewObject)
+        doc.recompute([obj])
+        if not obj.isValid():
+            raise InvalidSurfaceError(f"{_where(obj)}: recompute failed")
+    except Exception:
+        doc.removeObject(obj.Name)
+        raise
+    return obj
+
+
+def reset_from_base(obj):
+    """Copy the base surface into the design again (clears W; no transaction)."""
+    from .surface_object import surface_from_object
+    if obj.Base is None:
+        raise InvalidSurfaceError(f"{_where(obj)}: has no Base surface")
+    write_topology(obj, surface_from_object(obj.Base))
+    obj.Status = "not solved"
+
+
+# ---------------------------------------------------------------------- solve
+def solve(obj, *, transaction=True, **solver_options):
+    """Run the two-step initial solution (paper §3) on the design and write the result.
+
+    Success: X, W, reference quantities and results are written and the object recomputed in
+    ONE transaction ("Solve <label>"); returns the :class:`SolveResult`. Failure (the solver
+    does not converge, or the data are inconsistent): nothing but ``Status`` ("failed: …",
+    written outside any transaction) changes, the reason goes to the report view and
+    :class:`SolverError` is raised.
+    """
+    from ..core.solver import initial_solution
+    doc = obj.Document
+    t0 = time.perf_counter()
+    try:
+        state = design_state_from_object(obj, fresh=True)
+        res = initial_solution(state, **solver_options)
+        if not res.success:
+            raise SolverError(f"{_where(obj)}: {res.message}")
+        results = _results(res.state, res.rank)
+    except OrigamiError as exc:
+        msg = str(exc)
+        FreeCAD.Console.PrintError(f"Origami: solve failed: {msg}\n")
+        _set_status(obj, f"failed: {msg}")
+        raise SolverError(msg) from None
+    dt = time.perf_counter() - t0
+    results["SolveTime"] = float(dt)
+    status = (f"solved: residual {results['Residual']:.2e}, "
+              f"{results['FirstOrderModes']} first-order mode(s), {res.iterations} iterations "
+              f"({res.steps} step{'s' if res.steps > 1 else ''}), {dt:.2f} s")
+    if transaction:
+        doc.openTransaction(f"Solve {obj.Label}")
+    try:
+        write_design_state(obj, res.state, results=results, status=status)
+        obj.touch()
+        doc.recompute()
+        if not obj.isValid():
+            raise SolverError(f"{_where(obj)}: recompute after the solve failed")
+    except Exception:
+        if transaction:
+            doc.abortTransaction()
+        raise
+    if transaction:
+        doc.commitTransaction()
+    FreeCAD.Console.PrintMessage(f"Origami: {obj.Label}: {status}\n")
+    return res
+
+
+def _set_status(obj, text):
+    try:
+        obj.Status = text[:2000]
+    except Exception:  # a read-only document etc.: the report view has the message
+        pass
+
+
+# ------------------------------------------------------------------ dragging
+def neighbourhood_weights(X, picked, radius, fixed=()):
+    """(V,) weights of a weighted point-set translation: 1 at the ``picked`` vertices, a
+    smooth fall-off (1 − (d/r)²)² with the distance d to the nearest picked vertex inside
+    ``radius``, 0 beyond and at ``fixed`` vertices."""
+    X = np.asarray(X, dtype=float)
+    picked = [int(v) for v in picked]
+    w = np.zeros(len(X))
+    if radius and radius > 0 and picked:
+        d = np.sqrt(((X[:, None, :] - X[picked][None, :, :]) ** 2).sum(axis=2)).min(axis=1)
+        t = np.clip(d / radius, 0.0, 1.0)
+        w = (1.0 - t * t) ** 2
+    w[picked] = 1.0
+    if len(fixed):
+        w[np.asarray(list(fixed), dtype=np.int64)] = 0.0
+    return w
+
+
+class DragSession:
+    """The GUI-free part of the interactive drag (paper §3) on an ``OrigamiDesign``.
+
+    ``begin(picked)`` snapshots the state; each ``step(target)`` runs ONE constrained
+    :func:`~freecad_origami.core.solver.drag_step` that moves the primary picked vertex
+    towards ``target`` (the other picked vertices translate with it, the neighbourhood with
+    the fall-off weights); nothing is written to the document during the drag.
+    ``commit()`` writes the state in ONE transaction and recomputes; ``cancel()`` drops it.
+
+    Options (attributes): ``radius`` (neighbourhood radius, model units; 0: only the picked
+    vertices), ``fixed`` (vertices pinned), ``developable``, ``flat_foldable``,
+    ``planarity`` (None: the object's switches), ``max_step_rel`` (largest displacement per
+    step in mean edge lengths; a longer request is clamped, the next step continues),
+    ``retries`` (a rejected step is retried with 1/2, 1/4, … of the motion this many times).
+    """
+
+    def __init__(self, obj):
+        self.obj = obj
+        self.radius = 0.0
+        self.fixed = list(obj.FixedVertices)
+        self.developable = None
+        self.flat_foldable = None
+        self.planarity = None
+        self.max_step_rel = 0.25
+        self.retries = 3
+        self.state0 = None
+        self.state = None
+        self.picked = []
+        self.last = None
+        self.steps_ok = 0
+        self.steps_rejected = 0
+
+    # the constraint set may change between drags (panel options): rebuild the state then
+    def make_state(self, X=None, W=None):
+        obj = self.obj
+        return design_state_from_object(
+            obj, X, W, fixed=[v for v in self.fixed if v not in self.picked],
+            developable=self.developable, flat_foldable=self.flat_foldable,
+            planarity=self.planarity)
+
+    @property
+    def active(self):
+        return self.state is not None
+
+    def begin(self, picked):
+        picked = [int(v) for v in picked]
+        if not picked:
+            raise OrigamiError("no vertex picked")
+        self.picked = picked
+        self.state0 = self.make_state()
+        self.state = self.state0
+        self.last = None
+        self.steps_ok = self.steps_rejected = 0
+        self.weights = neighbourhood_weights(self.state.X, picked, self.radius,
+                                             [v for v in self.fixed if v not in picked])
+        return self.state0
+
+    def step(self, target):
+        """One constrained step moving the primary picked vertex towards ``target`` (3,)."""
+        from ..core.solver import drag_step, translation
+        if self.state is None:
+            raise OrigamiError("no drag in progress")
+        st = self.state
+        d = np.asarray(target, dtype=float).reshape(3) - st.X[self.picked[0]]
+        n = float(np.linalg.norm(d))
+        lim = self.max_step_rel * st.ref_length
+        if n > lim:
+            d *= lim / n
+        if n == 0.0:
+            return None
+        res = drag_step(st, translation(st, d, self.weights))
+        for k in range(self.retries):  # shorter steps where the solution set turns sharply
+            if res.success:
+                break
+            res2 = drag_step(st, translation(st, d * 0.5 ** (k + 1), self.weights))
+            if res2.success or k == self.retries - 1:
+                res = res2 if res2.success else res
+        if res.success:
+            self.state = res.state
+            self.steps_ok += 1
+        else:
+            self.steps_rejected += 1
+        self.last = res
+        return res
+
+    @property
+    def moved(self):
+        return self.state is not None and self.state is not self.state0
+
+    def commit(self, title="Drag vertices"):
+        """Write the dragged state in ONE transaction and recompute; return True if anything
+        was written."""
+        if not self.moved:
+            self.state = self.state0 = None
+            return False
+        obj, st = self.obj, self.state
+        doc = obj.Document
+        rank = self.last.rank if self.last is not None else None
+        results = _results(st, rank)
+        status = (f"dragged: residual {results['Residual']:.2e}, "
+                  f"{results['FirstOrderModes']} first-order mode(s)")
+        doc.openTransaction(title)
+        try:
+            write_design_state(obj, st, results=results, status=status)
+            obj.touch()
+            doc.recompute()
+        except Exception:
+            doc.abortTransaction()
+            raise
+        doc.commitTransaction()
+        self.state = self.state0 = None
+        return True
+
+    def cancel(self):
+        """Forget the drag (the document was never touched); return the state before it."""
+        st = self.state0
+        self.state = self.state0 = None
+        return st
+
+
+#: set by freecad_origami.gui; app/ never imports the GUI
+_VIEW_PROVIDER_FACTORY = None
+
+
+def set_view_provider_factory(factory):
+    global _VIEW_PROVIDER_FACTORY
+    _VIEW_PROVIDER_FACTORY = factory

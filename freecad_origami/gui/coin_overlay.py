@@ -1,0 +1,424 @@
+"""Reusable Coin pieces for interactive tools in the 3D view (freecad-notes, "Interactive
+dragging").
+
+* :class:`MeshOverlay` — a self-contained scene (SoCoordinate3, shaded panels, coloured line
+  sets, vertex markers, highlighted picked / fixed markers, an optional second line figure with
+  its own coordinates) that is updated by ``set_points`` only: no recompute, no Part work.
+  Nodes are added to / removed from the view's scene graph through ``QTimer.singleShot(0)``,
+  never inside a Coin callback.
+* :class:`ViewInteraction` — event callbacks (mouse button, mouse move, keyboard) registered
+  with ``addEventCallbackPivy``; motion events are coalesced by a single-shot ``QTimer(0)``
+  that keeps only the latest position; every handled event gets ``setHandled()``.
+* helpers: :func:`screen_points` (3D → Coin pixels, bottom-left origin), :func:`nearest_vertex`,
+  :func:`view_ray`, :func:`ray_plane`, :func:`ray_line`.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+
+def _qt():
+    from PySide import QtCore, QtGui
+    try:
+        from PySide import QtWidgets
+    except ImportError:
+        QtWidgets = QtGui
+    return QtCore, QtGui, QtWidgets
+
+
+def defer(fn, *args):
+    """Run ``fn(*args)`` from the Qt event loop (outside any Coin traversal)."""
+    QtCore, _, _ = _qt()
+    QtCore.QTimer.singleShot(0, lambda: fn(*args))
+
+
+# ------------------------------------------------------------------- geometry helpers
+def _vec(p):
+    import FreeCAD
+    return FreeCAD.Vector(float(p[0]), float(p[1]), float(p[2]))
+
+
+def screen_points(view, X):
+    """(V, 2) Coin pixel coordinates (bottom-left origin) of the points X."""
+    out = np.empty((len(X), 2))
+    for i, p in enumerate(np.asarray(X, dtype=float)):
+        s = view.getPointOnScreen(_vec(p))
+        out[i] = (s[0], s[1])
+    return out
+
+
+def view_ray(view, x, y):
+    """(origin, unit direction) of the view ray through Coin pixel (x, y)."""
+    p = view.getPoint(int(round(x)), int(round(y)))
+    p = np.array([p.x, p.y, p.z], dtype=float)
+    d = view.getViewDirection()
+    d = np.array([d.x, d.y, d.z], dtype=float)
+    try:
+        if "Perspective" in str(view.getCameraType()):
+            cam = view.getCameraNode().position.getValue()
+            c = np.array([cam[0], cam[1], cam[2]], dtype=float)
+            if np.linalg.norm(p - c) > 0:
+                d = p - c
+    except Exception:  # an older or a different camera API: the view direction is fine
+        pass
+    return p, d / np.linalg.norm(d)
+
+
+def nearest_vertex(view, X, x, y, radius_px=12.0, candidates=None):
+    """Index of the vertex nearest (in pixels) to Coin pixel (x, y) within ``radius_px``;
+    among vertices at almost the same pixel distance the one nearest the camera wins.
+    None if nothing is close enough."""
+    X = np.asarray(X, dtype=float)
+    idx = np.arange(len(X)) if candidates is None else np.asarray(candidates, dtype=np.int64)
+    if not len(idx):
+        return None
+    S = screen_points(view, X[idx])
+    d = np.hypot(S[:, 0] - x, S[:, 1] - y)
+    ok = d <= radius_px
+    if not ok.any():
+        return None
+    vd = view.getViewDirection()
+    depth = X[idx] @ np.array([vd.x, vd.y, vd.z])
+    close = ok & (d <= d[ok].min() + 3.0)
+    k = np.flatnonzero(close)
+    return int(idx[k[np.argmin(depth[k])]])
+
+
+def ray_plane(origin, direction, point, normal):
+    """Intersection of a ray with the plane through ``point`` with ``normal`` (None if
+    parallel)."""
+    n = np.asarray(normal, float)
+    den = float(direction @ n)
+    if abs(den) < 1e-12:
+        return None
+    t = float((np.asarray(point, float) - origin) @ n) / den
+    return origin + t * direction
+
+
+def ray_line(origin, direction, point, axis):
+    """The point of the line ``point + s·axis`` nearest to the ray (None if parallel)."""
+    a = np.asarray(axis, float) / np.linalg.norm(axis)
+    w0 = np.asarray(point, float) - origin
+    b = float(a @ direction)
+    den = 1.0 - b * b
+    if den < 1e-10:
+        return None
+    s = (b * float(direction @ w0) - float(a @ w0)) / den
+    return np.asarray(point, float) + s * a
+
+
+# --------------------------------------------------------------------- the overlay
+class MeshOverlay:
+    """Live display of a polyhedral mesh (see the module docstring).
+
+    ``faces``: list of vertex-index lists; ``lines``: dict kind → (rgb, flat [u, v, -1, …]);
+    ``figure_rgb``: colour of an optional second line figure with its own coordinates
+    (``set_figure``); ``hidden_lines``: also draw the lines behind the panels, thin and pale.
+    """
+
+    def __init__(self, faces, lines, *, panel_rgb=(0.97, 0.88, 0.68), line_width=3.0,
+                 marker_rgb=(0.15, 0.15, 0.15), figure_rgb=None, hidden_lines=True):
+        from pivy import coin
+        self.root = coin.SoSeparator()
+        self.root.setName("OrigamiOverlay")
+        self.coords = coin.SoCoordinate3()
+        self.root.addChild(self.coords)
+        # panels
+        sep = coin.SoSeparator()
+        hints = coin.SoShapeHints()
+        hints.vertexOrdering = coin.SoShapeHints.COUNTERCLOCKWISE
+        hints.shapeType = coin.SoShapeHints.UNKNOWN_SHAPE_TYPE
+        hints.faceType = coin.SoShapeHints.UNKNOWN_FACE_TYPE
+        mat = coin.SoMaterial()
+        mat.diffuseColor.setValue(*[0.75 * c for c in panel_rgb])
+        mat.ambientColor.setValue(*[0.2 * c for c in panel_rgb])
+        mat.emissiveColor.setValue(*[0.3 * c for c in panel_rgb])
+        off = coin.SoPolygonOffset()
+        off.factor = 1.0
+        off.units = 1.0
+        self.faces = coin.SoIndexedFaceSet()
+        idx = []
+        for f in faces:
+            idx.extend(int(i) for i in f)
+            idx.append(-1)
+        self.faces.coordIndex.setValues(0, len(idx), idx)
+        for n in (hints, mat, off, self.faces):
+            sep.addChild(n)
+        self.root.addChild(sep)
+        # lines
+        lsep = coin.SoSeparator()
+        light = coin.SoLightModel()
+        light.model = coin.SoLightModel.BASE_COLOR
+        lsep.addChild(light)
+        hidden = coin.SoSeparator()  # pale thin lines behind the panels
+        if hidden_lines and hasattr(coin, "SoDepthBuffer"):
+            depth = coin.SoDepthBuffer()
+            depth.function = coin.SoDepthBuffer.GREATER
+            depth.write = False
+            hidden.addChild(depth)
+            hs = coin.SoDrawStyle()
+            hs.lineWidth = 1.0
+            hidden.addChild(hs)
+            lsep.addChild(hidden)
+        style = coin.SoDrawStyle()
+        style.lineWidth = float(line_width)
+        style.pointSize = 7.0
+        visible = coin.SoSeparator()
+        visible.addChild(style)
+        lsep.addChild(visible)
+        self.line_sets = {}
+        for kind, (rgb, index) in lines.items():
+            ls = coin.SoIndexedLineSet()
+            if len(index):
+                ls.coordIndex.setValues(0, len(index), [int(i) for i in index])
+            for group, colour in ((visible, rgb), (hidden, [0.35 * c + 0.65 for c in rgb])):
+                s = coin.SoSeparator()
+                m = coin.SoMaterial()
+                m.diffuseColor.setValue(*colour)
+                s.addChild(m)
+                s.addChild(ls)
+                group.addChild(s)
+            self.line_sets[kind] = ls
+        # all vertices as small markers
+        msep = coin.SoSeparator()
+        m = coin.SoMaterial()
+        m.diffuseColor.setValue(*marker_rgb)
+        self.markers = coin.SoMarkerSet()
+        self.markers.markerIndex = _marker("CIRCLE_FILLED", 7)
+        msep.addChild(m)
+        msep.addChild(self.markers)
+        lsep.addChild(msep)
+        self.root.addChild(lsep)
+        # picked and fixed vertices, drawn on top
+        top = coin.SoAnnotation() if hasattr(coin, "SoAnnotation") else coin.SoSeparator()
+        top_light = coin.SoLightModel()
+        top_light.model = coin.SoLightModel.BASE_COLOR
+        top.addChild(top_light)
+        self.picked_coords = coin.SoCoordinate3()
+        self.picked_coords.point.setNum(0)
+        pm = coin.SoMaterial()
+        pm.diffuseColor.setValue(1.0, 0.55, 0.0)
+        self.picked_markers = coin.SoMarkerSet()
+        self.picked_markers.markerIndex = _marker("CIRCLE_FILLED", 9)
+        ps = coin.SoSeparator()
+        for n in (pm, self.picked_coords, self.picked_markers):
+            ps.addChild(n)
+        top.addChild(ps)
+        self.fixed_coords = coin.SoCoordinate3()
+        self.fixed_coords.point.setNum(0)
+        fm = coin.SoMaterial()
+        fm.diffuseColor.setValue(0.0, 0.0, 0.0)
+        self.fixed_markers = coin.SoMarkerSet()
+        self.fixed_markers.markerIndex = _marker("SQUARE_FILLED", 9)
+        fs = coin.SoSeparator()
+        for n in (fm, self.fixed_coords, self.fixed_markers):
+            fs.addChild(n)
+        top.addChild(fs)
+        self.root.addChild(top)
+        # optional second figure (e.g. the reciprocal figure) with its own coordinates
+        self.figure_coords = None
+        if figure_rgb is not None:
+            gsep = coin.SoSeparator()
+            gl = coin.SoLightModel()
+            gl.model = coin.SoLightModel.BASE_COLOR
+            gm = coin.SoMaterial()
+            gm.diffuseColor.setValue(*figure_rgb)
+            gs = coin.SoDrawStyle()
+            gs.lineWidth = max(0.5 * float(line_width), 1.0)
+            self.figure_coords = coin.SoCoordinate3()
+            self.figure_lines = coin.SoLineSet()
+            for n in (gl, gm, gs, self.figure_coords, self.figure_lines):
+                gsep.addChild(n)
+            self.root.addChild(gsep)
+        self.view = None
+        self._X = np.zeros((0, 3))
+
+    # ---------------------------------------------------------------- updates
+    def set_points(self, X):
+        """Move the mesh: only SoCoordinate3 and the marker coordinates change."""
+        X = np.asarray(X, dtype=float)
+        self._X = X
+        pts = [tuple(map(float, p)) for p in X]
+        self.coords.point.setNum(len(pts))
+        self.coords.point.setValues(0, len(pts), pts)
+        self._refresh_markers()
+
+    def set_selection(self, picked=(), fixed=()):
+        self._picked = [int(v) for v in picked]
+        self._fixed = [int(v) for v in fixed]
+        self._refresh_markers()
+
+    def _refresh_markers(self):
+        X = self._X
+        for coords, which in ((self.picked_coords, getattr(self, "_picked", [])),
+                              (self.fixed_coords, getattr(self, "_fixed", []))):
+            pts = [tuple(map(float, X[v])) for v in which if v < len(X)]
+            coords.point.setNum(len(pts))
+            if pts:
+                coords.point.setValues(0, len(pts), pts)
+
+    def set_figure(self, segments):
+        """Draw the second figure: (k, 2, 3) segments (display coordinates)."""
+        if self.figure_coords is None:
+            return
+        seg = np.asarray(segments, dtype=float).reshape(-1, 3)
+        pts = [tuple(map(float, p)) for p in seg]
+        self.figure_coords.point.setNum(len(pts))
+        if pts:
+            self.figure_coords.point.setValues(0, len(pts), pts)
+        n = len(pts) // 2
+        self.figure_lines.numVertices.setNum(n)
+        if n:
+            self.figure_lines.numVertices.setValues(0, n, [2] * n)
+
+    # ------------------------------------------------- scene graph (deferred)
+    def show(self, view, now=False):
+        """Add the overlay to ``view``'s scene graph (deferred unless ``now``)."""
+        self.view = view
+        if now:
+            self._add()
+        else:
+            defer(self._add)
+
+    def hide(self, now=False):
+        if now:
+            self._remove()
+        else:
+            defer(self._remove)
+
+    def _add(self):
+        if self.view is None:
+            return
+        sg = self.view.getSceneGraph()
+        if sg.findChild(self.root) < 0:
+            sg.addChild(self.root)
+
+    def _remove(self):
+        if self.view is None:
+            return
+        try:
+            sg = self.view.getSceneGraph()
+            if sg.findChild(self.root) >= 0:
+                sg.removeChild(self.root)
+        except Exception:  # the view was closed meanwhile
+            pass
+        self.view = None
+
+    @property
+    def shown(self):
+        try:
+            return self.view is not None and self.view.getSceneGraph().findChild(self.root) >= 0
+        except Exception:
+            return False
+
+
+def _marker(kind, size):
+    from pivy import coin
+    name = f"{kind}_{size}_{size}"
+    if hasattr(coin.SoMarkerSet, name):
+        return getattr(coin.SoMarkerSet, name)
+    return getattr(coin.SoMarkerSet, f"{kind}_7_7", 0)
+
+
+# ------------------------------------------------------------------ interaction
+class ViewInteraction:
+    """Mouse and keyboard callbacks in a 3D view, with coalesced motion.
+
+    ``on_press(x, y, shift, ctrl) -> bool`` (True: the press starts a drag and is handled),
+    ``on_drag(x, y)`` (called from a QTimer(0) with the latest position only),
+    ``on_release(x, y)``, ``on_escape() -> bool`` (True: a drag was cancelled). Esc key events
+    are always consumed while the interaction is installed. Coordinates are Coin pixels.
+    """
+
+    def __init__(self, view, on_press, on_drag, on_release, on_escape):
+        from pivy import coin
+        QtCore, _, _ = _qt()
+        self.view = view
+        self.on_press, self.on_drag = on_press, on_drag
+        self.on_release, self.on_escape = on_release, on_escape
+        self.dragging = False
+        self._latest = None
+        self._timer = QtCore.QTimer()
+        self._timer.setSingleShot(True)
+        self._timer.setInterval(0)
+        self._timer.timeout.connect(self._flush)
+        self._callbacks = [
+            (coin.SoMouseButtonEvent.getClassTypeId(), self._button),
+            (coin.SoLocation2Event.getClassTypeId(), self._motion),
+            (coin.SoKeyboardEvent.getClassTypeId(), self._key),
+        ]
+        self._registered = []
+        self._redirect = None
+        for typ, fn in self._callbacks:
+            self._registered.append((typ, view.addEventCallbackPivy(typ, fn)))
+        # events reach the scene graph (our callbacks) before the navigation style; what we
+        # do not handle still orbits / zooms
+        viewer = self._viewer()
+        if viewer is not None and hasattr(viewer, "isRedirectedToSceneGraph"):
+            self._redirect = viewer.isRedirectedToSceneGraph()
+            viewer.setRedirectToSceneGraph(True)
+
+    def _viewer(self):
+        try:
+            return self.view.getViewer()
+        except Exception:
+            return None
+
+    def close(self):
+        self._timer.stop()
+        for typ, cb in self._registered:
+            try:
+                self.view.removeEventCallbackPivy(typ, cb)
+            except Exception:
+                pass
+        self._registered = []
+        viewer = self._viewer()
+        if viewer is not None and self._redirect is not None:
+            try:
+                viewer.setRedirectToSceneGraph(self._redirect)
+            except Exception:
+                pass
+        self._redirect = None
+
+    # --------------------------------------------------------- Coin callbacks
+    def _button(self, cb):
+        from pivy import coin
+        ev = cb.getEvent()
+        if ev.getButton() != coin.SoMouseButtonEvent.BUTTON1:
+            return
+        x, y = ev.getPosition().getValue()
+        if ev.getState() == coin.SoButtonEvent.DOWN:
+            if self.on_press(x, y, bool(ev.wasShiftDown()), bool(ev.wasCtrlDown())):
+                self.dragging = True
+                cb.setHandled()
+        elif ev.getState() == coin.SoButtonEvent.UP and self.dragging:
+            cb.setHandled()
+            self._timer.stop()
+            if self._latest is not None:  # the last motion before the release counts
+                self._flush()
+            self.dragging = False
+            self.on_release(x, y)
+
+    def _motion(self, cb):
+        if not self.dragging:
+            return
+        x, y = cb.getEvent().getPosition().getValue()
+        self._latest = (x, y)
+        cb.setHandled()
+        if not self._timer.isActive():
+            self._timer.start()
+
+    def _key(self, cb):
+        from pivy import coin
+        ev = cb.getEvent()
+        if ev.getKey() == coin.SoKeyboardEvent.ESCAPE:
+            if ev.getState() == coin.SoButtonEvent.DOWN and self.on_escape():
+                self._timer.stop()
+                self._latest = None
+                self.dragging = False
+            cb.setHandled()  # press and release: Esc belongs to the tool while it runs
+
+    def _flush(self):
+        pos, self._latest = self._latest, None
+        if pos is not None and self.dragging:
+            self.on_drag(*pos)

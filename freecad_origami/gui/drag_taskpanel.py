@@ -1,0 +1,433 @@
+"""The constrained-drag task panel (paper §3, the interactive system).
+
+Pick one vertex of an ``OrigamiDesign`` in the 3D view (the nearest vertex on screen within
+``PICK_RADIUS_PX`` pixels; Shift+click adds or removes vertices) and drag it: every mouse move
+runs ONE constrained :func:`~freecad_origami.core.solver.drag_step` (projection, Eq. 16, and
+Newton–Raphson) towards the point where the mouse ray meets the drag plane (the view plane
+through the picked vertex, or an axis / a coordinate plane through it). The surface (and its
+reciprocal figure) updates live through the overlay's SoCoordinate3 only; the document is not
+touched during the drag. Release commits ONE undoable transaction (Vertices, Weights, results;
+recompute). Esc during a drag, or Cancel, restores the state before the drag; Cancel also
+undoes what the panel committed; OK closes.
+
+The logic lives in :class:`DragTaskPanel` methods that tests can call (``press``, ``drag``,
+``release``, ``escape`` in Coin pixel coordinates), the Coin plumbing in
+:mod:`freecad_origami.gui.coin_overlay`.
+"""
+from __future__ import annotations
+
+import traceback
+
+import numpy as np
+
+import FreeCAD
+import FreeCADGui
+
+from ..errors import OrigamiError
+from ..app import design_object as do
+from . import coin_overlay as co
+from .design_viewprovider import (topology_lists, line_indices, reciprocal_placement, _rgb,
+                                  _COLORS)
+
+PICK_RADIUS_PX = 14.0
+PLANES = ("View plane", "X axis", "Y axis", "Z axis", "XY plane", "XZ plane", "YZ plane")
+_AXES = {"X axis": (1, 0, 0), "Y axis": (0, 1, 0), "Z axis": (0, 0, 1)}
+_NORMALS = {"XY plane": (0, 0, 1), "XZ plane": (0, 1, 0), "YZ plane": (1, 0, 0)}
+#: largest model (panels) whose reciprocal figure is redrawn at every drag step
+LIVE_RECIPROCAL_PANELS = 3000
+
+#: the open panel (one at a time), for macros and tests
+ACTIVE = None
+
+
+def _qt():
+    return co._qt()
+
+
+class DragTaskPanel:
+    """Task panel + view interaction for dragging the vertices of a design."""
+
+    def __init__(self, obj):
+        QtCore, QtGui, QtWidgets = _qt()
+        if not do.is_design_object(obj):
+            raise OrigamiError(f"'{obj.Label}' is not an Origami design")
+        self.obj = obj
+        self.doc = obj.Document
+        gdoc = FreeCADGui.getDocument(self.doc.Name)
+        self.view = gdoc.ActiveView
+        if not hasattr(self.view, "addEventCallbackPivy"):
+            raise OrigamiError("the active view is not a 3D view")
+        self.session = do.DragSession(obj)
+        self.selection = []
+        self.committed = []  # transaction titles this panel committed (Cancel undoes them)
+        self.plane_mode = PLANES[0]
+        self.last_message = ""
+        self._grab = self._anchor = None  # drag-plane point under the mouse at the press
+        self._build_form(QtWidgets)
+        # live overlay
+        faces, pairs, letters = topology_lists(obj)
+        vobj = obj.ViewObject
+        lines = {prop: (_rgb(getattr(vobj, prop, dflt)), idx)
+                 for (prop, idx), dflt in zip(line_indices(pairs, letters).items(),
+                                              [c[2] for c in _COLORS[:4]])}
+        show_rec = bool(getattr(vobj, "ShowReciprocal", True)) and len(obj.Weights) > 0
+        self.overlay = co.MeshOverlay(
+            faces, lines, panel_rgb=_rgb(getattr(vobj, "PanelColor", (0.97, 0.88, 0.68))),
+            line_width=float(getattr(vobj, "CreaseWidth", 3.0)),
+            figure_rgb=_rgb(getattr(vobj, "ReciprocalColor", (0.05, 0.6, 0.25)))
+            if show_rec else None, hidden_lines=bool(getattr(vobj, "HiddenCreases", True)))
+        X = do.vertices_array(obj)
+        self._rec_placement = None
+        if show_rec and len(obj.ReciprocalSegments):
+            P = np.array([(v.x, v.y, v.z) for v in obj.ReciprocalSegments])
+            self._rec_placement = reciprocal_placement(X, P)
+        self._live_rec = show_rec and len(faces) <= LIVE_RECIPROCAL_PANELS
+        self._show(X)
+        self.overlay.show(self.view)
+        self._vp = getattr(vobj, "Proxy", None)
+        if hasattr(self._vp, "set_live"):
+            self._vp.set_live(True)
+        self._selectable = getattr(vobj, "Selectable", None)
+        if self._selectable is not None:
+            vobj.Selectable = False
+        FreeCADGui.Selection.clearSelection()
+        self.interaction = co.ViewInteraction(self.view, self.press, self.drag, self.release,
+                                              self.escape)
+        self._closed = False
+        self._update_readout(self.session.make_state())
+
+    # ------------------------------------------------------------------- form
+    def _build_form(self, QtWidgets):
+        obj = self.obj
+        self.form = QtWidgets.QWidget()
+        self.form.setWindowTitle("Drag vertices")
+        lay = QtWidgets.QVBoxLayout(self.form)
+        help_ = QtWidgets.QLabel(
+            "Click a vertex and drag it: the design follows within its constraints. "
+            "Shift+click adds or removes vertices (they move together). "
+            "Esc cancels a drag; each release is one undo step.")
+        help_.setWordWrap(True)
+        lay.addWidget(help_)
+        self.selection_label = QtWidgets.QLabel("Selected: none")
+        self.selection_label.setWordWrap(True)
+        lay.addWidget(self.selection_label)
+        row = QtWidgets.QHBoxLayout()
+        self.lock_button = QtWidgets.QPushButton("Lock")
+        self.lock_button.setToolTip("Pin the selected vertices (FixedVertices)")
+        self.unlock_button = QtWidgets.QPushButton("Unlock")
+        self.unlock_button.setToolTip("Release the selected vertices")
+        self.lock_button.clicked.connect(lambda: self.set_locked(self.selection, True))
+        self.unlock_button.clicked.connect(lambda: self.set_locked(self.selection, False))
+        row.addWidget(self.lock_button)
+        row.addWidget(self.unlock_button)
+        lay.addLayout(row)
+
+        box = QtWidgets.QGroupBox("Motion")
+        fl = QtWidgets.QFormLayout(box)
+        self.plane_combo = QtWidgets.QComboBox()
+        self.plane_combo.addItems(list(PLANES))
+        self.plane_combo.setToolTip("The picked vertex follows the mouse in this plane / "
+                                    "along this axis (through the vertex)")
+        self.plane_combo.currentIndexChanged.connect(
+            lambda i: setattr(self, "plane_mode", PLANES[int(i)]))
+        fl.addRow("Drag in", self.plane_combo)
+        self.radius_spin = QtWidgets.QDoubleSpinBox()
+        self.radius_spin.setRange(0.0, 20.0)
+        self.radius_spin.setSingleStep(0.5)
+        self.radius_spin.setDecimals(2)
+        self.radius_spin.setSuffix(" edges")
+        self.radius_spin.setToolTip("Weighted neighbourhood: vertices within this radius "
+                                    "(in mean edge lengths) move along with a smooth fall-off")
+        fl.addRow("Neighbourhood", self.radius_spin)
+        lay.addWidget(box)
+
+        cbox = QtWidgets.QGroupBox("Constraints")
+        cl = QtWidgets.QVBoxLayout(cbox)
+        self.checks = {}
+        for prop, text, tip in (
+                ("Developability", "Developable", "Sector angles sum to 360° at every "
+                 "interior vertex"),
+                ("FlatFoldability", "Flat-foldable", "Kawasaki's condition at every interior "
+                 "vertex"),
+                ("Planarity", "Planar panels", "Panels with 4+ vertices stay planar")):
+            cb = QtWidgets.QCheckBox(text)
+            cb.setToolTip(tip)
+            cb.setChecked(bool(getattr(obj, prop)))
+            cb.toggled.connect(lambda on, p=prop: self.set_constraint(p, on))
+            cl.addWidget(cb)
+            self.checks[prop] = cb
+        lay.addWidget(cbox)
+
+        rbox = QtWidgets.QGroupBox("Solver")
+        rl = QtWidgets.QFormLayout(rbox)
+        self.residual_label = QtWidgets.QLabel("-")
+        self.rank_label = QtWidgets.QLabel("-")
+        self.rank_label.setWordWrap(True)
+        self.newton_label = QtWidgets.QLabel("-")
+        self.message_label = QtWidgets.QLabel("")
+        self.message_label.setWordWrap(True)
+        rl.addRow("Residual", self.residual_label)
+        rl.addRow("Rank / DOF", self.rank_label)
+        rl.addRow("Newton iterations", self.newton_label)
+        rl.addRow(self.message_label)
+        lay.addWidget(rbox)
+        lay.addStretch(1)
+
+    def _update_readout(self, state, res=None):
+        r = state.max_residual()
+        ok = r <= 1e-10
+        self.residual_label.setText(f"{r:.1e} {'✓' if ok else '(> 1e-10)'}")
+        rank = getattr(res, "rank", None) if res is not None else None
+        if rank is None and res is None:
+            rank = self.obj.Rank if self.obj.Rank >= 0 else None
+        if rank is not None:
+            self.rank_label.setText(f"{rank} / {state.n_vars} → {state.n_vars - rank} DOF")
+            self.rank_label.setToolTip(f"Rank {rank} of the constraint Jacobian C with "
+                                       f"{state.n_vars} variables (3V + foldlines): "
+                                       f"{state.n_vars - rank} degrees of freedom of the design")
+        if res is not None:
+            self.newton_label.setText(f"{res.newton_iterations} ({1e3 * res.time:.1f} ms)")
+            if res.success:
+                self.message_label.setText("")
+            else:
+                self.message_label.setText(f"<span style='color:#b00'>Step rejected: "
+                                           f"{res.message}</span>")
+        self.selection_label.setText(
+            "Selected: " + (", ".join(str(v) for v in self.selection) if self.selection
+                            else "none") + f"   Locked: {len(self.session.fixed)}")
+
+    def _show(self, X, state=None):
+        self.overlay.set_points(X)
+        self.overlay.set_selection(self.selection, self.session.fixed)
+        if self.overlay.figure_coords is not None and self._rec_placement is not None:
+            if state is not None and self._live_rec:
+                from ..core.reciprocal import reciprocal_figure
+                P = reciprocal_figure(state).segments.reshape(-1, 3)
+            elif state is None:
+                P = np.array([(v.x, v.y, v.z) for v in self.obj.ReciprocalSegments])
+            else:
+                return
+            s, off = self._rec_placement
+            self.overlay.set_figure(s * P + off)
+
+    # --------------------------------------------------------------- options
+    def set_locked(self, vertices, locked):
+        vs = set(self.session.fixed)
+        vs = (vs | set(vertices)) if locked else (vs - set(vertices))
+        new = sorted(int(v) for v in vs)
+        if new == sorted(self.obj.FixedVertices):
+            return
+        title = "Lock vertices" if locked else "Unlock vertices"
+        self.doc.openTransaction(title)
+        self.obj.FixedVertices = new
+        self.doc.commitTransaction()
+        self.committed.append(title)
+        self.session.fixed = new
+        self._show(do.vertices_array(self.obj))
+        self._update_readout(self.session.make_state())
+
+    def set_constraint(self, prop, on):
+        if bool(getattr(self.obj, prop)) == bool(on):
+            return
+        title = f"{'Enable' if on else 'Disable'} {prop}"
+        self.doc.openTransaction(title)
+        setattr(self.obj, prop, bool(on))
+        self.doc.commitTransaction()
+        self.committed.append(title)
+        st = self.session.make_state()
+        self._update_readout(st)
+        if st.max_residual() > 1e-10:
+            name, where, val = st.worst_row()
+            self.message_label.setText(
+                f"<span style='color:#b60'>The current shape violates {name} ({where}: "
+                f"{val:.2g}); the next drag projects onto it, or run Solve.</span>")
+
+    # ------------------------------------------------------------ interaction
+    def _current_X(self):
+        return (self.session.state.X if self.session.active
+                else do.vertices_array(self.obj))
+
+    def press(self, x, y, shift=False, ctrl=False):
+        """Mouse press at Coin pixel (x, y); True if it picked a vertex (drag started)."""
+        try:
+            X = self._current_X()
+            v = co.nearest_vertex(self.view, X, x, y, PICK_RADIUS_PX)
+            if v is None:
+                if not shift and self.selection:
+                    self.selection = []
+                    self._show(X)
+                    self._update_readout(self.session.make_state())
+                return False
+            if shift:
+                if v in self.selection:
+                    self.selection.remove(v)
+                else:
+                    self.selection.append(v)
+                self._show(X)
+                self._update_readout(self.session.make_state())
+                if v not in self.selection:
+                    return True
+            elif v not in self.selection:
+                self.selection = [v]
+            picked = [v] + [u for u in self.selection if u != v]
+            if v in self.session.fixed:
+                self.message_label.setText(f"Vertex {v} is locked: unlock it to drag it.")
+                self._show(X)
+                return True
+            self.session.radius = float(self.radius_spin.value()) * self._ref_length()
+            self.session.begin(picked)
+            self._grab = self._plane_point(x, y, self.session.state.X[v], reference=None)
+            self._anchor = self.session.state.X[v].copy()
+            self._show(self.session.state.X)
+            self._update_readout(self.session.state)
+            return True
+        except Exception as exc:
+            self._error("press", exc)
+            return False
+
+    def _ref_length(self):
+        return do.ref_length(self.obj) or self.session.make_state().ref_length
+
+    def _plane_point(self, x, y, p, reference):
+        o, d = co.view_ray(self.view, x, y)
+        mode = self.plane_mode
+        if mode in _AXES:
+            q = co.ray_line(o, d, p, _AXES[mode])
+        else:
+            n = _NORMALS.get(mode, -d)
+            q = co.ray_plane(o, d, p, n)
+        return q
+
+    def target_for(self, x, y):
+        """The 3D target of the primary vertex for the mouse at Coin pixel (x, y)."""
+        if self._anchor is None or self._grab is None:
+            return None
+        q = self._plane_point(x, y, self._anchor, None)
+        if q is None:
+            return None
+        return self._anchor + (q - self._grab)
+
+    def drag(self, x, y):
+        """Mouse moved during a drag (called with the latest position only)."""
+        if not self.session.active:
+            return None
+        try:
+            t = self.target_for(x, y)
+            if t is None:
+                return None
+            res = self.session.step(t)
+            if res is None:
+                return None
+            if res.success:
+                self._show(res.state.X, res.state)
+            self._update_readout(self.session.state, res)
+            return res
+        except Exception as exc:
+            self._error("drag", exc)
+            return None
+
+    def release(self, x=None, y=None):
+        """Mouse released: commit the drag (deferred out of the Coin callback)."""
+        co.defer(self._commit)
+
+    def _commit(self):
+        try:
+            if self.session.commit():
+                self.committed.append("Drag vertices")
+            X = do.vertices_array(self.obj)
+            self._show(X)
+            self._update_readout(self.session.make_state())
+        except Exception as exc:
+            self.session.cancel()
+            self._error("commit", exc)
+
+    def escape(self):
+        """Esc: cancel a running drag (True if there was one); otherwise clear the vertex
+        selection. The key is always consumed, so Esc never cancels the whole panel (and
+        its committed drags) by accident: that is the Cancel button."""
+        if not self.session.active:
+            if self.selection:
+                self.selection = []
+                self._show(do.vertices_array(self.obj))
+                self._update_readout(self.session.make_state())
+            return False
+        self.session.cancel()
+        self._show(do.vertices_array(self.obj))
+        self.message_label.setText("Drag cancelled.")
+        self._update_readout(self.session.make_state())
+        return True
+
+    def _error(self, where, exc):
+        if isinstance(exc, OrigamiError):
+            FreeCAD.Console.PrintError(f"Origami drag: {exc}\n")
+            self.message_label.setText(str(exc))
+        else:
+            FreeCAD.Console.PrintError(f"Origami drag ({where}): unexpected error\n"
+                                       + traceback.format_exc())
+            self.message_label.setText(f"unexpected error: {exc}")
+
+    # -------------------------------------------------------------- task API
+    def getStandardButtons(self):
+        _, _, QtWidgets = _qt()
+        return QtWidgets.QDialogButtonBox.Ok | QtWidgets.QDialogButtonBox.Cancel
+
+    def clicked(self, button):
+        _, _, QtWidgets = _qt()
+        b = getattr(button, "value", button)
+        apply_ = QtWidgets.QDialogButtonBox.Apply
+        if b == getattr(apply_, "value", apply_):
+            pass
+
+    def accept(self):
+        if self.session.active:
+            self.session.cancel()
+        self._cleanup()
+        FreeCADGui.Control.closeDialog()
+        return True
+
+    def reject(self):
+        if self.session.active:
+            self.session.cancel()
+        # undo what this panel committed, newest first (only our own steps)
+        for title in reversed(self.committed):
+            names = list(getattr(self.doc, "UndoNames", []) or [])
+            if names and names[0] == title:
+                self.doc.undo()
+            else:
+                break
+        self.committed = []
+        self._cleanup()
+        FreeCADGui.Control.closeDialog()
+        return True
+
+    def _cleanup(self):
+        global ACTIVE
+        if self._closed:
+            return
+        self._closed = True
+        self.interaction.close()
+        self.overlay.hide()
+        if hasattr(self._vp, "set_live"):
+            self._vp.set_live(False)
+        if self._selectable is not None:
+            try:
+                self.obj.ViewObject.Selectable = self._selectable
+            except Exception:
+                pass
+        if ACTIVE is self:
+            ACTIVE = None
+
+
+def open_drag_panel(obj):
+    """Open the drag task panel on design ``obj``; return it."""
+    global ACTIVE
+    if FreeCADGui.Control.activeDialog():
+        if ACTIVE is not None and ACTIVE.obj is obj:
+            return ACTIVE
+        raise OrigamiError("another task dialog is open: close it first")
+    if not len(obj.Weights):
+        raise OrigamiError(f"'{obj.Label}' is not solved yet: run Solve first")
+    panel = DragTaskPanel(obj)
+    FreeCADGui.Control.showDialog(panel)
+    ACTIVE = panel
+    return panel

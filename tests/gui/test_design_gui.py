@@ -1,0 +1,461 @@
+"""Tier 3: the design commands and the constrained-drag task panel in a real FreeCAD GUI.
+
+Run by ``tests/gui/run.sh`` (the driver runs ``test_gui`` and this module). Real mouse events
+(QMouseEvent via QApplication.sendEvent to the 3D view's OpenGL widget) drag a vertex of the
+shaky snub dodecahedron. Screenshots: ``shaky_snub.png`` (the design and its reciprocal
+figure), ``drag_window.png`` (the whole window with the drag task panel open).
+"""
+import os
+import shutil
+import subprocess
+import unittest
+
+import numpy as np
+
+import FreeCAD
+import FreeCADGui
+
+from test_gui import OUT, image_stats, _settle, _qt
+
+TOL = 1e-10
+
+
+def _widgets():
+    try:
+        from PySide6 import QtCore, QtGui, QtWidgets
+    except ImportError:
+        from PySide2 import QtCore, QtGui, QtWidgets
+    return QtCore, QtGui, QtWidgets
+
+
+def _gl_widget():
+    _, _, QtWidgets = _widgets()
+    mw = FreeCADGui.getMainWindow()
+    cands = [w for w in mw.findChildren(QtWidgets.QOpenGLWidget) if w.isVisible()]
+    assert cands, "no visible QOpenGLWidget"
+    return max(cands, key=lambda w: w.width() * w.height())
+
+
+def _to_widget(view, gl, sx, sy):
+    """Coin pixels (bottom-left origin) → widget pixels (freecad-notes)."""
+    W, H = view.getSize()
+    return sx * gl.width() / W, gl.height() - sy * gl.height() / H
+
+
+def _mouse(gl, kind, qx, qy, shift=False):
+    QtCore, QtGui, QtWidgets = _widgets()
+    types = {"press": QtCore.QEvent.MouseButtonPress, "move": QtCore.QEvent.MouseMove,
+             "release": QtCore.QEvent.MouseButtonRelease}
+    button = QtCore.Qt.NoButton if kind == "move" else QtCore.Qt.LeftButton
+    buttons = QtCore.Qt.NoButton if kind == "release" else QtCore.Qt.LeftButton
+    mods = QtCore.Qt.ShiftModifier if shift else QtCore.Qt.NoModifier
+    pos = QtCore.QPointF(qx, qy)
+    ev = QtGui.QMouseEvent(types[kind], pos, gl.mapToGlobal(pos.toPoint()), button, buttons,
+                           mods)
+    QtWidgets.QApplication.sendEvent(gl, ev)
+
+
+def _key_escape(gl):
+    QtCore, QtGui, QtWidgets = _widgets()
+    for t in (QtCore.QEvent.KeyPress, QtCore.QEvent.KeyRelease):
+        QtWidgets.QApplication.sendEvent(gl, QtGui.QKeyEvent(t, QtCore.Qt.Key_Escape,
+                                                             QtCore.Qt.NoModifier))
+
+
+def _X(obj):
+    return np.array([(v.x, v.y, v.z) for v in obj.Vertices])
+
+
+def _green(path, bluish=False):
+    """Pixels of the reciprocal figure's green (or, ``bluish``: of any blue, saturated or
+    the pale hidden-crease blue)."""
+    _, QtGui, _ = _qt()
+    img = QtGui.QImage(path)
+    n = 0
+    for y in range(0, img.height(), 2):
+        for x in range(0, img.width(), 2):
+            p = img.pixel(x, y)
+            r, g, b = (p >> 16) & 255, (p >> 8) & 255, p & 255
+            if bluish:
+                if b > r + 35 and b > g + 15:
+                    n += 4
+            elif g > 110 and r < 90 and b < 120 and g > r + 50:
+                n += 4
+    return n
+
+
+class TestDesignGui(unittest.TestCase):
+    doc = None
+
+    @classmethod
+    def setUpClass(cls):
+        FreeCADGui.activateWorkbench("OrigamiWorkbench")
+        _settle()
+        cls.doc = FreeCAD.newDocument("OrigamiDesignGui")
+        from freecad_origami.gui import commands
+        cls.surface = commands.add_example("snub-dodecahedron", cls.doc)
+
+    @classmethod
+    def tearDownClass(cls):
+        if FreeCADGui.Control.activeDialog():
+            FreeCADGui.Control.closeDialog()
+        _settle()
+        if cls.doc is not None and cls.doc.Name in FreeCAD.listDocuments():
+            FreeCAD.closeDocument(cls.doc.Name)
+
+    def _design(self):
+        from freecad_origami.app.design_object import is_design_object
+        ds = [o for o in self.doc.Objects if is_design_object(o)]
+        self.assertEqual(len(ds), 1, [o.Label for o in self.doc.Objects])
+        return ds[0]
+
+    def test_1_commands_registered(self):
+        from freecad_origami.gui import commands, workbench
+        names = FreeCADGui.listCommands()
+        for name in ("Origami_Solve", "Origami_Drag", "Origami_Analyze", "Origami_NewExample"):
+            self.assertIn(name, names)
+        for cls in commands.COMMAND_CLASSES:
+            res = cls().GetResources()
+            self.assertTrue(os.path.isfile(res["Pixmap"]), res["Pixmap"])
+            self.assertTrue(res["ToolTip"])
+        keys = [k for k, _l, _b in commands.available_examples()]
+        self.assertEqual(keys[:2], ["miura", "miura_folded"])  # the basic ones first
+        for k in ("snub-dodecahedron", "tower", "tube", "curved"):
+            self.assertIn(k, keys)
+        _, _, QtWidgets = _qt()
+        mw = FreeCADGui.getMainWindow()
+        texts = {a.text().replace("&", "") for tb in mw.findChildren(QtWidgets.QToolBar)
+                 if tb.windowTitle() == "Origami" for a in tb.actions()}
+        for t in ("Solve design", "Drag vertices...", "Analyze flexibility"):
+            self.assertIn(t, texts)
+        # the fabrication toolbar exists exactly when its module loaded
+        bars = [tb for tb in mw.findChildren(QtWidgets.QToolBar)
+                if tb.windowTitle() == workbench.FAB_TOOLBAR]
+        self.assertEqual(bool(bars), bool(workbench.FABRICATION_COMMANDS))
+
+    def test_2_solve_analyze_screenshot(self):
+        from freecad_origami.gui import commands
+        from freecad_origami.gui.design_viewprovider import ViewProviderOrigamiDesign
+        FreeCADGui.Selection.clearSelection()
+        self.assertFalse(commands.SolveCommand().IsActive())
+        FreeCADGui.Selection.addSelection(self.surface)
+        self.assertTrue(commands.SolveCommand().IsActive())
+        n_undo = self.doc.UndoCount
+        FreeCADGui.runCommand("Origami_Solve")
+        _settle()
+        obj = self._design()
+        self.assertTrue(obj.Status.startswith("solved"), obj.Status)
+        self.assertLessEqual(obj.Residual, TOL)
+        self.assertEqual(obj.FirstOrderModes, 1)
+        self.assertEqual(self.doc.UndoCount, n_undo + 1)
+        self.assertIsInstance(obj.ViewObject.Proxy, ViewProviderOrigamiDesign)
+        vp = obj.ViewObject.Proxy
+        self.assertEqual(vp.rec_lines.numVertices.getNum(), len(obj.ReciprocalSegments) // 2)
+        letters = obj.Assignment
+        self.assertEqual(vp.line_sets["ValleyColor"].coordIndex.getNum(), 3 * letters.count("V"))
+        self.assertFalse(self.surface.ViewObject.Visibility)
+        # analyze: command (report view only under ORIGAMI_NO_DIALOGS) and function
+        FreeCADGui.Selection.clearSelection()
+        FreeCADGui.Selection.addSelection(obj)
+        self.assertTrue(commands.AnalyzeCommand().IsActive())
+        FreeCADGui.runCommand("Origami_Analyze")
+        _settle()
+        text, info = commands.analyze_object(obj)
+        self.assertEqual(info["first_order_modes"], 1)
+        self.assertIn("first-order modes", text)
+        if "classification" in info:
+            self.assertIn(info["classification"], ("infinitesimal", "finite"))
+        _, info0 = commands.analyze_object(self.surface)  # the convex snub is rigid
+        self.assertEqual(info0["first_order_modes"], 0)
+        # picture: the shaky polyhedron and its reciprocal figure (not highlighted)
+        FreeCADGui.Selection.clearSelection()
+        view = FreeCADGui.getDocument(self.doc.Name).ActiveView
+        view.viewIsometric()
+        view.fitAll()
+        _settle(10)
+        os.makedirs(OUT, exist_ok=True)
+        shot = os.path.join(OUT, "shaky_snub.png")
+        view.saveImage(shot, 1000, 750, "White")
+        w, h, ncol, std, red, blue = image_stats(shot)
+        green = _green(shot)
+        bluish = _green(shot, bluish=True)
+        print(f"\nshaky_snub.png: {ncol} colours, {red} red, {blue} blue ({bluish} bluish), "
+              f"{green} green")
+        self.assertGreater(red, 500)
+        # the valleys of the shaky snub lie deep in grooves: mostly seen as hidden creases
+        self.assertGreater(bluish, 300, "valley folds not visible")
+        self.assertGreater(green, 500, "reciprocal figure not visible")
+        obj.ViewObject.ShowReciprocal = False
+        _settle(5)
+        shot2 = os.path.join(OUT, "shaky_snub_noreciprocal.png")
+        view.saveImage(shot2, 600, 450, "White")
+        self.assertLess(_green(shot2), 50)
+        obj.ViewObject.ShowReciprocal = True
+        _settle(5)
+
+    def _open_panel(self):
+        from freecad_origami.gui import commands, drag_taskpanel
+        obj = self._design()
+        FreeCADGui.Selection.clearSelection()
+        FreeCADGui.Selection.addSelection(obj)
+        self.assertTrue(commands.DragCommand().IsActive())
+        FreeCADGui.runCommand("Origami_Drag")
+        _settle(10)
+        panel = drag_taskpanel.ACTIVE
+        self.assertIsNotNone(panel, "the drag panel did not open")
+        self.assertTrue(FreeCADGui.Control.activeDialog())
+        self.assertTrue(panel.overlay.shown, "overlay not in the scene graph")
+        self.assertFalse(commands.DragCommand().IsActive())  # one panel at a time
+        return obj, panel
+
+    def _pick_vertex(self, obj, view):
+        """A vertex facing the camera, well inside the view, and its Coin pixel position."""
+        X = _X(obj)
+        d = view.getViewDirection()
+        d = np.array([d.x, d.y, d.z])
+        c = X.mean(axis=0)
+        front = np.argsort((X - c) @ d)[:8]  # nearest the camera
+        W, H = view.getSize()
+        for v in front:
+            sx, sy = view.getPointOnScreen(FreeCAD.Vector(*map(float, X[v])))
+            if 0.2 * W < sx < 0.8 * W and 0.2 * H < sy < 0.8 * H:
+                return int(v), (sx, sy)
+        self.fail("no vertex in the middle of the view")
+
+    def test_3_drag_with_real_mouse_events(self):
+        obj, panel = self._open_panel()
+        view = FreeCADGui.getDocument(self.doc.Name).ActiveView
+        view.viewIsometric()
+        view.fitAll()
+        _settle(10)
+        gl = _gl_widget()
+        X0 = _X(obj)
+        v, (sx, sy) = self._pick_vertex(obj, view)
+        n_undo = self.doc.UndoCount
+        qx, qy = _to_widget(view, gl, sx, sy)
+        _mouse(gl, "press", qx + 2, qy + 1)
+        _settle(3)
+        self.assertTrue(panel.session.active, "the press did not pick a vertex")
+        self.assertEqual(panel.selection, [v])
+        # move in a few steps (each move: one constrained step)
+        for k in range(1, 9):
+            _mouse(gl, "move", qx + 2 + 6 * k, qy + 1 - 4 * k)
+            _settle(2)
+        live = panel.session.state.X
+        self.assertGreater(np.linalg.norm(live[v] - X0[v]), 1.0)
+        # the overlay shows the live state, the document is untouched
+        p = panel.overlay.coords.point.getValues()[v]
+        np.testing.assert_allclose([p[0], p[1], p[2]], live[v], rtol=1e-6, atol=1e-6)
+        np.testing.assert_array_equal(_X(obj), X0)
+        self.assertEqual(self.doc.UndoCount, n_undo)
+        self.assertIn("DOF", panel.rank_label.text())
+        self.assertNotEqual(panel.newton_label.text(), "-")
+        # the whole window with the task panel open, while dragging
+        _, _, QtWidgets = _qt()
+        mw = FreeCADGui.getMainWindow()
+        mw.showMaximized()
+        _settle(5)
+        QtCore, _, QtW = _widgets()
+        docks = [d for d in mw.findChildren(QtW.QDockWidget)
+                 if d.objectName() in ("Combo View", "ComboView") and d.isVisible()]
+        if docks and hasattr(mw, "resizeDocks"):  # room for the task panel
+            mw.resizeDocks(docks, [380], QtCore.Qt.Horizontal)
+        # a clean shot: the report view (opened by earlier tests' messages) out of the way
+        hidden = [d for d in mw.findChildren(QtW.QDockWidget)
+                  if d.objectName() in ("Report view", "ReportView", "Python console")
+                  and d.isVisible()]
+        for d in hidden:
+            d.hide()
+        view.fitAll()
+        _settle(10)
+        win = os.path.join(OUT, "drag_window.png")
+        grabber = shutil.which("import")
+        if grabber and os.environ.get("DISPLAY"):
+            subprocess.run([grabber, "-window", "root", win], check=True, timeout=60)
+        else:
+            mw.grab().save(win)
+        for d in hidden:
+            d.show()
+        w, h, ncol, std, red, blue = image_stats(win)
+        print(f"\ndrag_window.png {w}x{h}: {ncol} colours, {red} red, {blue} blue")
+        self.assertGreater(red, 200)
+        self.assertGreater(blue, 200)
+        gl = _gl_widget()  # (maximizing may resize it; the release position is not used)
+        _mouse(gl, "release", qx + 50, qy - 31)
+        _settle(10)
+        self.assertFalse(panel.session.active)
+        X1 = _X(obj)
+        self.assertGreater(np.linalg.norm(X1[v] - X0[v]), 1.0, "the vertex did not move")
+        from freecad_origami.app import design_object as do
+        st = do.design_state_from_object(obj)  # recomputed from the object's properties
+        self.assertLessEqual(st.max_residual(), TOL)
+        self.assertLessEqual(obj.Residual, TOL)
+        self.assertEqual(obj.FirstOrderModes, 1)  # still shaky
+        self.assertTrue(obj.isValid())
+        self.assertEqual(self.doc.UndoCount, n_undo + 1)
+        self.assertEqual(self.doc.UndoNames[0], "Drag vertices")
+        # ONE undo restores the state before the drag
+        self.doc.undo()
+        _settle(3)
+        np.testing.assert_array_equal(_X(obj), X0)
+        self.doc.redo()
+        _settle(3)
+        np.testing.assert_array_equal(_X(obj), X1)
+
+    def test_4_escape_restores_during_drag_and_ok_closes(self):
+        from freecad_origami.gui import drag_taskpanel
+        obj = self._design()
+        panel = drag_taskpanel.ACTIVE
+        if panel is None:
+            obj, panel = self._open_panel()
+        view = FreeCADGui.getDocument(self.doc.Name).ActiveView
+        view.fitAll()
+        _settle(5)
+        gl = _gl_widget()
+        X0 = _X(obj)
+        n_undo = self.doc.UndoCount
+        v, (sx, sy) = self._pick_vertex(obj, view)
+        qx, qy = _to_widget(view, gl, sx, sy)
+        _mouse(gl, "press", qx, qy)
+        _settle(2)
+        self.assertTrue(panel.session.active)
+        for k in range(1, 6):
+            _mouse(gl, "move", qx - 5 * k, qy - 5 * k)
+            _settle(2)
+        self.assertGreater(np.linalg.norm(panel.session.state.X[v] - X0[v]), 0.5)
+        _key_escape(gl)
+        _settle(3)
+        if panel.session.active:  # the key did not reach the Coin callback: the panel API
+            print("note: Esc key event did not reach the view; calling panel.escape()")
+            self.assertTrue(panel.escape())
+        self.assertFalse(panel.session.active)
+        q = panel.overlay.coords.point.getValues()[v]
+        p = np.array([q[0], q[1], q[2]])
+        np.testing.assert_allclose(p, X0[v], atol=1e-6)
+        _mouse(gl, "release", qx - 25, qy - 25)
+        _settle(5)
+        np.testing.assert_array_equal(_X(obj), X0)
+        self.assertEqual(self.doc.UndoCount, n_undo)
+        # lock a vertex through the panel: one undo step, shown as fixed
+        panel.selection = [v]
+        panel.set_locked([v], True)
+        self.assertEqual(list(obj.FixedVertices), [v])
+        self.assertEqual(panel.overlay.fixed_coords.point.getNum(), 1)
+        # OK closes: overlay removed, own display back
+        panel.accept()
+        _settle(5)
+        self.assertFalse(FreeCADGui.Control.activeDialog())
+        self.assertIsNone(drag_taskpanel.ACTIVE)
+        self.assertFalse(panel.overlay.shown)
+        self.assertEqual(obj.ViewObject.Proxy.body.whichChild.getValue(), -3)  # SO_SWITCH_ALL
+        self.assertEqual(list(obj.FixedVertices), [v])
+
+    def test_5_cancel_undoes_the_panel_session(self):
+        obj, panel = self._open_panel()
+        X0 = _X(obj)
+        fixed0 = list(obj.FixedVertices)
+        view = FreeCADGui.getDocument(self.doc.Name).ActiveView
+        gl = _gl_widget()
+        v, (sx, sy) = self._pick_vertex(obj, view)
+        if v in fixed0:
+            panel.set_locked([v], False)
+        qx, qy = _to_widget(view, gl, sx, sy)
+        _mouse(gl, "press", qx, qy)
+        for k in range(1, 5):
+            _mouse(gl, "move", qx + 5 * k, qy)
+            _settle(2)
+        _mouse(gl, "release", qx + 20, qy)
+        _settle(5)
+        self.assertGreater(np.linalg.norm(_X(obj)[v] - X0[v]), 0.3)
+        panel.reject()
+        _settle(5)
+        self.assertFalse(FreeCADGui.Control.activeDialog())
+        np.testing.assert_array_equal(_X(obj), X0)
+        self.assertEqual(list(obj.FixedVertices), fixed0)
+
+
+    def test_6_new_example_command_and_save_reopen(self):
+        from freecad_origami.gui import commands
+        from freecad_origami.gui.design_viewprovider import ViewProviderOrigamiDesign
+        real_qt = commands._qt
+        QtCore, QtGui, QtWidgets = real_qt()
+        seen = {}
+
+        class FakeInputDialog:
+            @staticmethod
+            def getItem(parent, title, label, items, current=0, editable=False):
+                seen["items"] = list(items)
+                return [i for i in items if i.startswith("Twisted tower")][0], True
+
+        class FakeWidgets:
+            QInputDialog = FakeInputDialog
+            QMessageBox = QtWidgets.QMessageBox
+
+        commands._qt = lambda: (QtCore, QtGui, FakeWidgets)
+        try:
+            n = len(self.doc.Objects)
+            FreeCADGui.runCommand("Origami_NewExample")
+            _settle()
+        finally:
+            commands._qt = real_qt
+        self.assertEqual(len(seen["items"]), len(commands.available_examples()))
+        self.assertEqual(len(self.doc.Objects), n + 1)
+        tower = self.doc.Objects[-1]
+        self.assertTrue(tower.isValid())
+        self.assertAlmostEqual(float(np.mean([e.Length for e in tower.Shape.Edges])),
+                               commands.EXAMPLE_EDGE, delta=0.5)
+        # save and reopen: the design keeps its view provider and its reciprocal figure
+        import tempfile
+        tmp = tempfile.mkdtemp(prefix="origami-design-gui-")
+        try:
+            path = os.path.join(tmp, "d.FCStd")
+            self.doc.saveAs(path)
+            name = self.doc.Name
+            FreeCAD.closeDocument(name)
+            doc = FreeCAD.openDocument(path)
+            type(self).doc = doc
+            obj = self._design()
+            vp = obj.ViewObject.Proxy
+            self.assertIsInstance(vp, ViewProviderOrigamiDesign)
+            self.assertEqual(obj.ViewObject.DisplayMode, "Design")
+            self.assertEqual(vp.rec_lines.numVertices.getNum(), len(obj.Weights))
+            self.assertEqual(vp.coords.point.getNum(), len(obj.Vertices))
+        finally:
+            shutil.rmtree(tmp, ignore_errors=True)
+
+    def test_7_axis_constrained_target_and_neighbourhood(self):
+        from freecad_origami.gui import drag_taskpanel
+        obj, panel = self._open_panel()
+        try:
+            view = FreeCADGui.getDocument(self.doc.Name).ActiveView
+            view.viewIsometric()
+            view.fitAll()
+            _settle(5)
+            panel.plane_combo.setCurrentIndex(drag_taskpanel.PLANES.index("Z axis"))
+            panel.radius_spin.setValue(1.5)
+            self.assertEqual(panel.plane_mode, "Z axis")
+            v, (sx, sy) = self._pick_vertex(obj, view)
+            panel.set_locked(list(obj.FixedVertices), False)
+            self.assertEqual(list(obj.FixedVertices), [])
+            self.assertTrue(panel.press(sx, sy))
+            self.assertTrue(panel.session.active)
+            t = panel.target_for(sx + 15, sy + 40)
+            d = t - panel._anchor
+            self.assertLess(abs(d[0]) + abs(d[1]), 1e-9 * np.linalg.norm(d) + 1e-12)
+            self.assertGreater(abs(d[2]), 0.1)
+            # the neighbourhood moves along (weights between 0 and 1 near the vertex)
+            w = panel.session.weights
+            self.assertEqual(w[v], 1.0)
+            self.assertTrue(((w > 0) & (w < 1)).any())
+            res = panel.drag(sx + 15, sy + 40)
+            self.assertIsNotNone(res)
+            self.assertTrue(panel.escape())
+            self.assertFalse(panel.session.active)
+        finally:
+            panel.accept()
+            _settle(5)
+        self.assertFalse(FreeCADGui.Control.activeDialog())
+
+
+if __name__ == "__main__":
+    unittest.main()
