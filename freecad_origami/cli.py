@@ -26,7 +26,7 @@ from .errors import OrigamiError, SolverError
 
 def _cmd_info(args):
     from . import io
-    surface = io.read(args.file, frame=args.frame)
+    surface = io.read(args.file, frame=args.frame, snap=args.snap)
     info = surface.topology_summary()
     info["file"] = args.file
     if args.json:
@@ -39,7 +39,7 @@ def _cmd_info(args):
 
 def _cmd_convert(args):
     from . import io
-    surface = io.read(args.input, frame=args.frame)
+    surface = io.read(args.input, frame=args.frame, snap=args.snap)
     io.write(surface, args.output)
     print(f"wrote {args.output} ({surface.n_vertices} vertices, {surface.n_panels} panels)")
     return 0
@@ -79,7 +79,7 @@ def _cmd_design(args):
         else:
             d = recipes.design_example(args.example)
     else:
-        src = io.read(args.source, frame=args.frame)
+        src = io.read(args.source, frame=args.frame, snap=args.snap)
         d = recipes.design_surface(src, options=options or None)
     surface = d.surface
     fig = reciprocal_figure(d.state)
@@ -197,6 +197,10 @@ def _cmd_demo(args):
     return run_demo(args.out, shared=args.shared)
 
 
+SNAP_HELP = ("SVG: make nearly flat-foldable vertices exactly flat-foldable (drawings carry "
+             "few digits)")
+
+
 def build_parser():
     p = argparse.ArgumentParser(
         prog="freecad-origami",
@@ -207,12 +211,14 @@ def build_parser():
     s.add_argument("file")
     s.add_argument("--json", action="store_true", help="one JSON object on stdout")
     s.add_argument("--frame", type=int, default=None, help="FOLD frame index (0 = top level)")
+    s.add_argument("--snap", action="store_true", help=SNAP_HELP)
     s.set_defaults(func=_cmd_info)
 
     s = sub.add_parser("convert", help="convert between FOLD, OBJ and SVG (SVG read only)")
     s.add_argument("input")
     s.add_argument("output")
     s.add_argument("--frame", type=int, default=None)
+    s.add_argument("--snap", action="store_true", help=SNAP_HELP)
     s.set_defaults(func=_cmd_convert)
 
     s = sub.add_parser("design", help="design a first-order flexible form (paper §3)")
@@ -221,6 +227,7 @@ def build_parser():
     g.add_argument("--from", dest="source", help="a surface file (FOLD/OBJ/SVG) with its assignments")
     s.add_argument("--out", required=True, help="the designed surface as FOLD")
     s.add_argument("--frame", type=int, default=None)
+    s.add_argument("--snap", action="store_true", help=SNAP_HELP)
     s.add_argument("--flat", action="store_true", help="keep it flat: use Eq. 10 (second order)")
     s.add_argument("--developable", choices=["all", "none"], default=None)
     s.add_argument("--flat-foldable", dest="flat_foldable", choices=["all", "none"], default=None)

@@ -31,11 +31,13 @@ def _extension(path):
     return p, os.path.splitext(p)[1].lower()
 
 
-def read(path, frame=None):
+def read(path, frame=None, *, snap=False):
     """Read a ``.fold``, ``.obj`` or ``.svg`` file as a Surface.
 
     ``frame`` selects a FOLD frame (0 = top level, ``k`` = ``file_frames[k-1]``); the
     other formats have one frame only, so ``frame`` must be None or 0 for them.
+    ``snap`` (SVG only): make nearly flat-foldable vertices exactly flat-foldable
+    (see :func:`.svg.read_svg`).
     """
     p, ext = _extension(path)
     if ext == ".fold":
@@ -51,7 +53,7 @@ def read(path, frame=None):
         from .obj import read_obj
         return read_obj(p)
     from .svg import read_svg
-    return read_svg(p)
+    return read_svg(p, snap=snap)
 
 
 def write(surface, path, **kw):

@@ -606,7 +606,7 @@ def read_svg_segments(path, *, colour_tol=0.3, curve_segments=1):
         np.asarray(wheres, dtype=object), info
 
 
-def read_svg(path, *, merge_tol_rel=None, colour_tol=0.3, curve_segments=1):
+def read_svg(path, *, merge_tol_rel=None, colour_tol=0.3, curve_segments=1, snap=False):
     """Read an Origami Simulator crease-pattern SVG into a flat :class:`Surface` (z = 0).
 
     Parameters
@@ -619,6 +619,11 @@ def read_svg(path, *, merge_tol_rel=None, colour_tol=0.3, curve_segments=1):
         Largest distance from a palette colour, as a fraction of the RGB cube diagonal.
     curve_segments : int
         Pieces per Bézier curve (1 = chord).
+    snap : bool
+        Move the vertices that are nearly flat-foldable (Kawasaki error < 1e-3 rad) by the
+        least amount that makes them exactly flat-foldable
+        (:func:`freecad_origami.core.regularize.snap_flat_foldable`); drawings carry few
+        digits. The report is kept in ``metadata["svg:snap"]``.
 
     Returns
     -------
@@ -762,4 +767,9 @@ def read_svg(path, *, merge_tol_rel=None, colour_tol=0.3, curve_segments=1):
     if slit.any():
         warnings.warn(f"{name}: {int(slit.sum())} edge(s) drawn as boundary lie between two "
                       f"panels; they are read as unassigned (U)", OrigamiWarning, stacklevel=2)
-    return surf.with_edge_data(lett, ang)
+    out = surf.with_edge_data(lett, ang)
+    if snap:
+        from ..core.regularize import snap_flat_foldable
+        out, rep = snap_flat_foldable(out)
+        out.metadata["svg:snap"] = rep.to_dict()
+    return out

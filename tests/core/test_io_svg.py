@@ -13,7 +13,7 @@ from freecad_origami.errors import FileFormatError, OrigamiWarning
 from freecad_origami.io.svg import (classify_colour, parse_colour, parse_path, parse_transform,
                                     read_svg, read_svg_segments)
 
-DATA = "/work/shared/data/external/origami-simulator"
+DATA = os.path.join(os.path.join(os.environ.get("ORIGAMI_SHARED", os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "..", "shared")), "data", "external"), "origami-simulator")
 SVG_FILES = sorted(glob.glob(os.path.join(DATA, "*.svg")))
 
 HEAD = '<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 1000 1000">\n'
@@ -516,3 +516,22 @@ def test_merge_tolerance_is_relative_to_the_drawing(tmp_path):
     s2 = read_svg(_write(tmp_path, body, "b.svg"), merge_tol_rel=1e-4)
     assert s2.n_panels == 1        # the crease ends short of the outline: a dangling line
     assert s2.metadata["svg:dropped_edges"] == 1
+
+
+def test_miura_svg_snapped_is_flat_foldable_to_1e6():
+    """The drawing's 3-digit coordinates miss Kawasaki by ~4e-5 rad; snapping (the least vertex
+    motion that restores it) gives every interior vertex Kawasaki to 1e-6 rad, keeps the quad
+    mesh, the degree-4 vertices and the mountain/valley counts, and moves nothing visibly."""
+    from freecad_origami import io
+    path = os.path.join(DATA, "miura-ori.svg")
+    raw = io.read(path)
+    s = io.read(path, snap=True)
+    iv = s.interior_vertices
+    assert len(iv) == 132 and np.all(s.vertex_degree[iv] == 4)
+    assert np.all(s.panel_sizes == 4)
+    assert np.nanmax(s.kawasaki_error()[iv]) <= 1e-6
+    assert np.nanmax(raw.kawasaki_error()[iv]) > 1e-5      # the snap did the work
+    assert (s.assignment == "M").sum() == 137 and (s.assignment == "V").sum() == 150
+    rep = s.metadata["svg:snap"]
+    assert rep["max_displacement"] <= 1e-4 * s.scale
+    np.testing.assert_allclose(s.edge_lengths, raw.edge_lengths, rtol=1e-4)

@@ -10,7 +10,7 @@ from freecad_origami.core.planar import (arrange_segments, planar_faces, prune_d
                                          signed_area)
 from freecad_origami.errors import InvalidSurfaceError
 
-DATA = "/work/shared/data/external/origami-simulator"
+DATA = os.path.join(os.path.join(os.environ.get("ORIGAMI_SHARED", os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "..", "shared")), "data", "external"), "origami-simulator")
 
 
 def _canon(cycle):

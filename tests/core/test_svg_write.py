@@ -112,7 +112,7 @@ def test_real_origami_simulator_file_round_trip(tmp_path, name):
     """A real Origami Simulator pattern: read → unfold (identity) → write → read gives the
     same assignments, fold angles and vertices."""
     import warnings
-    src = os.path.join("/work/shared/data/external/origami-simulator", name)
+    src = os.path.join(os.path.join(os.path.join(os.environ.get("ORIGAMI_SHARED", os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "..", "shared")), "data", "external"), "origami-simulator"), name)
     if not os.path.exists(src):
         pytest.skip("external data not available")
     svg = pytest.importorskip("freecad_origami.io.svg")

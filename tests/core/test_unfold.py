@@ -1,4 +1,5 @@
 """Unfolding a developable surface into its crease pattern (fabrication/unfold.py)."""
+import os
 import math
 
 import numpy as np
@@ -199,7 +200,7 @@ def test_drawing_has_boundary_outline():
     assert t.is_flat and len(t.edges) == len(s.edges)
 
 
-DATA = "/work/shared/data/external/fold-spec/squaretwist.fold"
+DATA = os.path.join(os.path.join(os.environ.get("ORIGAMI_SHARED", os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "..", "shared")), "data", "external"), "fold-spec", "squaretwist.fold")
 
 
 def test_real_folded_square_twist_with_rounded_coordinates():
