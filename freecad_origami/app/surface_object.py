@@ -229,7 +229,7 @@ def surface_from_object(obj):
     E = len(base.edges)
     ev = np.asarray(list(obj.EdgeVertices), dtype=np.int64)
     letters = obj.Assignment or ""
-    angles = np.asarray(list(obj.FoldAngles), dtype=float)
+    angles = np.asarray(list(getattr(obj, "FoldAngles", [])), dtype=float)
     if len(ev) % 2:
         raise InvalidSurfaceError(f"{where}: EdgeVertices has an odd number of entries ({len(ev)})")
     stored = ev.reshape(-1, 2)
@@ -279,7 +279,7 @@ def surface_from_object(obj):
         surface = base.with_edge_data(assignment=assignment, fold_angle=fold)
     except InvalidSurfaceError as exc:
         raise InvalidSurfaceError(f"{where}: {exc}") from None
-    if obj.SourceFile:
+    if getattr(obj, "SourceFile", ""):
         surface.metadata["source_file"] = obj.SourceFile
     return surface
 
