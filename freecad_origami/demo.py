@@ -179,6 +179,26 @@ def _pipeline(out, failures):
                 msg += ", STEP skipped (cadquery not installed: pip install '.[step]')"
             return msg
         stage("thick", "miura", fn)
+    # a FreeCAD document made through the workbench's document objects (headless freecadcmd)
+    import shutil
+    import subprocess
+    fc = shutil.which("freecadcmd")
+    script = os.path.join(ROOT_DIR, "scripts", "demo_freecad.py")
+    if fc and os.path.exists(script):
+        def fn():
+            env = dict(os.environ, ORIGAMI_ROOT=ROOT_DIR, ORIGAMI_DEMO_OUT=str(out.resolve()))
+            p = subprocess.run([fc, script], capture_output=True, text=True, env=env,
+                               timeout=600)
+            text = p.stdout + p.stderr
+            line = next((l for l in text.splitlines() if l.startswith("ORIGAMI_DEMO ")), None)
+            if "Traceback" in text or line is None:
+                raise RuntimeError("freecadcmd failed:\n" + text[-2000:])
+            info = json.loads(line[len("ORIGAMI_DEMO "):])
+            if "error" in info or info.get("invalid"):
+                raise RuntimeError(f"FreeCAD document: {info}")
+            return (f"origami-demo.FCStd: {len(info['objects'])} objects, design residual "
+                    f"{info['design_residual']:.1e}, {info['thick_solids']} thick-panel solids")
+        stage("freecad", "document", fn)
     return stages
 
 
