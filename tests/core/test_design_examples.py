@@ -148,3 +148,36 @@ def test_collapsed_shape_is_not_a_design():
     res = initial_solution(DesignState(s, developable=list(range(n * (L + 1)))))
     assert not res.success
     assert "degenerated" in res.message or "stalled" in res.message
+
+
+@pytest.mark.parametrize("name", ["snub-dodecahedron", "tower", "tube", "square-tube", "miura",
+                                  "curved"])
+def test_200_random_drag_steps_on_each_example(name):
+    """Paper Eq. 13–16: random drags keep every active constraint ≤ 1e-10 (dimensionless) and
+    the design non-degenerate: no edge below 1 % of the mean, no panel folded flat onto its
+    neighbour (|fold angle| < 179°), assignments' signs kept."""
+    from freecad_origami.core.solver import drag_step
+    d = design_example(name)
+    st = d.state
+    rng = np.random.default_rng(11)
+    scale = d.surface.scale
+    accepted = 0
+    signs = np.sign(st.W)
+    for _ in range(200):
+        disp = np.zeros((st.n_vertices, 3))
+        v = rng.integers(st.n_vertices)
+        disp[v] = 0.02 * scale * rng.standard_normal(3)
+        r = drag_step(st, disp)
+        if r.success:
+            st = r.state
+            accepted += 1
+        for cname, c in st.constraint_dict().items():
+            res = c.residual(st.z)
+            assert len(res) == 0 or np.abs(res).max() <= TOL, cname
+    assert accepted >= 100
+    s = st.current_surface()
+    L = s.edge_lengths
+    assert L.min() >= 0.01 * L.mean()
+    assert np.abs(np.degrees(s.fold_angles[s.foldlines])).max() < 179.0
+    assert np.array_equal(np.sign(st.W), signs)
+    assert np.abs(s.vertices - d.surface.vertices).max() > 0.01 * scale   # it did move
