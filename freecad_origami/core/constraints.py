@@ -323,7 +323,8 @@ class HoleClosure(Constraint):
 def _plane_frame(X):
     """Orthonormal rows (e1, e2, n) of the best-fit plane of the points X (n = normal)."""
     c = X - X.mean(axis=0)
-    _, _, vt = np.linalg.svd(c, full_matrices=True)
+    # only the 3 × 3 right factor is needed: never build the V × V left factor
+    _, _, vt = np.linalg.svd(c, full_matrices=len(c) < 3)
     R = vt.copy()
     if np.linalg.det(R) < 0:
         R[1] *= -1

@@ -266,7 +266,8 @@ def _small_right_singular(A, k0, s_stop):
     while True:
         _, vecs = eigsh(M, k=k, sigma=sigma, which="LM")
         Q, _ = np.linalg.qr(vecs)
-        _, sv, Wt = np.linalg.svd(A @ Q, full_matrices=True)
+        AQ = A @ Q
+        _, sv, Wt = np.linalg.svd(AQ, full_matrices=AQ.shape[0] < AQ.shape[1])
         sv = np.concatenate([sv, np.zeros(Q.shape[1] - len(sv))])
         order = np.argsort(sv)
         sv = sv[order]

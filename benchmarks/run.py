@@ -1,0 +1,809 @@
+#!/usr/bin/env python3
+"""Performance benchmark of freecad-origami (sparse solvers vs dense references).
+
+Usage::
+
+    python benchmarks/run.py --quick                # < 1 min, sizes 100 and 300
+    python benchmarks/run.py                        # full sweep up to 10,000 vertices
+    python benchmarks/run.py --only drag_step,analysis --output results.jsonl --markdown t.md
+
+Output: one JSON object per line on stdout (``measure``, ``load``, ``vertices``, ``seconds``,
+``dense_seconds``, ``speedup``, ``peak_mib``, …), then one line per (measure, load family)
+with ``growth_exponent``; a human-readable table goes to stderr.
+
+Every (measure, load, size, implementation) runs in a fresh subprocess (``--worker``), so
+that the memory numbers belong to that computation alone:
+
+* ``seconds`` — median wall time of the measured call over the repeats (setup such as
+  building the load or the initial solution before a drag step is not timed);
+* ``tracemalloc_mib`` — peak of the Python-visible allocations (numpy arrays included) during
+  one extra run of the call under :mod:`tracemalloc` (not timed);
+* ``rss_delta_mib`` — growth of the process's maximum resident set size
+  (``resource.getrusage(...).ru_maxrss``) across the timed repeats, relative to the peak
+  reached by the imports, the load and the setup. This is what catches C-level allocations
+  (SuperLU factors, LAPACK workspaces) which tracemalloc cannot see;
+* ``peak_mib`` = max(tracemalloc_mib, rss_delta_mib): the memory the computation needs on
+  top of the loaded model; ``rss_peak_mib`` is the absolute process peak.
+
+Dense references run the *same algorithm* with dense linear algebra (monkeypatched into the
+modules of the worker subprocess only): the drag step's and initial solution's rank-truncated
+minimum-norm solver with a dense Cholesky factorisation of K = C Cᵀ + ε² I instead of SuperLU,
+the Levenberg–Marquardt steps with a dense LU, the folding simulator's normal equations with a
+dense Cholesky, analysis with its dense SVD path forced for every size, rigidity with
+``method="dense"``. A dense run is skipped (``dense_seconds`` null) when the cubic/quadratic
+extrapolation from the previous size predicts more than ``--dense-max-seconds`` (20 s) or
+``--dense-max-mib`` (4 GiB); ``dense_estimate_seconds`` then holds that extrapolation.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import platform
+import resource
+import subprocess
+import sys
+import time
+import tracemalloc
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+REPO = HERE.parent
+if str(REPO) not in sys.path:
+    sys.path.insert(0, str(REPO))
+if str(HERE) not in sys.path:
+    sys.path.insert(0, str(HERE))
+
+SIZES = (100, 300, 1000, 2500, 10000)
+QUICK_SIZES = (100, 300)
+
+#: measure → (load families of the size sweep, extra fixed loads, has a dense reference)
+PLAN = {
+    "initial_solution": (["miura-folded"], ["snub", "sphere@100", "miura-flat@100"], True),
+    "drag_first": (["miura-folded"], ["snub", "sphere@100"], True),
+    "drag_step": (["miura-folded"], ["snub", "sphere@100"], True),
+    "analysis_modes": (["miura-folded", "sphere"], ["snub"], True),
+    "analysis": (["miura-folded", "sphere"], ["snub", "BoxPleatPyramid"], True),
+    "rigidity": (["miura-folded", "sphere"], [], True),
+    "folding_step": (["miura-folded"], [], True),
+    "thick_panels": (["miura-folded", "sphere"], [], False),
+    "dxf_export": (["miura-folded", "miura-flat"], ["BoxPleatPyramid",
+                                                    "BoxPleatTessellation"], False),
+}
+QUICK_PLAN = {
+    "initial_solution": ([], ["miura-folded@100", "snub"], True),
+    "drag_first": (["miura-folded"], [], True),
+    "drag_step": (["miura-folded"], [], True),
+    "analysis_modes": ([], ["miura-folded@100"], True),
+    "folding_step": ([], ["miura-folded@100"], False),
+    "thick_panels": ([], ["miura-folded@100"], False),
+    "dxf_export": ([], ["miura-folded@100"], False),
+}
+
+#: per-worker time limits of the full run (seconds); larger sizes of a (measure, family) are
+#: skipped once one size timed out
+TIMEOUTS = {"analysis": 45.0, "analysis_modes": 60.0, ("analysis", "BoxPleatPyramid"): 180.0}
+
+#: largest sweep size of the default full run (keeps it near 15 minutes on the loaded 2-core
+#: machine; ``--sizes`` overrides): thick panels are linear (~5 ms per panel) and rigidity's
+#: sparse path currently allocates an m × m matrix (46 GiB at 10,000 vertices)
+SIZE_CAPS = {"thick_panels": 2500, "rigidity": 2500}
+
+#: vertex counts of the fixed loads (for records of runs that failed before building them)
+KNOWN_VERTICES = {"snub": 60, "BoxPleatPyramid": 2704, "BoxPleatTessellation": 5776,
+                  "sphere@100": 92, "miura-flat@100": 100, "miura-folded@100": 100}
+
+#: targets reported in the table (never asserted)
+TARGETS = {
+    ("drag_step", 1000): ("seconds", 0.016),
+    ("drag_step", 10000): ("seconds", 0.150),
+}
+
+MIB = 1024.0 * 1024.0
+
+#: BLAS threads of the workers (``--threads``; 0 = leave the environment alone). One thread by
+#: default: on the shared 2-core machine a second OpenBLAS thread competing with other jobs made
+#: small dense solves 10-100x slower (a 300 x 300 solve: 0.3-0.6 s with 2 threads, 6 ms with 1).
+THREADS = 1
+
+#: the untimed tracemalloc run is skipped (tracemalloc_mib null, peak_mib = rss_delta_mib) when
+#: the median time exceeds this: tracemalloc slows Python-heavy code 2-5x
+TRACEMALLOC_MAX_SECONDS = 5.0
+
+
+def _maxrss_mib():
+    r = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return r / 1024.0 if sys.platform != "darwin" else r / MIB  # KiB on Linux
+
+
+# ============================================================================ dense shims
+def install_pinv():
+    """solver.MinNormSolver → a dense SVD pseudo-inverse (numpy.linalg.svd of C, the same
+    spectral filter φ(σ) = 1 − (ε²/(σ² + ε²))^refine as the sparse solver)."""
+    import numpy as np
+    import scipy.sparse as sp
+    from freecad_origami.core import solver
+
+    class PinvMinNormSolver:
+        def __init__(self, C, rank_rel=1e-7, refine=3):
+            self.C = sp.csr_matrix(C)
+            self.refine = int(refine)
+            self.m = m = self.C.shape[0]
+            A = self.C.toarray()
+            rn2 = (A * A).sum(axis=1)
+            big = float(rn2.max()) if m else 0.0
+            self.eps2 = (rank_rel ** 2) * big if big > 0 else 1e-300
+            self._U, self._s, self._Vt = np.linalg.svd(A, full_matrices=False)
+            s2 = np.concatenate([self._s ** 2, np.zeros(max(0, m - len(self._s)))])
+            self.rank = int((s2 + self.eps2 > 100.0 * self.eps2).sum())
+
+        def solve(self, b, refine=None):
+            k = max(1, self.refine if refine is None else int(refine))
+            s2 = self._s ** 2
+            phi = 1.0 - (self.eps2 / (s2 + self.eps2)) ** k
+            with np.errstate(divide="ignore", invalid="ignore"):
+                g = np.where(self._s > 0, phi / self._s, 0.0)
+            return self._Vt.T @ (g * (self._U.T @ np.asarray(b, float)))
+
+        def project(self, d):
+            return d - self.solve(self.C @ d)
+
+    solver.MinNormSolver = PinvMinNormSolver
+
+
+def install_dense():
+    """Swap the sparse factorisations of the worker's modules for dense ones."""
+    import numpy as np
+    import scipy.linalg as sla
+    import scipy.sparse as sp
+    from freecad_origami.core import solver
+
+    class DenseMinNormSolver(solver.MinNormSolver):
+        """solver.MinNormSolver with a dense Cholesky of K = C Cᵀ + ε² I."""
+
+        def __init__(self, C, rank_rel=1e-7, refine=3):
+            self.C = sp.csr_matrix(C)
+            self.CT = self.C.T.tocsr()
+            self.refine = int(refine)
+            m = self.C.shape[0]
+            self.m = m
+            self._rank = None
+            if m == 0:
+                self.eps2, self._rank, self._lu, self.pivots = 0.0, 0, None, np.zeros(0)
+                return
+            rn2 = np.asarray(self.C.multiply(self.C).sum(axis=1)).ravel()
+            big = float(rn2.max()) if rn2.size else 0.0
+            self.eps2 = (rank_rel ** 2) * big if big > 0 else 1e-300
+            Kd = (self.C @ self.CT).toarray()
+            Kd[np.diag_indices(m)] += self.eps2
+            self._Kd = Kd
+            cho = sla.cho_factor(Kd, lower=True, check_finite=False, overwrite_a=False)
+            self._cho = cho
+            self.pivots = np.diag(cho[0]) ** 2
+
+            class _LU:
+                def solve(_, b):
+                    return sla.cho_solve(cho, b, check_finite=False)
+            self._lu = _LU()
+            self._K = None
+
+        def _estimate_rank(self):
+            m = self.m
+            if m == 0:
+                return 0
+            cut = 100.0 * self.eps2
+            if int((self.pivots < 1e6 * self.eps2).sum()) == 0:
+                return m
+            lam = np.linalg.eigvalsh(self._Kd)
+            return int((lam > cut).sum())
+
+    class _DenseLU:
+        def __init__(self, M):
+            self._f = sla.lu_factor(M.toarray(), check_finite=False)
+
+        def solve(self, b):
+            return sla.lu_solve(self._f, b, check_finite=False)
+
+    class _SplaShim:
+        def __getattr__(self, name):
+            import scipy.sparse.linalg as spla
+            return getattr(spla, name)
+
+        @staticmethod
+        def splu(M, **kw):
+            return _DenseLU(M)
+
+    solver.MinNormSolver = DenseMinNormSolver
+    solver.spla = _SplaShim()
+    try:
+        from freecad_origami.core import folding
+
+        def dense_solve_ls(A, rhs, damping=1e-12):
+            A = sp.csr_matrix(A)
+            M = (A.T @ A).toarray()
+            d = np.diag(M)
+            mu = damping * (float(np.mean(d)) if len(d) else 1.0)
+            M[np.diag_indices(len(M))] += mu
+            return sla.solve(M, A.T @ rhs, assume_a="pos", check_finite=False)
+        folding._solve_ls = dense_solve_ls
+    except ImportError:
+        pass
+    try:
+        from freecad_origami.core import analysis
+        analysis.DENSE_MAX = 10 ** 9
+    except ImportError:
+        pass
+
+
+# ============================================================================ measures
+def _rng(seed=0):
+    import numpy as np
+    return np.random.default_rng(seed)
+
+
+def _design(surface, load):
+    from freecad_origami.core.design import DesignState
+    kw = {"flat": "auto"} if load.startswith("miura-flat") else {}
+    return DesignState(surface, **kw)
+
+
+class Measure:
+    """setup(surface, load) → ctx; run(ctx) → seconds of the measured call."""
+    dense_ok = True
+
+    def setup(self, surface, load, impl):
+        return {"surface": surface, "load": load}
+
+    def run(self, ctx):  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def info(self, ctx):
+        return {}
+
+
+class InitialSolution(Measure):
+    def run(self, ctx):
+        from freecad_origami.core.solver import initial_solution
+        st = _design(ctx["surface"], ctx["load"])
+        t = time.perf_counter()
+        r = initial_solution(st)
+        dt = time.perf_counter() - t
+        ctx["result"] = r
+        return dt
+
+    def info(self, ctx):
+        r = ctx.get("result")
+        return {} if r is None else {"success": bool(r.success), "steps": int(r.steps),
+                                     "iterations": int(r.iterations),
+                                     "residual": float(r.residual)}
+
+
+def _solved(surface, load):
+    from freecad_origami.core.solver import initial_solution
+    r = initial_solution(_design(surface, load))
+    if not r.success:
+        raise RuntimeError(f"initial solution failed: {r.message}")
+    return r.state
+
+
+def _drag_displacement(st, rng, amp=0.01):
+    import numpy as np
+    d = np.zeros((st.n_vertices, 3))
+    d[rng.integers(st.n_vertices)] = amp * st.ref_length * rng.standard_normal(3)
+    return d
+
+
+class DragFirst(Measure):
+    """A drag step from a freshly solved state with the cached factorisation dropped: the
+    cost of the first step of a drag session (factorisation + projection + corrector)."""
+
+    def setup(self, surface, load, impl):
+        st = _solved(surface, load)          # always with the sparse solver (not measured)
+        if impl == "dense":
+            install_dense()                  # the drag steps then use the dense solver
+        elif impl == "pinv":
+            install_pinv()
+        if impl != "sparse":                 # drop initial_solution's cached sparse factors
+            for k in [k for k in st._model if isinstance(k, tuple) and k[0] == "drag solver"]:
+                del st._model[k]
+        rng = _rng(1)
+        return {"state": st, "d": _drag_displacement(st, rng)}
+
+    def run(self, ctx):
+        from freecad_origami.core import solver
+        st = ctx["state"]
+        for k in [k for k in st._model if isinstance(k, tuple) and k[0] == "drag solver"]:
+            del st._model[k]
+        t = time.perf_counter()
+        r = solver.drag_step(st, ctx["d"])
+        dt = time.perf_counter() - t
+        ctx["result"] = r
+        return dt
+
+    def info(self, ctx):
+        r = ctx.get("result")
+        return {} if r is None else {"success": bool(r.success), "rank": r.rank,
+                                     "newton_iterations": int(r.newton_iterations),
+                                     "refactorized": bool(r.refactorized)}
+
+
+class DragStep(DragFirst):
+    """Subsequent drag steps: a sequence of random single-vertex drags, each reusing the
+    previous factorisation (chord method); median over the sequence after one warm-up."""
+
+    def setup(self, surface, load, impl):
+        ctx = super().setup(surface, load, impl)
+        from freecad_origami.core import solver
+        ctx["rng"] = _rng(2)
+        # warm-up: establishes the cached factorisation at a solved state
+        r = solver.drag_step(ctx["state"], _drag_displacement(ctx["state"], ctx["rng"]))
+        if r.success:
+            ctx["state"] = r.state
+        ctx["n_ok"] = ctx["n"] = ctx["n_refact"] = 0
+        return ctx
+
+    def run(self, ctx):
+        from freecad_origami.core import solver
+        st = ctx["state"]
+        d = _drag_displacement(st, ctx["rng"])
+        t = time.perf_counter()
+        r = solver.drag_step(st, d)
+        dt = time.perf_counter() - t
+        ctx["n"] += 1
+        ctx["n_refact"] += int(bool(r.refactorized))
+        if r.success:
+            ctx["n_ok"] += 1
+            ctx["state"] = r.state
+        ctx["result"] = r
+        return dt
+
+    def info(self, ctx):
+        return {"steps": ctx["n"], "successful": ctx["n_ok"], "refactorized": ctx["n_refact"]}
+
+
+class Analysis(Measure):
+    """core.analysis.analyze: the classification (rigid / infinitesimal / finite, with the
+    continuation evidence)."""
+    continuation = True
+
+    def run(self, ctx):
+        import warnings
+        try:
+            from freecad_origami.core.analysis import analyze
+        except ImportError:
+            return self._fallback(ctx)
+        t = time.perf_counter()
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            rep = analyze(ctx["surface"], continuation=self.continuation)
+        dt = time.perf_counter() - t
+        ctx["result"] = {"classification": rep.classification, "dof": int(rep.dof),
+                         "first_order_modes": int(rep.first_order_modes)}
+        return dt
+
+    def _fallback(self, ctx):  # pragma: no cover - only without core.analysis
+        from freecad_origami.core.design import DesignState
+        from freecad_origami.core.solver import weight_modes
+        from freecad_origami.core.rigidity import first_order_analysis
+        t = time.perf_counter()
+        k = weight_modes(DesignState(ctx["surface"]))[0]
+        rep = first_order_analysis(ctx["surface"])
+        dt = time.perf_counter() - t
+        ctx["result"] = {"weight_modes": int(k), "first_order_modes": int(rep.first_order_modes)}
+        return dt
+
+    def info(self, ctx):
+        return ctx.get("result", {})
+
+
+class AnalysisModes(Analysis):
+    """analyze(continuation=False): first-order mode count and the second-order test only."""
+    continuation = False
+
+
+class Rigidity(Measure):
+    def setup(self, surface, load, impl):
+        return {"surface": surface, "load": load, "method": "dense" if impl == "dense" else "auto"}
+
+    def run(self, ctx):
+        from freecad_origami.core.rigidity import first_order_analysis
+        t = time.perf_counter()
+        rep = first_order_analysis(ctx["surface"], method=ctx["method"], stresses=False)
+        dt = time.perf_counter() - t
+        ctx["result"] = {"first_order_modes": int(rep.first_order_modes),
+                         "method_used": rep.method}
+        return dt
+
+    def info(self, ctx):
+        return ctx.get("result", {})
+
+
+class FoldingStep(Measure):
+    """One continuation step (tangent + Newton corrector) of the rigid folding simulator:
+    simulate_folding to the driver's angle + 2° (one internal step), no rank/collision checks."""
+
+    def setup(self, surface, load, impl):
+        import numpy as np
+        from freecad_origami.core import folding  # noqa: F401  (ImportError → skipped)
+        rho = surface.fold_angles[surface.foldlines]
+        k = int(np.argmax(np.abs(rho)))
+        to = math.degrees(rho[k]) + 2.0 * (1.0 if rho[k] >= 0 else -1.0)
+        u, v = (int(x) for x in surface.edges[surface.foldlines[k]])
+        return {"surface": surface, "load": load, "k": (u, v), "to": to}
+
+    def run(self, ctx):
+        from freecad_origami.core.folding import simulate_folding
+        t = time.perf_counter()
+        res = simulate_folding(ctx["surface"], to_degrees=ctx["to"], frames=1, driver=ctx["k"],
+                               step_degrees=2.0, check_rank=False, check_collisions=False)
+        dt = time.perf_counter() - t
+        ctx["result"] = {"success": bool(res.success),
+                         "newton_iterations": [int(i) for i in res.newton_iterations]}
+        return dt
+
+    def info(self, ctx):
+        return ctx.get("result", {})
+
+
+class ThickPanels(Measure):
+    dense_ok = False
+
+    def run(self, ctx):
+        from freecad_origami.fabrication.thick import thick_panels
+        s = ctx["surface"]
+        t = time.perf_counter()
+        tp = thick_panels(s, 0.02 * s.scale)
+        dt = time.perf_counter() - t
+        ctx["result"] = {"solids": len(tp.solids)}
+        return dt
+
+    def info(self, ctx):
+        return ctx.get("result", {})
+
+
+class DxfExport(Measure):
+    dense_ok = False
+
+    def setup(self, surface, load, impl):
+        import tempfile
+        d = tempfile.mkdtemp(prefix="origami-bench-")
+        return {"surface": surface, "load": load, "path": os.path.join(d, "crease.dxf")}
+
+    def run(self, ctx):
+        from freecad_origami.fabrication.unfold import unfold
+        from freecad_origami.io.dxf import write_crease_dxf
+        t = time.perf_counter()
+        cp = unfold(ctx["surface"])
+        out = write_crease_dxf(cp, ctx["path"])
+        dt = time.perf_counter() - t
+        ctx["result"] = {"entities": int(sum(out["entities"].values()))}
+        return dt
+
+    def info(self, ctx):
+        try:
+            os.remove(ctx["path"])
+            os.rmdir(os.path.dirname(ctx["path"]))
+        except OSError:
+            pass
+        return ctx.get("result", {})
+
+
+MEASURES = {
+    "initial_solution": InitialSolution(),
+    "drag_first": DragFirst(),
+    "drag_step": DragStep(),
+    "analysis": Analysis(),
+    "analysis_modes": AnalysisModes(),
+    "rigidity": Rigidity(),
+    "folding_step": FoldingStep(),
+    "thick_panels": ThickPanels(),
+    "dxf_export": DxfExport(),
+}
+
+
+# ============================================================================ worker
+def worker(measure, load, size, impl, repeats, budget):
+    import numpy as np
+    import loads as L
+    m = MEASURES[measure]
+    fam, n = (load.split("@") + [None])[:2]
+    n = int(n) if n else (int(size) if size else None)
+    surface = L.make(fam, n)
+    if impl == "dense" and measure not in ("drag_first", "drag_step"):
+        install_dense()
+    ctx = m.setup(surface, fam, impl)
+    rss0 = _maxrss_mib()
+    times = []
+    t_all = time.perf_counter()
+    for i in range(max(1, repeats)):
+        times.append(m.run(ctx))
+        if time.perf_counter() - t_all > budget:
+            break
+    rss1 = _maxrss_mib()
+    tm_peak = None
+    if float(np.median(times)) <= TRACEMALLOC_MAX_SECONDS:
+        tracemalloc.start()
+        m.run(ctx)
+        tm_peak = tracemalloc.get_traced_memory()[1] / MIB
+        tracemalloc.stop()
+    info = m.info(ctx)
+    rec = {"measure": measure, "load": fam, "vertices": int(surface.n_vertices),
+           "foldlines": int(len(surface.foldlines)), "impl": impl,
+           "seconds": float(np.median(times)), "min_seconds": float(np.min(times)),
+           "first_seconds": float(times[0]), "repeats": len(times),
+           "tracemalloc_mib": None if tm_peak is None else round(tm_peak, 2),
+           "rss_delta_mib": round(rss1 - rss0, 2), "rss_peak_mib": round(_maxrss_mib(), 2)}
+    rec["peak_mib"] = round(max(tm_peak or 0.0, rec["rss_delta_mib"]), 2)
+    rec["info"] = info
+    print(json.dumps(rec), flush=True)
+
+
+def run_worker(measure, load, size, impl, repeats, budget, timeout):
+    cmd = [sys.executable, str(Path(__file__).resolve()), "--worker", measure, load,
+           str(size or 0), impl, str(repeats), str(budget)]
+    t0 = time.perf_counter()
+    try:
+        env = dict(os.environ, PYTHONWARNINGS="ignore")
+        if THREADS:
+            env.update({k: str(THREADS) for k in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS",
+                                                  "MKL_NUM_THREADS")})
+        p = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=env)
+    except subprocess.TimeoutExpired:
+        return {"error": f"timeout after {timeout:.0f} s"}, time.perf_counter() - t0
+    lines = [ln for ln in p.stdout.splitlines() if ln.startswith("{")]
+    if p.returncode != 0 or not lines:
+        err = (p.stderr.strip().splitlines() or ["no output"])[-1]
+        return {"error": err[:300]}, time.perf_counter() - t0
+    return json.loads(lines[-1]), time.perf_counter() - t0
+
+
+# ============================================================================ driver
+def growth_exponent(ns, ts):
+    import numpy as np
+    pts = [(n, t) for n, t in zip(ns, ts) if t is not None and t > 0]
+    if len(pts) < 2:
+        return None
+    x = np.log([p[0] for p in pts])
+    y = np.log([p[1] for p in pts])
+    return float(np.polyfit(x, y, 1)[0])
+
+
+def machine_info():
+    import numpy
+    import scipy
+    cpu = platform.processor()
+    try:
+        for ln in subprocess.run(["lscpu"], capture_output=True, text=True).stdout.splitlines():
+            if ln.startswith("Model name"):
+                cpu = ln.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    mem = None
+    try:
+        with open("/proc/meminfo") as f:
+            mem = round(int(f.readline().split()[1]) / MIB, 1)
+    except OSError:
+        pass
+    return {"machine": {"cpu": cpu, "cores": os.cpu_count(), "mem_gib": mem,
+                        "python": platform.python_version(), "numpy": numpy.__version__,
+                        "scipy": scipy.__version__, "platform": platform.platform(),
+                        "loadavg_start": list(os.getloadavg()),
+                        "blas_threads_per_worker": THREADS or "inherited"}}
+
+
+def tasks_for(plan, sizes, only, caps=None):
+    out = []
+    for measure, (fams, extra, dense) in plan.items():
+        if only and measure not in only:
+            continue
+        for fam in fams:
+            for n in sizes:
+                if caps and n > caps.get(measure, n):
+                    continue
+                out.append((measure, fam, n, dense))
+        for ld in extra:
+            out.append((measure, ld, None, dense))
+    return out
+
+
+def fmt(x, unit="", nd=3):
+    if x is None:
+        return "–"
+    if isinstance(x, float):
+        if unit == "ms":
+            return f"{1e3 * x:.1f}"
+        return f"{x:.{nd}g}"
+    return str(x)
+
+
+def table(records, growth):
+    head = ("| measure | load | V | seconds | ms | dense s | speed-up | peak MiB | tracemalloc MiB "
+            "| ΔRSS MiB | notes |")
+    lines = [head, "|" + "---|" * 11]
+    for r in records:
+        note = r.get("error") or ""
+        inf = r.get("info") or {}
+        if not note:
+            keys = ("classification", "success", "successful", "refactorized", "steps",
+                    "first_order_modes", "method_used")
+            note = ", ".join(f"{k}={inf[k]}" for k in keys if k in inf)
+        for k in ("dense_note", "pinv_note"):
+            if r.get(k):
+                note = (note + "; " if note else "") + r[k]
+        if r.get("pinv_seconds"):
+            note = (note + "; " if note else "") + (f"pinv {r['pinv_seconds']:.3g} s "
+                                                    f"({r['pinv_speedup']:.3g}x)")
+        if r.get("speedup_estimate"):
+            note += f"; est. speed-up {r['speedup_estimate']:.3g}x"
+        if r.get("pinv_speedup_estimate"):
+            note += f"; est. pinv speed-up {r['pinv_speedup_estimate']:.3g}x"
+        lines.append("| " + " | ".join([
+            r["measure"], r["load"], str(r.get("vertices", "")), fmt(r.get("seconds")),
+            fmt(r.get("seconds"), "ms"), fmt(r.get("dense_seconds")),
+            fmt(r.get("speedup"), nd=3), fmt(r.get("peak_mib")), fmt(r.get("tracemalloc_mib")),
+            fmt(r.get("rss_delta_mib")), note]) + " |")
+    lines.append("")
+    lines.append("| measure | load | growth exponent | vertices (fitted points) |")
+    lines.append("|---|---|---|---|")
+    for g in growth:
+        lines.append(f"| {g['measure']} | {g['load']} | {fmt(g['growth_exponent'])} | "
+                     f"{g['vertices_range']} ({g.get('points')}) |")
+    return "\n".join(lines)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--quick", action="store_true", help="sizes 100 and 300, < 1 minute")
+    ap.add_argument("--only", default="", help="comma-separated measures (%s)" %
+                    ", ".join(MEASURES))
+    ap.add_argument("--sizes", default="", help="comma-separated vertex counts")
+    ap.add_argument("--no-dense", action="store_true", help="skip the dense references")
+    ap.add_argument("--no-pinv", action="store_true",
+                    help="skip the numpy SVD pseudo-inverse reference of drag_first")
+    ap.add_argument("--dense-max-seconds", type=float, default=20.0)
+    ap.add_argument("--dense-max-mib", type=float, default=4096.0)
+    ap.add_argument("--repeats", type=int, default=None)
+    ap.add_argument("--timeout", type=float, default=None, help="per worker, seconds")
+    ap.add_argument("--output", default="", help="also write the JSON lines to this file")
+    ap.add_argument("--markdown", default="", help="write the table (markdown) to this file")
+    ap.add_argument("--table", action="store_true", help="print the table to stdout too")
+    ap.add_argument("--threads", type=int, default=1,
+                    help="BLAS threads per worker (default 1; 0 = inherit the environment)")
+    ap.add_argument("--from-jsonl", default="", help="print the table of a saved results file")
+    ap.add_argument("--worker", nargs=6, help=argparse.SUPPRESS)
+    a = ap.parse_args(argv)
+    if a.from_jsonl:
+        objs = [json.loads(ln) for ln in open(a.from_jsonl) if ln.strip()]
+        recs = [o for o in objs if "seconds" in o and "measure" in o]
+        growth = [o for o in objs if "growth_exponent" in o]
+        for g in growth:   # older files: range over the fitted points only
+            fit = [r["vertices"] for r in recs if r["measure"] == g["measure"]
+                   and r["load"] == g["load"] and r.get("vertices") and r.get("seconds")]
+            g["vertices_range"] = [min(fit), max(fit)] if fit else None
+            g["points"] = len(fit)
+        print(table(recs, growth))
+        return 0
+    if a.worker:
+        measure, load, size, impl, rep, budget = a.worker
+        worker(measure, load, int(size) or None, impl, int(rep), float(budget))
+        return 0
+    global THREADS
+    THREADS = a.threads
+    only = [s.strip() for s in a.only.split(",") if s.strip()]
+    bad = [s for s in only if s not in MEASURES]
+    if bad:
+        ap.error(f"unknown measure(s) {bad}; valid: {', '.join(MEASURES)}")
+    plan = QUICK_PLAN if a.quick else PLAN
+    sizes = tuple(int(s) for s in a.sizes.split(",") if s) or (QUICK_SIZES if a.quick else SIZES)
+    timeout = a.timeout or (30.0 if a.quick else 120.0)
+    budget = 2.0 if a.quick else 20.0
+    out_f = open(a.output, "w") if a.output else None
+
+    def emit(obj):
+        s = json.dumps(obj)
+        print(s, flush=True)
+        if out_f:
+            out_f.write(s + "\n")
+            out_f.flush()
+
+    emit(machine_info())
+    records = []
+    dense_hist = {}   # (measure, family) → (vertices, seconds, peak_mib) of the last dense run
+    dense_failed = set()
+    sparse_failed = set()
+    t_start = time.perf_counter()
+    caps = None if (a.sizes or a.quick) else SIZE_CAPS
+    for measure, load, n, has_dense in tasks_for(plan, sizes, only, caps):
+        rep = a.repeats or ((8 if a.quick else 20) if measure == "drag_step"
+                            else (2 if a.quick else 3))
+        fam = load.split("@")[0]
+        if (measure, fam) in sparse_failed and n is not None:
+            rec, wall = {"error": "skipped (timed out or failed at a smaller size)"}, 0.0
+        else:
+            t_lim = timeout if a.quick or a.timeout else TIMEOUTS.get((measure, fam),
+                                                                  TIMEOUTS.get(measure, timeout))
+            rec, wall = run_worker(measure, load, n, "sparse", rep, budget, t_lim)
+            if "error" in rec and n is not None:
+                sparse_failed.add((measure, fam))
+        if "error" in rec:
+            rec = {"measure": measure, "load": fam,
+                   "vertices": n or KNOWN_VERTICES.get(load), "seconds": None,
+                   "error": rec["error"]}
+        rec.update({"dense_seconds": None, "speedup": None})
+        V = rec.get("vertices") or n or 0
+        refs = []
+        if has_dense and not a.no_dense and MEASURES[measure].dense_ok and rec["seconds"]:
+            refs.append(("dense", "dense"))
+            if measure == "drag_first" and not a.no_pinv:
+                refs.append(("pinv", "pinv"))
+        for impl, pre in refs:
+            key = (measure, fam, impl)
+            prev = dense_hist.get(key)
+            if prev is None and n is None:   # a fixed load: extrapolate from the sweeps
+                cands = sorted(v for k2, v in dense_hist.items()
+                               if k2[0] == measure and k2[2] == impl and v[0] <= V)
+                prev = cands[-1] if cands else None
+            est_t = est_m = None
+            if prev:
+                f = V / prev[0]
+                est_t, est_m = prev[1] * f ** 3, prev[2] * f ** 2
+            first = [r for r in records if r["measure"] == "drag_first" and r["load"] == fam
+                     and r.get("vertices") == rec.get("vertices")]
+            if measure == "drag_step" and first and first[0].get("dense_seconds") is None:
+                rec[pre + "_note"] = (f"{impl} skipped (its setup, the dense first step, was "
+                                      f"skipped at this size)")
+            elif key in dense_failed:
+                rec[pre + "_note"] = f"{impl} skipped (failed at a smaller size)"
+            elif est_t is not None and (est_t > a.dense_max_seconds or est_m > a.dense_max_mib):
+                rec[pre + "_note"] = (f"{impl} skipped (estimated {est_t:.3g} s, "
+                                      f"{est_m:.0f} MiB)")
+                rec[pre + "_estimate_seconds"] = est_t
+                rec[("speedup" if pre == "dense" else pre + "_speedup") + "_estimate"] = \
+                    est_t / rec["seconds"]
+            else:
+                drep = 3 if measure == "drag_step" else 1
+                d, _ = run_worker(measure, load, n, impl, drep, budget,
+                                  min(timeout, 6 * a.dense_max_seconds))
+                if "error" in d:
+                    rec[pre + "_note"] = f"{impl} failed: " + d["error"]
+                    dense_failed.add(key)
+                else:
+                    rec[pre + "_seconds"] = d["seconds"]
+                    rec[pre + "_peak_mib"] = d["peak_mib"]
+                    rec["speedup" if pre == "dense" else pre + "_speedup"] = (
+                        d["seconds"] / rec["seconds"] if rec["seconds"] else None)
+                    dense_hist[key] = (d["vertices"], d["seconds"], max(d["peak_mib"], 1.0))
+        rec["wall_seconds"] = round(wall, 2)
+        emit(rec)
+        records.append(rec)
+    growth = []
+    for measure, (fams, _, _) in plan.items():
+        if only and measure not in only:
+            continue
+        for fam in fams:
+            rs = [r for r in records if r["measure"] == measure and r["load"] == fam]
+            ns = [r.get("vertices") for r in rs]
+            ts = [r.get("seconds") for r in rs]
+            fit = [v for v, t in zip(ns, ts) if v and t]
+            g = {"measure": measure, "load": fam,
+                 "growth_exponent": growth_exponent(ns, ts),
+                 "vertices_range": [min(fit), max(fit)] if fit else None,
+                 "points": len(fit)}
+            growth.append(g)
+            emit(g)
+    emit({"total_seconds": round(time.perf_counter() - t_start, 1),
+          "loadavg_end": list(os.getloadavg())})
+    tab = table(records, growth)
+    print(tab, file=sys.stderr)
+    if a.table:
+        print(tab)
+    if a.markdown:
+        Path(a.markdown).write_text(tab + "\n")
+    if out_f:
+        out_f.close()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
