@@ -685,7 +685,7 @@ def test_io_dispatch(tmp_path, monkeypatch):
     # .svg goes to io.svg.read_svg (stubbed here: the SVG reader is tested on its own)
     seen = []
     mod = types.ModuleType("freecad_origami.io.svg")
-    mod.read_svg = lambda path: seen.append(path) or s
+    mod.read_svg = lambda path, **kw: seen.append(path) or s
     monkeypatch.setitem(sys.modules, "freecad_origami.io.svg", mod)
     monkeypatch.setattr(fio, "svg", mod, raising=False)
     assert fio.read(tmp_path / "x.svg") is s and seen == [str(tmp_path / "x.svg")]

@@ -1,0 +1,798 @@
+"""Rigid folding simulation: follow the mechanism of a finitely flexible surface.
+
+The state is the vertex coordinates X (V × 3). Panels are kept *rigid* by a model that is
+infinitesimally rigid per panel even when the panel is planar (method-notes §5: distances
+alone are not):
+
+* for each panel a reference triangle (a, b, c) of its vertices keeps its three side lengths
+  (rows (|x_i − x_j|² − ℓ²)/(2 s), s the model scale), and
+* every further vertex p of the panel is the fixed affine combination
+  x_p = (1 − α − β) x_a + α x_b + β x_c of the reference triangle (three linear rows),
+
+so every pairwise distance inside a panel and its planarity are kept, and the kernel of the
+constraint Jacobian is exactly the rigid motions plus the hinge folding modes. The six
+rigid-body degrees of freedom are fixed by pinning every vertex of one panel.
+
+The motion is driven by one fold angle (the largest one, or a chosen foldline): a predictor
+along the tangent of the solution curve (the solution of [J; ∇ρ_d] t = [0; 1]) and a Newton
+corrector on [constraints; ρ_d − target] solved as sparse least squares (normal equations
+with a tiny Levenberg damping, scipy.sparse ``spsolve``). Starting from a flat state the
+branch is chosen from the second-order null directions (paper Eq. 9) that match the M/V
+assignment (method-notes §6.5).
+
+:func:`simulate_folding` returns a :class:`FoldingResult` whose frames can be written as FOLD
+``file_frames`` (:meth:`FoldingResult.to_fold_frames`).
+"""
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from ..errors import InvalidSurfaceError, OrigamiError, OrigamiWarning
+from .. import tolerances as tol
+
+__all__ = ["RigidPanelModel", "FoldingResult", "simulate_folding", "panel_distance_error",
+           "hinge_rates_to_vertex_velocities", "panels_interpenetrate", "STOP_REASONS"]
+
+#: values of :attr:`FoldingResult.stopped_because`
+STOP_REASONS = ("target", "flat-folded", "bifurcation", "interpenetration", "failure")
+
+
+# ============================================================================ the model
+class RigidPanelModel:
+    """Rigid-panel constraints of a surface in vertex coordinates (see module docstring).
+
+    Parameters
+    ----------
+    surface : Surface
+        Topology and the reference geometry (edge lengths, panel shapes) — normally the
+        crease pattern or the current state.
+    reference : (V, 3) array, optional
+        Coordinates defining the panel shapes (defaults to ``surface.vertices``).
+    pin_panel : int or None
+        Panel whose vertices are held fixed (removes the rigid-body motions). None: no pin.
+    """
+
+    def __init__(self, surface, reference=None, pin_panel=0):
+        self.surface = surface
+        Xr = np.asarray(surface.vertices if reference is None else reference, dtype=float)
+        if Xr.shape != (surface.n_vertices, 3):
+            raise InvalidSurfaceError(
+                f"reference coordinates have shape {Xr.shape}, expected {(surface.n_vertices, 3)}")
+        self.reference = Xr.copy()
+        self.scale = float(surface.scale)
+        pairs = {}
+        aff = []
+        for f, p in enumerate(surface.panels):
+            p = [int(v) for v in p]
+            a, b, c = _reference_triangle(Xr, p, f)
+            for i, j in ((a, b), (b, c), (a, c)):
+                key = (min(i, j), max(i, j))
+                d = Xr[key[0]] - Xr[key[1]]
+                pairs[key] = float(d @ d)
+            B = np.column_stack([Xr[b] - Xr[a], Xr[c] - Xr[a]])
+            for q in p:
+                if q in (a, b, c):
+                    continue
+                coef, *_ = np.linalg.lstsq(B, Xr[q] - Xr[a], rcond=None)
+                aff.append((q, a, b, c, float(coef[0]), float(coef[1])))
+        keys = sorted(pairs)
+        self.pairs = np.array(keys, dtype=np.int64).reshape(-1, 2)
+        self.pair_len2 = np.array([pairs[k] for k in keys], dtype=float)
+        self.affine = np.array([r[:4] for r in aff], dtype=np.int64).reshape(-1, 4)
+        self.affine_coef = np.array([r[4:] for r in aff], dtype=float).reshape(-1, 2)
+        self.n_rows = len(self.pairs) + 3 * len(self.affine)
+        # wing vertices of each foldline (farthest panel vertex from the hinge line)
+        fl = surface.foldlines
+        self.foldlines = fl
+        uv = surface.edges[fl]
+        fp = surface.edge_panels[fl]
+        wings = np.zeros((len(fl), 2), dtype=np.int64)
+        for k in range(len(fl)):
+            u, v = uv[k]
+            for side in (0, 1):
+                wings[k, side] = _farthest_from_line(Xr, surface.panels[fp[k, side]], u, v)
+        self.hinges = uv
+        self.wings = wings
+        # pinned vertices
+        V = surface.n_vertices
+        self.free = np.ones(V, dtype=bool)
+        self.pin_panel = pin_panel
+        if pin_panel is not None:
+            self.free[surface.panels[int(pin_panel)]] = False
+        self.free_cols = np.flatnonzero(np.repeat(self.free, 3))
+        self._jac_pattern()
+
+    # ------------------------------------------------------------------ constraints
+    def _jac_pattern(self):
+        P, A = self.pairs, self.affine
+        nP = len(P)
+        rows_p = np.repeat(np.arange(nP), 6)
+        cols_p = np.column_stack([3 * P[:, 0] + k for k in range(3)] +
+                                 [3 * P[:, 1] + k for k in range(3)]).ravel()
+        nA = len(A)
+        r_a = nP + 3 * np.arange(nA)
+        rows_a, cols_a, vals_a = [], [], []
+        if nA:
+            al, be = self.affine_coef[:, 0], self.affine_coef[:, 1]
+            coefs = [np.ones(nA), -(1 - al - be), -al, -be]
+            for col in range(4):
+                for k in range(3):
+                    rows_a.append(r_a + k)
+                    cols_a.append(3 * A[:, col] + k)
+                    vals_a.append(coefs[col])
+        self._rows_p, self._cols_p = rows_p, cols_p
+        if nA:
+            self._rows_a = np.concatenate(rows_a)
+            self._cols_a = np.concatenate(cols_a)
+            self._vals_a = np.concatenate(vals_a)
+        else:
+            self._rows_a = self._cols_a = np.zeros(0, dtype=np.int64)
+            self._vals_a = np.zeros(0)
+
+    def residual(self, X):
+        """Constraint residuals (length units): pair rows then affine rows (3 each)."""
+        X = np.asarray(X, dtype=float)
+        P = self.pairs
+        d = X[P[:, 0]] - X[P[:, 1]]
+        rp = (np.einsum("ij,ij->i", d, d) - self.pair_len2) / (2.0 * self.scale)
+        A = self.affine
+        if len(A):
+            al, be = self.affine_coef[:, :1], self.affine_coef[:, 1:]
+            ra = X[A[:, 0]] - ((1 - al - be) * X[A[:, 1]] + al * X[A[:, 2]] + be * X[A[:, 3]])
+            return np.concatenate([rp, ra.ravel()])
+        return rp
+
+    def jacobian(self, X, free_only=True):
+        """Sparse (rows × 3V) Jacobian of :meth:`residual` (CSR); only free columns if asked."""
+        X = np.asarray(X, dtype=float)
+        P = self.pairs
+        d = (X[P[:, 0]] - X[P[:, 1]]) / self.scale
+        vals_p = np.column_stack([d, -d]).ravel()
+        rows = np.concatenate([self._rows_p, self._rows_a])
+        cols = np.concatenate([self._cols_p, self._cols_a])
+        vals = np.concatenate([vals_p, self._vals_a])
+        J = sp.coo_matrix((vals, (rows, cols)), shape=(self.n_rows, 3 * len(X))).tocsc()
+        if free_only:
+            J = J[:, self.free_cols]
+        return J.tocsr()
+
+    def hessian_pairs(self):
+        """The pair rows are the only non-linear ones: row k has Hessian (1/s)·[[I, −I], [−I, I]]
+        on the blocks of its two vertices (used by second-order stress tests)."""
+        return self.pairs, 1.0 / self.scale
+
+    # ------------------------------------------------------------------ fold angles
+    def fold_angles(self, X):
+        """(E_in,) fold angles (radians, valley +) from the hinge and wing vertices."""
+        X = np.asarray(X, dtype=float)
+        u, v = self.hinges[:, 0], self.hinges[:, 1]
+        e = X[v] - X[u]
+        el = np.linalg.norm(e, axis=1, keepdims=True)
+        t = e / el
+        nf = np.cross(e, X[self.wings[:, 0]] - X[u])
+        ng = np.cross(X[self.wings[:, 1]] - X[u], e)
+        nf /= np.linalg.norm(nf, axis=1, keepdims=True)
+        ng /= np.linalg.norm(ng, axis=1, keepdims=True)
+        c = np.cross(nf, ng)
+        return np.arctan2(-np.einsum("ij,ij->i", c, t), np.einsum("ij,ij->i", nf, ng))
+
+    def fold_angle_gradient(self, X, k):
+        """(3V,) gradient of the fold angle of foldline ``k`` (index into foldlines).
+
+        ∂ρ/∂x_wf = n_f / h_f, ∂ρ/∂x_wg = n_g / h_g (wing vertices at heights h from the hinge),
+        and the hinge ends take −(1 − λ) and −λ of them (λ the wing's projection parameter),
+        so the gradient is blind to rigid motions.
+        """
+        X = np.asarray(X, dtype=float)
+        u, v = self.hinges[k]
+        wf, wg = self.wings[k]
+        e = X[v] - X[u]
+        ee = float(e @ e)
+        g = np.zeros(3 * len(X))
+        for w, sign in ((wf, 1.0), (wg, -1.0)):
+            r = X[w] - X[u]
+            n = np.cross(e, r) * sign
+            nn = float(n @ n)
+            # n/|n| / h = n · |e| / |n|²  (|n| = |e| h)
+            gw = n * math.sqrt(ee) / nn
+            lam = float(r @ e) / ee
+            g[3 * w:3 * w + 3] += gw
+            g[3 * u:3 * u + 3] -= (1.0 - lam) * gw
+            g[3 * v:3 * v + 3] -= lam * gw
+        return g
+
+    def edge_fold_angles(self, X):
+        """(E,) fold angles in radians aligned with ``surface.edges`` (0 on the boundary)."""
+        out = np.zeros(len(self.surface.edges))
+        out[self.foldlines] = self.fold_angles(X)
+        return out
+
+    def residual_norm(self, X):
+        r = self.residual(X)
+        return float(np.max(np.abs(r))) if len(r) else 0.0
+
+
+def _reference_triangle(X, p, f):
+    """Three well-spread vertices of panel ``p``: a, the farthest b from a, the farthest c
+    from the line ab."""
+    P = X[p]
+    a = 0
+    da = np.linalg.norm(P - P[a], axis=1)
+    b = int(np.argmax(da))
+    ab = P[b] - P[a]
+    cr = np.linalg.norm(np.cross(P - P[a], ab), axis=1)
+    c = int(np.argmax(cr))
+    if cr[c] <= 1e-14 * max(float(ab @ ab), 1e-300):
+        raise InvalidSurfaceError(f"panel {f} is degenerate (its vertices are collinear)")
+    return p[a], p[b], p[c]
+
+
+def _farthest_from_line(X, panel, u, v):
+    e = X[v] - X[u]
+    best, bd = -1, -1.0
+    for w in panel:
+        w = int(w)
+        if w in (u, v):
+            continue
+        d = float(np.linalg.norm(np.cross(X[w] - X[u], e)))
+        if d > bd:
+            best, bd = w, d
+    return best
+
+
+def panel_distance_error(surface, X, reference=None):
+    """Largest relative change of any pairwise distance within any panel (congruence check,
+    independent of the model's choice of reference triangles)."""
+    Xr = surface.vertices if reference is None else np.asarray(reference, float)
+    worst = 0.0
+    for p in surface.panels:
+        i, j = np.triu_indices(len(p), 1)
+        d0 = np.linalg.norm(Xr[p[i]] - Xr[p[j]], axis=1)
+        d1 = np.linalg.norm(X[p[i]] - X[p[j]], axis=1)
+        worst = max(worst, float(np.max(np.abs(d1 - d0) / d0)))
+    return worst
+
+
+# ===================================================================== first-order tools
+def hinge_rates_to_vertex_velocities(surface, rho_dot, X=None, root=0):
+    """Vertex velocities (V, 3) of the hinge motion with fold-angle rates ``rho_dot`` (E_in,),
+    panel ``root`` fixed.
+
+    The panel twists are propagated over a spanning tree of the dual graph: across foldline
+    (u, v) with f left of u→v, (ω_f − ω_g, v_f − v_g) = ρ̇ (t, x_u × t), t the unit direction
+    u→v. A vertex's velocity is the mean over its panels of v_f + ω_f × x (they agree when
+    ``rho_dot`` is a first-order mode).
+    """
+    X = surface.vertices if X is None else np.asarray(X, float)
+    fl = surface.foldlines
+    uv = surface.edges[fl]
+    fp = surface.edge_panels[fl]
+    rho_dot = np.asarray(rho_dot, float)
+    t = X[uv[:, 1]] - X[uv[:, 0]]
+    t /= np.linalg.norm(t, axis=1, keepdims=True)
+    lin = np.cross(X[uv[:, 0]], t)
+    F = surface.n_panels
+    nbrs = [[] for _ in range(F)]
+    for k in range(len(fl)):
+        f, g = fp[k]
+        nbrs[f].append((g, k, -1.0))   # ξ_g = ξ_f − ρ̇ s
+        nbrs[g].append((f, k, +1.0))   # ξ_f = ξ_g + ρ̇ s
+    om = np.zeros((F, 3))
+    vl = np.zeros((F, 3))
+    seen = np.zeros(F, dtype=bool)
+    seen[root] = True
+    stack = [root]
+    while stack:
+        f = stack.pop()
+        for g, k, sgn in nbrs[f]:
+            if not seen[g]:
+                seen[g] = True
+                om[g] = om[f] + sgn * rho_dot[k] * t[k]
+                vl[g] = vl[f] + sgn * rho_dot[k] * lin[k]
+                stack.append(g)
+    H = surface.halfedges
+    hp = surface.halfedge_panel
+    x = X[H[:, 0]]
+    vel = vl[hp] + np.cross(om[hp], x)
+    out = np.zeros_like(X)
+    np.add.at(out, H[:, 0], vel)
+    cnt = np.bincount(H[:, 0], minlength=len(X)).astype(float)
+    cnt[cnt == 0] = 1.0
+    return out / cnt[:, None]
+
+
+# ================================================================ Newton machinery
+def _solve_ls(A, rhs, damping=1e-12):
+    """Least-squares solution of A x ≈ rhs via sparse normal equations with a tiny
+    Levenberg damping (keeps redundant/near-singular directions from blowing up)."""
+    A = sp.csr_matrix(A)
+    M = (A.T @ A).tocsc()
+    d = M.diagonal()
+    mu = damping * (float(np.mean(d)) if len(d) else 1.0)
+    M = M + mu * sp.identity(M.shape[0], format="csc")
+    b = A.T @ rhs
+    x = spla.spsolve(M, b)
+    return np.asarray(x).ravel()
+
+
+def _augmented(model, X, k, target):
+    """Stack the constraint Jacobian (free columns) and the driver row (scaled by the scale)."""
+    J = model.jacobian(X)
+    g = model.fold_angle_gradient(X, k)[model.free_cols] * model.scale
+    A = sp.vstack([J, sp.csr_matrix(g[None, :])]).tocsr()
+    r = model.residual(X)
+    rho = model.fold_angles(X)[k]
+    rd = _wrap(rho - target) * model.scale if target is not None else 0.0
+    return A, np.concatenate([r, [rd]])
+
+
+def _wrap(a):
+    """Angle(s) wrapped to [−π, π)."""
+    return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+def _tangent(model, X, k):
+    """Unit-driver-rate tangent: J t = 0, ∇ρ_k · t = 1 (free columns), as (V, 3)."""
+    A, _ = _augmented(model, X, k, None)
+    rhs = np.zeros(A.shape[0])
+    rhs[-1] = model.scale  # row was scaled by s
+    t = _solve_ls(A, rhs)
+    out = np.zeros(3 * model.surface.n_vertices)
+    out[model.free_cols] = t
+    return out.reshape(-1, 3)
+
+
+def _newton(model, X, k, target, tol_abs, max_iter=8):
+    """Newton–Gauss corrector on [constraints; ρ_k − target]; returns (X, ok, iterations,
+    residual history)."""
+    X = X.copy()
+    hist = []
+    for it in range(max_iter + 1):
+        A, r = _augmented(model, X, k, target)
+        res = float(np.max(np.abs(r)))
+        hist.append(res)
+        if not np.isfinite(res):
+            return X, False, it, hist
+        if res <= tol_abs:
+            return X, True, it, hist
+        if it == max_iter:
+            break
+        if it >= 2 and res > 0.5 * hist[-2]:
+            # not converging quadratically (or at all): give up, caller halves the step
+            if it >= 3:
+                break
+        dx = _solve_ls(A, -r)
+        step = np.zeros(3 * len(X))
+        step[model.free_cols] = dx
+        X = X + step.reshape(-1, 3)
+    return X, False, max_iter, hist
+
+
+# ====================================================================== result object
+@dataclass
+class FoldingResult:
+    """Frames of a rigid folding motion.
+
+    Attributes
+    ----------
+    frames : list of (V, 3) arrays
+        Vertex coordinates, one per output frame (the first is the start state).
+    fold_angles : list of (E,) arrays
+        Fold angles in degrees aligned with ``surface.edges`` (valley +, 0 on the boundary).
+    driver : int
+        Edge index (into ``surface.edges``) of the driving foldline.
+    stopped_because : str
+        One of :data:`STOP_REASONS`.
+    success : bool
+        True when the motion reached the target or a flat-folded state.
+    residuals : list of float
+        Max constraint residual (length units) of each frame.
+    newton_iterations : list of int
+        Corrector iterations of every accepted internal step.
+    warnings : list of str
+    branch : dict
+        How the start direction was chosen (flat start: second-order branch data).
+    """
+    surface: object
+    frames: list = field(default_factory=list)
+    fold_angles: list = field(default_factory=list)
+    driver: int = -1
+    stopped_because: str = "failure"
+    success: bool = False
+    residuals: list = field(default_factory=list)
+    newton_iterations: list = field(default_factory=list)
+    warnings: list = field(default_factory=list)
+    branch: dict = field(default_factory=dict)
+    message: str = ""
+
+    @property
+    def n_frames(self):
+        return len(self.frames)
+
+    def surfaces(self):
+        """The frames as :class:`Surface` objects (same topology and edge data)."""
+        return [self.surface.with_vertices(X) for X in self.frames]
+
+    def to_fold_frames(self):
+        """FOLD ``file_frames`` entries: one dict per frame with ``vertices_coords`` and
+        ``edges_foldAngle`` (degrees), plus a ``frame_title``; JSON-ready."""
+        out = []
+        for i, (X, a) in enumerate(zip(self.frames, self.fold_angles)):
+            out.append({
+                "frame_title": f"folding step {i}",
+                "frame_classes": ["foldedForm"],
+                "frame_attributes": ["3D"],
+                "vertices_coords": [[float(c) for c in row] for row in X],
+                "edges_foldAngle": [float(x) for x in a],
+            })
+        return out
+
+    def to_dict(self):
+        return {
+            "n_frames": self.n_frames,
+            "driver": int(self.driver),
+            "stopped_because": self.stopped_because,
+            "success": bool(self.success),
+            "max_residual": float(max(self.residuals)) if self.residuals else None,
+            "max_newton_iterations": int(max(self.newton_iterations))
+            if self.newton_iterations else 0,
+            "driver_angles": [float(a[self.driver]) for a in self.fold_angles],
+            "warnings": list(self.warnings),
+            "message": self.message,
+        }
+
+
+# ============================================================================ driver
+def _resolve_driver(surface, driver):
+    """Foldline index (into surface.foldlines) of ``driver`` given as edge index or (u, v)."""
+    fl = surface.foldlines
+    if isinstance(driver, (tuple, list)) and len(driver) == 2:
+        e = surface.edge_index(int(driver[0]), int(driver[1]))
+    else:
+        e = int(driver)
+    pos = np.flatnonzero(fl == e)
+    if len(pos) == 0:
+        raise OrigamiError(f"driver edge {e} is not a foldline (it is a boundary edge or "
+                           f"out of range)")
+    return int(pos[0])
+
+
+def _assignment_signs(surface):
+    a = surface.assignment[surface.foldlines]
+    return np.where(a == "V", 1.0, np.where(a == "M", -1.0, 0.0))
+
+
+def simulate_folding(surface, *, to_degrees=None, frames=20, driver=None, branch=None,
+                     max_steps=2000, step_degrees=2.0, flat_tol_degrees=0.5,
+                     check_rank=None, check_collisions=True, stop_at_flat_folded=True,
+                     reference=None, pin_panel=0):
+    """Follow the rigid folding motion of ``surface`` (a finitely flexible surface).
+
+    Parameters
+    ----------
+    surface : Surface
+        The start state; panels must be planar (they are kept congruent to ``reference``,
+        default the start state itself).
+    to_degrees : float, optional
+        Target fold angle of the driver in degrees (valley +). Default: towards flat-folded,
+        ±(180 − ``flat_tol_degrees``) with the sign of the driver's motion.
+    frames : int
+        Number of output frames after the start (evenly spaced in the driver angle).
+    driver : int or (u, v), optional
+        Edge index or vertex pair of the driving foldline. Default: the foldline with the
+        largest |fold angle| (from flat: the largest |rate| of the chosen branch).
+    branch : None, 'assignment', array (E_in,) or (E,) of rates/signs, or dict, optional
+        Start direction. From a flat state: the second-order null direction whose signs
+        best match these signs (default: the M/V assignment); a dict (an entry of
+        ``analysis.flat_branches(...)["branches"]``) is used as it is. From a folded state: the sign of
+        the motion (default: continue away from flat, i.e. |ρ_driver| increasing).
+    max_steps : int
+        Maximum number of internal continuation steps.
+    step_degrees : float
+        Largest internal step of the driver angle.
+    flat_tol_degrees : float
+        A fold with |ρ| ≥ 180 − this is flat-folded (stop).
+    check_rank : bool, optional
+        Detect bifurcations by a rank change of the constraint Jacobian at each frame (dense
+        eigenvalues; default on for ≤ 1200 free coordinates).
+    check_collisions : bool
+        Check each frame for crossing panels (stop with 'interpenetration').
+    stop_at_flat_folded : bool
+        Stop when a fold reaches ±(180 − ``flat_tol_degrees``) while growing (default).
+        False follows the kinematics through (collisions ignored, as in the paper).
+
+    Returns
+    -------
+    FoldingResult
+    """
+    from . import analysis  # second-order branch selection (imports this module lazily)
+
+    if surface.n_panels < 2 or len(surface.foldlines) == 0:
+        raise OrigamiError("simulate_folding: the surface has no foldlines")
+    frames = int(frames)
+    if frames < 1:
+        raise OrigamiError(f"simulate_folding: frames must be ≥ 1, got {frames}")
+    model = RigidPanelModel(surface, reference=reference, pin_panel=pin_panel)
+    X = np.array(surface.vertices, dtype=float)
+    s = model.scale
+    # corrector target: 1e-12 × scale, but not below the round-off of the coordinates
+    tol_abs = max(1e-2 * tol.RESIDUAL_REL * s, 100.0 * tol.EPS * float(np.max(np.abs(X))))
+    res = FoldingResult(surface=surface)
+    if check_rank is None:
+        check_rank = len(model.free_cols) <= 1200
+    if model.residual_norm(X) > 1e-6 * s:
+        res.warnings.append(f"the start state violates the panel constraints by "
+                            f"{model.residual_norm(X):.3g} (panels not planar?); corrected")
+    rho0 = model.fold_angles(X)
+    signs = _assignment_signs(surface)
+    given = None
+    if isinstance(branch, dict):
+        # an entry of analysis.flat_branches(...)["branches"]: use its rates as they are
+        given = dict(branch)
+        branch = np.asarray(given["rates"], float)
+    if branch is not None and not (isinstance(branch, str) and branch == "assignment"):
+        b = np.asarray(branch, float).ravel()
+        if b.shape == (len(surface.edges),):
+            b = b[surface.foldlines]
+        if b.shape != (len(surface.foldlines),):
+            raise OrigamiError(f"branch must have one entry per foldline "
+                               f"({len(surface.foldlines)}) or per edge, got {b.shape}")
+        signs = b
+    # a singular start (flat, or with locally flat vertices such as stacked 180° layers):
+    # the first-order modes overcount, choose a second-order branch
+    # (degenerate hole loops of a non-flat surface, e.g. parallel hinges of a prism, are a
+    # structural degeneracy that persists along the motion: a regular start)
+    is_flat = bool(surface.is_flat) or len(analysis.locally_flat_vertices(surface)[0]) > 0
+    res.frames.append(X.copy())
+    res.fold_angles.append(np.degrees(model.edge_fold_angles(X)))
+    res.residuals.append(model.residual_norm(X))
+
+    # ------------------------------------------------------------- start direction
+    if is_flat:
+        br = {"branches": [given]} if given is not None else \
+            analysis.singular_branches(surface, guide=signs,
+                                       n_starts=4 if np.any(signs != 0) else None)
+        if not br["branches"]:
+            res.stopped_because = "failure"
+            res.message = ("flat state: no first-order mode extends to second order "
+                           "(Eq. 9); the pattern cannot fold rigidly from flat")
+            res.warnings.append(res.message)
+            return _finish(res)
+        best = br["branches"][0]
+        rate = np.asarray(best["rates"], float)
+        res.branch = {k: v for k, v in best.items() if k != "rates"}
+        res.branch["n_branches"] = len(br["branches"])
+        if np.any(signs != 0) and best.get("sign_agreement", 1.0) < 1.0:
+            res.warnings.append(
+                f"no second-order branch matches the M/V signs everywhere (best agreement "
+                f"{best.get('sign_agreement', 0):.2f})")
+        k = _resolve_driver(surface, driver) if driver is not None else \
+            int(np.argmax(np.abs(rate)))
+        if abs(rate[k]) < 1e-9 * np.max(np.abs(rate)):
+            raise OrigamiError(f"driver foldline {int(surface.foldlines[k])} does not move on "
+                               f"the chosen branch")
+        direction = 1.0 if rate[k] > 0 else -1.0
+        # driver rate +1: X + h·vel moves the driver by h for either sign of h
+        vel = hinge_rates_to_vertex_velocities(surface, rate / rate[k], X,
+                                               root=pin_panel or 0)
+    else:
+        k = _resolve_driver(surface, driver) if driver is not None else \
+            int(np.argmax(np.abs(rho0)))
+        if branch is not None and np.any(signs != 0):
+            t = _tangent(model, X, k)
+            # rates of all folds along the tangent: choose the sign matching `signs`
+            dr = np.array([model.fold_angle_gradient(X, j) @ t.ravel()
+                           for j in range(len(model.foldlines))])
+            direction = 1.0 if float(dr @ signs) >= 0 else -1.0
+        else:
+            direction = 1.0 if rho0[k] >= 0 else -1.0
+        vel = None
+    res.driver = int(surface.foldlines[k])
+    start = float(rho0[k])
+    if to_degrees is None:
+        target = direction * (math.pi - math.radians(flat_tol_degrees))
+        toward_flat_fold = True
+    else:
+        target = math.radians(float(to_degrees))
+        toward_flat_fold = False
+        if (target - start) * direction < 0:
+            direction = -direction
+            if is_flat:
+                res.warnings.append("the target lies on the other side: following the "
+                                    "branch with reversed rates (M/V swapped)")
+    if abs(target) >= math.pi:
+        raise OrigamiError(f"target fold angle {math.degrees(target):.6g}° is outside (−180, 180)")
+    frame_targets = start + (target - start) * np.arange(1, frames + 1) / frames
+    flat_lim = math.pi - math.radians(flat_tol_degrees)
+
+    # ------------------------------------------------------------- first step off flat
+    cur = start
+    if is_flat:
+        h = math.radians(min(step_degrees, 1.0)) * direction
+        Xp = X + h * vel
+        Xn, ok, it, hist = _newton(model, Xp, k, start + h, tol_abs, max_iter=12)
+        if not ok:
+            res.stopped_because = "failure"
+            res.message = (f"could not leave the flat state along the chosen branch "
+                           f"(residual {hist[-1]:.3g})")
+            res.warnings.append(res.message)
+            return _finish(res)
+        X = Xn
+        cur = start + h
+        res.newton_iterations.append(it)
+    base_nullity = None
+    steps = 0
+    rho_prev = model.fold_angles(X)
+    h_max = math.radians(step_degrees)
+    for fi, ft in enumerate(frame_targets):
+        stop = None
+        while abs(ft - cur) > 1e-15:
+            if steps >= max_steps:
+                stop = "failure"
+                res.message = f"max_steps={max_steps} reached"
+                break
+            h = math.copysign(min(h_max, abs(ft - cur)), ft - cur)
+            ok = False
+            for _halving in range(8):
+                t = _tangent(model, X, k)
+                Xp = X + h * t
+                Xn, ok, it, hist = _newton(model, Xp, k, cur + h, tol_abs)
+                if ok:
+                    # a jump to another branch shows up as a large corrector move
+                    move = np.linalg.norm(Xn - Xp) / max(np.linalg.norm(h * t), 1e-300)
+                    if move < 0.5 or abs(h) < 1e-6:
+                        break
+                    ok = False
+                h *= 0.5
+            steps += 1
+            if not ok:
+                stop = "failure"
+                res.message = (f"corrector failed near driver angle "
+                               f"{math.degrees(cur):.6g}° (residual {hist[-1]:.3g})")
+                break
+            X = Xn
+            cur += h
+            res.newton_iterations.append(it)
+            rho = model.fold_angles(X)
+            rho_un = rho_prev + _wrap(rho - rho_prev)       # continuous through ±180°
+            reached = (np.abs(rho_un) >= flat_lim) & (np.abs(rho_un) > np.abs(rho_prev) + 1e-12)
+            rho_prev = rho_un
+            if reached.any() and stop_at_flat_folded:
+                stop = "flat-folded"
+                break
+        if stop == "failure":
+            res.stopped_because = "failure"
+            res.warnings.append(res.message)
+            break
+        res.frames.append(X.copy())
+        res.fold_angles.append(np.degrees(model.edge_fold_angles(X)))
+        res.residuals.append(model.residual_norm(X))
+        if check_rank:
+            nul = _nullity(model, X)
+            if base_nullity is None:
+                base_nullity = nul
+            elif nul != base_nullity:
+                res.stopped_because = "bifurcation"
+                res.message = (f"rank change of the constraint Jacobian at driver angle "
+                               f"{math.degrees(cur):.6g}° ({base_nullity} → {nul} modes)")
+                res.warnings.append(res.message)
+                break
+        if check_collisions:
+            hit = panels_interpenetrate(surface, X)
+            if hit is not None:
+                res.stopped_because = "interpenetration"
+                res.message = (f"panels {hit[0]} and {hit[1]} cross at driver angle "
+                               f"{math.degrees(cur):.6g}°")
+                res.warnings.append(res.message)
+                break
+        if stop == "flat-folded":
+            res.stopped_because = "flat-folded"
+            break
+    else:
+        res.stopped_because = "flat-folded" if (
+            toward_flat_fold and np.max(np.abs(rho_prev)) >= flat_lim - 1e-9) \
+            else "target"
+    res.success = res.stopped_because in ("target", "flat-folded")
+    if not res.message:
+        res.message = (f"{res.stopped_because}: driver at "
+                       f"{res.fold_angles[-1][res.driver]:.6g}° after {steps} steps")
+    return _finish(res)
+
+
+def _finish(res):
+    for w in res.warnings:
+        warnings.warn(w, OrigamiWarning, stacklevel=3)
+    return res
+
+
+def _nullity(model, X, rel=1e-6):
+    """Number of non-trivial first-order modes of the (pinned) model at X (dense eigenvalues
+    of JᵀJ: σ² relative to σ_max²)."""
+    J = model.jacobian(X)
+    if J.shape[0] == 0:
+        return J.shape[1]
+    M = (J.T @ J).toarray()
+    ev = np.linalg.eigvalsh(M)
+    top = max(float(ev[-1]), 1e-300)
+    return int(np.sum(ev <= (rel ** 2) * top))
+
+
+# ==================================================================== interpenetration
+def _panel_triangles(surface):
+    tris, owner = [], []
+    for f, p in enumerate(surface.panels):
+        for i in range(1, len(p) - 1):
+            tris.append((p[0], p[i], p[i + 1]))
+            owner.append(f)
+    return np.array(tris, dtype=np.int64), np.array(owner, dtype=np.int64)
+
+
+def panels_interpenetrate(surface, X, rel=1e-7):
+    """A cheap check for panels crossing: returns a pair of panel indices whose (fan)
+    triangles intersect properly (an edge of one strictly pierces the other), or None.
+    Panels sharing an edge are skipped (they meet at their hinge); touching within ``rel``
+    times the scale is not crossing. Convex panels assumed (fan triangulation)."""
+    from scipy.spatial import cKDTree
+    X = np.asarray(X, float)
+    T, owner = _panel_triangles(surface)
+    if len(T) < 2:
+        return None
+    P = X[T]                       # (n, 3, 3)
+    c = P.mean(axis=1)
+    rad = np.max(np.linalg.norm(P - c[:, None, :], axis=2), axis=1)
+    tree = cKDTree(c)
+    pairs = tree.query_pairs(2.0 * float(rad.max()), output_type="ndarray")
+    if len(pairs) == 0:
+        return None
+    i, j = pairs[:, 0], pairs[:, 1]
+    keep = owner[i] != owner[j]
+    keep &= np.linalg.norm(c[i] - c[j], axis=1) <= rad[i] + rad[j]
+    # panels sharing an edge (two vertices) meet at a hinge and cannot cross properly;
+    # panels sharing only a vertex are tested (contact at the vertex is not a strict crossing)
+    F = surface.n_panels
+    hp = surface.halfedge_panel
+    inc = sp.csr_matrix((np.ones(len(hp)), (hp, surface.halfedges[:, 0])),
+                        shape=(F, surface.n_vertices))
+    adj = (inc @ inc.T).tocsr()
+    share = np.asarray(adj[owner[i], owner[j]]).ravel() >= 2
+    keep &= ~share
+    eps = rel * surface.scale
+    idx = np.flatnonzero(keep)
+    if len(idx) == 0:
+        return None
+    A, B = P[i[idx]], P[j[idx]]
+    hit = np.zeros(len(idx), dtype=bool)
+    for k in range(3):
+        hit |= _seg_tri(A[:, k], A[:, (k + 1) % 3], B, eps)
+        hit |= _seg_tri(B[:, k], B[:, (k + 1) % 3], A, eps)
+    if hit.any():
+        n = idx[int(np.flatnonzero(hit)[0])]
+        return int(owner[i[n]]), int(owner[j[n]])
+    return None
+
+
+def _seg_tri(a, b, T, eps):
+    """Vectorised: does segment a_k b_k pierce triangle T_k properly? a, b: (n, 3),
+    T: (n, 3, 3). The ends must lie strictly (beyond eps) on opposite sides of the plane and
+    the piercing point strictly inside: touching is not crossing."""
+    n = np.cross(T[:, 1] - T[:, 0], T[:, 2] - T[:, 0])
+    nn = np.linalg.norm(n, axis=1)
+    good = nn > 0
+    n = n / np.where(good, nn, 1.0)[:, None]
+    da = np.einsum("ij,ij->i", a - T[:, 0], n)
+    db = np.einsum("ij,ij->i", b - T[:, 0], n)
+    straddle = ((da > eps) & (db < -eps)) | ((da < -eps) & (db > eps))
+    denom = np.where(straddle, da - db, 1.0)
+    sgm = np.where(straddle, da / denom, 0.0)
+    q = a + sgm[:, None] * (b - a)
+    inside = good & straddle
+    for k in range(3):
+        e = T[:, (k + 1) % 3] - T[:, k]
+        inside &= np.einsum("ij,ij->i", np.cross(e, q - T[:, k]), n) >= eps
+    return inside
