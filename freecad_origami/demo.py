@@ -171,11 +171,12 @@ def _pipeline(out, failures):
             msg = f"{len(tp.solids)} solids, volume {tp.total_volume:.4g}"
             rep = interference(surfaces[::3], lambda S: thick_panels(S, t, frames=surfaces))
             msg += f", worst clearance {rep.min_clearance:.2g} over {len(surfaces[::3])} states"
-            try:
+            import importlib.util
+            if importlib.util.find_spec("cadquery") is not None:
                 from .io.step import write_step
                 write_step(tp, f_out / "miura-thick.step")
                 msg += ", STEP written"
-            except ImportError:
+            else:
                 msg += ", STEP skipped (cadquery not installed: pip install '.[step]')"
             return msg
         stage("thick", "miura", fn)

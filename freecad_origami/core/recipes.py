@@ -100,6 +100,10 @@ def recipe_options(surface, preset=None):
         # the intermediate rings (paper Fig. 7; see generators.tower for why not every ring)
         from .generators import tower_side_vertices
         return {"developable": list(map(int, tower_side_vertices(surface)))}
+    if preset == "square-tube":
+        # its mechanism (square ↔ rhombus) folds two opposite hinges and unfolds the other
+        # two: no single mountain/valley sign fits all four, so the margin is |w| ≥ α
+        return {"signs": np.full(len(surface.foldlines), np.nan)}
     if preset in ("miura", "curved", "generalized-miura", "eggbox") or \
             (preset is None and surface.kind != "closed" and surface.is_flat
              and len(surface.interior_vertices) > 0):
@@ -121,6 +125,7 @@ def design_surface(surface, *, name=None, preset=None, options=None, **solve_kw)
     if options:
         opts.update(options)
     state = DesignState(surface, **opts)
+    state = _free_sign_start(state)
     res = initial_solution(state, **solve_kw)
     d = Design(name=name or surface.name or "design", source=surface, state=res.state,
                result=res, options=opts)
@@ -131,6 +136,26 @@ def design_surface(surface, *, name=None, preset=None, options=None, **solve_kw)
         k, _, _, gap = weight_modes(res.state)
         d.first_order_modes, d.mode_gap = int(k), float(gap)
     return d
+
+
+def _free_sign_start(state, dense_limit=2000):
+    """Where the margin leaves the sign of w free (|w| ≥ α), start W at the nearest first-order
+    mode (the smallest right singular vector of ∂F/∂W at the given X), scaled to clear α:
+    |w| ≥ α is not convex, and a start with the wrong sign pattern (all +1) can only reach it by
+    deforming the shape. Returns the state unchanged when every sign is assigned."""
+    margin = state.margin
+    if margin.n_rows == 0 or not np.isnan(margin.signs).any():
+        return state
+    J = state.weight_jacobian()
+    if J.shape[1] == 0 or J.shape[1] > dense_limit:
+        return state
+    A = J.toarray() if hasattr(J, "toarray") else np.asarray(J)
+    v = np.linalg.svd(A, full_matrices=A.shape[0] < A.shape[1])[2][-1]
+    free = margin.edges[np.isnan(margin.signs)]
+    lo = np.abs(v[free]).min() if len(free) else 0.0
+    if lo <= 1e-8 * np.abs(v).max():
+        return state
+    return state.with_W(v * (1.01 * margin.alpha / lo))
 
 
 def design_example(name, **solve_kw):

@@ -601,6 +601,11 @@ def _degeneracy(state, min_edge_rel=0.01):
     small = np.flatnonzero(cur.panel_areas < 1e-8 * float(L.mean()) ** 2)
     if len(small):
         return f"panel {int(small[0])} collapsed (area {cur.panel_areas[small[0]]:.2g})"
+    rho = np.abs(cur.fold_angles[cur.foldlines])
+    if len(rho) and rho.max() > np.radians(179.9):
+        e = int(cur.foldlines[np.argmax(rho)])
+        return (f"the panels on foldline ({E[e, 0]}, {E[e, 1]}) are folded flat onto each "
+                f"other")
     return ""
 
 

@@ -136,8 +136,9 @@ def test_generic_flat_grid_first_vs_second_order():
         assert np.abs(out.X[:, 2]).max() <= 1e-10  # still flat
         c = out.constraint_dict()["flat second order"]
         assert np.abs(c.signed_areas(out.z)).max() <= 1e-10
-    else:
-        assert r2.U > 1e-12 and "stalled" in r2.message
+    else:  # a stall, or equations met only by a degenerate shape (a panel flipped over)
+        assert "stalled" in r2.message
+        assert r2.U > 1e-12 or "degenerated" in r2.message
 
 
 def test_convex_all_mountain_reports_stall():
