@@ -5,7 +5,7 @@ panel (a non-convex panel gives several touching convex pieces), built by
 :func:`freecad_origami.fabrication.thick.thick_panels` from the surface in its current,
 possibly folded, state, plus optional hinge pieces (:mod:`freecad_origami.fabrication.hinges`).
 The numpy polyhedra become ``Part`` solids through
-:func:`freecad_origami.io.step.polyhedra_to_part_shapes` (each checked: closed, valid, same
+:func:`freecad_origami.app.part_step.polyhedra_to_part_shapes` (each checked: closed, valid, same
 volume as the polyhedron).
 
 ``Source`` is a link to an ``OrigamiSurface``, an ``OrigamiDesign`` or any object carrying
@@ -333,7 +333,7 @@ def min_clearance(tp, surface):
 def build(obj):
     """Compute ``(shape, summary, placement)`` for ``obj`` without changing it."""
     import Part
-    from ..io.step import polyhedra_to_part_shapes
+    from .part_step import polyhedra_to_part_shapes
 
     surface = source_surface(obj)
     tp = thick_panels_of(obj, surface)

@@ -402,7 +402,8 @@ class AnalyzeCommand(_Command):
 COMMAND_CLASSES = (ImportSurfaceCommand, NewExampleCommand, SolveCommand, DragCommand,
                    AnalyzeCommand)
 #: command names in the order of the toolbar and of the menu
-TOOLBAR_COMMANDS = tuple(c.name for c in COMMAND_CLASSES)
+TOOLBAR_COMMANDS = tuple(c.name for c in COMMAND_CLASSES) + (
+    "Origami_ImportShape", "Origami_FoldState", "Origami_ReciprocalFigure")  # import_shape.py
 MENU_COMMANDS = TOOLBAR_COMMANDS
 
 
@@ -413,6 +414,8 @@ def register():
     design_object.set_view_provider_factory(attach_view_provider)
     for cls in COMMAND_CLASSES:
         FreeCADGui.addCommand(cls.name, cls())
+    from . import import_shape  # Origami_ImportShape, Origami_FoldState, Origami_ReciprocalFigure
+    import_shape.register()
 
 
 register()

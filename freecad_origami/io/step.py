@@ -1,12 +1,9 @@
 """STEP output of the fabrication solids (numpy :class:`Polyhedron` objects).
 
-Two back ends, both imported lazily inside the functions:
-
-* cadquery / OCP (``pip install cadquery``; optional, never imported inside FreeCAD — it
-  ships its own OpenCASCADE): :func:`write_step`, :func:`read_step_volumes`,
-  :func:`read_step_solids`;
-* FreeCAD's Part (inside FreeCAD, app tier): :func:`polyhedra_to_part_shapes`,
-  :func:`write_step_freecad`, :func:`read_step_volumes_freecad`.
+Headless back end: cadquery / OCP (``pip install cadquery``; optional, imported lazily, never
+inside FreeCAD — it ships its own OpenCASCADE): :func:`write_step`, :func:`read_step_volumes`,
+:func:`read_step_solids`. The FreeCAD back end, built from the same polyhedra, lives in the app
+layer (:mod:`freecad_origami.app.part_step`), so this io module never imports FreeCAD.
 
 Each solid is built from its planar faces: polygon wire → planar face → sewn shell →
 solid, checked with ``isValid()`` and a closed shell; one compound holds all solids.
@@ -50,7 +47,7 @@ def _import_cadquery():
     except ImportError as exc:
         raise OrigamiError(
             "STEP export through cadquery needs the optional package cadquery "
-            "(pip install cadquery); inside FreeCAD use write_step_freecad") from exc
+            "(pip install cadquery); inside FreeCAD use freecad_origami.app.part_step.write_step_freecad") from exc
     return cq
 
 
@@ -128,60 +125,3 @@ def read_step_solids(path):
 def read_step_volumes(path):
     """Volumes of the solids of a STEP file (cadquery importer)."""
     return [v for v, _, _ in read_step_solids(path)]
-
-
-# -------------------------------------------------------------------- FreeCAD
-def polyhedra_to_part_shapes(solids):
-    """FreeCAD ``Part.Solid`` objects, one per polyhedron (needs FreeCAD's Part)."""
-    import FreeCAD
-    import Part
-    out = []
-    for k, P in enumerate(_solid_list(solids)):
-        label = P.name or f"solid {k}"
-        X = P.vertices
-        faces = []
-        for f in P.faces:
-            pts = [FreeCAD.Vector(*map(float, X[i])) for i in f]
-            faces.append(Part.Face(Part.makePolygon(pts + [pts[0]])))
-        shell = Part.Shell(faces)
-        shell.sewShape()
-        if not shell.isClosed():
-            shell = Part.makeShell(faces)
-            shell.sewShape()
-        if not shell.isClosed():
-            raise OrigamiError(f"{label}: its faces do not form a closed shell")
-        solid = Part.Solid(shell)
-        if solid.Volume < 0:
-            solid.reverse()
-        if not solid.isValid():
-            raise OrigamiError(f"{label}: FreeCAD reports an invalid solid")
-        if abs(solid.Volume - P.volume) > 1e-6 * max(abs(P.volume), 1e-300):
-            raise OrigamiError(f"{label}: FreeCAD volume {solid.Volume:.9g} differs from "
-                               f"the polyhedron's {P.volume:.9g}")
-        out.append(solid)
-    return out
-
-
-def write_step_freecad(solids, path):
-    """Write the polyhedra as one compound to STEP through FreeCAD's Part; returns the count."""
-    import Part
-    shapes = polyhedra_to_part_shapes(solids)
-    try:
-        with atomic_path(path) as tmp:
-            Part.makeCompound(shapes).exportStep(tmp)
-    except FileFormatError:
-        raise
-    except Exception as exc:
-        raise FileFormatError(f"{path}: STEP export failed: {exc}") from exc
-    return len(shapes)
-
-
-def read_step_volumes_freecad(path):
-    """Volumes of the solids of a STEP file, read with FreeCAD's Part."""
-    import Part
-    shape = Part.Shape()
-    try:
-        shape.read(str(path))
-    except Exception as exc:
-        raise FileFormatError(f"{path}: cannot read STEP: {exc}") from exc
-    return [float(s.Volume) for s in shape.Solids]

@@ -121,7 +121,7 @@ def _import_part():
 @pytest.mark.parametrize("case", ["sheet", "miura", "hinges"])
 def test_freecad_part_round_trip_in_process(case, tmp_path):
     _import_part()
-    from freecad_origami.io.step import (polyhedra_to_part_shapes, write_step_freecad,
+    from freecad_origami.app.part_step import (polyhedra_to_part_shapes, write_step_freecad,
                                          read_step_volumes_freecad)
     solids = cases()[case]
     shapes = polyhedra_to_part_shapes(solids)

@@ -24,7 +24,7 @@ def _main():
     try:
         import FreeCAD
         names = os.environ.get("ORIGAMI_GUI_TESTS",
-                               "test_gui test_design_gui test_fabrication_gui").split()
+                               "test_gui test_design_gui test_fabrication_gui test_api_gui").split()
         suite = unittest.defaultTestLoader.loadTestsFromNames(names)
         result = unittest.TextTestRunner(stream=sys.stdout, verbosity=2).run(suite)
         code = 0 if result.wasSuccessful() and result.testsRun > 0 else 1

@@ -1,0 +1,107 @@
+"""A small scripting API over the Origami document objects (FreeCAD macros, the Python
+console, tests)::
+
+    from freecad_origami.app import api
+    design = api.make_design(doc, "snub-dodecahedron")       # surface + solved design
+    fig = api.make_reciprocal_figure(design)
+    thick = api.make_thick_panels(design, thickness=1.0)
+    cp = api.make_crease_pattern(design, mode="net")
+    state = api.make_fold_state(surface_or_design, fold_angle=-120)
+
+Every function taking ``doc`` accepts ``doc=None`` (the source object's document, else the
+active one, else a new one). Errors are :class:`~freecad_origami.errors.OrigamiError`.
+"""
+from __future__ import annotations
+
+import os
+
+import FreeCAD
+
+from ..errors import OrigamiError
+
+__all__ = ["make_surface", "make_design", "make_reciprocal_figure", "make_thick_panels",
+           "make_crease_pattern", "make_fold_state"]
+
+
+def _doc(doc, obj=None):
+    if doc is not None:
+        return doc
+    if obj is not None and getattr(obj, "Document", None) is not None:
+        return obj.Document
+    return FreeCAD.ActiveDocument or FreeCAD.newDocument("Origami")
+
+
+def _surface_from(source):
+    """(Surface, source file) of a path, an example name or a Surface."""
+    from ..core.surface import Surface
+    if isinstance(source, Surface):
+        return source, ""
+    if isinstance(source, (str, os.PathLike)):
+        path = os.fspath(source)
+        if os.path.exists(path):
+            from .. import io
+            s = io.read(path)
+            if not s.name:
+                s.name = os.path.splitext(os.path.basename(path))[0]
+            return s, path
+        from ..core.generators import make_example, example_names
+        if path in example_names():
+            s = make_example(path)
+            if not s.name:
+                s.name = path
+            return s, ""
+        raise OrigamiError(f"{path!r} is neither an existing file nor an example name "
+                           f"({', '.join(example_names())})")
+    raise OrigamiError(f"cannot make a surface from a {type(source).__name__} (give a file "
+                       f"path, an example name, a Surface or an OrigamiSurface)")
+
+
+def make_surface(doc, source, name="Surface"):
+    """An ``OrigamiSurface`` from a file path (FOLD/OBJ/SVG), an example name or a Surface;
+    an existing ``OrigamiSurface`` is returned as it is."""
+    from .surface_object import make_surface_object, is_surface_object
+    if is_surface_object(source):
+        return source
+    surface, path = _surface_from(source)
+    return make_surface_object(_doc(doc), surface, name=name, source_file=path)
+
+
+def make_design(doc, source, solve=True, **solver_options):
+    """An ``OrigamiSurface`` (unless ``source`` already is one) and an ``OrigamiDesign`` of it,
+    solved with :func:`design_object.solve` when ``solve`` (a failing solve raises
+    :class:`SolverError` and leaves the unsolved design). Returns the design."""
+    from . import design_object as do
+    from .surface_object import is_surface_object
+    doc = _doc(doc, source if is_surface_object(source) else None)
+    base = make_surface(doc, source)
+    design = do.make_design_object(doc, base=base)
+    if solve:
+        do.solve(design, **solver_options)
+    return design
+
+
+def make_reciprocal_figure(design, doc=None, **kw):
+    """An ``OrigamiReciprocalFigure`` of a solved ``OrigamiDesign``."""
+    from .reciprocal_object import make_reciprocal_object
+    return make_reciprocal_object(_doc(doc, design), design, **kw)
+
+
+def make_thick_panels(design, thickness=None, doc=None, **kw):
+    """An ``OrigamiThickPanels`` of a design or surface (``app.thick_object``; keywords:
+    method, rho_max, hinge_gap, kerf, hinges, hinge_size, name, label)."""
+    from .thick_object import make_thick_panels as _make
+    return _make(_doc(doc, design), design, thickness=thickness, **kw)
+
+
+def make_crease_pattern(design, doc=None, **kw):
+    """An ``OrigamiCreasePattern`` of a design or surface (``app.crease_pattern_object``;
+    keywords: mode "unfold"/"net", tabs, tab_width, name, label)."""
+    from .crease_pattern_object import make_crease_pattern as _make
+    return _make(_doc(doc, design), design, **kw)
+
+
+def make_fold_state(design_or_surface, fold_angle=None, doc=None, **kw):
+    """An ``OrigamiFoldState`` of a design or surface at driver angle ``fold_angle`` (degrees;
+    None: the source's own state)."""
+    from .fold_state_object import make_fold_state as _make
+    return _make(_doc(doc, design_or_surface), design_or_surface, fold_angle=fold_angle, **kw)

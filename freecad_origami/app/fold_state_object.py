@@ -1,0 +1,300 @@
+"""The ``OrigamiFoldState`` document object: one state of the rigid folding motion of a
+surface or design, chosen by the driving fold angle.
+
+The proxy is stateless; all data live in typed properties (``dumps`` returns None).
+
+Properties
+----------
+Group "FoldState" (inputs)
+    ``Source`` (PropertyLink) — an ``OrigamiSurface`` or ``OrigamiDesign``.
+    ``FoldAngle`` (PropertyAngle) — the driving foldline's fold angle (degrees, valley +).
+Group "Result" (read-only)
+    ``Frames`` — number of cached motion frames; ``Residual`` — the largest relative change of
+    a distance inside a panel in the shown state (0 = panels exactly congruent to the
+    source's); ``MinAngle`` / ``MaxAngle`` — the range of the cached motion; ``DriverEdge`` —
+    edge index of the driving foldline; ``Status``.
+Group "Shown" (read-only, for the view provider): ``Vertices``, ``PanelSizes``,
+    ``PanelIndices``, ``EdgeVertices``, ``Assignment`` of the shown state (the same layout as
+    ``OrigamiSurface``, so the surface view provider draws it).
+Hidden
+    ``SchemaVersion``; ``SourceHash`` (hash of the source's vertices and panels);
+    ``MotionVertices`` (PropertyVectorList: all frames' vertices, frame after frame) and
+    ``MotionAngles`` (PropertyFloatList: the driver angle of each frame, increasing).
+
+``execute`` re-simulates (``core.folding.simulate_folding``, both directions from the source
+state) only when the source's hash changed, then interpolates linearly between the two
+frames bracketing ``FoldAngle`` and corrects the result onto the rigid-folding constraints
+with a few Newton steps (so ``Residual`` is at round-off level); the ``Shape`` is a compound
+of the panels in that state. FoldAngle outside the cached range is clamped (a warning).
+
+This module imports FreeCAD (and Part lazily) but nothing from the GUI.
+"""
+from __future__ import annotations
+
+import hashlib
+import math
+
+import numpy as np
+
+import FreeCAD
+
+from ..errors import OrigamiError, InvalidSurfaceError
+
+SCHEMA_VERSION = 1
+TYPE = "OrigamiFoldState"
+_PROP_OUTPUT = 8
+
+#: (type, name, group, tooltip, editor mode, output?)
+_PROPERTIES = (
+    ("App::PropertyLink", "Source", "FoldState", "The OrigamiSurface or OrigamiDesign to fold",
+     0, 0),
+    ("App::PropertyAngle", "FoldAngle", "FoldState",
+     "Fold angle of the driving foldline (degrees, valley +, mountain -)", 0, 0),
+    ("App::PropertyInteger", "Frames", "Result", "Number of cached frames of the motion", 1, 1),
+    ("App::PropertyFloat", "Residual", "Result",
+     "Largest relative change of a distance inside a panel in the shown state", 1, 1),
+    ("App::PropertyFloat", "MinAngle", "Result", "Smallest driver angle of the motion", 1, 1),
+    ("App::PropertyFloat", "MaxAngle", "Result", "Largest driver angle of the motion", 1, 1),
+    ("App::PropertyInteger", "DriverEdge", "Result", "Edge index of the driving foldline", 1, 1),
+    ("App::PropertyString", "Status", "Result", "Outcome of the last simulation", 1, 1),
+    ("App::PropertyVectorList", "Vertices", "Shown", "Vertices of the shown state", 1, 1),
+    ("App::PropertyIntegerList", "PanelSizes", "Shown", "Panel sizes (CSR)", 1, 1),
+    ("App::PropertyIntegerList", "PanelIndices", "Shown", "Panel vertex indices (CSR)", 1, 1),
+    ("App::PropertyIntegerList", "EdgeVertices", "Shown", "Edges as flattened pairs", 1, 1),
+    ("App::PropertyString", "Assignment", "Shown", "One FOLD letter per edge", 1, 1),
+    ("App::PropertyString", "SourceHash", "Cache", "Hash of the source the motion was "
+     "simulated from", 2, 1),
+    ("App::PropertyVectorList", "MotionVertices", "Cache",
+     "Vertices of every cached frame, frame after frame", 2, 1),
+    ("App::PropertyFloatList", "MotionAngles", "Cache",
+     "Driver fold angle (degrees) of every cached frame, increasing", 2, 1),
+    ("App::PropertyInteger", "SchemaVersion", "Base",
+     "Layout version of this object's properties (for migrations)", 2, 0),
+)
+
+#: frames per direction of the cached motion
+FRAMES_PER_SIDE = 24
+
+
+def _add_properties(obj):
+    have = set(obj.PropertiesList)
+    for typ, name, group, tip, mode, out in _PROPERTIES:
+        if name not in have:
+            obj.addProperty(typ, name, group, tip, _PROP_OUTPUT if out else 0)
+        obj.setEditorMode(name, mode)
+
+
+class OrigamiFoldState:
+    """Proxy of a ``Part::FeaturePython`` showing one folding state (module docstring).
+
+    Stateless; the module path ``freecad_origami.app.fold_state_object`` and the class name
+    are stored in .FCStd files."""
+
+    Type = TYPE
+
+    def __init__(self, obj):
+        _add_properties(obj)
+        obj.SchemaVersion = SCHEMA_VERSION
+        obj.Proxy = self
+
+    def onDocumentRestored(self, obj):
+        migrate(obj)
+
+    def execute(self, obj):
+        try:
+            out = compute(obj)
+        except OrigamiError as exc:
+            FreeCAD.Console.PrintError(f"Origami: {exc}\n")
+            raise
+        shape = out.pop("Shape")
+        for k, v in out.items():
+            setattr(obj, k, v)
+        obj.Shape = shape  # last: the view provider redraws on Shape
+
+    def onChanged(self, obj, prop):
+        pass
+
+    def dumps(self):
+        return None
+
+    def loads(self, state):
+        return None
+
+    __getstate__ = dumps
+    __setstate__ = loads
+
+
+def migrate(obj):
+    """Bring a restored object to :data:`SCHEMA_VERSION` (idempotent): add missing
+    properties, reset editor modes."""
+    _add_properties(obj)
+    if obj.SchemaVersion != SCHEMA_VERSION:
+        obj.SchemaVersion = SCHEMA_VERSION
+
+
+def is_fold_state_object(obj):
+    return getattr(getattr(obj, "Proxy", None), "Type", None) == TYPE
+
+
+def _where(obj):
+    return f"{TYPE} '{obj.Label}'"
+
+
+def _vec(p):
+    return FreeCAD.Vector(float(p[0]), float(p[1]), float(p[2]))
+
+
+def surface_hash(surface):
+    """A hash of the vertices, panels and assignment of ``surface``."""
+    h = hashlib.sha1()
+    h.update(np.ascontiguousarray(np.asarray(surface.vertices, dtype=np.float64)).tobytes())
+    for p in surface.panels:
+        h.update(np.asarray(p, dtype=np.int64).tobytes())
+        h.update(b"|")
+    h.update("".join(str(a) for a in surface.assignment).encode())
+    return h.hexdigest()
+
+
+def source_surface(obj):
+    from .thick_object import surface_of
+    if obj.Source is None:
+        raise OrigamiError(f"{_where(obj)}: Source is empty (link an origami surface or design)")
+    try:
+        return surface_of(obj.Source)
+    except OrigamiError as exc:
+        raise type(exc)(f"{_where(obj)}: Source: {exc}") from None
+
+
+def simulate_motion(surface, frames=FRAMES_PER_SIDE):
+    """Simulate the motion both ways from ``surface``: returns (frames (N, V, 3), driver
+    angles (N,) increasing, driver edge, status text)."""
+    import warnings
+    from ..core.folding import simulate_folding
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        fwd = simulate_folding(surface, frames=frames)
+        if fwd.n_frames < 2 and not fwd.success:
+            raise OrigamiError(f"folding simulation failed: {fwd.message}")
+        d = fwd.driver
+        start = float(fwd.fold_angles[0][d])
+        Xs = list(fwd.frames)
+        As = [float(a[d]) for a in fwd.fold_angles]
+        status = f"forward: {fwd.stopped_because}"
+        if abs(start) > 2.0:  # a folded start: also unfold towards flat (to 1 degree)
+            try:
+                bwd = simulate_folding(surface, frames=frames, driver=d,
+                                       to_degrees=math.copysign(1.0, start))
+                if bwd.n_frames > 1:
+                    Xs = list(reversed(bwd.frames[1:])) + Xs
+                    As = [float(a[d]) for a in reversed(bwd.fold_angles[1:])] + As
+                    status += f", backward: {bwd.stopped_because}"
+            except OrigamiError as exc:
+                status += f", backward: failed ({exc})"
+    A = np.asarray(As, float)
+    X = np.asarray(Xs, float)
+    if len(A) > 1 and A[-1] < A[0]:
+        A, X = A[::-1].copy(), X[::-1].copy()
+    keep = np.concatenate([[True], np.diff(A) > 1e-12])  # strictly increasing
+    return X[keep], A[keep], int(d), status
+
+
+def state_at(surface, frames, angles, driver_edge, angle_deg):
+    """Vertices at driver angle ``angle_deg`` (clamped to the motion): linear interpolation
+    of the bracketing frames, corrected by Newton steps. Returns (X, clamped angle)."""
+    from ..core.folding import RigidPanelModel, _newton
+    from .. import tolerances as tol
+    a = float(np.clip(angle_deg, angles[0], angles[-1]))
+    if len(angles) == 1:
+        return frames[0].copy(), a
+    i = int(np.clip(np.searchsorted(angles, a) - 1, 0, len(angles) - 2))
+    t = (a - angles[i]) / (angles[i + 1] - angles[i])
+    X = (1.0 - t) * frames[i] + t * frames[i + 1]
+    if t in (0.0, 1.0):
+        return X, a
+    model = RigidPanelModel(surface)
+    k = int(np.flatnonzero(surface.foldlines == driver_edge)[0])
+    s = model.scale
+    tol_abs = max(1e-2 * tol.RESIDUAL_REL * s, 100.0 * tol.EPS * float(np.max(np.abs(X))))
+    Xn, ok, _it, _hist = _newton(model, X, k, math.radians(a), tol_abs, max_iter=12)
+    return (Xn if ok else X), a
+
+
+def compute(obj):
+    """All output property values of the fold state (nothing is written)."""
+    from ..core.folding import panel_distance_error
+    from .surface_object import surface_to_shape
+    surface = source_surface(obj)
+    V = surface.n_vertices
+    h = surface_hash(surface)
+    out = {}
+    cached = list(obj.MotionAngles)
+    mv = obj.MotionVertices
+    if obj.SourceHash == h and cached and len(mv) == V * len(cached):
+        angles = np.asarray(cached, float)
+        frames = np.array([(v.x, v.y, v.z) for v in mv], float).reshape(len(angles), V, 3)
+        driver = int(obj.DriverEdge)
+        status = obj.Status
+    else:
+        frames, angles, driver, status = simulate_motion(surface)
+        out.update(SourceHash=h, MotionAngles=[float(a) for a in angles],
+                   MotionVertices=[_vec(p) for p in frames.reshape(-1, 3)],
+                   Frames=int(len(angles)), DriverEdge=driver,
+                   MinAngle=float(angles[0]), MaxAngle=float(angles[-1]), Status=status)
+    want = float(obj.FoldAngle.Value if hasattr(obj.FoldAngle, "Value") else obj.FoldAngle)
+    X, a = state_at(surface, frames, angles, driver, want)
+    if abs(a - want) > 1e-9:
+        FreeCAD.Console.PrintWarning(
+            f"Origami: {_where(obj)}: FoldAngle {want:g} deg is outside the motion "
+            f"[{angles[0]:.6g}, {angles[-1]:.6g}]; showing {a:.6g} deg\n")
+    shown = surface.with_vertices(X)
+    out["Shape"] = surface_to_shape(shown)
+    out["Residual"] = float(panel_distance_error(surface, X))
+    out.update(Vertices=[_vec(p) for p in X],
+               PanelSizes=[int(s) for s in surface.panel_sizes],
+               PanelIndices=[int(i) for p in surface.panels for i in p],
+               EdgeVertices=[int(i) for i in surface.edges.ravel()],
+               Assignment="".join(str(c) for c in surface.assignment))
+    return out
+
+
+def make_fold_state(doc, source, fold_angle=None, name="FoldState", label=None):
+    """Add an ``OrigamiFoldState`` of ``source`` (surface or design) to ``doc``, recompute it
+    and return it. ``fold_angle`` None: the source's own driver angle. On failure the object
+    is removed again and the error raised."""
+    from .thick_object import surface_of
+    surface_of(source)  # a clear error before anything is added
+    obj = doc.addObject("Part::FeaturePython", name)
+    try:
+        OrigamiFoldState(obj)
+        obj.Label = label or f"{source.Label} folded"
+        obj.Source = source
+        surface = source_surface(obj)
+        frames, angles, driver, status = simulate_motion(surface)
+        obj.SourceHash = surface_hash(surface)
+        obj.MotionAngles = [float(a) for a in angles]
+        obj.MotionVertices = [_vec(p) for p in frames.reshape(-1, 3)]
+        obj.Frames = int(len(angles))
+        obj.DriverEdge = driver
+        obj.MinAngle, obj.MaxAngle = float(angles[0]), float(angles[-1])
+        obj.Status = status
+        if fold_angle is None:
+            d0 = np.abs(frames - np.asarray(surface.vertices)[None]).reshape(len(angles), -1)
+            fold_angle = float(angles[int(np.argmin(d0.max(axis=1)))])
+        obj.FoldAngle = float(fold_angle)
+        if FreeCAD.GuiUp and _VIEW_PROVIDER_FACTORY is not None:
+            _VIEW_PROVIDER_FACTORY(obj.ViewObject)
+        doc.recompute([obj])
+        if not obj.isValid():
+            raise InvalidSurfaceError(f"{_where(obj)}: recompute failed")
+    except Exception:
+        doc.removeObject(obj.Name)
+        raise
+    return obj
+
+
+_VIEW_PROVIDER_FACTORY = None
+
+
+def set_view_provider_factory(factory):
+    global _VIEW_PROVIDER_FACTORY
+    _VIEW_PROVIDER_FACTORY = factory

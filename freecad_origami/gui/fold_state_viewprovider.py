@@ -1,0 +1,17 @@
+"""View provider of ``OrigamiFoldState``: the surface view provider (panels and creases
+coloured by assignment) reused as it is — the fold state carries the same ``Vertices`` /
+``PanelSizes`` / ``PanelIndices`` / ``EdgeVertices`` / ``Assignment`` properties for the
+shown state. Stateless (``dumps`` returns None)."""
+from __future__ import annotations
+
+from .surface_viewprovider import ViewProviderOrigamiSurface, _icon
+
+
+class ViewProviderOrigamiFoldState(ViewProviderOrigamiSurface):
+    def getIcon(self):
+        return _icon("Origami_FoldState.svg")
+
+
+def attach_view_provider(vobj):
+    ViewProviderOrigamiFoldState(vobj)
+    return vobj.Proxy

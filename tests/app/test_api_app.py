@@ -1,0 +1,255 @@
+"""Tier 2: the scripting API (app/api.py), the fold-state and reciprocal-figure objects and
+the Mesh / Part import conversion, inside FreeCAD without a GUI.
+
+Run with ``ORIGAMI_APP_TESTS=test_api_app tests/app/run.sh``.
+"""
+import json
+import os
+import shutil
+import tempfile
+import unittest
+
+try:
+    import FreeCAD
+except ImportError:  # collected by pytest outside FreeCAD: these tests need freecadcmd
+    import pytest
+    pytest.skip("runs inside FreeCAD (tests/app/run.sh)", allow_module_level=True)
+
+import numpy as np
+
+import Part
+import Mesh
+
+from freecad_origami import app as origami_app
+from freecad_origami.app import api
+from freecad_origami.app import fold_state_object as fso
+from freecad_origami.app import reciprocal_object as ro
+from freecad_origami.app import design_object as do
+from freecad_origami.app.surface_object import surface_from_object, is_surface_object
+from freecad_origami.core.generators import make_example
+from freecad_origami.core.folding import panel_distance_error
+from freecad_origami.errors import InvalidSurfaceError, OrigamiError
+from freecad_origami.gui import import_shape as ims
+
+
+def _X(obj):
+    return np.array([(v.x, v.y, v.z) for v in obj.Vertices], float)
+
+
+def _panel_areas(surface, X):
+    out = []
+    for p in surface.panels:
+        P = X[np.asarray(p)]
+        c = P.mean(axis=0)
+        out.append(0.5 * np.linalg.norm(np.cross(P - c, np.roll(P, -1, axis=0) - c).sum(axis=0)))
+    return np.asarray(out)
+
+
+class _DocCase(unittest.TestCase):
+    def setUp(self):
+        self.tmp = tempfile.mkdtemp(prefix="origami-api-")
+        self.doc = FreeCAD.newDocument("OrigamiApiTest")
+
+    def tearDown(self):
+        for name in list(FreeCAD.listDocuments()):
+            if name.startswith("OrigamiApiTest"):
+                FreeCAD.closeDocument(name)
+        shutil.rmtree(self.tmp, ignore_errors=True)
+
+
+class TestApi(_DocCase):
+    def test_reexported(self):
+        for name in ("make_design", "make_reciprocal_figure", "make_thick_panels",
+                     "make_crease_pattern", "make_fold_state"):
+            self.assertIs(getattr(origami_app, name), getattr(api, name))
+
+    def test_design_from_example_and_reciprocal(self):
+        design = api.make_design(self.doc, "snub-dodecahedron")
+        self.assertTrue(do.is_design_object(design))
+        self.assertTrue(is_surface_object(design.Base))
+        self.assertTrue(design.Status.startswith("solved"), design.Status)
+        self.assertLessEqual(design.Residual, 1e-9)
+        s = do.surface_from_design(design)
+        fig = api.make_reciprocal_figure(design)  # doc=None: the design's document
+        self.assertIs(fig.Document, self.doc)
+        self.assertTrue(ro.is_reciprocal_object(fig))
+        self.assertEqual(len(fig.Shape.Edges), len(s.foldlines))
+        self.assertEqual(fig.Segments, len(s.foldlines))
+        W = np.abs(np.asarray(list(design.Weights)))
+        scale = float(W.max() * s.scale)  # figure units: fold rates |w| l
+        self.assertGreater(scale, 0)
+        self.assertLessEqual(fig.ClosureError, 1e-9 * scale)
+        # fabrication wrappers, doc=None
+        cp = api.make_crease_pattern(design, mode="net")
+        self.assertTrue(cp.isValid())
+        self.assertIs(cp.Source, design)
+        thick = api.make_thick_panels(design, thickness=0.05)
+        self.assertTrue(thick.isValid())
+        self.assertAlmostEqual(thick.Thickness.Value if hasattr(thick.Thickness, "Value")
+                               else thick.Thickness, 0.05)
+
+    def test_design_from_fold_file(self):
+        s = make_example("miura-folded")
+        data = {"file_spec": 1.1, "file_creator": "test_api_app",
+                "vertices_coords": s.vertices.tolist(),
+                "faces_vertices": [[int(v) for v in p] for p in s.panels]}
+        path = os.path.join(self.tmp, "miura.fold")
+        with open(path, "w") as fh:
+            json.dump(data, fh)
+        design = api.make_design(self.doc, path)
+        self.assertEqual(design.Base.SourceFile, path)
+        self.assertEqual(design.Base.NumPanels, s.n_panels)
+        self.assertTrue(design.Status.startswith("solved"), design.Status)
+        self.assertEqual(len(design.Weights), len(s.foldlines))
+
+    def test_bad_source(self):
+        n = len(self.doc.Objects)
+        with self.assertRaises(OrigamiError):
+            api.make_design(self.doc, "no-such-example-or-file")
+        self.assertEqual(len(self.doc.Objects), n)
+
+    def test_reciprocal_of_unsolved_design(self):
+        design = api.make_design(self.doc, "snub-dodecahedron", solve=False)
+        n = len(self.doc.Objects)
+        with self.assertRaises(OrigamiError):
+            api.make_reciprocal_figure(design)
+        self.assertEqual(len(self.doc.Objects), n)
+
+
+class TestFoldState(_DocCase):
+    def test_two_angles_save_reopen(self):
+        surf = api.make_surface(self.doc, "miura-folded")
+        src = surface_from_object(surf)
+        fs = api.make_fold_state(surf, fold_angle=-90.0)
+        self.assertTrue(fso.is_fold_state_object(fs))
+        self.assertTrue(fs.isValid(), fs.State)
+        self.assertGreater(fs.Frames, 10)
+        self.assertLess(fs.MinAngle, -150.0)
+        self.assertGreater(fs.MaxAngle, -30.0)
+        self.assertEqual(len(fs.MotionVertices), fs.Frames * src.n_vertices)
+        X1 = _X(fs)
+        r1 = fs.Residual
+        shape1 = fs.Shape.copy()
+        fs.FoldAngle = -130.0
+        self.doc.recompute()
+        self.assertTrue(fs.isValid(), fs.State)
+        X2 = _X(fs)
+        self.assertGreater(np.abs(X1 - X2).max(), 0.05 * src.scale)
+        self.assertFalse(shape1.isSame(fs.Shape))
+        self.assertGreater(np.abs(np.array(shape1.BoundBox.XLength)
+                                  - fs.Shape.BoundBox.XLength) + np.abs(
+            shape1.BoundBox.YLength - fs.Shape.BoundBox.YLength)
+            + np.abs(shape1.BoundBox.ZLength - fs.Shape.BoundBox.ZLength), 1e-3 * src.scale)
+        for X, r in ((X1, r1), (X2, fs.Residual)):
+            self.assertLessEqual(r, 1e-9)
+            self.assertLessEqual(panel_distance_error(src, X), 1e-9)
+            np.testing.assert_allclose(_panel_areas(src, X), _panel_areas(src, src.vertices),
+                                       rtol=1e-9, atol=1e-12 * src.scale ** 2)
+        # the shown driver angle is the requested one
+        from freecad_origami.core.folding import RigidPanelModel
+        m = RigidPanelModel(src)
+        k = int(np.flatnonzero(src.foldlines == fs.DriverEdge)[0])
+        self.assertAlmostEqual(float(np.degrees(m.fold_angles(X2)[k])), -130.0, places=6)
+        area = sum(f.Area for f in fs.Shape.Faces)
+        self.assertAlmostEqual(area, float(_panel_areas(src, src.vertices).sum()), places=6)
+        # save -> close -> reopen
+        props = {p: getattr(fs, p) for p in ("Frames", "Residual", "MinAngle", "MaxAngle",
+                                              "DriverEdge", "SourceHash", "SchemaVersion")}
+        angles = list(fs.MotionAngles)
+        path = os.path.join(self.tmp, "fold.FCStd")
+        self.doc.saveAs(path)
+        name = fs.Name
+        FreeCAD.closeDocument(self.doc.Name)
+        self.doc = FreeCAD.openDocument(path)
+        fs = self.doc.getObject(name)
+        self.assertTrue(fso.is_fold_state_object(fs))
+        for p, v in props.items():
+            if isinstance(v, float):  # PropertyFloat is saved with 12 significant digits
+                self.assertAlmostEqual(getattr(fs, p), v, delta=1e-11 * max(1.0, abs(v)),
+                                       msg=p)
+            else:
+                self.assertEqual(getattr(fs, p), v, p)
+        self.assertEqual(list(fs.MotionAngles), angles)
+        self.assertAlmostEqual(fs.FoldAngle.Value if hasattr(fs.FoldAngle, "Value")
+                               else fs.FoldAngle, -130.0)
+        np.testing.assert_array_equal(_X(fs), X2)
+        fs.FoldAngle = -100.0
+        self.doc.recompute()
+        self.assertTrue(fs.isValid(), fs.State)
+        self.assertEqual(fs.SourceHash, props["SourceHash"])  # no re-simulation
+        self.assertLessEqual(fs.Residual, 1e-9)
+        # migration is idempotent
+        fso.migrate(fs)
+        fso.migrate(fs)
+        self.assertEqual(fs.SchemaVersion, fso.SCHEMA_VERSION)
+
+    def test_resimulates_when_source_changes(self):
+        surf = api.make_surface(self.doc, "miura-folded")
+        fs = api.make_fold_state(surf)
+        h = fs.SourceHash
+        X = _X(surf) * 2.0
+        surf.Vertices = [FreeCAD.Vector(*p) for p in X]
+        self.doc.recompute()
+        fs.touch()
+        self.doc.recompute()
+        self.assertTrue(fs.isValid(), fs.State)
+        self.assertNotEqual(fs.SourceHash, h)
+        self.assertLessEqual(fs.Residual, 1e-9)
+
+
+class TestImportShape(_DocCase):
+    def _add(self, typ, name, data):
+        o = self.doc.addObject(typ, name)
+        if typ.startswith("Mesh"):
+            o.Mesh = data
+        else:
+            o.Shape = data
+        self.doc.recompute()
+        return o
+
+    def test_part_box(self):
+        box = self._add("Part::Feature", "Box", Part.makeBox(10, 20, 30))
+        obj = ims.import_object(box)
+        self.assertTrue(is_surface_object(obj))
+        s = surface_from_object(obj)
+        self.assertEqual(s.n_panels, 6)
+        self.assertEqual(s.n_vertices, 8)
+        self.assertEqual(s.kind, "closed")
+        self.assertEqual(len(s.boundary_edges), 0)
+        self.assertAlmostEqual(sum(f.Area for f in obj.Shape.Faces), 2 * (200 + 300 + 600), 6)
+
+    def test_mesh_of_box(self):
+        shape = Part.makeBox(10, 20, 30)
+        mesh = Mesh.Mesh(shape.tessellate(0.1))
+        self.assertGreaterEqual(mesh.CountFacets, 12)
+        mo = self._add("Mesh::Feature", "BoxMesh", mesh)
+        obj = ims.import_object(mo)
+        s = surface_from_object(obj)
+        self.assertEqual(s.kind, "closed")
+        self.assertEqual(s.n_panels, 6)
+        self.assertLessEqual(float(np.max(s.planarity_error)), 1e-9 * s.scale)
+        raw = ims.mesh_to_surface(mesh, merge_coplanar=False)
+        self.assertEqual(raw.n_panels, mesh.CountFacets)
+        self.assertEqual(raw.kind, "closed")
+
+    def test_sphere_is_refused(self):
+        sph = self._add("Part::Feature", "Ball", Part.makeSphere(5))
+        names = [o.Name for o in self.doc.Objects]
+        with self.assertRaises(InvalidSurfaceError) as cm:
+            ims.import_object(sph)
+        self.assertIn("Face1", str(cm.exception))
+        self.assertIn("curved", str(cm.exception))
+        self.assertEqual([o.Name for o in self.doc.Objects], names)
+
+    def test_polygons_to_surface_merges(self):
+        # two triangles given with duplicated points (1e-9 apart): one shared edge
+        P = [(0, 0, 0), (1, 0, 0), (0, 1, 0), (1, 0, 1e-9), (0, 1, 0), (1, 1, 0)]
+        s = ims.polygons_to_surface(P, [[0, 1, 2], [3, 5, 4]])
+        self.assertEqual(s.n_vertices, 4)
+        self.assertEqual(len(s.foldlines), 1)
+        with self.assertRaises(InvalidSurfaceError):
+            ims.polygons_to_surface(P, [[0, 2, 4]])  # 2 distinct points
+
+
+if __name__ == "__main__":
+    unittest.main()

@@ -1,0 +1,115 @@
+"""Tier 3: the API commands in a real FreeCAD GUI (under Xvfb): Origami_ImportShape on a
+selected Part box, then Origami_FoldState and Origami_ReciprocalFigure.
+
+Run by ``tests/gui/run.sh`` (gui_driver.py lists this module); a Traceback anywhere in the
+log fails the tier (run.sh scans for it).
+"""
+import os
+import sys
+import unittest
+
+try:
+    import FreeCAD
+    import FreeCADGui
+    import Part
+except ImportError:  # collected by pytest outside FreeCAD: not this tier
+    if "pytest" in sys.modules:
+        import pytest
+        pytest.skip("runs inside FreeCAD (tests/*/run.sh)", allow_module_level=True)
+    raise
+
+import freecad_origami
+
+OUT = os.environ.get("ORIGAMI_GUI_OUT") or os.path.join(freecad_origami.ROOT_DIR,
+                                                        "test-output", "gui")
+
+
+def _settle(n=5):
+    try:
+        from PySide import QtWidgets
+    except ImportError:
+        from PySide import QtGui as QtWidgets
+    for _ in range(n):
+        QtWidgets.QApplication.processEvents()
+        FreeCADGui.updateGui()
+
+
+def _origami(doc, typ):
+    return [o for o in doc.Objects
+            if getattr(getattr(o, "Proxy", None), "Type", None) == typ]
+
+
+class TestApiCommands(unittest.TestCase):
+    def setUp(self):
+        FreeCADGui.activateWorkbench("OrigamiWorkbench")
+        self.doc = FreeCAD.newDocument("OrigamiApiGui")
+        FreeCADGui.Selection.clearSelection()
+
+    def tearDown(self):
+        FreeCADGui.Selection.clearSelection()
+        FreeCAD.closeDocument(self.doc.Name)
+
+    def test_1_import_box(self):
+        from freecad_origami.gui import import_shape
+        from freecad_origami.gui.surface_viewprovider import ViewProviderOrigamiSurface
+        for name in import_shape.COMMAND_NAMES:
+            cmd = FreeCADGui.Command.get(name) if hasattr(FreeCADGui, "Command") else None
+            if cmd is not None:
+                self.assertTrue(cmd.getInfo()["toolTip"] if hasattr(cmd, "getInfo") else True)
+        for cls in import_shape.command_classes():
+            res = cls().GetResources()
+            self.assertTrue(os.path.isfile(res["Pixmap"]), res["Pixmap"])
+            self.assertTrue(res["ToolTip"])
+        box = self.doc.addObject("Part::Feature", "Box")
+        box.Shape = Part.makeBox(20, 30, 40)
+        self.doc.recompute()
+        cls = import_shape.command_classes()[0]
+        self.assertFalse(cls().IsActive())  # nothing selected
+        FreeCADGui.Selection.addSelection(box)
+        self.assertTrue(cls().IsActive())
+        n_undo = self.doc.UndoCount
+        FreeCADGui.runCommand("Origami_ImportShape")
+        _settle()
+        surfs = _origami(self.doc, "OrigamiSurface")
+        self.assertEqual(len(surfs), 1)
+        s = surfs[0]
+        self.assertTrue(s.isValid(), s.State)
+        self.assertEqual(s.NumPanels, 6)
+        self.assertEqual(s.Kind, "closed")
+        self.assertIsInstance(s.ViewObject.Proxy, ViewProviderOrigamiSurface)
+        self.assertEqual(self.doc.UndoCount, n_undo + 1)
+
+    def test_2_fold_state_and_reciprocal(self):
+        from freecad_origami.app import api
+        from freecad_origami.gui.fold_state_viewprovider import ViewProviderOrigamiFoldState
+        design = api.make_design(self.doc, "miura-folded")
+        FreeCADGui.Selection.addSelection(design)
+        FreeCADGui.runCommand("Origami_ReciprocalFigure")
+        _settle()
+        figs = _origami(self.doc, "OrigamiReciprocalFigure")
+        self.assertEqual(len(figs), 1)
+        self.assertEqual(len(figs[0].Shape.Edges), len(design.Weights))
+        FreeCADGui.runCommand("Origami_FoldState")
+        _settle()
+        states = _origami(self.doc, "OrigamiFoldState")
+        self.assertEqual(len(states), 1)
+        fs = states[0]
+        self.assertTrue(fs.isValid(), fs.State)
+        vp = fs.ViewObject.Proxy
+        self.assertIsInstance(vp, ViewProviderOrigamiFoldState)
+        self.assertEqual(vp.coords.point.getNum(), len(fs.Vertices))
+        fs.FoldAngle = 0.5 * (fs.MinAngle + fs.MaxAngle)
+        self.doc.recompute()
+        _settle()
+        self.assertTrue(fs.isValid(), fs.State)
+        self.assertLessEqual(fs.Residual, 1e-9)
+        v = FreeCADGui.ActiveDocument.ActiveView
+        v.viewIsometric()
+        v.fitAll()
+        _settle()
+        os.makedirs(OUT, exist_ok=True)
+        v.saveImage(os.path.join(OUT, "fold_state.png"), 800, 600, "White")
+
+
+if __name__ == "__main__":
+    unittest.main()
