@@ -60,10 +60,8 @@ def _json_default(o):
 
 def _cmd_design(args):
     from . import io
-    from .io import fold as fold_io
     from .core import recipes
-    from .core.reciprocal import reciprocal_figure
-    from .core.tensegrity import tensegrity
+    from .io.design_files import write_design
     options = {}
     if args.flat:
         options["flat"] = True
@@ -81,25 +79,8 @@ def _cmd_design(args):
     else:
         src = io.read(args.source, frame=args.frame, snap=args.snap)
         d = recipes.design_surface(src, options=options or None)
-    surface = d.surface
-    fig = reciprocal_figure(d.state)
-    extra = d.fold_extra()
-    summary = d.summary()
-    summary["reciprocal_closure_error"] = fig.relative_closure_error
-    extra["file_origami:design"] = summary
-    data = fold_io.write_fold(surface, None, extra=extra)
-    frames = list(data.get("file_frames", []))
-    frames.append(dict(fig.fold_frame(), frame_parent=0, frame_inherit=False))
-    data["file_frames"] = frames
-    fold_io.write_fold_data(data, args.out)
-    if args.reciprocal:
-        fig.write_obj(args.reciprocal)
-    if args.tensegrity:
-        t = tensegrity(surface, d.weights)
-        if str(args.tensegrity).lower().endswith(".csv"):
-            t.write_csv(args.tensegrity)
-        else:
-            t.write_json(args.tensegrity)
+    summary = write_design(d, args.out, reciprocal=args.reciprocal,
+                           tensegrity=args.tensegrity)
     summary["out"] = args.out
     if args.json:
         _dump(summary)

@@ -50,9 +50,8 @@ DESIGNS = ("snub-dodecahedron", "tower", "tube", "square-tube", "miura", "curved
 def _pipeline(out, failures):
     """Design → reciprocal figure / tensegrity → analysis → folding → fabrication files."""
     from .core import recipes
-    from .core.reciprocal import reciprocal_figure
-    from .core.tensegrity import tensegrity
     from .io import fold as fold_io
+    from .io.design_files import write_design
     stages = []
 
     def stage(kind, name, fn):
@@ -77,15 +76,9 @@ def _pipeline(out, failures):
             else:
                 d = recipes.design_example(name)
             designs[name] = d
-            fig = reciprocal_figure(d.state)
-            extra = d.fold_extra()
-            data = fold_io.write_fold(d.surface, None, extra=extra)
-            data.setdefault("file_frames", []).append(
-                dict(fig.fold_frame(), frame_parent=0, frame_inherit=False))
-            fold_io.write_fold_data(data, d_out / f"{name}.fold")
-            fig.write_obj(d_out / f"{name}-reciprocal.obj")
-            if d.surface.kind == "closed":
-                tensegrity(d.surface, d.weights).write_json(d_out / f"{name}-tensegrity.json")
+            closed = d.surface.kind == "closed"
+            write_design(d, d_out / f"{name}.fold", reciprocal=d_out / f"{name}-reciprocal.obj",
+                         tensegrity=(d_out / f"{name}-tensegrity.json") if closed else None)
             sm = d.summary()
             return (f"residual {sm['equilibrium_residual']:.1e}, {sm['first_order_modes']} mode(s), "
                     f"{sm['seconds']:.2f} s")
