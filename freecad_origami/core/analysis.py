@@ -240,22 +240,41 @@ def vertex_second_order_forms(surface, X=None):
     ρ̇ᵀ A[a] ρ̇ = (Σ_{i<j} ρ̇_i ρ̇_j t_i × t_j)_a. At a flat vertex the normal component is
     twice the signed area of the polygon of the vectors ρ̇_i t_i (Eq. 9).
     """
-    X = surface.vertices if X is None else np.asarray(X, float)
     pos = np.full(len(surface.edges), -1, dtype=np.int64)
     pos[surface.foldlines] = np.arange(len(surface.foldlines))
-    H = surface.halfedges
     he = surface.halfedge_edge
-    out = []
-    for v in surface.interior_vertices:
+    out = [None] * len(surface.interior_vertices)
+    for rows, fans, tv in _fans_by_degree(surface, X):
+        n = fans.shape[1]
+        cr = np.cross(tv[:, :, None, :], tv[:, None, :, :])          # (k, n, n, 3)
+        upper = np.triu(np.ones((n, n)), 1)[None, :, :, None]
+        A = 0.5 * (cr * upper + np.transpose(cr * upper, (0, 2, 1, 3)))
+        A = np.transpose(A, (0, 3, 1, 2))                            # (k, 3, n, n)
+        ks = pos[he[fans]]
+        for j, r in enumerate(rows):
+            out[r] = (ks[j], A[j].copy())
+    return out
+
+
+def _fans_by_degree(surface, X=None):
+    """The interior vertices' fans grouped by degree: a list of (positions into
+    ``interior_vertices`` (k,), fan corners (k, n), unit foldline directions (k, n, 3)),
+    so per-vertex work can be batched."""
+    X = surface.vertices if X is None else np.asarray(X, float)
+    H = surface.halfedges
+    groups = {}
+    for i, v in enumerate(surface.interior_vertices):
         fan = surface.vertex_fans[v]
-        ks = pos[he[fan]]
-        tv = X[H[fan, 1]] - X[v]
-        tv /= np.linalg.norm(tv, axis=1, keepdims=True)
-        n = len(fan)
-        cr = np.cross(tv[:, None, :], tv[None, :, :])          # (n, n, 3)
-        upper = np.triu(np.ones((n, n)), 1)[:, :, None]
-        A = 0.5 * (cr * upper + np.transpose(cr * upper, (1, 0, 2)))
-        out.append((ks, np.transpose(A, (2, 0, 1)).copy()))
+        rows, vs, fans = groups.setdefault(len(fan), ([], [], []))
+        rows.append(i)
+        vs.append(v)
+        fans.append(fan)
+    out = []
+    for rows, vs, fans in groups.values():
+        fans = np.asarray(fans, dtype=np.int64)
+        tv = X[H[fans, 1]] - X[np.asarray(vs, dtype=np.int64)][:, None, :]
+        tv /= np.linalg.norm(tv, axis=-1, keepdims=True)
+        out.append((np.asarray(rows, dtype=np.int64), fans, tv))
     return out
 
 
@@ -264,18 +283,19 @@ def locally_flat_vertices(surface, X=None, rel=1e-9):
     identically, method-notes §3), and the unit normals of those planes.
 
     Returns (positions into ``surface.interior_vertices``, normals (k, 3))."""
-    X = surface.vertices if X is None else np.asarray(X, float)
-    H = surface.halfedges
     idx, normals = [], []
-    for i, v in enumerate(surface.interior_vertices):
-        fan = surface.vertex_fans[v]
-        tv = X[H[fan, 1]] - X[v]
-        tv /= np.linalg.norm(tv, axis=1, keepdims=True)
+    for rows, fans, tv in _fans_by_degree(surface, X):
         _, sv, Vt = np.linalg.svd(tv)
-        if len(sv) < 3 or sv[2] <= rel * max(sv[0], 1e-300):
-            idx.append(i)
-            normals.append(Vt[-1] if Vt.shape[0] == 3 else np.cross(tv[0], tv[1]))
-    return np.asarray(idx, dtype=np.int64), np.asarray(normals, float).reshape(-1, 3)
+        flat = np.ones(len(rows), bool) if sv.shape[1] < 3 else \
+            sv[:, 2] <= rel * np.maximum(sv[:, 0], 1e-300)
+        nrm = Vt[:, -1]
+        idx.append(rows[flat])
+        normals.append(nrm[flat])
+    if not idx:
+        return np.zeros(0, dtype=np.int64), np.zeros((0, 3))
+    idx, normals = np.concatenate(idx), np.concatenate(normals)
+    order = np.argsort(idx, kind="stable")
+    return idx[order].astype(np.int64), normals[order].reshape(-1, 3)
 
 
 def hole_second_order_forms(surface, X=None):
@@ -531,15 +551,26 @@ def _cone_branches_local(surface, N, vertices, normals, *, guide=None, n_starts=
     sel = [(forms[i][0], np.einsum("a,aij->ij", nrm, forms[i][1]))
            for i, nrm in zip(vertices, normals)]
     E_in, m = N.shape
-    rows = np.concatenate([np.full(len(ks), r) for r, (ks, _) in enumerate(sel)])
-    cols = np.concatenate([ks for ks, _ in sel])
+    # vertices grouped by degree d: rows (n,), foldlines K (n, d), forms A (n, d, d) and the
+    # mode rows N[K] (n, d, m), so residual and Jacobian are a few batched products
+    by_deg = {}
+    for r, (ks, _) in enumerate(sel):
+        by_deg.setdefault(len(ks), []).append(r)
+    blocks = []
+    for rs in by_deg.values():
+        K = np.array([sel[r][0] for r in rs], dtype=np.int64)
+        blocks.append((np.array(rs), K, np.array([sel[r][1] for r in rs]), N[K]))
 
     def resid_jac(c):
+        """q_v = u_vᵀ A_v u_v and its gradient 2 (A_v u_v)ᵀ N_v with respect to c."""
         u = N @ c
-        q = np.array([u[ks] @ A @ u[ks] for ks, A in sel])
-        vals = np.concatenate([2.0 * (A @ u[ks]) for ks, A in sel])
-        G = sp.csr_matrix((vals, (rows, cols)), shape=(len(sel), E_in))
-        return q, np.asarray(G @ N)
+        q, J = np.empty(len(sel)), np.empty((len(sel), m))
+        for rs, K, A, NK in blocks:
+            uk = u[K]
+            Au = np.einsum("nij,nj->ni", A, uk)
+            q[rs] = np.einsum("ni,ni->n", uk, Au)
+            J[rs] = np.einsum("ni,nim->nm", 2.0 * Au, NK)
+        return q, J
 
     g = None if guide is None or not np.any(np.asarray(guide) != 0) else \
         np.asarray(guide, float)
@@ -555,12 +586,11 @@ def _cone_branches_local(surface, N, vertices, normals, *, guide=None, n_starts=
         for _ in range(iters):
             if np.max(np.abs(q)) < 1e-13:
                 break
-            P = np.eye(m) - np.outer(c, c)
-            Jt = J @ P
+            Jt = J - np.outer(J @ c, c)          # J projected onto the tangent of |c| = 1
             Mm = Jt.T @ Jt
             step = -np.linalg.solve(Mm + lam * (np.trace(Mm) / m + 1e-30) * np.eye(m),
                                     Jt.T @ q)
-            cn = c + P @ step
+            cn = c + step - c * float(c @ step)
             cn /= np.linalg.norm(cn)
             qn, Jn = resid_jac(cn)
             if qn @ qn < q @ q:
@@ -1095,7 +1125,13 @@ def _analyze_large(surface, C, *, flat, prec, rank_tol, q_rel, continuation, see
     the warnings), continuation
     with the sparse folding simulator."""
     E_in = C.shape[1]
-    smax, sv, V = _sparse_small_singular(C, rank_tol)
+    flat_idx, normals = locally_flat_vertices(surface, rel=max(rank_tol, 1e-9))
+    n_deg = int(len(flat_idx)) + _degenerate_hole_rows(surface, rel=max(rank_tol, 1e-9))
+    # the degenerate rows vanish identically, so E_in − (rows − n_deg) bounds the nullity
+    # from below: start the eigen-solver's subspace just above it (room for the 6 singular
+    # values above the cut that the report lists) instead of doubling up to it
+    k0 = min(max(16, E_in - (C.shape[0] - n_deg) + 8), 2000)
+    smax, sv, V = _sparse_small_singular(C, rank_tol, k0=k0)
     cut = rank_tol * smax
     m_raw = int(np.sum(sv <= cut))
     r = E_in - m_raw
@@ -1104,8 +1140,6 @@ def _analyze_large(surface, C, *, flat, prec, rank_tol, q_rel, continuation, see
     lo = max(0, m_raw - 6)
     around = sorted(sv[lo:m_raw + 6].tolist(), reverse=True)
     N = V[:, :m_raw]
-    flat_idx, normals = locally_flat_vertices(surface, rel=max(rank_tol, 1e-9))
-    n_deg = int(len(flat_idx)) + _degenerate_hole_rows(surface, rel=max(rank_tol, 1e-9))
     warn.append(f"large model ({E_in} foldlines): sparse analysis; the second-order stress "
                 f"test of non-trivial self-stresses is skipped")
     rep = AnalysisReport(
