@@ -160,9 +160,11 @@ def _free_sign_start(state, dense_limit=2000):
 
 def design_example(name, **solve_kw):
     """Make example ``name`` (see :data:`generators.EXAMPLES`) and design it."""
-    from .generators import make_example
+    from .generators import EXAMPLES, make_example
     if name == "snub-dodecahedron-freeform":
         return freeform_variation(design_example("snub-dodecahedron", **solve_kw))
+    if name not in EXAMPLES:
+        raise OrigamiError(f"unknown example {name!r}; valid names: {', '.join(example_names())}")
     s = make_example(name)
     return design_surface(s, name=name, preset=name, **solve_kw)
 
