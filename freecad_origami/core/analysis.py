@@ -51,6 +51,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..errors import OrigamiError, OrigamiWarning
+from .sparse_spd import SPDFactor, spd_solve_operator
 from .. import tolerances as tol
 
 __all__ = ["compatibility_matrix", "data_precision", "vertex_second_order_forms",
@@ -526,8 +527,10 @@ def _sparse_small_singular(C, rank_tol, k0=16):
     smax = math.sqrt(max(lmax, 0.0))
     cut = rank_tol * smax
     k = min(max(k0, 8), n - 1)
+    sigma = -1e-10 * max(lmax, 1e-300)
+    op = spd_solve_operator(M - sigma * sp.identity(n, format="csc"))  # once for every k
     while True:
-        _, vecs = eigsh(M, k=k, sigma=-1e-10 * max(lmax, 1e-300), which="LM")
+        _, vecs = eigsh(M, k=k, sigma=sigma, which="LM", OPinv=op)
         Q, _ = np.linalg.qr(vecs)
         CQ = C @ Q
         _, sv, Wt = np.linalg.svd(CQ, full_matrices=CQ.shape[0] < CQ.shape[1])
@@ -712,7 +715,7 @@ def _refresh_modes(J, N, shift=1e-12):
     d = M.diagonal()
     M = M + shift * (float(np.mean(d)) if len(d) else 1.0) * sp.identity(M.shape[0],
                                                                           format="csc")
-    Y = spla.splu(M).solve(np.asarray(N, float))
+    Y = SPDFactor(M).solve(np.asarray(N, float))
     Q, _ = np.linalg.qr(Y.reshape(len(Y), -1))
     return Q
 

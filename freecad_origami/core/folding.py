@@ -35,6 +35,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from ..errors import InvalidSurfaceError, OrigamiError, OrigamiWarning
+from .sparse_spd import SPDFactor
 from .. import tolerances as tol
 
 __all__ = ["RigidPanelModel", "FoldingResult", "simulate_folding", "panel_distance_error",
@@ -338,9 +339,9 @@ def _ls_solver(A, damping=1e-12):
 
     Sparse normal equations with a tiny Levenberg damping (keeps redundant/near-singular
     directions from blowing up). The damped normal matrix is symmetric positive definite:
-    it is factorised with a symmetric fill-reducing ordering and diagonal pivots (about 3×
-    faster than the general LU of ``spsolve`` on large patterns), the general LU being the
-    fallback."""
+    it is factorised as an LDLᵀ with a nested-dissection ordering (:class:`SPDFactor`; the
+    ordering is computed once per sparsity pattern, i.e. once per continuation), the general LU
+    of ``spsolve`` being the fallback."""
     A = sp.csr_matrix(A)
     M = (A.T @ A).tocsc()
     d = M.diagonal()
@@ -348,8 +349,7 @@ def _ls_solver(A, damping=1e-12):
     M = M + mu * sp.identity(M.shape[0], format="csc")
     M.eliminate_zeros()
     try:
-        lu = spla.splu(M, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
-                       options={"SymmetricMode": True})
+        lu = SPDFactor(M)
     except RuntimeError:  # exactly singular (mu = 0): the general LU decides
         return lambda rhs: np.asarray(spla.spsolve(M, A.T @ rhs)).ravel()
     return lambda rhs: np.asarray(lu.solve(A.T @ rhs)).ravel()

@@ -43,6 +43,7 @@ import scipy.sparse as sp
 
 from .. import tolerances as tol
 from ..errors import OrigamiError
+from .sparse_spd import spd_solve_operator
 
 __all__ = [
     "bar_joint_framework", "rigidity_matrix", "trivial_motions", "analyse_framework",
@@ -263,8 +264,9 @@ def _small_right_singular(A, k0, s_stop):
     scale = float(abs(M).sum(axis=1).max()) or 1.0
     sigma = -1e-8 * scale
     k = min(max(k0, 8), N - 1)
+    op = spd_solve_operator(M - sigma * sp.identity(N, format="csc"))  # once for every k
     while True:
-        _, vecs = eigsh(M, k=k, sigma=sigma, which="LM")
+        _, vecs = eigsh(M, k=k, sigma=sigma, which="LM", OPinv=op)
         Q, _ = np.linalg.qr(vecs)
         AQ = A @ Q
         _, sv, Wt = np.linalg.svd(AQ, full_matrices=AQ.shape[0] < AQ.shape[1])

@@ -13,7 +13,7 @@ residuals: hard rows (Eq. 11 / Eq. 10, hole closure, planarity, …) and the Eq.
 max(0, 1 − s_e w_e/α). The margin rows are piecewise linear, so Gauss–Newton on them *is* an
 active-set method: each step solves the least-squares problem with the currently violated
 margins as equations, and the set settles after a few steps. Each step solves
-(JᵀJ + λ diag(JᵀJ)) δ = −Jᵀ r with a sparse LU factorisation (SuperLU); on the problem sizes
+(JᵀJ + λ diag(JᵀJ)) δ = −Jᵀ r with a sparse LDLᵀ (:mod:`~freecad_origami.core.sparse_spd`); on the problem sizes
 of interest (≤ 10⁴ variables) this converges to machine precision in far fewer iterations than
 conjugate gradients (used in the paper) or scipy's ``least_squares(trf, lsmr)``, whose inexact
 steps stall around U ≈ 1e-16. Step 1 is linear in W (except the quadratic area rows of Eq. 10),
@@ -30,8 +30,8 @@ Eq. 16: Δ = (I − C⁺C) Δ₀ with C the Jacobian of the active hard constrai
 back onto the constraint set. Both need a pseudo-inverse *truncated at the numerical rank*
 (pitfall 1). It is computed sparsely, without any dense (3V+E)² or m² matrix:
 
-* K = C Cᵀ + ε² I (m × m, sparse) is factorised once per step by SuperLU with a symmetric
-  fill-reducing ordering and no numerical pivoting (for this SPD matrix, an LDLᵀ);
+* K = C Cᵀ + ε² I (m × m, sparse) is factorised once per step as an LDLᵀ with a
+  nested-dissection ordering (:class:`~freecad_origami.core.sparse_spd.SPDFactor`);
   ε = ``rank_rel`` · max_i ‖C_i‖ is the truncation threshold on the singular values of C.
 * The minimum-norm solution of C x = b is x = Cᵀ y; iterated Tikhonov refinement
   x ← x + Cᵀ K⁻¹ (b − C x), ``refine`` times, applies the spectral filter
@@ -66,14 +66,12 @@ from ..errors import SolverError
 from .. import tolerances as tol
 from . import constraints as cs
 from .constraints import DesignError
+from .sparse_spd import SPDFactor
 
 __all__ = ["SolveResult", "StepResult", "initial_solution", "drag_step", "translation",
            "rotation", "MinNormSolver", "weight_modes"]
 
 
-#: SuperLU column ordering for K = C Cᵀ + ε² I (COLAMD gave ~25% less fill than MMD(AᵀA+A) and
-#: 2-3× faster factorisations on 1,000-vertex quad meshes)
-_ORDERING = "COLAMD"
 
 
 class _Result(dict):
@@ -133,12 +131,11 @@ class MinNormSolver:
         self.eps2 = (rank_rel ** 2) * big if big > 0 else 1e-300
         K = (self.C @ self.CT + sp.identity(m, format="csr") * self.eps2).tocsc()
         try:
-            self._lu = spla.splu(K, permc_spec=_ORDERING, diag_pivot_thresh=0.0,
-                                 options=dict(SymmetricMode=True))
+            self._lu = SPDFactor(K, small_ordering="COLAMD")
         except RuntimeError as exc:  # pragma: no cover - K is SPD, should not happen
             raise SolverError(f"factorisation of C Cᵀ failed: {exc}") from None
         #: LDLᵀ pivots (a null direction y of C gives a pivot ≈ ε²/y_k² ≥ ε²)
-        self.pivots = np.abs(self._lu.U.diagonal())
+        self.pivots = self._lu.pivots
         self._K = K
         self._rank = None
 
@@ -205,6 +202,33 @@ def _stacked_residual(constraints, z):
     return np.concatenate([c.residual(z) for c in constraints])
 
 
+def _normal_matrix(J):
+    """JᵀJ as (A, U) with JᵀJ = A + U Uᵀ: the sparse part A from the ordinary rows and a thin
+    dense U (n × k) from the k *dense* rows — rows touching more than max(32, 4 √n) columns,
+    e.g. the scale fix, whose Jacobian row involves every vertex. Left in A, one such row would
+    make the whole 3V × 3V block of JᵀJ dense (7 GB at 10,000 vertices); kept apart it costs
+    k extra solves (Sherman–Morrison–Woodbury, :func:`_solve_low_rank_update`). U is None
+    when there is no dense row."""
+    J = sp.csr_matrix(J)
+    n = J.shape[1]
+    nnz = np.diff(J.indptr)
+    dense = nnz > max(32.0, 4.0 * np.sqrt(max(n, 1)))
+    if not dense.any():
+        return (J.T @ J).tocsc(), None
+    Js = J[~dense]
+    return (Js.T @ Js).tocsc(), J[dense].T.toarray()
+
+
+def _solve_low_rank_update(factor, U, b):
+    """(M + U Uᵀ)⁻¹ b from a factorisation of M (Sherman–Morrison–Woodbury)."""
+    y = factor.solve(b)
+    if U is None:
+        return y
+    Y = factor.solve(U)
+    S = np.eye(U.shape[1]) + U.T @ Y
+    return y - Y @ np.linalg.solve(S, U.T @ y)
+
+
 def _levenberg_marquardt(fun, jac, zeta, free, *, max_iter=100, U_tol=1e-24, rel_tol=1e-13,
                          lam=1e-4):
     """Sparse LM in normalised variables. ``fun(ζ) -> r``, ``jac(ζ) -> sparse J`` (all columns);
@@ -220,18 +244,18 @@ def _levenberg_marquardt(fun, jac, zeta, free, *, max_iter=100, U_tol=1e-24, rel
             return zeta, U, it - 1, True, False
         J = jac(zeta).tocsc()[:, free_idx]
         g = J.T @ r
-        A = (J.T @ J).tocsc()
-        d = A.diagonal()
+        A, Ud = _normal_matrix(J)
+        d = A.diagonal() if Ud is None else A.diagonal() + np.einsum("ij,ij->i", Ud, Ud)
         dmax = float(d.max()) if d.size else 1.0
         Dg = np.maximum(d, 1e-10 * max(dmax, 1e-300))
         accepted = False
         while lam < 1e12:
             M = (A + sp.diags(lam * Dg)).tocsc()
             try:
-                # M is symmetric positive definite: symmetric ordering, no pivoting
-                step = -spla.splu(M, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
-                                  options=dict(SymmetricMode=True)).solve(g)
-            except RuntimeError:
+                # M is symmetric positive definite: LDLᵀ, nested-dissection ordering
+                # (computed once: every iteration has the same pattern)
+                step = -_solve_low_rank_update(SPDFactor(M), Ud, g)
+            except (RuntimeError, np.linalg.LinAlgError):
                 lam *= 10
                 continue
             zt = zeta.copy()

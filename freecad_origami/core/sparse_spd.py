@@ -1,0 +1,212 @@
+"""Sparse symmetric positive definite solves: one factorisation routine for every solver.
+
+Every linear system the design and analysis code solves repeatedly is sparse and symmetric
+positive definite: the drag projection's K = C Cᵀ + ε² I, the damped normal equations of the
+Levenberg–Marquardt and folding steps, the shifted matrices of the shift-invert eigensolves.
+:class:`SPDFactor` factorises them with SuperLU as an LDLᵀ (diagonal pivots, no numerical
+pivoting: safe for an SPD matrix) of the symmetrically permuted matrix P A Pᵀ, where P is a
+fill-reducing **nested-dissection** ordering computed here (:func:`nested_dissection`).
+
+Why our own ordering. SuperLU's column orderings are made for unsymmetric LU: on the K of a
+10,000-vertex Miura mesh COLAMD gives 28 M factor entries (325 MiB, 36 ms per solve) and
+MMD(Aᵀ + A) 32 M after a 25 s ordering. Meshes of surfaces have small separators (O(√n)
+for a disk), which nested dissection exploits: 19 M entries, 21 ms per solve and a 3× faster
+factorisation on the same matrix, in pure numpy/scipy (it runs inside FreeCAD's Python too).
+Below :data:`ND_MIN` unknowns SuperLU's own orderings are as good and cheaper, and are kept.
+
+The ordering (:func:`nested_dissection`)
+--------------------------------------
+George's automatic nested dissection with BFS level structures:
+
+1. Rows whose degree exceeds ``10 √n`` (global constraints such as a fixed scale, which touch
+   every variable and would make every separator useless) are ordered last.
+2. A connected part S of more than ``leaf`` nodes is split by a level set of a breadth-first
+   search started at a pseudo-peripheral node (the farthest node from a minimum-degree node):
+   among the levels holding the middle 30–70 % of S the smallest one is the separator L.
+   Nodes of L without a neighbour in the next level are moved to the first half, which thins
+   the separator without breaking it (edges join only equal or adjacent levels).
+3. The order is (first half, second half, separator), each half ordered recursively;
+   disconnected parts are ordered one after the other; a part of ≤ ``leaf`` nodes keeps its
+   order (it fills in completely anyway).
+
+Orderings depend only on the sparsity pattern. :func:`ordering` caches them by a digest of the
+pattern, so the repeated factorisations of a Newton, LM or continuation loop (same pattern, new
+values) order once; any permutation is valid for an SPD matrix, so a stale or foreign ordering
+could only cost fill, never correctness.
+"""
+from __future__ import annotations
+
+import hashlib
+from collections import OrderedDict
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+from scipy.sparse import csgraph
+
+__all__ = ["nested_dissection", "ordering", "SPDFactor", "spd_solve_operator"]
+
+#: below this order SuperLU orders (``small_ordering``): measured on the solvers' matrices, its
+#: minimum-degree orderings are then as good and cheaper than a Python-level dissection (e.g.
+#: 0.05 s instead of 0.3 s for the 8,100-column continuation matrices of BoxPleatPyramid); from
+#: here on nested dissection wins on fill, memory and time (49,404-column LM normal equations:
+#: 22 M factor entries in 4.5 s against 43 M in 7.6 s; K of the drag step, 38,614 rows: 19 M in
+#: 2.2 s against COLAMD's 28 M in 4.2 s and MMD's 32 M in 25 s)
+ND_MIN = 20000
+
+#: parts of at most this many nodes are not dissected further
+LEAF = 64
+
+_CACHE: "OrderedDict[bytes, np.ndarray]" = OrderedDict()
+_CACHE_SIZE = 16
+
+
+def _pattern_graph(A):
+    """Symmetric 0/1 adjacency of A's pattern without the diagonal (CSR, int8)."""
+    C = sp.coo_matrix(A)
+    off = C.row != C.col
+    r, c = C.row[off], C.col[off]
+    n = A.shape[0]
+    G = sp.csr_matrix((np.ones(2 * len(r), dtype=np.int8),
+                       (np.concatenate([r, c]), np.concatenate([c, r]))), shape=(n, n))
+    G.data[:] = 1                    # duplicates were summed
+    return G
+
+
+def _bfs_distance(H, start):
+    return csgraph.shortest_path(H, method="D", unweighted=True, indices=[int(start)],
+                                 directed=False)[0]
+
+
+def nested_dissection(A, leaf=LEAF):
+    """Fill-reducing symmetric permutation of the sparse matrix A (its pattern only).
+
+    Returns ``perm`` (int array): factorise ``A[perm][:, perm]``. See the module docstring."""
+    n = A.shape[0]
+    if A.shape[0] != A.shape[1]:
+        raise ValueError(f"nested_dissection needs a square matrix, got {A.shape}")
+    G = _pattern_graph(A)
+    deg = np.diff(G.indptr)
+    dense = deg > max(16.0, 10.0 * np.sqrt(n))
+    out = []
+
+    def split(S):
+        if len(S) <= leaf:
+            out.append(S)
+            return
+        H = G[S][:, S]
+        ncomp, label = csgraph.connected_components(H, directed=False)
+        if ncomp > 1:
+            for c in range(ncomp):
+                split(S[label == c])
+            return
+        far = int(np.argmax(_bfs_distance(H, int(np.argmin(np.diff(H.indptr))))))
+        d = _bfs_distance(H, far).astype(np.int64)
+        nlev = int(d.max()) + 1
+        if nlev < 3:                     # (nearly) a clique: nothing to dissect
+            out.append(S)
+            return
+        count = np.bincount(d, minlength=nlev)
+        before = np.cumsum(count) - count
+        m = len(S)
+        cand = np.flatnonzero((before >= 0.3 * m) & (before + count <= 0.7 * m + count))
+        cand = cand[(cand > 0) & (cand < nlev - 1)]
+        if len(cand):
+            L = int(cand[np.argmin(count[cand])])
+        else:
+            L = int(np.clip(np.searchsorted(before + count, m / 2), 1, nlev - 2))
+        at = d == L
+        touches_next = (H @ (d == L + 1).astype(np.int32)) > 0
+        sep = at & touches_next
+        split(S[(d < L) | (at & ~touches_next)])
+        split(S[d > L])
+        out.append(S[sep])
+
+    rest = np.flatnonzero(~dense)
+    if len(rest):
+        split(rest)
+    out.append(np.flatnonzero(dense))
+    perm = np.concatenate(out).astype(np.int64)
+    assert len(perm) == n
+    return perm
+
+
+def _digest(A):
+    A = sp.csr_matrix(A)
+    h = hashlib.blake2b(digest_size=16)
+    h.update(np.asarray(A.shape, np.int64).tobytes())
+    h.update(np.ascontiguousarray(A.indptr, dtype=np.int64).tobytes())
+    h.update(np.ascontiguousarray(A.indices, dtype=np.int64).tobytes())
+    return h.digest()
+
+
+def ordering(A, cache=True):
+    """:func:`nested_dissection` of A, cached by A's sparsity pattern (LRU of 16 patterns)."""
+    if not cache:
+        return nested_dissection(A)
+    key = _digest(A)
+    perm = _CACHE.get(key)
+    if perm is None:
+        perm = nested_dissection(A)
+        _CACHE[key] = perm
+        if len(_CACHE) > _CACHE_SIZE:
+            _CACHE.popitem(last=False)
+    else:
+        _CACHE.move_to_end(key)
+    return perm
+
+
+class SPDFactor:
+    """LDLᵀ factorisation of a sparse symmetric positive definite matrix A.
+
+    ``perm``: a symmetric ordering to use; default :func:`ordering` (nested dissection) of A
+    from order :data:`ND_MIN` on, SuperLU's ``small_ordering`` (``"MMD_AT_PLUS_A"`` or
+    ``"COLAMD"``) below. Raises ``RuntimeError`` (SuperLU's) when a pivot is exactly zero,
+    i.e. A is singular. Attributes: ``n``, ``perm`` (None: SuperLU ordered), ``nnz`` (entries
+    of L + U), ``pivots`` (|D| of the LDLᵀ, in A's own row order)."""
+
+    def __init__(self, A, perm=None, small_ordering="MMD_AT_PLUS_A"):
+        A = sp.csc_matrix(A)
+        n = A.shape[0]
+        self.n = n
+        if perm is None and n < ND_MIN:
+            self.perm = None
+            self._lu = spla.splu(A, permc_spec=small_ordering, diag_pivot_thresh=0.0,
+                                 options=dict(SymmetricMode=True))
+            self._iperm = None
+        else:
+            p = ordering(A) if perm is None else np.asarray(perm, dtype=np.int64)
+            self.perm = p
+            self._iperm = np.empty_like(p)
+            self._iperm[p] = np.arange(n)
+            Ap = A[p][:, p].tocsc()
+            self._lu = spla.splu(Ap, permc_spec="NATURAL", diag_pivot_thresh=0.0,
+                                 options=dict(SymmetricMode=True))
+        self.nnz = int(self._lu.L.nnz + self._lu.U.nnz)
+
+    @property
+    def pivots(self):
+        """|D| of the LDLᵀ, indexed like A's rows."""
+        lu = self._lu
+        d = np.abs(lu.U.diagonal())
+        # U is the factor of Pr A' Pc (A' = our permuted A): column j of A' is column
+        # perm_c[j] of U
+        piv = d[lu.perm_c]
+        if self._iperm is None:
+            return piv
+        return piv[self._iperm]
+
+    def solve(self, b):
+        """A⁻¹ b for a vector or an (n, k) block."""
+        b = np.asarray(b, dtype=float)
+        if self.perm is None:
+            return self._lu.solve(b)
+        x = self._lu.solve(np.ascontiguousarray(b[self.perm]))
+        return x[self._iperm]
+
+
+def spd_solve_operator(A, **kw):
+    """A :class:`scipy.sparse.linalg.LinearOperator` applying A⁻¹ (one :class:`SPDFactor`,
+    ``kw`` passed on), e.g. the ``OPinv`` of a shift-invert ``eigsh``."""
+    f = SPDFactor(A, **kw)
+    return spla.LinearOperator(A.shape, matvec=f.solve, matmat=f.solve, dtype=float)
