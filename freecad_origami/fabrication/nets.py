@@ -9,7 +9,12 @@ every newly placed panel against the panels already placed in its island:
 
 * the overlap test is a separating-axis test between convex pieces (a convex panel is one
   piece, a non-convex one is ear-clipped into triangles); polygons that only touch along
-  an edge or at a vertex (within ``1e-9`` of the model scale) do not overlap;
+  an edge or at a vertex (within ``1e-9`` of the model scale) do not overlap. It is
+  vectorised: each island keeps its pieces in padded numpy arrays (corners, unit edge
+  normals, bounding boxes) on a uniform grid, and a query gathers the candidates of its
+  cells, drops those whose bounding boxes are apart and tests the rest in one batch (all
+  tab candidates of a cut pair are tested together); the final check over the whole
+  layout (:func:`find_overlaps`) pairs pieces by a sorted sweep over their x ranges;
 * when a panel would overlap, it is attached across another foldline to any already
   placed neighbour where it fits (re-rooting that branch); if there is none it starts a
   new island and its subtree follows it there. Several islands are allowed and reported.
@@ -121,14 +126,81 @@ def polygons_overlap(A, B, eps):
     return True
 
 
+def _pad_pieces(pieces, K=None):
+    """Pack convex polygons into padded arrays for the batched separating-axis test.
+
+    Returns ``V`` (n, K, 2) corners, each polygon padded by repeating its last corner (the
+    padding adds only zero-length edges, so the set of edge normals is unchanged), ``N``
+    (n, K, 2) unit edge normals (zero on zero-length edges), ``ok`` (n, K) which normals
+    are real, and ``bb`` (n, 4) bounding boxes (xmin, ymin, xmax, ymax)."""
+    n = len(pieces)
+    if K is None:
+        K = max((len(Q) for Q in pieces), default=1)
+    if n == 1 and len(pieces[0]) == K:
+        V = np.asarray(pieces[0], float)[None]
+    else:
+        V = np.empty((n, K, 2))
+        for i, Q in enumerate(pieces):
+            k = len(Q)
+            V[i, :k] = Q
+            V[i, k:] = Q[k - 1]
+    d = np.concatenate((V[:, 1:], V[:, :1]), axis=1) - V
+    L = np.hypot(d[..., 0], d[..., 1])
+    ok = L > 0
+    N = np.stack((-d[..., 1], d[..., 0]), axis=-1) / np.where(ok, L, 1.0)[..., None]
+    N[~ok] = 0.0
+    bb = np.concatenate((V.min(axis=1), V.max(axis=1)), axis=1)
+    return V, N, ok, bb
+
+
+def _sat_batch(AV, AN, Aok, BV, BN, Bok, eps):
+    """Row-wise :func:`polygons_overlap` of padded convex polygons: (m,) bool, True where
+    the interiors of A[i] and B[i] overlap by more than ``eps``."""
+    N = np.concatenate((AN, BN), axis=1)  # every edge normal of both is a candidate axis
+    ok = np.concatenate((Aok, Bok), axis=1)
+    pa = np.einsum("mkd,mjd->mjk", AV, N)  # (m, axes, corners)
+    pb = np.einsum("mkd,mjd->mjk", BV, N)
+    sep = (pa.max(axis=2) <= pb.min(axis=2) + eps) | (pb.max(axis=2) <= pa.min(axis=2) + eps)
+    return ~(sep & ok).any(axis=1)
+
+
+#: pairs per chunk of the batched test (bounds the temporary arrays to a few MB)
+_SAT_CHUNK = 1 << 20
+#: candidate pairs generated at once by :func:`find_overlaps`
+_PAIR_CHUNK = 1 << 18
+
+
+def _sat_pairs(V, N, ok, i, j, eps, V2=None, N2=None, ok2=None):
+    """:func:`_sat_batch` over the index pairs (i[k], j[k]) (into V/N/ok, and V2/N2/ok2 for
+    ``j`` if given), in chunks."""
+    if V2 is None:
+        V2, N2, ok2 = V, N, ok
+    out = np.empty(len(i), dtype=bool)
+    step = max(1, _SAT_CHUNK // max(1, V.shape[1] * V2.shape[1] * 4))
+    for s in range(0, len(i), step):
+        a, b = i[s:s + step], j[s:s + step]
+        out[s:s + step] = _sat_batch(V[a], N[a], ok[a], V2[b], N2[b], ok2[b], eps)
+    return out
+
+
 class _PieceIndex:
-    """A uniform grid of convex pieces with bounding boxes, for overlap queries."""
+    """Convex pieces on a uniform grid of cells, for incremental overlap queries.
+
+    The pieces are stored in padded arrays (corners, unit edge normals, bounding boxes) so a
+    query gathers its candidates from the grid, drops those whose bounding boxes do not
+    overlap by more than ``eps``, and runs one batched separating-axis test over the rest."""
 
     def __init__(self, cell, eps):
         self.cell = float(cell)
         self.eps = float(eps)
         self.grid = {}
-        self.pieces = []  # (polygon, bbox, owner)
+        self.owners = []
+        self.n = 0
+        self._V = np.zeros((0, 1, 2))
+        self._N = np.zeros((0, 1, 2))
+        self._ok = np.zeros((0, 1), dtype=bool)
+        self._bb = np.zeros((0, 4))
+        self._raw = []  # the unpadded pieces (to re-pad when a larger piece arrives)
 
     def _cells(self, bb):
         c = self.cell
@@ -138,47 +210,139 @@ class _PieceIndex:
             for j in range(y0, y1 + 1):
                 yield (i, j)
 
+    def _reserve(self, m, K):
+        """Room for ``m`` more pieces of up to ``K`` corners (amortised doubling; a larger
+        ``K`` re-pads the stored pieces)."""
+        n = self.n
+        cap, K0 = self._V.shape[0], self._V.shape[1]
+        if n + m <= cap and K <= K0:
+            return
+        cap2 = max(n + m, 2 * cap, 16) if n + m > cap else cap
+        K2 = max(K, K0)
+        V = np.empty((cap2, K2, 2))
+        N = np.zeros((cap2, K2, 2))
+        ok = np.zeros((cap2, K2), dtype=bool)
+        bb = np.empty((cap2, 4))
+        if n and K2 == K0:
+            V[:n], N[:n], ok[:n], bb[:n] = self._V[:n], self._N[:n], self._ok[:n], self._bb[:n]
+        elif n:
+            V[:n], N[:n], ok[:n], bb[:n] = _pad_pieces(self._raw, K2)
+        self._V, self._N, self._ok, self._bb = V, N, ok, bb
+
     def add(self, pieces, owner):
-        for Q in pieces:
-            bb = (Q[:, 0].min(), Q[:, 1].min(), Q[:, 0].max(), Q[:, 1].max())
-            k = len(self.pieces)
-            self.pieces.append((Q, bb, owner))
+        if not len(pieces):
+            return
+        K = max(len(Q) for Q in pieces)
+        self._reserve(len(pieces), K)
+        V, N, ok, bb = _pad_pieces(pieces, self._V.shape[1])
+        n, m = self.n, len(pieces)
+        self._V[n:n + m], self._N[n:n + m], self._ok[n:n + m], self._bb[n:n + m] = V, N, ok, bb
+        self._raw.extend(np.asarray(Q, float) for Q in pieces)
+        for k in range(m):
+            self.owners.append(owner)
+            for c in self._cells(bb[k]):
+                self.grid.setdefault(c, []).append(n + k)
+        self.n = n + m
+
+    def _pairs(self, qbb):
+        """Candidate (query, stored) index pairs whose bounding boxes overlap by > eps."""
+        qi, ci = [], []
+        for q, bb in enumerate(qbb):
+            cand = set()
             for c in self._cells(bb):
-                self.grid.setdefault(c, []).append(k)
+                cand.update(self.grid.get(c, ()))
+            if cand:
+                ci.extend(cand)
+                qi.extend([q] * len(cand))
+        qi = np.asarray(qi, dtype=np.intp)
+        ci = np.asarray(ci, dtype=np.intp)
+        if len(ci):
+            e = self.eps
+            rb = self._bb[ci]
+            b = qbb[qi]
+            keep = ~((rb[:, 0] >= b[:, 2] - e) | (b[:, 0] >= rb[:, 2] - e) |
+                     (rb[:, 1] >= b[:, 3] - e) | (b[:, 1] >= rb[:, 3] - e))
+            qi, ci = qi[keep], ci[keep]
+        return qi, ci
+
+    def _test(self, pieces):
+        if not self.n or not len(pieces):
+            return np.zeros(0, dtype=np.intp), np.zeros(0, dtype=np.intp)
+        QV, QN, Qok, qbb = _pad_pieces(pieces)
+        qi, ci = self._pairs(qbb)
+        if not len(qi):
+            return qi, ci
+        hit = _sat_pairs(QV, QN, Qok, qi, ci, self.eps, self._V, self._N, self._ok)
+        return qi[hit], ci[hit]
+
+    def blocked(self, pieces):
+        """True if any of ``pieces`` overlaps a stored piece."""
+        return bool(len(self._test(pieces)[0]))
+
+    def blocked_each(self, pieces):
+        """(len(pieces),) bool: which of ``pieces`` overlap a stored piece (one query)."""
+        out = np.zeros(len(pieces), dtype=bool)
+        out[self._test(pieces)[0]] = True
+        return out
 
     def hits(self, pieces, skip=()):
-        """Owners of stored pieces overlapping any of ``pieces``."""
-        e = self.eps
+        """Owners of stored pieces overlapping any of ``pieces`` (each once)."""
         out = []
-        for Q in pieces:
-            bb = (Q[:, 0].min(), Q[:, 1].min(), Q[:, 0].max(), Q[:, 1].max())
-            seen = set()
-            for c in self._cells(bb):
-                for k in self.grid.get(c, ()):
-                    if k in seen:
-                        continue
-                    seen.add(k)
-                    R, rb, owner = self.pieces[k]
-                    if owner in skip or owner in out:
-                        continue
-                    if rb[0] >= bb[2] - e or bb[0] >= rb[2] - e or \
-                            rb[1] >= bb[3] - e or bb[1] >= rb[3] - e:
-                        continue
-                    if polygons_overlap(Q, R, e):
-                        out.append(owner)
+        for k in self._test(pieces)[1]:
+            o = self.owners[int(k)]
+            if o not in skip and o not in out:
+                out.append(o)
         return out
 
 
 def find_overlaps(polygons, eps):
-    """All pairs (i, j), i < j, of the simple CCW polygons whose interiors overlap."""
-    sizes = [max(np.ptp(P[:, 0]), np.ptp(P[:, 1])) for P in polygons] or [1.0]
-    idx = _PieceIndex(max(float(np.median(sizes)), eps, 1e-300) * 2, eps)
-    out = set()
+    """All pairs (i, j), i < j, of the simple CCW polygons whose interiors overlap.
+
+    Vectorised: the convex pieces of all polygons are packed once, candidate pairs come from
+    a sweep over the sorted bounding-box x ranges (``searchsorted``), are filtered by their
+    y ranges, and go through one batched separating-axis test."""
+    pieces, owner = [], []
     for i, P in enumerate(polygons):
         pcs = convex_pieces(P)
-        for j in idx.hits(pcs):
-            out.add((min(i, j), max(i, j)))
-        idx.add(pcs, i)
+        pieces.extend(pcs)
+        owner.extend([i] * len(pcs))
+    if len(pieces) < 2:
+        return []
+    owner = np.asarray(owner, dtype=np.intp)
+    V, N, ok, bb = _pad_pieces(pieces)
+    e = float(eps)
+    # sweep: piece b after a in x-min order can overlap a only if xmin_b < xmax_a - eps
+    srt = np.argsort(bb[:, 0], kind="stable")
+    xs = bb[srt, 0]
+    hi = np.searchsorted(xs, bb[srt, 2] - e, side="left")
+    cnt = np.maximum(hi - np.arange(len(srt)) - 1, 0)
+    if not int(cnt.sum()):
+        return []
+    out = set()
+    start = np.cumsum(cnt) - cnt
+    # chunk the pair generation over the sorted pieces so the temporaries stay small
+    step_pairs = _PAIR_CHUNK
+    a0 = 0
+    cum = np.cumsum(cnt)
+    while a0 < len(srt):
+        a1 = int(np.searchsorted(cum, (cum[a0 - 1] if a0 else 0) + step_pairs, side="right"))
+        a1 = max(a1, a0 + 1)
+        c = cnt[a0:a1]
+        m = int(c.sum())
+        if m:
+            ra = np.repeat(np.arange(a0, a1), c)
+            rb = ra + 1 + (np.arange(m) - np.repeat(start[a0:a1] - start[a0], c))
+            i, j = srt[ra], srt[rb]
+            bi, bj = bb[i], bb[j]
+            keep = ~((bj[:, 0] >= bi[:, 2] - e) | (bi[:, 0] >= bj[:, 2] - e) |
+                     (bj[:, 1] >= bi[:, 3] - e) | (bi[:, 1] >= bj[:, 3] - e))
+            keep &= owner[i] != owner[j]
+            i, j = i[keep], j[keep]
+            if len(i):
+                hit = _sat_pairs(V, N, ok, i, j, e)
+                oi, oj = owner[i[hit]], owner[j[hit]]
+                out.update(zip(np.minimum(oi, oj).tolist(), np.maximum(oi, oj).tolist()))
+        a0 = a1
     return sorted(out)
 
 
@@ -387,6 +551,13 @@ def net(surface, *, tabs=False, tab_width=None, tab_angle=45.0, root=0, tree="bf
     indexes = []
     cell = 2.0 * scale
 
+    # convex split of each panel, from its own frame (placements are rigid motions)
+    split = [None if _is_convex(P, 1e-12) else _ear_clip(P) for P in local]
+
+    def pieces_of(f, P):
+        t = split[f]
+        return [P] if t is None else [P[list(k)] for k in t]
+
     def attach(f, g, e):
         u, v = E[e]
         P = placed[g]
@@ -407,9 +578,9 @@ def net(surface, *, tabs=False, tab_width=None, tab_angle=45.0, root=0, tree="bf
                 continue
             for e in shared[(f, g)]:
                 P = attach(f, g, e)
-                pcs = convex_pieces(P)
+                pcs = pieces_of(f, P)
                 I = int(island_of[g])
-                if not indexes[I].hits(pcs):
+                if not indexes[I].blocked(pcs):
                     placed[f] = P
                     island_of[f] = I
                     parent[f] = g
@@ -426,7 +597,7 @@ def net(surface, *, tabs=False, tab_width=None, tab_angle=45.0, root=0, tree="bf
             island_of[f] = len(islands)
             islands.append([f])
             idx = _PieceIndex(cell, eps)
-            idx.add(convex_pieces(P), ("panel", f))
+            idx.add(pieces_of(f, P), ("panel", f))
             indexes.append(idx)
 
     # ---------------------------------------------------------------- edges
@@ -500,7 +671,9 @@ def net(surface, *, tabs=False, tab_width=None, tab_angle=45.0, root=0, tree="bf
                    (0.5, tab_angle / 2), (0.5, tab_angle / 4), (0.25, tab_angle / 8)]
         for pid in sorted(by_pair):
             copies = sorted(by_pair[pid], key=lambda s: s_panel[s])
-            ok = False
+            # every candidate (config-major, then copy) is tested against the same index
+            # state in one batched query per island; the first one that fits is kept
+            trials = []
             for frac, ang in configs:
                 tan = math.tan(math.radians(ang))
                 for s in copies:
@@ -515,19 +688,18 @@ def net(surface, *, tabs=False, tab_width=None, tab_angle=45.0, root=0, tree="bf
                     inset = h / tan
                     # CCW: a→b runs clockwise around the tab (it is outside), so start at b
                     T = np.array([b, a, a + h * nr + inset * d, b + h * nr - inset * d])
-                    I = int(island_of[s_panel[s]])
-                    if indexes[I].hits([T]):
-                        continue
-                    indexes[I].add([T], ("tab", len(tab_list)))
-                    tab_of_he[he_of_seg[s]] = len(tab_list)
-                    tab_list.append(Tab(polygon=T, pair_id=pid, panel=int(s_panel[s]),
-                                        segment=int(s)))
-                    ok = True
-                    break
-                if ok:
-                    break
-            if not ok:
+                    trials.append((s, int(island_of[s_panel[s]]), T))
+            free = np.zeros(len(trials), dtype=bool)
+            for I in {t[1] for t in trials}:
+                ks = [k for k, t in enumerate(trials) if t[1] == I]
+                free[ks] = ~indexes[I].blocked_each([trials[k][2] for k in ks])
+            if not free.any():
                 failures.append(pid)
+                continue
+            s, I, T = trials[int(np.argmax(free))]
+            indexes[I].add([T], ("tab", len(tab_list)))
+            tab_of_he[he_of_seg[s]] = len(tab_list)
+            tab_list.append(Tab(polygon=T, pair_id=pid, panel=int(s_panel[s]), segment=int(s)))
 
     # ---------------------------------------------------------------- outlines (local)
     def is_joined_he(h):

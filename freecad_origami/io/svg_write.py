@@ -11,6 +11,12 @@ Coordinates: one SVG user unit is ``scale`` model units; **y is flipped** (an SV
 (:func:`freecad_origami.io.svg.read_svg` maps (x, y) to (x, −y)) gets the pattern exactly,
 unmirrored. The ``viewBox`` frames the drawing with a margin; numbers are written with 17
 significant digits (exact round trip). The file is written atomically.
+
+Physical size: the root element carries ``width``/``height`` equal to the viewBox extent in
+millimetres by default (``unit="mm"``), so one user unit prints as 1 mm and, with the default
+``scale=1``, one model unit (the project's model unit is the millimetre) is 1 mm in a browser,
+Inkscape or on paper. Origami Simulator ignores the root size (it reads the coordinates and
+rescales the pattern itself), so the import is unchanged.
 """
 from __future__ import annotations
 
@@ -41,7 +47,11 @@ def _num(x):
     return format(x, ".17g")
 
 
-def write_crease_svg(pattern, path, *, stroke_width=None, scale=1.0, margin=None, unit=None,
+#: SVG length units accepted for ``width``/``height``
+_UNITS = ("mm", "cm", "in", "pt", "pc", "px", "Q")
+
+
+def write_crease_svg(pattern, path, *, stroke_width=None, scale=1.0, margin=None, unit="mm",
                      title=None):
     """Write ``pattern`` (CreasePattern2D, Net, LineDrawing or a developable Surface) as an
     Origami Simulator SVG.
@@ -54,9 +64,11 @@ def write_crease_svg(pattern, path, *, stroke_width=None, scale=1.0, margin=None
         SVG user units per model unit.
     margin : float, optional
         Space around the drawing in the viewBox (default 2 % of the diagonal).
-    unit : str, optional
-        If given (e.g. ``"mm"``), ``width``/``height`` are written in that unit so one user
-        unit is one ``unit``.
+    unit : str or None
+        Unit of the root ``width``/``height`` (default ``"mm"``): they equal the viewBox
+        width and height in that unit, so one user unit is one ``unit`` (one model unit is
+        ``scale`` units). One of ``mm, cm, in, pt, pc, px, Q``; ``None`` or ``""`` omits
+        them (viewBox only).
     title : str, optional
         A ``<title>`` element.
 
@@ -65,6 +77,9 @@ def write_crease_svg(pattern, path, *, stroke_width=None, scale=1.0, margin=None
     dict
         ``path`` and ``counts`` (lines per kind).
     """
+    if unit and unit not in _UNITS:
+        raise ValueError(f"write_crease_svg: unit must be one of {', '.join(_UNITS)} or None, "
+                         f"got {unit!r}")
     dr = as_drawing(pattern)
     if not scale > 0:
         raise ValueError(f"write_crease_svg: scale must be positive, got {scale}")
