@@ -38,6 +38,7 @@ import numpy as np
 import FreeCAD
 
 from ..errors import OrigamiError, FileFormatError
+from .feature import Feature, Prop, output_prop, HIDDEN
 
 SCHEMA_VERSION = 1
 TYPE = "OrigamiCreasePattern"
@@ -46,103 +47,61 @@ DXF_PROFILES = ("plain", "laser", "oripa")
 EXPORT_EXTENSIONS = (".dxf", ".svg")
 
 _GROUP = "Crease pattern"
+#: the properties (Feature appends the hidden SchemaVersion)
 _PROPERTIES = (
-    ("App::PropertyLink", "Source", _GROUP,
-     "The origami surface (or design) to unfold; the pattern follows its changes", 0),
-    ("App::PropertyEnumeration", "Mode", _GROUP,
-     "unfold: isometric crease pattern of a developable disk; net: islands with cuts "
-     "(any surface)", 0),
-    ("App::PropertyBool", "Tabs", _GROUP, "Net mode: add glue tabs on the cut pairs", 0),
-    ("App::PropertyLength", "TabWidth", _GROUP, "Height of the glue tabs; 0 = automatic", 0),
-    ("App::PropertyInteger", "NumSegments", "Summary", "Number of line segments", 1),
-    ("App::PropertyInteger", "NumIslands", "Summary", "Number of separate pieces", 1),
-    ("App::PropertyInteger", "NumCutPairs", "Summary", "Number of cut pairs (net mode)", 1),
-    ("App::PropertyFloat", "ClosureError", "Summary",
-     "Unfold mode: largest disagreement of a vertex's 2D positions, relative to the mean "
-     "edge length (developable: about 1e-12)", 1),
-    ("App::PropertyVector", "Offset", "Summary",
-     "Where the pattern's own origin is drawn (beside the source)", 1),
-    ("App::PropertyVectorList", "Segments", "Drawing",
-     "Segment end points, two per segment, as drawn", 2),
-    ("App::PropertyString", "Kinds", "Drawing",
-     "One letter per segment: B boundary, M mountain, V valley, F flat, U unassigned, "
-     "C cut, J join, T tab outline", 2),
-    ("App::PropertyVectorList", "PanelPoints", "Drawing", "Panel corners, as drawn", 2),
-    ("App::PropertyIntegerList", "PanelSizes", "Drawing", "Corners per panel", 2),
-    ("App::PropertyInteger", "SchemaVersion", "Base",
-     "Layout version of this object's properties (for migrations)", 2),
+    Prop("App::PropertyLink", "Source", _GROUP,
+         "The origami surface (or design) to unfold; the pattern follows its changes"),
+    Prop("App::PropertyEnumeration", "Mode", _GROUP,
+         "unfold: isometric crease pattern of a developable disk; net: islands with cuts "
+         "(any surface)", items=MODES, default="unfold"),
+    Prop("App::PropertyBool", "Tabs", _GROUP, "Net mode: add glue tabs on the cut pairs"),
+    Prop("App::PropertyLength", "TabWidth", _GROUP, "Height of the glue tabs; 0 = automatic"),
+    output_prop("App::PropertyInteger", "NumSegments", "Summary", "Number of line segments"),
+    output_prop("App::PropertyInteger", "NumIslands", "Summary", "Number of separate pieces"),
+    output_prop("App::PropertyInteger", "NumCutPairs", "Summary",
+                "Number of cut pairs (net mode)"),
+    output_prop("App::PropertyFloat", "ClosureError", "Summary",
+                "Unfold mode: largest disagreement of a vertex's 2D positions, relative to the "
+                "mean edge length (developable: about 1e-12)"),
+    output_prop("App::PropertyVector", "Offset", "Summary",
+                "Where the pattern's own origin is drawn (beside the source)"),
+    output_prop("App::PropertyVectorList", "Segments", "Drawing",
+                "Segment end points, two per segment, as drawn", HIDDEN),
+    output_prop("App::PropertyString", "Kinds", "Drawing",
+                "One letter per segment: B boundary, M mountain, V valley, F flat, "
+                "U unassigned, C cut, J join, T tab outline", HIDDEN),
+    output_prop("App::PropertyVectorList", "PanelPoints", "Drawing",
+                "Panel corners, as drawn", HIDDEN),
+    output_prop("App::PropertyIntegerList", "PanelSizes", "Drawing", "Corners per panel",
+                HIDDEN),
 )
-_PROP_OUTPUT = 8
-_OUTPUT_GROUPS = ("Summary", "Drawing")
 
 
-def _add_properties(obj):
-    have = set(obj.PropertiesList)
-    for typ, name, group, tip, mode in _PROPERTIES:
-        if name not in have:
-            obj.addProperty(typ, name, group, tip,
-                            _PROP_OUTPUT if group in _OUTPUT_GROUPS else 0)
-            if name == "Mode":
-                obj.Mode = MODES
-                obj.Mode = "unfold"
-        obj.setEditorMode(name, mode)
-
-
-class OrigamiCreasePattern:
+class OrigamiCreasePattern(Feature):
     """Proxy of a ``Part::FeaturePython`` holding a crease pattern (stateless).
 
     Module path and class name are stored in .FCStd files: keep an alias if they move."""
 
     Type = TYPE
+    SCHEMA_VERSION = SCHEMA_VERSION
+    PROPERTIES = _PROPERTIES
 
-    def __init__(self, obj):
-        _add_properties(obj)
-        obj.SchemaVersion = SCHEMA_VERSION
-        obj.Proxy = self
+    def _compute(self, obj):
+        return build(obj)
 
-    def onDocumentRestored(self, obj):
-        migrate(obj)
-
-    def execute(self, obj):
-        try:
-            shape, values = build(obj)
-        except OrigamiError as exc:
-            FreeCAD.Console.PrintError(f"Origami: {exc}\n")
-            raise
+    def _write(self, obj, result):
+        shape, values = result
         for k, v in values.items():
             setattr(obj, k, v)
         obj.Shape = shape  # last: the view provider redraws on "Shape" from the data above
 
-    def onChanged(self, obj, prop):
-        pass
 
-    def dumps(self):
-        return None
-
-    def loads(self, state):
-        return None
-
-    __getstate__ = dumps
-    __setstate__ = loads
-
-
-def migrate(obj):
-    """Bring a restored object to :data:`SCHEMA_VERSION` (idempotent)."""
-    _add_properties(obj)
-    if list(obj.getEnumerationsOfProperty("Mode")) != MODES:
-        cur = obj.Mode
-        obj.Mode = MODES
-        obj.Mode = cur if cur in MODES else MODES[0]
-    if obj.SchemaVersion != SCHEMA_VERSION:
-        obj.SchemaVersion = SCHEMA_VERSION
-
-
-def _where(obj):
-    return f"{TYPE} '{obj.Label}'"
-
-
-def is_crease_pattern_object(obj):
-    return getattr(getattr(obj, "Proxy", None), "Type", None) == TYPE
+#: bring a restored object to :data:`SCHEMA_VERSION` (idempotent)
+migrate = OrigamiCreasePattern.migrate
+is_crease_pattern_object = OrigamiCreasePattern.is_instance
+#: register ``factory(view_object)`` that attaches the GUI view provider
+set_view_provider_factory = OrigamiCreasePattern.set_view_provider_factory
+_where = OrigamiCreasePattern.where
 
 
 # -------------------------------------------------------------------- pattern
@@ -266,30 +225,11 @@ def make_crease_pattern(doc, source, mode="unfold", tabs=False, tab_width=0.0,
     surface_of(source)
     if mode not in MODES:
         raise OrigamiError(f"unknown crease-pattern mode {mode!r} ({', '.join(MODES)})")
-    obj = doc.addObject("Part::FeaturePython", name)
-    try:
-        OrigamiCreasePattern(obj)
+    # build() first: a clear error now, not a recompute traceback
+    with OrigamiCreasePattern.new_object(doc, name, check=build) as obj:
         obj.Label = label or f"{source.Label} {'net' if mode == 'net' else 'crease pattern'}"
         obj.Source = source
         obj.Mode = mode
         obj.Tabs = bool(tabs)
         obj.TabWidth = float(tab_width)
-        if FreeCAD.GuiUp and _VIEW_PROVIDER_FACTORY is not None:
-            _VIEW_PROVIDER_FACTORY(obj.ViewObject)
-        build(obj)  # a clear error now, not a recompute traceback
-        doc.recompute([obj])
-        if not obj.isValid():
-            raise OrigamiError(f"{_where(obj)}: recompute failed")
-    except Exception:
-        doc.removeObject(obj.Name)
-        raise
     return obj
-
-
-_VIEW_PROVIDER_FACTORY = None
-
-
-def set_view_provider_factory(factory):
-    """Register ``factory(view_object)`` that attaches the GUI view provider."""
-    global _VIEW_PROVIDER_FACTORY
-    _VIEW_PROVIDER_FACTORY = factory

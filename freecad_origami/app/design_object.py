@@ -53,72 +53,64 @@ import FreeCAD
 
 from ..errors import InvalidSurfaceError, OrigamiError, SolverError
 from ..core.surface import Surface
+from .feature import Feature, Prop, output_prop, vec, READ_ONLY, HIDDEN
 
 SCHEMA_VERSION = 1
 TYPE = "OrigamiDesign"
 
-#: Prop_Output (8) | Prop_NoRecompute? — only Output: writing results never touches the object
-_PROP_OUTPUT = 8
-
-#: (type, name, group, tooltip, editor mode, output?)
+#: the properties (Feature appends the hidden SchemaVersion)
 _PROPERTIES = (
-    ("App::PropertyLink", "Base", "Design", "The OrigamiSurface this design was made from", 0, 0),
-    ("App::PropertyVectorList", "Vertices", "Design", "Designed vertex coordinates X", 0, 0),
-    ("App::PropertyFloatList", "Weights", "Design",
-     "Foldline weights W (w = fold rate / length), one per foldline; empty before solving", 0, 0),
-    ("App::PropertyIntegerList", "PanelSizes", "Topology", "Number of vertices of each panel", 1, 0),
-    ("App::PropertyIntegerList", "PanelIndices", "Topology",
-     "Vertex indices of all panels, concatenated, counter-clockwise", 1, 0),
-    ("App::PropertyIntegerList", "EdgeVertices", "Topology",
-     "Edges as flattened vertex pairs (u < v), aligned with Assignment", 1, 0),
-    ("App::PropertyString", "Assignment", "Topology",
-     "One FOLD letter per edge of EdgeVertices (M mountain, V valley, B boundary, ...)", 0, 0),
-    ("App::PropertyBool", "Planarity", "Constraints", "Keep panels with 4+ vertices planar", 0, 0),
-    ("App::PropertyBool", "Developability", "Constraints",
-     "Sector angles sum to 360 degrees at every interior vertex", 0, 0),
-    ("App::PropertyBool", "FlatFoldability", "Constraints",
-     "Kawasaki condition at every interior vertex", 0, 0),
-    ("App::PropertyBool", "HoleClosure", "Constraints",
-     "Hole closure conditions when the surface has holes (automatic); off: never", 0, 0),
-    ("App::PropertyBool", "FlatSecondOrder", "Constraints",
-     "Flat crease pattern: use the flat-state condition (Eq. 10) and keep the pattern flat", 0, 0),
-    ("App::PropertyIntegerList", "FixedVertices", "Constraints",
-     "Vertices pinned at their current position", 0, 0),
-    ("App::PropertyFloat", "Rate", "Constraints",
-     "Reference fold rate c; the weight margin is alpha = c / mean edge length", 0, 0),
-    ("App::PropertyFloat", "Residual", "Result",
-     "Largest constraint residual (dimensionless, relative to the model size)", 1, 1),
-    ("App::PropertyFloat", "U", "Result", "Objective U of the initial solution", 1, 1),
-    ("App::PropertyInteger", "FirstOrderModes", "Result",
-     "Number of first-order folding modes (weight null space at the current shape)", 1, 1),
-    ("App::PropertyInteger", "Rank", "Result", "Numerical rank of the constraint Jacobian", 1, 1),
-    ("App::PropertyString", "Status", "Result", "Outcome of the last solve or drag", 1, 1),
-    ("App::PropertyFloat", "SolveTime", "Result", "Duration of the last solve in seconds", 1, 1),
-    ("App::PropertyVectorList", "ReciprocalSegments", "Result",
-     "Reciprocal figure: two points per foldline (figure units: fold rates)", 1, 1),
-    ("App::PropertyFloat", "ReciprocalClosure", "Result",
-     "Relative closure error of the reciprocal figure", 1, 1),
-    ("App::PropertyFloatList", "Reference", "Reference",
-     "Reference quantities of the design state: length, origin (3), plane frame e1, e2, n (9); "
-     "a float list because it is saved exactly", 2, 0),
-    ("App::PropertyInteger", "SchemaVersion", "Base",
-     "Layout version of this object's properties (for migrations)", 2, 0),
+    Prop("App::PropertyLink", "Base", "Design", "The OrigamiSurface this design was made from"),
+    Prop("App::PropertyVectorList", "Vertices", "Design", "Designed vertex coordinates X"),
+    Prop("App::PropertyFloatList", "Weights", "Design",
+         "Foldline weights W (w = fold rate / length), one per foldline; empty before solving"),
+    Prop("App::PropertyIntegerList", "PanelSizes", "Topology", "Number of vertices of each panel",
+         READ_ONLY),
+    Prop("App::PropertyIntegerList", "PanelIndices", "Topology",
+         "Vertex indices of all panels, concatenated, counter-clockwise", READ_ONLY),
+    Prop("App::PropertyIntegerList", "EdgeVertices", "Topology",
+         "Edges as flattened vertex pairs (u < v), aligned with Assignment", READ_ONLY),
+    Prop("App::PropertyString", "Assignment", "Topology",
+         "One FOLD letter per edge of EdgeVertices (M mountain, V valley, B boundary, ...)"),
+    Prop("App::PropertyBool", "Planarity", "Constraints", "Keep panels with 4+ vertices planar",
+         default=True),
+    Prop("App::PropertyBool", "Developability", "Constraints",
+         "Sector angles sum to 360 degrees at every interior vertex"),
+    Prop("App::PropertyBool", "FlatFoldability", "Constraints",
+         "Kawasaki condition at every interior vertex"),
+    Prop("App::PropertyBool", "HoleClosure", "Constraints",
+         "Hole closure conditions when the surface has holes (automatic); off: never",
+         default=True),
+    Prop("App::PropertyBool", "FlatSecondOrder", "Constraints",
+         "Flat crease pattern: use the flat-state condition (Eq. 10) and keep the pattern flat"),
+    Prop("App::PropertyIntegerList", "FixedVertices", "Constraints",
+         "Vertices pinned at their current position"),
+    Prop("App::PropertyFloat", "Rate", "Constraints",
+         "Reference fold rate c; the weight margin is alpha = c / mean edge length",
+         default=1.0),
+    output_prop("App::PropertyFloat", "Residual", "Result",
+                "Largest constraint residual (dimensionless, relative to the model size)"),
+    output_prop("App::PropertyFloat", "U", "Result", "Objective U of the initial solution"),
+    output_prop("App::PropertyInteger", "FirstOrderModes", "Result",
+                "Number of first-order folding modes (weight null space at the current shape)"),
+    output_prop("App::PropertyInteger", "Rank", "Result",
+                "Numerical rank of the constraint Jacobian"),
+    Prop("App::PropertyString", "Status", "Result", "Outcome of the last solve or drag",
+         READ_ONLY, output=True, default="not solved"),
+    output_prop("App::PropertyFloat", "SolveTime", "Result",
+                "Duration of the last solve in seconds"),
+    output_prop("App::PropertyVectorList", "ReciprocalSegments", "Result",
+                "Reciprocal figure: two points per foldline (figure units: fold rates)"),
+    output_prop("App::PropertyFloat", "ReciprocalClosure", "Result",
+                "Relative closure error of the reciprocal figure"),
+    Prop("App::PropertyFloatList", "Reference", "Reference",
+         "Reference quantities of the design state: length, origin (3), plane frame e1, e2, n "
+         "(9); a float list because it is saved exactly", HIDDEN),
 )
-_DEFAULTS = {"Planarity": True, "HoleClosure": True, "Rate": 1.0, "Status": "not solved"}
 RESULT_PROPERTIES = ("Residual", "U", "FirstOrderModes", "Rank", "Status", "SolveTime")
 
 
-def _add_properties(obj):
-    have = set(obj.PropertiesList)
-    for typ, name, group, tip, mode, out in _PROPERTIES:
-        if name not in have:
-            obj.addProperty(typ, name, group, tip, _PROP_OUTPUT if out else 0)
-            if name in _DEFAULTS:
-                setattr(obj, name, _DEFAULTS[name])
-        obj.setEditorMode(name, mode)
-
-
-class OrigamiDesign:
+class OrigamiDesign(Feature):
     """Proxy of a ``Part::FeaturePython`` holding a design state (see the module docstring).
 
     Stateless. The module path ``freecad_origami.app.design_object`` and the class name are
@@ -126,68 +118,37 @@ class OrigamiDesign:
     """
 
     Type = TYPE
+    SCHEMA_VERSION = SCHEMA_VERSION
+    PROPERTIES = _PROPERTIES
+    Error = InvalidSurfaceError
 
-    def __init__(self, obj):
-        _add_properties(obj)
-        obj.SchemaVersion = SCHEMA_VERSION
-        obj.Proxy = self
-
-    def onDocumentRestored(self, obj):
-        migrate(obj)
-
-    def execute(self, obj):
+    def _compute(self, obj):
         from .surface_object import surface_to_shape
-        try:
-            surface = surface_from_design(obj)
-            shape = surface_to_shape(surface)
-            segs, closure = _reciprocal(obj, surface)
-        except OrigamiError as exc:
-            FreeCAD.Console.PrintError(f"Origami: {exc}\n")
-            raise
+        surface = surface_from_design(obj)
+        return surface_to_shape(surface), _reciprocal(obj, surface)
+
+    def _write(self, obj, result):
+        shape, (segs, closure) = result
         obj.Shape = shape
         if len(obj.ReciprocalSegments) != len(segs) or _changed(obj.ReciprocalSegments, segs):
             obj.ReciprocalSegments = segs
         if obj.ReciprocalClosure != closure:
             obj.ReciprocalClosure = closure
 
-    def onChanged(self, obj, prop):
-        pass
-
-    def dumps(self):
-        return None
-
-    def loads(self, state):
-        return None
-
-    __getstate__ = dumps
-    __setstate__ = loads
-
 
 def _changed(old, new):
     return any((a.x, a.y, a.z) != (b.x, b.y, b.z) for a, b in zip(old, new))
 
 
-def migrate(obj):
-    """Bring a restored object to :data:`SCHEMA_VERSION` (idempotent): add missing properties
-    (with their defaults) and reset the editor modes."""
-    _add_properties(obj)
-    if obj.SchemaVersion != SCHEMA_VERSION:
-        obj.SchemaVersion = SCHEMA_VERSION
-
-
-def is_design_object(obj):
-    return getattr(getattr(obj, "Proxy", None), "Type", None) == TYPE
-
-
-def _where(obj):
-    return f"OrigamiDesign '{obj.Label}'"
+#: bring a restored object to :data:`SCHEMA_VERSION` (idempotent): add missing properties
+#: (with their defaults) and reset the editor modes
+migrate = OrigamiDesign.migrate
+is_design_object = OrigamiDesign.is_instance
+set_view_provider_factory = OrigamiDesign.set_view_provider_factory
+_where = OrigamiDesign.where
 
 
 # ---------------------------------------------------------------- conversions
-def _vec(p):
-    return FreeCAD.Vector(float(p[0]), float(p[1]), float(p[2]))
-
-
 def vertices_array(obj):
     return np.array([(v.x, v.y, v.z) for v in obj.Vertices], dtype=float).reshape(-1, 3)
 
@@ -227,7 +188,7 @@ def surface_from_design(obj, X=None):
 
 def write_topology(obj, surface):
     """Copy ``surface`` (topology, assignment and vertices) into the design; clears W."""
-    obj.Vertices = [_vec(p) for p in surface.vertices]
+    obj.Vertices = [vec(p) for p in surface.vertices]
     obj.PanelSizes = [int(s) for s in surface.panel_sizes]
     obj.PanelIndices = [int(i) for p in surface.panels for i in p]
     obj.EdgeVertices = [int(i) for i in surface.edges.ravel()]
@@ -299,7 +260,7 @@ def write_design_state(obj, state, *, results=None, status=None):
     if state.n_vertices != len(obj.Vertices):
         raise InvalidSurfaceError(f"{_where(obj)}: the state has {state.n_vertices} vertices, "
                                   f"the object {len(obj.Vertices)}")
-    obj.Vertices = [_vec(p) for p in state.X]
+    obj.Vertices = [vec(p) for p in state.X]
     obj.Weights = [float(w) for w in state.W]
     obj.Reference = ([float(state.ref["length"])]
                      + [float(v) for v in np.asarray(state.ref["origin"]).ravel()]
@@ -320,7 +281,7 @@ def _reciprocal(obj, surface):
         rf = reciprocal_figure(surface, np.asarray(W, float))
     except OrigamiError:
         return [], 0.0
-    pts = [_vec(p) for p in rf.segments.reshape(-1, 3)]
+    pts = [vec(p) for p in rf.segments.reshape(-1, 3)]
     c = rf.relative_closure_error
     return pts, float(c) if math.isfinite(c) else -1.0
 
@@ -340,23 +301,13 @@ def make_design_object(doc, base=None, surface=None, name="Design", label=None):
         surface = surface_from_object(base)
     if not isinstance(surface, Surface):
         raise TypeError("make_design_object needs an OrigamiSurface object or a Surface")
-    obj = doc.addObject("Part::FeaturePython", name)
-    try:
-        OrigamiDesign(obj)
+    with OrigamiDesign.new_object(doc, name) as obj:
         obj.Label = label or (f"{base.Label} design" if base is not None
                               else f"{surface.name or 'Origami'} design")
         if base is not None:
             obj.Base = base
         write_topology(obj, surface)
         obj.FlatSecondOrder = bool(surface.is_flat and len(surface.interior_vertices))
-        if FreeCAD.GuiUp and _VIEW_PROVIDER_FACTORY is not None:
-            _VIEW_PROVIDER_FACTORY(obj.ViewObject)
-        doc.recompute([obj])
-        if not obj.isValid():
-            raise InvalidSurfaceError(f"{_where(obj)}: recompute failed")
-    except Exception:
-        doc.removeObject(obj.Name)
-        raise
     return obj
 
 
@@ -560,11 +511,3 @@ class DragSession:
         self.state = self.state0 = None
         return st
 
-
-#: set by freecad_origami.gui; app/ never imports the GUI
-_VIEW_PROVIDER_FACTORY = None
-
-
-def set_view_provider_factory(factory):
-    global _VIEW_PROVIDER_FACTORY
-    _VIEW_PROVIDER_FACTORY = factory

@@ -39,109 +39,70 @@ import numpy as np
 import FreeCAD
 
 from ..errors import OrigamiError, InvalidSurfaceError
+from .feature import Feature, Prop, output_prop, vec, HIDDEN
 
 SCHEMA_VERSION = 1
 TYPE = "OrigamiFoldState"
-_PROP_OUTPUT = 8
 
-#: (type, name, group, tooltip, editor mode, output?)
+#: the properties (Feature appends the hidden SchemaVersion)
 _PROPERTIES = (
-    ("App::PropertyLink", "Source", "FoldState", "The OrigamiSurface or OrigamiDesign to fold",
-     0, 0),
-    ("App::PropertyAngle", "FoldAngle", "FoldState",
-     "Fold angle of the driving foldline (degrees, valley +, mountain -)", 0, 0),
-    ("App::PropertyInteger", "Frames", "Result", "Number of cached frames of the motion", 1, 1),
-    ("App::PropertyFloat", "Residual", "Result",
-     "Largest relative change of a distance inside a panel in the shown state", 1, 1),
-    ("App::PropertyFloat", "MinAngle", "Result", "Smallest driver angle of the motion", 1, 1),
-    ("App::PropertyFloat", "MaxAngle", "Result", "Largest driver angle of the motion", 1, 1),
-    ("App::PropertyInteger", "DriverEdge", "Result", "Edge index of the driving foldline", 1, 1),
-    ("App::PropertyString", "Status", "Result", "Outcome of the last simulation", 1, 1),
-    ("App::PropertyVectorList", "Vertices", "Shown", "Vertices of the shown state", 1, 1),
-    ("App::PropertyIntegerList", "PanelSizes", "Shown", "Panel sizes (CSR)", 1, 1),
-    ("App::PropertyIntegerList", "PanelIndices", "Shown", "Panel vertex indices (CSR)", 1, 1),
-    ("App::PropertyIntegerList", "EdgeVertices", "Shown", "Edges as flattened pairs", 1, 1),
-    ("App::PropertyString", "Assignment", "Shown", "One FOLD letter per edge", 1, 1),
-    ("App::PropertyString", "SourceHash", "Cache", "Hash of the source the motion was "
-     "simulated from", 2, 1),
-    ("App::PropertyVectorList", "MotionVertices", "Cache",
-     "Vertices of every cached frame, frame after frame", 2, 1),
-    ("App::PropertyFloatList", "MotionAngles", "Cache",
-     "Driver fold angle (degrees) of every cached frame, increasing", 2, 1),
-    ("App::PropertyInteger", "SchemaVersion", "Base",
-     "Layout version of this object's properties (for migrations)", 2, 0),
+    Prop("App::PropertyLink", "Source", "FoldState", "The OrigamiSurface or OrigamiDesign to fold"),
+    Prop("App::PropertyAngle", "FoldAngle", "FoldState",
+         "Fold angle of the driving foldline (degrees, valley +, mountain -)"),
+    output_prop("App::PropertyInteger", "Frames", "Result",
+                "Number of cached frames of the motion"),
+    output_prop("App::PropertyFloat", "Residual", "Result",
+                "Largest relative change of a distance inside a panel in the shown state"),
+    output_prop("App::PropertyFloat", "MinAngle", "Result", "Smallest driver angle of the motion"),
+    output_prop("App::PropertyFloat", "MaxAngle", "Result", "Largest driver angle of the motion"),
+    output_prop("App::PropertyInteger", "DriverEdge", "Result",
+                "Edge index of the driving foldline"),
+    output_prop("App::PropertyString", "Status", "Result", "Outcome of the last simulation"),
+    output_prop("App::PropertyVectorList", "Vertices", "Shown", "Vertices of the shown state"),
+    output_prop("App::PropertyIntegerList", "PanelSizes", "Shown", "Panel sizes (CSR)"),
+    output_prop("App::PropertyIntegerList", "PanelIndices", "Shown",
+                "Panel vertex indices (CSR)"),
+    output_prop("App::PropertyIntegerList", "EdgeVertices", "Shown", "Edges as flattened pairs"),
+    output_prop("App::PropertyString", "Assignment", "Shown", "One FOLD letter per edge"),
+    output_prop("App::PropertyString", "SourceHash", "Cache",
+                "Hash of the source the motion was simulated from", HIDDEN),
+    output_prop("App::PropertyVectorList", "MotionVertices", "Cache",
+                "Vertices of every cached frame, frame after frame", HIDDEN),
+    output_prop("App::PropertyFloatList", "MotionAngles", "Cache",
+                "Driver fold angle (degrees) of every cached frame, increasing", HIDDEN),
 )
 
 #: frames per direction of the cached motion
 FRAMES_PER_SIDE = 24
 
 
-def _add_properties(obj):
-    have = set(obj.PropertiesList)
-    for typ, name, group, tip, mode, out in _PROPERTIES:
-        if name not in have:
-            obj.addProperty(typ, name, group, tip, _PROP_OUTPUT if out else 0)
-        obj.setEditorMode(name, mode)
-
-
-class OrigamiFoldState:
+class OrigamiFoldState(Feature):
     """Proxy of a ``Part::FeaturePython`` showing one folding state (module docstring).
 
     Stateless; the module path ``freecad_origami.app.fold_state_object`` and the class name
     are stored in .FCStd files."""
 
     Type = TYPE
+    SCHEMA_VERSION = SCHEMA_VERSION
+    PROPERTIES = _PROPERTIES
+    Error = InvalidSurfaceError
 
-    def __init__(self, obj):
-        _add_properties(obj)
-        obj.SchemaVersion = SCHEMA_VERSION
-        obj.Proxy = self
+    def _compute(self, obj):
+        return compute(obj)
 
-    def onDocumentRestored(self, obj):
-        migrate(obj)
-
-    def execute(self, obj):
-        try:
-            out = compute(obj)
-        except OrigamiError as exc:
-            FreeCAD.Console.PrintError(f"Origami: {exc}\n")
-            raise
+    def _write(self, obj, out):
         shape = out.pop("Shape")
         for k, v in out.items():
             setattr(obj, k, v)
         obj.Shape = shape  # last: the view provider redraws on Shape
 
-    def onChanged(self, obj, prop):
-        pass
 
-    def dumps(self):
-        return None
-
-    def loads(self, state):
-        return None
-
-    __getstate__ = dumps
-    __setstate__ = loads
-
-
-def migrate(obj):
-    """Bring a restored object to :data:`SCHEMA_VERSION` (idempotent): add missing
-    properties, reset editor modes."""
-    _add_properties(obj)
-    if obj.SchemaVersion != SCHEMA_VERSION:
-        obj.SchemaVersion = SCHEMA_VERSION
-
-
-def is_fold_state_object(obj):
-    return getattr(getattr(obj, "Proxy", None), "Type", None) == TYPE
-
-
-def _where(obj):
-    return f"{TYPE} '{obj.Label}'"
-
-
-def _vec(p):
-    return FreeCAD.Vector(float(p[0]), float(p[1]), float(p[2]))
+#: bring a restored object to :data:`SCHEMA_VERSION` (idempotent): add missing properties,
+#: reset editor modes
+migrate = OrigamiFoldState.migrate
+is_fold_state_object = OrigamiFoldState.is_instance
+set_view_provider_factory = OrigamiFoldState.set_view_provider_factory
+_where = OrigamiFoldState.where
 
 
 def surface_hash(surface):
@@ -237,7 +198,7 @@ def compute(obj):
     else:
         frames, angles, driver, status = simulate_motion(surface)
         out.update(SourceHash=h, MotionAngles=[float(a) for a in angles],
-                   MotionVertices=[_vec(p) for p in frames.reshape(-1, 3)],
+                   MotionVertices=[vec(p) for p in frames.reshape(-1, 3)],
                    Frames=int(len(angles)), DriverEdge=driver,
                    MinAngle=float(angles[0]), MaxAngle=float(angles[-1]), Status=status)
     want = float(obj.FoldAngle.Value if hasattr(obj.FoldAngle, "Value") else obj.FoldAngle)
@@ -249,7 +210,7 @@ def compute(obj):
     shown = surface.with_vertices(X)
     out["Shape"] = surface_to_shape(shown)
     out["Residual"] = float(panel_distance_error(surface, X))
-    out.update(Vertices=[_vec(p) for p in X],
+    out.update(Vertices=[vec(p) for p in X],
                PanelSizes=[int(s) for s in surface.panel_sizes],
                PanelIndices=[int(i) for p in surface.panels for i in p],
                EdgeVertices=[int(i) for i in surface.edges.ravel()],
@@ -263,16 +224,14 @@ def make_fold_state(doc, source, fold_angle=None, name="FoldState", label=None):
     is removed again and the error raised."""
     from .thick_object import surface_of
     surface_of(source)  # a clear error before anything is added
-    obj = doc.addObject("Part::FeaturePython", name)
-    try:
-        OrigamiFoldState(obj)
+    with OrigamiFoldState.new_object(doc, name) as obj:
         obj.Label = label or f"{source.Label} folded"
         obj.Source = source
         surface = source_surface(obj)
         frames, angles, driver, status = simulate_motion(surface)
         obj.SourceHash = surface_hash(surface)
         obj.MotionAngles = [float(a) for a in angles]
-        obj.MotionVertices = [_vec(p) for p in frames.reshape(-1, 3)]
+        obj.MotionVertices = [vec(p) for p in frames.reshape(-1, 3)]
         obj.Frames = int(len(angles))
         obj.DriverEdge = driver
         obj.MinAngle, obj.MaxAngle = float(angles[0]), float(angles[-1])
@@ -281,20 +240,4 @@ def make_fold_state(doc, source, fold_angle=None, name="FoldState", label=None):
             d0 = np.abs(frames - np.asarray(surface.vertices)[None]).reshape(len(angles), -1)
             fold_angle = float(angles[int(np.argmin(d0.max(axis=1)))])
         obj.FoldAngle = float(fold_angle)
-        if FreeCAD.GuiUp and _VIEW_PROVIDER_FACTORY is not None:
-            _VIEW_PROVIDER_FACTORY(obj.ViewObject)
-        doc.recompute([obj])
-        if not obj.isValid():
-            raise InvalidSurfaceError(f"{_where(obj)}: recompute failed")
-    except Exception:
-        doc.removeObject(obj.Name)
-        raise
     return obj
-
-
-_VIEW_PROVIDER_FACTORY = None
-
-
-def set_view_provider_factory(factory):
-    global _VIEW_PROVIDER_FACTORY
-    _VIEW_PROVIDER_FACTORY = factory

@@ -18,78 +18,41 @@ import numpy as np
 import FreeCAD
 
 from ..errors import OrigamiError, InvalidSurfaceError
+from .feature import Feature, Prop, output_prop
 
 SCHEMA_VERSION = 1
 TYPE = "OrigamiReciprocalFigure"
-_PROP_OUTPUT = 8
 
 _PROPERTIES = (
-    ("App::PropertyLink", "Source", "Reciprocal", "The solved OrigamiDesign", 0, 0),
-    ("App::PropertyInteger", "Segments", "Result", "Number of line segments (foldlines)", 1, 1),
-    ("App::PropertyFloat", "ClosureError", "Result",
-     "Closure error of the figure (figure units: fold rates)", 1, 1),
-    ("App::PropertyFloat", "RelativeClosureError", "Result",
-     "Closure error divided by the largest segment", 1, 1),
-    ("App::PropertyInteger", "SchemaVersion", "Base",
-     "Layout version of this object's properties (for migrations)", 2, 0),
+    Prop("App::PropertyLink", "Source", "Reciprocal", "The solved OrigamiDesign"),
+    output_prop("App::PropertyInteger", "Segments", "Result",
+                "Number of line segments (foldlines)"),
+    output_prop("App::PropertyFloat", "ClosureError", "Result",
+                "Closure error of the figure (figure units: fold rates)"),
+    output_prop("App::PropertyFloat", "RelativeClosureError", "Result",
+                "Closure error divided by the largest segment"),
 )
 
 
-def _add_properties(obj):
-    have = set(obj.PropertiesList)
-    for typ, name, group, tip, mode, out in _PROPERTIES:
-        if name not in have:
-            obj.addProperty(typ, name, group, tip, _PROP_OUTPUT if out else 0)
-        obj.setEditorMode(name, mode)
-
-
-class OrigamiReciprocalFigure:
+class OrigamiReciprocalFigure(Feature):
     """Stateless proxy of a ``Part::FeaturePython`` (see the module docstring)."""
 
     Type = TYPE
+    SCHEMA_VERSION = SCHEMA_VERSION
+    PROPERTIES = _PROPERTIES
 
-    def __init__(self, obj):
-        _add_properties(obj)
-        obj.SchemaVersion = SCHEMA_VERSION
-        obj.Proxy = self
+    def _compute(self, obj):
+        return compute(obj)
 
-    def onDocumentRestored(self, obj):
-        migrate(obj)
-
-    def execute(self, obj):
-        try:
-            out = compute(obj)
-        except OrigamiError as exc:
-            FreeCAD.Console.PrintError(f"Origami: {exc}\n")
-            raise
+    def _write(self, obj, out):
         for k, v in out.items():
             setattr(obj, k, v)
 
-    def onChanged(self, obj, prop):
-        pass
 
-    def dumps(self):
-        return None
-
-    def loads(self, state):
-        return None
-
-    __getstate__ = dumps
-    __setstate__ = loads
-
-
-def migrate(obj):
-    _add_properties(obj)
-    if obj.SchemaVersion != SCHEMA_VERSION:
-        obj.SchemaVersion = SCHEMA_VERSION
-
-
-def is_reciprocal_object(obj):
-    return getattr(getattr(obj, "Proxy", None), "Type", None) == TYPE
-
-
-def _where(obj):
-    return f"{TYPE} '{obj.Label}'"
+migrate = OrigamiReciprocalFigure.migrate
+is_reciprocal_object = OrigamiReciprocalFigure.is_instance
+set_view_provider_factory = OrigamiReciprocalFigure.set_view_provider_factory
+_where = OrigamiReciprocalFigure.where
 
 
 def figure_of(design):
@@ -136,25 +99,7 @@ def make_reciprocal_object(doc, design, name="ReciprocalFigure", label=None):
     """Add an ``OrigamiReciprocalFigure`` of ``design`` to ``doc``, recompute, return it.
     On failure nothing is left in the document."""
     figure_of(design)  # a clear error before anything is added
-    obj = doc.addObject("Part::FeaturePython", name)
-    try:
-        OrigamiReciprocalFigure(obj)
+    with OrigamiReciprocalFigure.new_object(doc, name) as obj:
         obj.Label = label or f"{design.Label} reciprocal figure"
         obj.Source = design
-        if FreeCAD.GuiUp and _VIEW_PROVIDER_FACTORY is not None:
-            _VIEW_PROVIDER_FACTORY(obj.ViewObject)
-        doc.recompute([obj])
-        if not obj.isValid():
-            raise OrigamiError(f"{_where(obj)}: recompute failed")
-    except Exception:
-        doc.removeObject(obj.Name)
-        raise
     return obj
-
-
-_VIEW_PROVIDER_FACTORY = None
-
-
-def set_view_provider_factory(factory):
-    global _VIEW_PROVIDER_FACTORY
-    _VIEW_PROVIDER_FACTORY = factory

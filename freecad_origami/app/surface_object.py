@@ -45,57 +45,44 @@ import FreeCAD
 
 from ..errors import InvalidSurfaceError, OrigamiError
 from ..core.surface import Surface, ASSIGNMENTS
+from .feature import Feature, Prop, output_prop
 
-#: current layout of the properties; bump it and extend :func:`migrate` when it changes
+#: current layout of the properties; bump it and extend :meth:`OrigamiSurface._upgrade`
 SCHEMA_VERSION = 1
 
 #: the object's type name (proxy ``Type``)
 TYPE = "OrigamiSurface"
 
-#: (type, name, group, tooltip, editor mode) of every property; mode 1 read-only, 2 hidden
+#: the properties (Feature appends the hidden SchemaVersion)
 _PROPERTIES = (
-    ("App::PropertyVectorList", "Vertices", "Origami", "Vertex coordinates", 0),
-    ("App::PropertyIntegerList", "PanelSizes", "Origami",
-     "Number of vertices of each panel (panels are stored flattened in PanelIndices)", 0),
-    ("App::PropertyIntegerList", "PanelIndices", "Origami",
-     "Vertex indices of all panels, concatenated, counter-clockwise", 0),
-    ("App::PropertyIntegerList", "EdgeVertices", "Origami",
-     "Edges as flattened vertex pairs u0, v0, u1, v1, ... (u < v); "
-     "Assignment and FoldAngles are aligned with it", 0),
-    ("App::PropertyString", "Assignment", "Origami",
-     "One FOLD assignment letter per edge of EdgeVertices: B boundary, M mountain, V valley, "
-     "F flat, U unassigned, C cut, J join", 0),
-    ("App::PropertyFloatList", "FoldAngles", "Origami",
-     "Target fold angle per edge of EdgeVertices in degrees (valley +, mountain -), "
-     "nan where unknown; empty means all unknown", 0),
-    ("App::PropertyFile", "SourceFile", "Origami", "File the surface was imported from", 0),
-    ("App::PropertyInteger", "NumVertices", "Summary", "Number of vertices", 1),
-    ("App::PropertyInteger", "NumPanels", "Summary", "Number of panels", 1),
-    ("App::PropertyInteger", "NumEdges", "Summary", "Number of edges", 1),
-    ("App::PropertyInteger", "NumFoldlines", "Summary",
-     "Number of foldlines (interior edges shared by two panels)", 1),
-    ("App::PropertyInteger", "NumHoles", "Summary", "Number of holes (inner boundary loops)", 1),
-    ("App::PropertyString", "Kind", "Summary",
-     "Topological kind: disk, disk with holes, closed or other", 1),
-    ("App::PropertyInteger", "SchemaVersion", "Base",
-     "Layout version of this object's properties (for migrations)", 2),
+    Prop("App::PropertyVectorList", "Vertices", "Origami", "Vertex coordinates"),
+    Prop("App::PropertyIntegerList", "PanelSizes", "Origami",
+         "Number of vertices of each panel (panels are stored flattened in PanelIndices)"),
+    Prop("App::PropertyIntegerList", "PanelIndices", "Origami",
+         "Vertex indices of all panels, concatenated, counter-clockwise"),
+    Prop("App::PropertyIntegerList", "EdgeVertices", "Origami",
+         "Edges as flattened vertex pairs u0, v0, u1, v1, ... (u < v); "
+         "Assignment and FoldAngles are aligned with it"),
+    Prop("App::PropertyString", "Assignment", "Origami",
+         "One FOLD assignment letter per edge of EdgeVertices: B boundary, M mountain, V valley, "
+         "F flat, U unassigned, C cut, J join"),
+    Prop("App::PropertyFloatList", "FoldAngles", "Origami",
+         "Target fold angle per edge of EdgeVertices in degrees (valley +, mountain -), "
+         "nan where unknown; empty means all unknown"),
+    Prop("App::PropertyFile", "SourceFile", "Origami", "File the surface was imported from"),
+    output_prop("App::PropertyInteger", "NumVertices", "Summary", "Number of vertices"),
+    output_prop("App::PropertyInteger", "NumPanels", "Summary", "Number of panels"),
+    output_prop("App::PropertyInteger", "NumEdges", "Summary", "Number of edges"),
+    output_prop("App::PropertyInteger", "NumFoldlines", "Summary",
+                "Number of foldlines (interior edges shared by two panels)"),
+    output_prop("App::PropertyInteger", "NumHoles", "Summary",
+                "Number of holes (inner boundary loops)"),
+    output_prop("App::PropertyString", "Kind", "Summary",
+                "Topological kind: disk, disk with holes, closed or other"),
 )
-_SUMMARY = ("NumVertices", "NumPanels", "NumEdges", "NumFoldlines", "NumHoles", "Kind")
-#: Prop_Output: writing these in execute() does not touch the object again
-_PROP_OUTPUT = 8
 
 
-def _add_properties(obj):
-    """Add the missing properties and set their editor modes (idempotent)."""
-    have = set(obj.PropertiesList)
-    for typ, name, group, tip, mode in _PROPERTIES:
-        if name not in have:
-            attr = _PROP_OUTPUT if group == "Summary" else 0
-            obj.addProperty(typ, name, group, tip, attr)
-        obj.setEditorMode(name, mode)
-
-
-class OrigamiSurface:
+class OrigamiSurface(Feature):
     """Proxy of a ``Part::FeaturePython`` holding an origami surface.
 
     Stateless: create it with ``OrigamiSurface(obj)``; all data is in ``obj``'s properties.
@@ -104,26 +91,16 @@ class OrigamiSurface:
     """
 
     Type = TYPE
+    SCHEMA_VERSION = SCHEMA_VERSION
+    PROPERTIES = _PROPERTIES
+    Error = InvalidSurfaceError
 
-    def __init__(self, obj):
-        _add_properties(obj)
-        obj.SchemaVersion = SCHEMA_VERSION
-        obj.Proxy = self
+    def _compute(self, obj):
+        surface = surface_from_object(obj)
+        return surface, surface_to_shape(surface)
 
-    # ------------------------------------------------------------ lifecycle
-    def onDocumentRestored(self, obj):
-        migrate(obj)
-
-    def execute(self, obj):
-        # compute everything first, then write: a failure leaves the object unchanged
-        try:
-            surface = surface_from_object(obj)
-            shape = surface_to_shape(surface)
-        except OrigamiError as exc:
-            # one clear line in the report view; re-raising makes FreeCAD mark the object
-            # invalid ("Recompute failed") and keeps the previous Shape
-            FreeCAD.Console.PrintError(f"Origami: {exc}\n")
-            raise
+    def _write(self, obj, result):
+        surface, shape = result
         obj.Shape = shape
         summary = {
             "NumVertices": int(surface.n_vertices),
@@ -137,48 +114,30 @@ class OrigamiSurface:
             if getattr(obj, k) != v:
                 setattr(obj, k, v)
 
-    def onChanged(self, obj, prop):
-        pass
+    @classmethod
+    def _upgrade(cls, obj, version, had):
+        """* version 0 (no ``SchemaVersion`` / no ``EdgeVertices``): ``Assignment`` and
+        ``FoldAngles`` were aligned with ``Surface.edges`` (sorted ``u < v`` pairs of the
+        panels); the edge list is written out explicitly."""
+        if version < 1 and "EdgeVertices" not in had:
+            try:
+                edges = _panels_surface(obj, validate=False).edges
+                obj.EdgeVertices = [int(x) for x in edges.ravel()]
+            except OrigamiError as exc:
+                FreeCAD.Console.PrintWarning(
+                    f"Origami: {obj.Label}: could not migrate the edge list ({exc})\n")
 
-    # -------------------------------------------------------- serialization
-    def dumps(self):
-        return None
 
-    def loads(self, state):
-        return None
-
-    # 0.20.2 calls __getstate__/__setstate__, 1.x prefers dumps/loads
-    __getstate__ = dumps
-    __setstate__ = loads
-
-
-def migrate(obj):
-    """Bring an object restored from an older file to :data:`SCHEMA_VERSION` (idempotent).
-
-    * version 0 (no ``SchemaVersion`` / no ``EdgeVertices``): ``Assignment`` and ``FoldAngles``
-      were aligned with ``Surface.edges`` (sorted ``u < v`` pairs of the panels); the edge list
-      is written out explicitly.
-    * any version: missing properties are added and editor modes reset.
-    """
-    had = set(obj.PropertiesList)
-    version = obj.SchemaVersion if "SchemaVersion" in had else 0
-    _add_properties(obj)
-    if version < 1 and "EdgeVertices" not in had:
-        try:
-            edges = _panels_surface(obj, validate=False).edges
-            obj.EdgeVertices = [int(x) for x in edges.ravel()]
-        except OrigamiError as exc:
-            FreeCAD.Console.PrintWarning(
-                f"Origami: {obj.Label}: could not migrate the edge list ({exc})\n")
-    if obj.SchemaVersion != SCHEMA_VERSION:
-        obj.SchemaVersion = SCHEMA_VERSION
+#: bring a restored object to :data:`SCHEMA_VERSION` (idempotent; see ``_upgrade``)
+migrate = OrigamiSurface.migrate
+#: True for an ``OrigamiSurface`` document object
+is_surface_object = OrigamiSurface.is_instance
+#: register ``factory(view_object)`` that attaches the GUI view provider to new objects
+set_view_provider_factory = OrigamiSurface.set_view_provider_factory
+_where = OrigamiSurface.where
 
 
 # ---------------------------------------------------------------- conversions
-def _where(obj):
-    return f"OrigamiSurface '{obj.Label}'"
-
-
 def _panels_from_properties(obj):
     sizes = np.asarray(list(obj.PanelSizes), dtype=np.int64)
     idx = np.asarray(list(obj.PanelIndices), dtype=np.int64)
@@ -310,28 +269,13 @@ def make_surface_object(doc, surface, name="Surface", label=None, source_file=""
     """
     if not isinstance(surface, Surface):
         raise TypeError(f"make_surface_object: expected a Surface, got {type(surface).__name__}")
-    obj = doc.addObject("Part::FeaturePython", name)
-    try:
-        OrigamiSurface(obj)
+    with OrigamiSurface.new_object(doc, name) as obj:
         if label or surface.name:
             obj.Label = label or surface.name
         write_surface(obj, surface)
         if source_file:
             obj.SourceFile = source_file
-        if FreeCAD.GuiUp and _VIEW_PROVIDER_FACTORY is not None:
-            _VIEW_PROVIDER_FACTORY(obj.ViewObject)
-        doc.recompute([obj])
-        if not obj.isValid():
-            raise InvalidSurfaceError(f"{_where(obj)}: recompute failed")
-    except Exception:
-        doc.removeObject(obj.Name)
-        raise
     return obj
-
-
-def is_surface_object(obj):
-    """True for an ``OrigamiSurface`` document object."""
-    return getattr(getattr(obj, "Proxy", None), "Type", None) == TYPE
 
 
 # -------------------------------------------------------------------- shapes
@@ -374,12 +318,3 @@ def surface_to_shape(surface):
         faces.append(face)
     return Part.Compound(faces)
 
-
-#: set by freecad_origami.gui (``set_view_provider_factory``); app/ never imports the GUI
-_VIEW_PROVIDER_FACTORY = None
-
-
-def set_view_provider_factory(factory):
-    """Register ``factory(view_object)`` that attaches the GUI view provider to new objects."""
-    global _VIEW_PROVIDER_FACTORY
-    _VIEW_PROVIDER_FACTORY = factory

@@ -46,8 +46,9 @@ import numpy as np
 import FreeCAD
 
 from ..errors import OrigamiError, InvalidSurfaceError
+from .feature import Feature, Prop, output_prop
 
-#: current layout of the properties; bump it and extend :func:`migrate` when it changes
+#: current layout of the properties; bump it and extend :meth:`Feature._upgrade` when it changes
 SCHEMA_VERSION = 1
 #: the object's type name (proxy ``Type``)
 TYPE = "OrigamiThickPanels"
@@ -59,60 +60,40 @@ HINGES = ["none", "knuckle", "membrane"]
 SOURCE_PROPERTIES = ("Vertices", "PanelSizes", "PanelIndices", "EdgeVertices", "Assignment")
 
 _GROUP = "Thick panels"
-#: (type, name, group, tooltip, editor mode); mode 1 read-only, 2 hidden
+#: the properties (Feature appends the hidden SchemaVersion)
 _PROPERTIES = (
-    ("App::PropertyLink", "Source", _GROUP,
-     "The origami surface (or design) the panels are built on; they follow its changes", 0),
-    ("App::PropertyLength", "Thickness", _GROUP,
-     "Total panel thickness (tapered: half on each side of the ideal surface; "
-     "offset: all on one side)", 0),
-    ("App::PropertyEnumeration", "Method", _GROUP,
-     "tapered: bevelled slab centred on the surface; offset: one-sided slab on the side "
-     "away from which the panel folds", 0),
-    ("App::PropertyAngle", "RhoMax", _GROUP,
-     "Largest fold angle the bevels must allow (below 180 deg); 0 = the design's own fold "
-     "range (current fold angles and target FoldAngles)", 0),
-    ("App::PropertyLength", "HingeGap", _GROUP,
-     "Clear gap between the side faces of neighbouring panels at each crease", 0),
-    ("App::PropertyLength", "Kerf", _GROUP,
-     "Material removed by the cutter: every panel edge is pulled in by Kerf/2", 0),
-    ("App::PropertyEnumeration", "Hinges", _GROUP,
-     "Hinge pieces added as separate solids: none, knuckle (barrel with pin) or membrane "
-     "(strip across each crease)", 0),
-    ("App::PropertyLength", "HingeSize", _GROUP,
-     "Knuckle radius or membrane width; 0 = automatic from the thickness", 0),
-    ("App::PropertyInteger", "NumSolids", "Summary",
-     "Number of solids in the shape (panel solids and hinge pieces)", 1),
-    ("App::PropertyInteger", "NumPanelSolids", "Summary",
-     "Number of panel solids (one per convex panel, several for a non-convex panel)", 1),
-    ("App::PropertyVolume", "Volume", "Summary", "Total volume of all solids", 1),
-    ("App::PropertyDistance", "MinClearance", "Summary",
-     "Smallest signed clearance between panel solids that share no vertex, in the current "
-     "state (negative: interpenetration depth)", 1),
-    ("App::PropertyInteger", "SchemaVersion", "Base",
-     "Layout version of this object's properties (for migrations)", 2),
+    Prop("App::PropertyLink", "Source", _GROUP,
+         "The origami surface (or design) the panels are built on; they follow its changes"),
+    Prop("App::PropertyLength", "Thickness", _GROUP,
+         "Total panel thickness (tapered: half on each side of the ideal surface; "
+         "offset: all on one side)"),
+    Prop("App::PropertyEnumeration", "Method", _GROUP,
+         "tapered: bevelled slab centred on the surface; offset: one-sided slab on the side "
+         "away from which the panel folds", items=METHODS, default="tapered"),
+    Prop("App::PropertyAngle", "RhoMax", _GROUP,
+         "Largest fold angle the bevels must allow (below 180 deg); 0 = the design's own fold "
+         "range (current fold angles and target FoldAngles)"),
+    Prop("App::PropertyLength", "HingeGap", _GROUP,
+         "Clear gap between the side faces of neighbouring panels at each crease"),
+    Prop("App::PropertyLength", "Kerf", _GROUP,
+         "Material removed by the cutter: every panel edge is pulled in by Kerf/2"),
+    Prop("App::PropertyEnumeration", "Hinges", _GROUP,
+         "Hinge pieces added as separate solids: none, knuckle (barrel with pin) or membrane "
+         "(strip across each crease)", items=HINGES, default="none"),
+    Prop("App::PropertyLength", "HingeSize", _GROUP,
+         "Knuckle radius or membrane width; 0 = automatic from the thickness"),
+    output_prop("App::PropertyInteger", "NumSolids", "Summary",
+                "Number of solids in the shape (panel solids and hinge pieces)"),
+    output_prop("App::PropertyInteger", "NumPanelSolids", "Summary",
+                "Number of panel solids (one per convex panel, several for a non-convex panel)"),
+    output_prop("App::PropertyVolume", "Volume", "Summary", "Total volume of all solids"),
+    output_prop("App::PropertyDistance", "MinClearance", "Summary",
+                "Smallest signed clearance between panel solids that share no vertex, in the "
+                "current state (negative: interpenetration depth)"),
 )
-_SUMMARY = ("NumSolids", "NumPanelSolids", "Volume", "MinClearance")
-#: Prop_Output: writing these in execute() does not touch the object again
-_PROP_OUTPUT = 8
 
 
-def _add_properties(obj):
-    """Add the missing properties, set enumerations and editor modes (idempotent)."""
-    have = set(obj.PropertiesList)
-    for typ, name, group, tip, mode in _PROPERTIES:
-        if name not in have:
-            obj.addProperty(typ, name, group, tip, _PROP_OUTPUT if group == "Summary" else 0)
-            if name == "Method":
-                obj.Method = METHODS
-                obj.Method = "tapered"
-            elif name == "Hinges":
-                obj.Hinges = HINGES
-                obj.Hinges = "none"
-        obj.setEditorMode(name, mode)
-
-
-class OrigamiThickPanels:
+class OrigamiThickPanels(Feature):
     """Proxy of a ``Part::FeaturePython`` holding thick panels (stateless).
 
     The module path ``freecad_origami.app.thick_object`` and the class name are stored in
@@ -120,21 +101,14 @@ class OrigamiThickPanels:
     """
 
     Type = TYPE
+    SCHEMA_VERSION = SCHEMA_VERSION
+    PROPERTIES = _PROPERTIES
 
-    def __init__(self, obj):
-        _add_properties(obj)
-        obj.SchemaVersion = SCHEMA_VERSION
-        obj.Proxy = self
+    def _compute(self, obj):
+        return build(obj)
 
-    def onDocumentRestored(self, obj):
-        migrate(obj)
-
-    def execute(self, obj):
-        try:
-            shape, summary, placement = build(obj)
-        except OrigamiError as exc:
-            FreeCAD.Console.PrintError(f"Origami: {exc}\n")
-            raise
+    def _write(self, obj, result):
+        shape, summary, placement = result
         if placement is not None and not _same_placement(obj.Placement, placement):
             obj.Placement = placement
         obj.Shape = shape
@@ -144,30 +118,15 @@ class OrigamiThickPanels:
             if cur != v:
                 setattr(obj, k, v)
 
-    def onChanged(self, obj, prop):
-        pass
 
-    def dumps(self):
-        return None
-
-    def loads(self, state):
-        return None
-
-    __getstate__ = dumps
-    __setstate__ = loads
-
-
-def migrate(obj):
-    """Bring an object restored from an older file to :data:`SCHEMA_VERSION` (idempotent):
-    missing properties are added with their defaults, enumerations and editor modes reset."""
-    _add_properties(obj)
-    for name, items in (("Method", METHODS), ("Hinges", HINGES)):
-        cur = getattr(obj, name)
-        if list(obj.getEnumerationsOfProperty(name)) != items:
-            setattr(obj, name, items)
-            setattr(obj, name, cur if cur in items else items[0])
-    if obj.SchemaVersion != SCHEMA_VERSION:
-        obj.SchemaVersion = SCHEMA_VERSION
+#: bring a restored object to :data:`SCHEMA_VERSION` (idempotent): missing properties are
+#: added with their defaults, enumerations and editor modes reset
+migrate = OrigamiThickPanels.migrate
+#: True for an ``OrigamiThickPanels`` document object
+is_thick_object = OrigamiThickPanels.is_instance
+#: register ``factory(view_object)`` that attaches the GUI view provider to new objects
+set_view_provider_factory = OrigamiThickPanels.set_view_provider_factory
+_where = OrigamiThickPanels.where
 
 
 def _same_placement(a, b):
@@ -176,10 +135,6 @@ def _same_placement(a, b):
 
 
 # ---------------------------------------------------------------- the source
-def _where(obj):
-    return f"{TYPE} '{obj.Label}'"
-
-
 def is_surface_like(obj):
     """True for an object carrying the surface properties (OrigamiSurface, OrigamiDesign)."""
     if obj is None:
@@ -361,11 +316,6 @@ def build(obj):
 
 
 # ------------------------------------------------------------------- factory
-def is_thick_object(obj):
-    """True for an ``OrigamiThickPanels`` document object."""
-    return getattr(getattr(obj, "Proxy", None), "Type", None) == TYPE
-
-
 def default_thickness(surface):
     """A sensible total thickness: 8 % of the mean edge length, rounded to 2 digits."""
     t = 0.08 * float(surface.scale)
@@ -389,9 +339,8 @@ def make_thick_panels(doc, source, thickness=None, method="tapered", rho_max=0.0
         raise OrigamiError(f"unknown thick-panel method {method!r} ({', '.join(METHODS)})")
     if hinges not in HINGES:
         raise OrigamiError(f"unknown hinge kind {hinges!r} ({', '.join(HINGES)})")
-    obj = doc.addObject("Part::FeaturePython", name)
-    try:
-        OrigamiThickPanels(obj)
+    # build() checks first (a failing recompute would print FreeCAD's traceback)
+    with OrigamiThickPanels.new_object(doc, name, check=build) as obj:
         obj.Label = label or f"{source.Label} thick"
         obj.Source = source
         obj.Thickness = float(default_thickness(surface) if thickness is None else thickness)
@@ -401,24 +350,4 @@ def make_thick_panels(doc, source, thickness=None, method="tapered", rho_max=0.0
         obj.Kerf = float(kerf)
         obj.Hinges = hinges
         obj.HingeSize = float(hinge_size)
-        if FreeCAD.GuiUp and _VIEW_PROVIDER_FACTORY is not None:
-            _VIEW_PROVIDER_FACTORY(obj.ViewObject)
-        # check first (a failing recompute would print FreeCAD's traceback)
-        build(obj)
-        doc.recompute([obj])
-        if not obj.isValid():
-            raise OrigamiError(f"{_where(obj)}: recompute failed")
-    except Exception:
-        doc.removeObject(obj.Name)
-        raise
     return obj
-
-
-#: set by freecad_origami.gui.fabrication_commands; app/ never imports the GUI
-_VIEW_PROVIDER_FACTORY = None
-
-
-def set_view_provider_factory(factory):
-    """Register ``factory(view_object)`` that attaches the GUI view provider to new objects."""
-    global _VIEW_PROVIDER_FACTORY
-    _VIEW_PROVIDER_FACTORY = factory

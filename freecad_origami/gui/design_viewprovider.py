@@ -17,9 +17,9 @@ The proxy is stateless (``dumps`` returns None).
 """
 from __future__ import annotations
 
-import os
-
 import numpy as np
+
+from . import coin_lines as cl
 
 _COLORS = (
     ("MountainColor", "Colour of mountain folds (M)", (0.85, 0.10, 0.10)),
@@ -32,14 +32,7 @@ _COLORS = (
 LINE_KINDS = (("MountainColor", "M"), ("ValleyColor", "V"), ("BoundaryColor", "BC"),
               ("OtherColor", "FUJ"))
 
-
-def _icon(name):
-    import freecad_origami
-    return os.path.join(freecad_origami.ICONS_DIR, name)
-
-
-def _rgb(c):
-    return tuple(float(x) for x in tuple(c)[:3])
+_rgb = cl.rgb  # imported by drag_taskpanel
 
 
 def topology_lists(obj):
@@ -60,14 +53,7 @@ def topology_lists(obj):
 
 def line_indices(pairs, letters):
     """Kind (colour property) → flat coordIndex list [u, v, -1, …]."""
-    out = {}
-    for prop, kinds in LINE_KINDS:
-        li = []
-        for (u, v), c in zip(pairs, letters):
-            if c in kinds:
-                li.extend((u, v, -1))
-        out[prop] = li
-    return out
+    return cl.kind_indices(pairs, letters, LINE_KINDS)
 
 
 def reciprocal_placement(X, segment_points, gap=0.25, size=0.7):
@@ -91,66 +77,34 @@ def reciprocal_placement(X, segment_points, gap=0.25, size=0.7):
     return s, target - s * pc
 
 
-class ViewProviderOrigamiDesign:
+class ViewProviderOrigamiDesign(cl.CoinViewProvider):
     """Coin display of an origami design (see the module docstring)."""
 
-    def __init__(self, vobj):
-        self._add_properties(vobj)
-        vobj.Proxy = self
+    ICON = "OrigamiDesign.svg"
+    DISPLAY_MODE = "Design"
+    GEOMETRY_PROPERTIES = ("Shape", "ReciprocalSegments")
+    PROPERTIES = cl.color_properties(_COLORS) + (
+        ("App::PropertyFloat", "CreaseWidth", "Line width of the creases in pixels", 3.0),
+        ("App::PropertyBool", "ShowReciprocal",
+         "Draw the reciprocal figure beside the surface", True),
+        ("App::PropertyBool", "HiddenCreases",
+         "Draw creases hidden behind panels as thin pale lines", True),
+        ("App::PropertyPercent", "PanelTransparency", "Transparency of the panels", 0),
+    )
 
-    @staticmethod
-    def _add_properties(vobj):
-        have = set(vobj.PropertiesList)
-        for name, tip, rgb in _COLORS:
-            if name not in have:
-                vobj.addProperty("App::PropertyColor", name, "Origami", tip)
-                setattr(vobj, name, rgb)
-        if "CreaseWidth" not in have:
-            vobj.addProperty("App::PropertyFloat", "CreaseWidth", "Origami",
-                             "Line width of the creases in pixels")
-            vobj.CreaseWidth = 3.0
-        if "ShowReciprocal" not in have:
-            vobj.addProperty("App::PropertyBool", "ShowReciprocal", "Origami",
-                             "Draw the reciprocal figure beside the surface")
-            vobj.ShowReciprocal = True
-        if "HiddenCreases" not in have:
-            vobj.addProperty("App::PropertyBool", "HiddenCreases", "Origami",
-                             "Draw creases hidden behind panels as thin pale lines")
-            vobj.HiddenCreases = True
-        if "PanelTransparency" not in have:
-            vobj.addProperty("App::PropertyPercent", "PanelTransparency", "Origami",
-                             "Transparency of the panels")
-            vobj.PanelTransparency = 0
-
-    def attach(self, vobj):
+    def _build_scene(self):
         from pivy import coin
-        self._add_properties(vobj)
-        self.ViewObject = vobj
-        self.Object = vobj.Object
-        self.root = coin.SoSeparator()
+        root = coin.SoSeparator()
         self.body = coin.SoSwitch()
         self.body.whichChild = coin.SO_SWITCH_ALL
-        self.root.addChild(self.body)
+        root.addChild(self.body)
         self.coords = coin.SoCoordinate3()
         self.body.addChild(self.coords)
-        panels = coin.SoSeparator()
-        hints = coin.SoShapeHints()
-        hints.vertexOrdering = coin.SoShapeHints.COUNTERCLOCKWISE
-        hints.shapeType = coin.SoShapeHints.UNKNOWN_SHAPE_TYPE
-        hints.faceType = coin.SoShapeHints.UNKNOWN_FACE_TYPE
-        hints.creaseAngle = 0.0
-        self.panel_material = coin.SoMaterial()
-        offset = coin.SoPolygonOffset()
-        offset.factor = 1.0
-        offset.units = 1.0
         self.faces = coin.SoIndexedFaceSet()
-        for n in (hints, self.panel_material, offset, self.faces):
-            panels.addChild(n)
+        panels, self.panel_material = cl.panel_group(self.faces)
         self.body.addChild(panels)
         lines = coin.SoSeparator()
-        light = coin.SoLightModel()
-        light.model = coin.SoLightModel.BASE_COLOR
-        lines.addChild(light)
+        lines.addChild(cl.unlit())
         self.line_materials, self.line_sets = {}, {}
         # hidden creases first: thin pale lines where the depth test fails (behind panels)
         self.hidden_switch = coin.SoSwitch()
@@ -185,42 +139,16 @@ class ViewProviderOrigamiDesign:
         # reciprocal figure
         self.rec_switch = coin.SoSwitch()
         rsep = coin.SoSeparator()
-        rl = coin.SoLightModel()
-        rl.model = coin.SoLightModel.BASE_COLOR
         self.rec_material = coin.SoMaterial()
         self.rec_style = coin.SoDrawStyle()
         self.rec_coords = coin.SoCoordinate3()
         self.rec_lines = coin.SoLineSet()
-        for n in (rl, self.rec_material, self.rec_style, self.rec_coords, self.rec_lines):
+        for n in (cl.unlit(), self.rec_material, self.rec_style, self.rec_coords,
+                  self.rec_lines):
             rsep.addChild(n)
         self.rec_switch.addChild(rsep)
-        self.root.addChild(self.rec_switch)
-        vobj.addDisplayMode(self.root, "Design")
-        self._update_style(vobj)
-        self._update_geometry(vobj.Object)
-
-    def getDisplayModes(self, vobj):
-        return ["Design"]
-
-    def getDefaultDisplayMode(self):
-        return "Design"
-
-    def setDisplayMode(self, mode):
-        return mode
-
-    def updateData(self, obj, prop):
-        if prop in ("Shape", "ReciprocalSegments") and getattr(self, "root", None) is not None:
-            self._update_geometry(obj)
-
-    def onChanged(self, vobj, prop):
-        if getattr(self, "root", None) is None:
-            return
-        if prop in [c[0] for c in _COLORS] or prop in ("CreaseWidth", "PanelTransparency",
-                                                       "ShowReciprocal", "HiddenCreases"):
-            self._update_style(vobj)
-
-    def getIcon(self):
-        return _icon("OrigamiDesign.svg")
+        root.addChild(self.rec_switch)
+        return root
 
     def claimChildren(self):
         base = getattr(self.Object, "Base", None) if hasattr(self, "Object") else None
@@ -253,29 +181,21 @@ class ViewProviderOrigamiDesign:
         self._live = bool(live)
         if getattr(self, "body", None) is not None:
             self.body.whichChild = -1 if live else coin.SO_SWITCH_ALL
-            self._update_style(self.ViewObject)
+            self._restyle(self.ViewObject)
 
     # --------------------------------------------------------------- internals
     def _update_style(self, vobj):
         from pivy import coin
-        if "PanelColor" not in vobj.PropertiesList:
-            return
-        pc = _rgb(vobj.PanelColor)
-        self.panel_material.diffuseColor.setValue(*[0.75 * c for c in pc])
-        self.panel_material.ambientColor.setValue(*[0.20 * c for c in pc])
-        self.panel_material.emissiveColor.setValue(*[0.30 * c for c in pc])
-        self.panel_material.specularColor.setValue(0.05, 0.05, 0.05)
-        self.panel_material.shininess.setValue(0.2)
-        self.panel_material.transparency.setValue(vobj.PanelTransparency / 100.0)
+        cl.style_panels(self.panel_material, vobj.PanelColor, vobj.PanelTransparency)
         width = max(float(vobj.CreaseWidth), 0.5)
         self.line_style.lineWidth.setValue(width)
         for prop, _ in LINE_KINDS:
-            rgb = _rgb(getattr(vobj, prop))
+            rgb = cl.rgb(getattr(vobj, prop))
             self.line_materials[prop].diffuseColor.setValue(*rgb)
             self.hidden_materials[prop].diffuseColor.setValue(*[0.35 * c + 0.65 for c in rgb])
         self.hidden_switch.whichChild = (coin.SO_SWITCH_ALL if vobj.HiddenCreases
                                          and self.hidden_switch.getNumChildren() else -1)
-        self.rec_material.diffuseColor.setValue(*_rgb(vobj.ReciprocalColor))
+        self.rec_material.diffuseColor.setValue(*cl.rgb(vobj.ReciprocalColor))
         self.rec_style.lineWidth.setValue(max(0.5 * width, 1.0))
         show = vobj.ShowReciprocal and not getattr(self, "_live", False)
         self.rec_switch.whichChild = coin.SO_SWITCH_ALL if show else -1
@@ -287,53 +207,28 @@ class ViewProviderOrigamiDesign:
         flat = [i for f in faces for i in f]
         ok = n > 0 and all(0 <= i < n for i in flat) and all(0 <= i < n for p in pairs for i in p)
         if not ok:
-            self.coords.point.setNum(0)
-            self.faces.coordIndex.setNum(0)
-            for ls in self.line_sets.values():
-                ls.coordIndex.setNum(0)
-            self.rec_coords.point.setNum(0)
-            self.rec_lines.numVertices.setNum(0)
-            return
-        self.coords.point.setNum(n)
-        self.coords.point.setValues(0, n, pts)
+            pts, faces, pairs = [], [], []
+        cl.set_values(self.coords.point, pts)
         fi = []
         for f in faces:
             fi.extend(f)
             fi.append(-1)
-        self.faces.coordIndex.setNum(len(fi))
-        self.faces.coordIndex.setValues(0, len(fi), fi)
+        cl.set_values(self.faces.coordIndex, fi)
         for prop, li in line_indices(pairs, letters).items():
-            ls = self.line_sets[prop]
-            ls.coordIndex.setNum(len(li))
-            if li:
-                ls.coordIndex.setValues(0, len(li), li)
-        self.set_reciprocal(np.array(pts), [(v.x, v.y, v.z)
-                                            for v in getattr(obj, "ReciprocalSegments", [])])
+            cl.set_values(self.line_sets[prop].coordIndex, li)
+        segs = [(v.x, v.y, v.z) for v in getattr(obj, "ReciprocalSegments", [])] if ok else []
+        self.set_reciprocal(np.array(pts), segs)
 
     def set_reciprocal(self, X, segment_points, placement=None):
         """Draw the reciprocal figure's segments (2 points each) beside the surface X."""
         P = np.asarray(segment_points, float).reshape(-1, 3)
         if not len(P):
-            self.rec_coords.point.setNum(0)
-            self.rec_lines.numVertices.setNum(0)
-            return
-        s, off = placement or reciprocal_placement(X, P)
-        D = s * P + off
-        pts = [tuple(map(float, p)) for p in D]
-        self.rec_coords.point.setNum(len(pts))
-        self.rec_coords.point.setValues(0, len(pts), pts)
-        k = len(pts) // 2
-        self.rec_lines.numVertices.setNum(k)
-        self.rec_lines.numVertices.setValues(0, k, [2] * k)
-
-    def dumps(self):
-        return None
-
-    def loads(self, state):
-        return None
-
-    __getstate__ = dumps
-    __setstate__ = loads
+            pts = []
+        else:
+            s, off = placement or reciprocal_placement(X, P)
+            pts = [tuple(map(float, p)) for p in s * P + off]
+        cl.set_values(self.rec_coords.point, pts)
+        cl.set_values(self.rec_lines.numVertices, [2] * (len(pts) // 2))
 
 
 def attach_view_provider(vobj):

@@ -4,12 +4,11 @@ coloured by assignment) reused as it is — the fold state carries the same ``Ve
 shown state. Stateless (``dumps`` returns None)."""
 from __future__ import annotations
 
-from .surface_viewprovider import ViewProviderOrigamiSurface, _icon
+from .surface_viewprovider import ViewProviderOrigamiSurface
 
 
 class ViewProviderOrigamiFoldState(ViewProviderOrigamiSurface):
-    def getIcon(self):
-        return _icon("Origami_FoldState.svg")
+    ICON = "Origami_FoldState.svg"
 
 
 def attach_view_provider(vobj):

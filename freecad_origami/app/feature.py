@@ -1,0 +1,217 @@
+"""What every Origami document object shares: the base class of the FeaturePython proxies.
+
+A proxy class lists its properties in ONE table of :class:`Prop` rows and derives from
+:class:`Feature`, which provides
+
+* adding the missing properties with their defaults, enumeration items and editor modes
+  (idempotent; a hidden ``SchemaVersion`` property is appended to every table),
+* ``onDocumentRestored`` → :meth:`Feature.migrate` (add what is missing, reset enumerations,
+  the :meth:`Feature._upgrade` hook for older layouts, then the current schema version),
+* ``execute`` → ``_compute`` (may raise :class:`~freecad_origami.errors.OrigamiError`: one line
+  in the report view, FreeCAD marks the object invalid and keeps the previous shape) then
+  ``_write``,
+* stateless serialization (``dumps``/``loads`` return None),
+* the type check :meth:`Feature.is_instance`, the GUI's view-provider factory, and
+  :meth:`Feature.new_object`, which adds an object and recomputes it or removes it again, so a
+  failure never leaves a half-made object in the document.
+
+The subclass keeps its own module and class name: those are what FreeCAD stores in .FCStd
+files. This module imports FreeCAD but nothing from the GUI.
+"""
+from __future__ import annotations
+
+import contextlib
+from typing import NamedTuple
+
+import FreeCAD
+
+from ..errors import OrigamiError
+
+#: editor modes (``obj.setEditorMode``)
+NORMAL, READ_ONLY, HIDDEN = 0, 1, 2
+#: Prop_Output: writing such a property in execute() does not touch the object again
+PROP_OUTPUT = 8
+
+
+class Prop(NamedTuple):
+    """One property of a proxy's table."""
+
+    type: str
+    name: str
+    group: str
+    tooltip: str
+    mode: int = NORMAL
+    #: a result (Prop_Output), written by ``execute``
+    output: bool = False
+    #: value set when the property is added (None: FreeCAD's default); for an enumeration,
+    #: the selected item
+    default: object = None
+    #: the items of an ``App::PropertyEnumeration``
+    items: tuple = ()
+
+
+def output_prop(type, name, group, tooltip, mode=READ_ONLY):
+    """A result property (Prop_Output, read-only unless ``mode`` says otherwise)."""
+    return Prop(type, name, group, tooltip, mode, output=True)
+
+
+SCHEMA_PROPERTY = Prop("App::PropertyInteger", "SchemaVersion", "Base",
+                       "Layout version of this object's properties (for migrations)", HIDDEN)
+
+
+def add_properties(obj, table):
+    """Add the properties of ``table`` that ``obj`` lacks (with their enumeration items and
+    defaults) and set every editor mode (idempotent)."""
+    have = set(obj.PropertiesList)
+    for p in table:
+        if p.name not in have:
+            obj.addProperty(p.type, p.name, p.group, p.tooltip, PROP_OUTPUT if p.output else 0)
+            if p.items:
+                setattr(obj, p.name, list(p.items))
+            if p.default is not None:
+                setattr(obj, p.name, p.default)
+        obj.setEditorMode(p.name, p.mode)
+
+
+def reset_enumerations(obj, table):
+    """Give every enumeration of ``table`` its current items, keeping the selected one when it
+    is still an item (else the first)."""
+    for p in table:
+        items = list(p.items)
+        if items and list(obj.getEnumerationsOfProperty(p.name)) != items:
+            cur = getattr(obj, p.name)
+            setattr(obj, p.name, items)
+            setattr(obj, p.name, cur if cur in items else items[0])
+
+
+def vec(p):
+    """A ``FreeCAD.Vector`` of a 3-sequence."""
+    return FreeCAD.Vector(float(p[0]), float(p[1]), float(p[2]))
+
+
+#: proxy Type → factory(view_object), registered by the GUI (app/ never imports it)
+_VIEW_PROVIDER_FACTORIES = {}
+
+
+class Stateless:
+    """Nothing of the proxy is saved: ``dumps``/``loads`` return None (for document objects
+    and view providers alike; all data lives in typed properties)."""
+
+    def dumps(self):
+        return None
+
+    def loads(self, state):
+        return None
+
+    # 0.20.2 calls __getstate__/__setstate__, 1.x prefers dumps/loads
+    __getstate__ = dumps
+    __setstate__ = loads
+
+
+class Feature(Stateless):
+    """Stateless proxy base of a ``Part::FeaturePython`` (see the module docstring).
+
+    Subclasses set ``Type``, ``PROPERTIES`` (a tuple of :class:`Prop`), ``SCHEMA_VERSION``,
+    ``Error`` (raised when the recompute of a new object fails) and define
+    ``_compute(obj)`` / ``_write(obj, result)``.
+    """
+
+    Type = None
+    SCHEMA_VERSION = 1
+    PROPERTIES = ()
+    Error = OrigamiError
+
+    def __init__(self, obj):
+        add_properties(obj, self.properties())
+        obj.SchemaVersion = self.SCHEMA_VERSION
+        obj.Proxy = self
+
+    @classmethod
+    def properties(cls):
+        return tuple(cls.PROPERTIES) + (SCHEMA_PROPERTY,)
+
+    # ------------------------------------------------------------ lifecycle
+    def onDocumentRestored(self, obj):
+        self.migrate(obj)
+
+    def execute(self, obj):
+        # compute everything first, then write: a failure leaves the object unchanged
+        try:
+            result = self._compute(obj)
+        except OrigamiError as exc:
+            # one clear line in the report view; re-raising makes FreeCAD mark the object
+            # invalid ("Recompute failed") and keeps the previous Shape
+            FreeCAD.Console.PrintError(f"Origami: {exc}\n")
+            raise
+        self._write(obj, result)
+
+    def _compute(self, obj):
+        raise NotImplementedError
+
+    def _write(self, obj, result):
+        raise NotImplementedError
+
+    def onChanged(self, obj, prop):
+        pass
+
+    # ------------------------------------------------------------ migration
+    @classmethod
+    def migrate(cls, obj):
+        """Bring an object restored from an older file to ``SCHEMA_VERSION`` (idempotent):
+        add the missing properties (with their defaults), reset enumerations and editor
+        modes, run :meth:`_upgrade`."""
+        had = set(obj.PropertiesList)
+        version = obj.SchemaVersion if "SchemaVersion" in had else 0
+        table = cls.properties()
+        add_properties(obj, table)
+        reset_enumerations(obj, table)
+        cls._upgrade(obj, version, had)
+        if obj.SchemaVersion != cls.SCHEMA_VERSION:
+            obj.SchemaVersion = cls.SCHEMA_VERSION
+
+    @classmethod
+    def _upgrade(cls, obj, version, had):
+        """Convert the data of a file of schema ``version`` (``had``: its property names)."""
+
+    # ------------------------------------------------------------- helpers
+    @classmethod
+    def is_instance(cls, obj):
+        """True for a document object with this proxy type."""
+        return getattr(getattr(obj, "Proxy", None), "Type", None) == cls.Type
+
+    @classmethod
+    def where(cls, obj):
+        """How messages name the object: ``Type 'Label'``."""
+        return f"{cls.Type} '{obj.Label}'"
+
+    @classmethod
+    def set_view_provider_factory(cls, factory):
+        """Register ``factory(view_object)`` that attaches the GUI view provider to new
+        objects of this type."""
+        _VIEW_PROVIDER_FACTORIES[cls.Type] = factory
+
+    @classmethod
+    @contextlib.contextmanager
+    def new_object(cls, doc, name, check=None):
+        """``with Proxy.new_object(doc, name) as obj:`` fill in ``obj``'s properties.
+
+        Adds a ``Part::FeaturePython`` with this proxy; after the block attaches the view
+        provider (GUI up and registered), runs ``check(obj)`` (a clear error instead of a
+        recompute traceback), recomputes the object and raises ``Error`` if it is not
+        valid. On any exception, in the block or after it, the object is removed again.
+        """
+        obj = doc.addObject("Part::FeaturePython", name)
+        try:
+            cls(obj)
+            yield obj
+            factory = _VIEW_PROVIDER_FACTORIES.get(cls.Type)
+            if FreeCAD.GuiUp and factory is not None:
+                factory(obj.ViewObject)
+            if check is not None:
+                check(obj)
+            doc.recompute([obj])
+            if not obj.isValid():
+                raise cls.Error(f"{cls.where(obj)}: recompute failed")
+        except Exception:
+            doc.removeObject(obj.Name)
+            raise
