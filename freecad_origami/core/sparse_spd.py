@@ -163,7 +163,7 @@ class SPDFactor:
     from order :data:`ND_MIN` on, SuperLU's ``small_ordering`` (``"MMD_AT_PLUS_A"`` or
     ``"COLAMD"``) below. Raises ``RuntimeError`` (SuperLU's) when a pivot is exactly zero,
     i.e. A is singular. Attributes: ``n``, ``perm`` (None: SuperLU ordered), ``nnz`` (entries
-    of L + U), ``pivots`` (|D| of the LDLᵀ, in A's own row order)."""
+    of L + U, computed on request), ``pivots`` (|D| of the LDLᵀ, in A's own row order)."""
 
     def __init__(self, A, perm=None, small_ordering="MMD_AT_PLUS_A"):
         A = sp.csc_matrix(A)
@@ -182,7 +182,11 @@ class SPDFactor:
             Ap = A[p][:, p].tocsc()
             self._lu = spla.splu(Ap, permc_spec="NATURAL", diag_pivot_thresh=0.0,
                                  options=dict(SymmetricMode=True))
-        self.nnz = int(self._lu.L.nnz + self._lu.U.nnz)
+
+    @property
+    def nnz(self):
+        """Entries of L + U (builds copies of both factors: for diagnostics only)."""
+        return int(self._lu.L.nnz + self._lu.U.nnz)
 
     @property
     def pivots(self):
