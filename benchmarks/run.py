@@ -27,9 +27,9 @@ that the memory numbers belong to that computation alone:
 
 Dense references run the *same algorithm* with dense linear algebra (monkeypatched into the
 modules of the worker subprocess only): the drag step's and initial solution's rank-truncated
-minimum-norm solver with a dense Cholesky factorisation of K = C Cᵀ + ε² I instead of SuperLU,
-the Levenberg–Marquardt steps with a dense LU, the folding simulator's normal equations with a
-dense Cholesky, analysis with its dense SVD path forced for every size, rigidity with
+minimum-norm solver with a dense Cholesky factorisation of K = C Cᵀ + ε² I instead of the sparse
+LDLᵀ, the Levenberg–Marquardt steps and the folding simulator's normal equations with a dense
+Cholesky (``sparse_spd.SPDFactor`` swapped in both modules), analysis with its dense SVD path forced for every size, rigidity with
 ``method="dense"``. A dense run is skipped (``dense_seconds`` null) when the cubic/quadratic
 extrapolation from the previous size predicts more than ``--dense-max-seconds`` (20 s) or
 ``--dense-max-mib`` (4 GiB); ``dense_estimate_seconds`` then holds that extrapolation.
@@ -85,10 +85,9 @@ QUICK_PLAN = {
 #: skipped once one size timed out
 TIMEOUTS = {"analysis": 45.0, "analysis_modes": 60.0, ("analysis", "BoxPleatPyramid"): 180.0}
 
-#: largest sweep size of the default full run (keeps it near 15 minutes on the loaded 2-core
-#: machine; ``--sizes`` overrides): thick panels are linear (~5 ms per panel) and rigidity's
-#: sparse path currently allocates an m × m matrix (46 GiB at 10,000 vertices)
-SIZE_CAPS = {"thick_panels": 2500, "rigidity": 2500}
+#: largest sweep size of the default full run (keeps it near 15 minutes on the 2-core machine;
+#: ``--sizes`` overrides): thick panels are linear, ~5 ms per panel
+SIZE_CAPS = {"thick_panels": 2500}
 
 #: vertex counts of the fixed loads (for records of runs that failed before building them)
 KNOWN_VERTICES = {"snub": 60, "BoxPleatPyramid": 2704, "BoxPleatTessellation": 5776,
@@ -198,37 +197,28 @@ def install_dense():
             lam = np.linalg.eigvalsh(self._Kd)
             return int((lam > cut).sum())
 
-    class _DenseLU:
-        def __init__(self, M):
-            self._f = sla.lu_factor(M.toarray(), check_finite=False)
+    class DenseSPDFactor:
+        """sparse_spd.SPDFactor with a dense Cholesky (LM steps, folding normal equations)."""
+
+        def __init__(self, A, perm=None, small_ordering=None):
+            self.n = A.shape[0]
+            self.perm = None
+            try:
+                self._c = sla.cho_factor(A.toarray(), lower=True, check_finite=False)
+            except np.linalg.LinAlgError as exc:
+                raise RuntimeError(f"dense Cholesky: {exc}") from None
+
+        @property
+        def pivots(self):
+            return np.diag(self._c[0]) ** 2
 
         def solve(self, b):
-            return sla.lu_solve(self._f, b, check_finite=False)
-
-    class _SplaShim:
-        def __getattr__(self, name):
-            import scipy.sparse.linalg as spla
-            return getattr(spla, name)
-
-        @staticmethod
-        def splu(M, **kw):
-            return _DenseLU(M)
+            return sla.cho_solve(self._c, np.asarray(b, float), check_finite=False)
 
     solver.MinNormSolver = DenseMinNormSolver
-    solver.spla = _SplaShim()
-    try:
-        from freecad_origami.core import folding
-
-        def dense_solve_ls(A, rhs, damping=1e-12):
-            A = sp.csr_matrix(A)
-            M = (A.T @ A).toarray()
-            d = np.diag(M)
-            mu = damping * (float(np.mean(d)) if len(d) else 1.0)
-            M[np.diag_indices(len(M))] += mu
-            return sla.solve(M, A.T @ rhs, assume_a="pos", check_finite=False)
-        folding._solve_ls = dense_solve_ls
-    except ImportError:
-        pass
+    solver.SPDFactor = DenseSPDFactor
+    from freecad_origami.core import folding
+    folding.SPDFactor = DenseSPDFactor
     try:
         from freecad_origami.core import analysis
         analysis.DENSE_MAX = 10 ** 9

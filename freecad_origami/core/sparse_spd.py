@@ -40,6 +40,7 @@ import hashlib
 from collections import OrderedDict
 
 import numpy as np
+import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.sparse import csgraph
@@ -53,6 +54,10 @@ __all__ = ["nested_dissection", "ordering", "SPDFactor", "spd_solve_operator"]
 #: 22 M factor entries in 4.5 s against 43 M in 7.6 s; K of the drag step, 38,614 rows: 19 M in
 #: 2.2 s against COLAMD's 28 M in 4.2 s and MMD's 32 M in 25 s)
 ND_MIN = 20000
+
+#: up to this order a dense Cholesky (LAPACK) is faster than any sparse factorisation (snub
+#: dodecahedron's 330-unknown LM steps: initial solution 0.36 s sparse, 0.25 s dense)
+DENSE_MAX = 1000
 
 #: parts of at most this many nodes are not dissected further
 LEAF = 64
@@ -161,7 +166,8 @@ class SPDFactor:
 
     ``perm``: a symmetric ordering to use; default :func:`ordering` (nested dissection) of A
     from order :data:`ND_MIN` on, SuperLU's ``small_ordering`` (``"MMD_AT_PLUS_A"`` or
-    ``"COLAMD"``) below. Raises ``RuntimeError`` (SuperLU's) when a pivot is exactly zero,
+    ``"COLAMD"``) below, and a dense Cholesky up to order :data:`DENSE_MAX` (unless it finds
+    A not numerically positive definite). Raises ``RuntimeError`` (SuperLU's) when a pivot is exactly zero,
     i.e. A is singular. Attributes: ``n``, ``perm`` (None: SuperLU ordered), ``nnz`` (entries
     of L + U, computed on request), ``pivots`` (|D| of the LDLᵀ, in A's own row order)."""
 
@@ -169,6 +175,15 @@ class SPDFactor:
         A = sp.csc_matrix(A)
         n = A.shape[0]
         self.n = n
+        self._chol = None
+        if perm is None and n <= DENSE_MAX:
+            try:
+                self._chol = sla.cho_factor(A.toarray(), lower=True, check_finite=False)
+            except np.linalg.LinAlgError:
+                pass                     # not numerically SPD: the LDLᵀ decides below
+            else:
+                self.perm = self._iperm = self._lu = None
+                return
         if perm is None and n < ND_MIN:
             self.perm = None
             self._lu = spla.splu(A, permc_spec=small_ordering, diag_pivot_thresh=0.0,
@@ -186,11 +201,15 @@ class SPDFactor:
     @property
     def nnz(self):
         """Entries of L + U (builds copies of both factors: for diagnostics only)."""
+        if self._chol is not None:
+            return self.n * (self.n + 1)
         return int(self._lu.L.nnz + self._lu.U.nnz)
 
     @property
     def pivots(self):
         """|D| of the LDLᵀ, indexed like A's rows."""
+        if self._chol is not None:
+            return np.diag(self._chol[0]) ** 2
         lu = self._lu
         d = np.abs(lu.U.diagonal())
         # U is the factor of Pr A' Pc (A' = our permuted A): column j of A' is column
@@ -203,6 +222,8 @@ class SPDFactor:
     def solve(self, b):
         """A⁻¹ b for a vector or an (n, k) block."""
         b = np.asarray(b, dtype=float)
+        if self._chol is not None:
+            return sla.cho_solve(self._chol, b, check_finite=False)
         if self.perm is None:
             return self._lu.solve(b)
         x = self._lu.solve(np.ascontiguousarray(b[self.perm]))

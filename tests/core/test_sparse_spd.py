@@ -44,11 +44,11 @@ def test_nested_dissection_fills_less_than_superlu_orderings_on_a_mesh():
     assert nd < 0.5 * natural
 
 
-@pytest.mark.parametrize("k,how", [(40, "small"), (40, "nd"), (40, "colamd")])
+@pytest.mark.parametrize("k,how", [(20, "dense"), (40, "small"), (40, "nd"), (40, "colamd")])
 def test_factor_solves_and_reports_pivots_in_the_matrix_order(k, how):
     rng = np.random.default_rng(k)
     A = grid_laplacian(k)
-    kw = {"small": {}, "colamd": {"small_ordering": "COLAMD"},
+    kw = {"dense": {}, "small": {}, "colamd": {"small_ordering": "COLAMD"},
           "nd": {"perm": nested_dissection(A)}}[how]
     # a symmetric random reordering so that no ordering is the identity by accident
     q = rng.permutation(A.shape[0])
@@ -57,6 +57,7 @@ def test_factor_solves_and_reports_pivots_in_the_matrix_order(k, how):
         kw = {"perm": nested_dissection(A)}
     f = SPDFactor(A, **kw)
     assert (f.perm is not None) == (how == "nd")
+    assert (f._chol is not None) == (how == "dense")
     b = rng.standard_normal((A.shape[0], 3))
     x = f.solve(b)
     assert np.abs(A @ x - b).max() < 1e-10 * np.abs(b).max() * 1e3
@@ -84,6 +85,7 @@ def test_large_matrices_use_nested_dissection():
 
 @pytest.mark.parametrize("perm", [None, "nd"])
 def test_singular_matrix_raises(perm):
+    """(900 unknowns: the dense Cholesky fails first, then the LDLᵀ finds the zero pivot)"""
     A = grid_laplacian(30)
     keep = np.ones(A.shape[0])
     keep[5] = 0.0                                # row and column 5 zeroed
