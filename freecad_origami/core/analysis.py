@@ -710,7 +710,6 @@ def _bordered_step(J, N, r, damping=1e-14):
 def _refresh_modes(J, N, shift=1e-12):
     """Orthonormal basis of the modes at a new point from the previous one: one step of
     block inverse iteration with (JᵀJ + μ I), μ = ``shift`` × mean diagonal."""
-    import scipy.sparse.linalg as spla
     M = (J.T @ J).tocsc()
     d = M.diagonal()
     M = M + shift * (float(np.mean(d)) if len(d) else 1.0) * sp.identity(M.shape[0],

@@ -66,7 +66,7 @@ from ..errors import SolverError
 from .. import tolerances as tol
 from . import constraints as cs
 from .constraints import DesignError
-from .sparse_spd import SPDFactor
+from .sparse_spd import DENSE_MAX, SPDFactor
 
 __all__ = ["SolveResult", "StepResult", "initial_solution", "drag_step", "translation",
            "rotation", "MinNormSolver", "weight_modes"]
@@ -205,7 +205,8 @@ def _stacked_residual(constraints, z):
 def _normal_matrix(J):
     """JᵀJ as (A, U) with JᵀJ = A + U Uᵀ: the sparse part A from the ordinary rows and a thin
     dense U (n × k) from the k *dense* rows — rows touching more than max(32, 4 √n) columns,
-    e.g. the scale fix, whose Jacobian row involves every vertex. Left in A, one such row would
+    e.g. the scale fix, whose Jacobian row involves every vertex — when n exceeds
+    :data:`~freecad_origami.core.sparse_spd.DENSE_MAX` (below, JᵀJ is factorised densely). Left in A, one such row would
     make the whole 3V × 3V block of JᵀJ dense (7 GB at 10,000 vertices); kept apart it costs
     k extra solves (Sherman–Morrison–Woodbury, :func:`_solve_low_rank_update`). U is None
     when there is no dense row."""
@@ -213,20 +214,33 @@ def _normal_matrix(J):
     n = J.shape[1]
     nnz = np.diff(J.indptr)
     dense = nnz > max(32.0, 4.0 * np.sqrt(max(n, 1)))
-    if not dense.any():
+    if n <= DENSE_MAX or not dense.any():  # small: one dense Cholesky of JᵀJ is exact
         return (J.T @ J).tocsc(), None
     Js = J[~dense]
     return (Js.T @ Js).tocsc(), J[dense].T.toarray()
 
 
-def _solve_low_rank_update(factor, U, b):
-    """(M + U Uᵀ)⁻¹ b from a factorisation of M (Sherman–Morrison–Woodbury)."""
+def _solve_low_rank_update(factor, M, U, b, refine=2):
+    """(M + U Uᵀ)⁻¹ b from a factorisation of M (Sherman–Morrison–Woodbury).
+
+    When the dense rows are what makes M + U Uᵀ regular (the scale row fixes the one
+    direction that M only holds through the LM damping), the formula cancels large terms and
+    loses about cond(M)·eps; ``refine`` sweeps of iterative refinement on the full matrix
+    (one solve each) recover the accuracy."""
     y = factor.solve(b)
     if U is None:
         return y
     Y = factor.solve(U)
     S = np.eye(U.shape[1]) + U.T @ Y
-    return y - Y @ np.linalg.solve(S, U.T @ y)
+
+    def apply_inverse(v, Mv=None):
+        w = factor.solve(v) if Mv is None else Mv
+        return w - Y @ np.linalg.solve(S, U.T @ w)
+
+    x = apply_inverse(b, y)
+    for _ in range(int(refine)):
+        x = x + apply_inverse(b - (M @ x + U @ (U.T @ x)))
+    return x
 
 
 def _levenberg_marquardt(fun, jac, zeta, free, *, max_iter=100, U_tol=1e-24, rel_tol=1e-13,
@@ -254,7 +268,7 @@ def _levenberg_marquardt(fun, jac, zeta, free, *, max_iter=100, U_tol=1e-24, rel
             try:
                 # M is symmetric positive definite: LDLᵀ, nested-dissection ordering
                 # (computed once: every iteration has the same pattern)
-                step = -_solve_low_rank_update(SPDFactor(M), Ud, g)
+                step = -_solve_low_rank_update(SPDFactor(M), M, Ud, g)
             except (RuntimeError, np.linalg.LinAlgError):
                 lam *= 10
                 continue

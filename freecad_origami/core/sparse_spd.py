@@ -114,7 +114,8 @@ def nested_dissection(A, leaf=LEAF):
         count = np.bincount(d, minlength=nlev)
         before = np.cumsum(count) - count
         m = len(S)
-        cand = np.flatnonzero((before >= 0.3 * m) & (before + count <= 0.7 * m + count))
+        # levels starting within the middle 30–70 % of the part
+        cand = np.flatnonzero((before >= 0.3 * m) & (before <= 0.7 * m))
         cand = cand[(cand > 0) & (cand < nlev - 1)]
         if len(cand):
             L = int(cand[np.argmin(count[cand])])
@@ -153,6 +154,7 @@ def ordering(A, cache=True):
     perm = _CACHE.get(key)
     if perm is None:
         perm = nested_dissection(A)
+        perm.setflags(write=False)       # shared by every factor of this pattern
         _CACHE[key] = perm
         if len(_CACHE) > _CACHE_SIZE:
             _CACHE.popitem(last=False)
@@ -167,8 +169,10 @@ class SPDFactor:
     ``perm``: a symmetric ordering to use; default :func:`ordering` (nested dissection) of A
     from order :data:`ND_MIN` on, SuperLU's ``small_ordering`` (``"MMD_AT_PLUS_A"`` or
     ``"COLAMD"``) below, and a dense Cholesky up to order :data:`DENSE_MAX` (unless it finds
-    A not numerically positive definite). Raises ``RuntimeError`` (SuperLU's) when a pivot is exactly zero,
-    i.e. A is singular. Attributes: ``n``, ``perm`` (None: SuperLU ordered), ``nnz`` (entries
+    A not numerically positive definite). Raises ``RuntimeError`` (SuperLU's) when it meets
+    an exactly zero column — for a positive semi-definite A, an exactly singular one; a matrix
+    singular only to rounding, or with NaNs, is not detected (the callers check their
+    residuals). ``ValueError`` if ``perm`` is not a permutation. Attributes: ``n``, ``perm`` (None: SuperLU ordered), ``nnz`` (entries
     of L + U, computed on request), ``pivots`` (|D| of the LDLᵀ, in A's own row order)."""
 
     def __init__(self, A, perm=None, small_ordering="MMD_AT_PLUS_A"):
@@ -176,6 +180,9 @@ class SPDFactor:
         n = A.shape[0]
         self.n = n
         self._chol = None
+        if n == 0:
+            self.perm = self._iperm = self._lu = None
+            return
         if perm is None and n <= DENSE_MAX:
             try:
                 self._chol = sla.cho_factor(A.toarray(), lower=True, check_finite=False)
@@ -191,6 +198,8 @@ class SPDFactor:
             self._iperm = None
         else:
             p = ordering(A) if perm is None else np.asarray(perm, dtype=np.int64)
+            if p.shape != (n,) or np.bincount(p, minlength=n).max(initial=0) != 1:
+                raise ValueError(f"SPDFactor: perm is not a permutation of {n} indices")
             self.perm = p
             self._iperm = np.empty_like(p)
             self._iperm[p] = np.arange(n)
@@ -201,6 +210,8 @@ class SPDFactor:
     @property
     def nnz(self):
         """Entries of L + U (builds copies of both factors: for diagnostics only)."""
+        if self.n == 0:
+            return 0
         if self._chol is not None:
             return self.n * (self.n + 1)
         return int(self._lu.L.nnz + self._lu.U.nnz)
@@ -208,6 +219,8 @@ class SPDFactor:
     @property
     def pivots(self):
         """|D| of the LDLᵀ, indexed like A's rows."""
+        if self.n == 0:
+            return np.zeros(0)
         if self._chol is not None:
             return np.diag(self._chol[0]) ** 2
         lu = self._lu
@@ -222,6 +235,8 @@ class SPDFactor:
     def solve(self, b):
         """A⁻¹ b for a vector or an (n, k) block."""
         b = np.asarray(b, dtype=float)
+        if self.n == 0:
+            return np.zeros_like(b)
         if self._chol is not None:
             return sla.cho_solve(self._chol, b, check_finite=False)
         if self.perm is None:

@@ -116,7 +116,7 @@ def test_shift_invert_operator_matches_dense_eigenvalues():
 
 def test_normal_matrix_splits_dense_rows_and_woodbury_solves_exactly():
     rng = np.random.default_rng(3)
-    n = 900
+    n = 1200                                   # above DENSE_MAX (below it JᵀJ is not split)
     J = sp.random(2000, n, density=4.0 / n, random_state=4, format="csr")
     dense = sp.csr_matrix(rng.standard_normal((2, n)))          # e.g. a scale row
     J = sp.vstack([J, dense, sp.identity(n, format="csr")]).tocsr()
@@ -126,7 +126,40 @@ def test_normal_matrix_splits_dense_rows_and_woodbury_solves_exactly():
     assert np.abs(A.toarray() + U @ U.T - JtJ).max() < 1e-12 * np.abs(JtJ).max()
     assert A.nnz < 0.1 * n * n                                   # the split keeps A sparse
     b = rng.standard_normal(n)
-    x = solver._solve_low_rank_update(SPDFactor(A), U, b)
+    x = solver._solve_low_rank_update(SPDFactor(A), A, U, b)
     assert np.abs(JtJ @ x - b).max() < 1e-9 * np.abs(b).max()
     A2, U2 = solver._normal_matrix(J[:2000])
     assert U2 is None
+
+
+def test_empty_matrix_and_bad_permutation():
+    f = SPDFactor(sp.csc_matrix((0, 0)))
+    assert f.solve(np.zeros(0)).shape == (0,)
+    assert f.pivots.shape == (0,)
+    A = grid_laplacian(5)
+    with pytest.raises(ValueError, match="permutation"):
+        SPDFactor(A, perm=np.zeros(25, dtype=int))
+    assert not ordering(grid_laplacian(150)).flags.writeable   # the cached ordering is shared
+
+
+def test_woodbury_step_stays_accurate_when_the_dense_row_fixes_the_scale():
+    """The difference rows leave the constant direction to the damping alone; the dense row
+    (weight 1e3) fixes it. Woodbury alone loses ~cond·eps there; the refined solve does not."""
+    n = 1500                                   # above DENSE_MAX: the split is used
+    D = sp.diags([-np.ones(n - 1), np.ones(n - 1)], [0, 1], shape=(n - 1, n))
+    J = sp.vstack([D, sp.csr_matrix(1e3 * np.ones((1, n)) / n)]).tocsr()
+    A, U = solver._normal_matrix(J)
+    assert U is not None
+    lam = 1e-12
+    Dg = np.maximum(A.diagonal() + np.einsum("ij,ij->i", U, U), 1e-10)
+    M = (A + sp.diags(lam * Dg)).tocsc()
+    b = np.random.default_rng(0).standard_normal(n)
+    F = SPDFactor(M)
+    full = (M + sp.csr_matrix(U @ U.T)).toarray()
+    x_ref = np.linalg.solve(full, b)
+    x0 = solver._solve_low_rank_update(F, M, U, b, refine=0)
+    x = solver._solve_low_rank_update(F, M, U, b)
+    res0, res = np.abs(full @ x0 - b).max(), np.abs(full @ x - b).max()
+    assert res < 1e-5 * np.abs(b).max()
+    assert res < 1e-2 * res0                   # refinement recovers what the formula loses
+    assert np.abs(x - x_ref).max() < 1e-7 * np.abs(x_ref).max()
