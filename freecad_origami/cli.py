@@ -8,7 +8,7 @@ design (--example NAME | --from FILE) --out OUT.fold [--reciprocal R.obj] [--ten
                                            a first-order flexible form (paper §3)
 analyze FILE [--json]                      first-order modes, self-stresses, classification
 fold FILE --to DEG --frames N --out OUT.fold   rigid-folding simulation written as file_frames
-export FILE [--dxf D] [--svg S] [--step P] [--thickness T] …   crease patterns and panel solids
+export FILE [--dxf D] [--svg S] [--step P] [--fit MM] [--thickness T] …  crease patterns, solids
 demo [--out DIR]                           the main job: every built-in example and shared file
 
 Every error the package raises on purpose (:class:`~freecad_origami.errors.OrigamiError`) is
@@ -130,17 +130,47 @@ def _cmd_fold(args):
     return 0 if res.success else 1
 
 
+def _export_scale(surface, args, flat_pattern):
+    """The factor from model units to output units (mm): ``--scale``, or ``--fit`` (the
+    longest side of the flat pattern, or of the surface's box when only STEP is written)."""
+    import numpy as np
+    if args.scale is not None and args.fit is not None:
+        raise OrigamiError("export: give --scale or --fit, not both")
+    if args.scale is not None:
+        k = float(args.scale)
+    elif args.fit is not None:
+        if flat_pattern is not None:
+            from .fabrication.unfold import as_drawing
+            x0, y0, x1, y1 = as_drawing(flat_pattern(surface)).bounds()
+            extent = max(x1 - x0, y1 - y0)
+        else:
+            extent = float(np.ptp(surface.vertices, axis=0).max())
+        k = float(args.fit) / extent if extent > 0 else float("nan")
+    else:
+        return 1.0
+    if not (np.isfinite(k) and k > 0):
+        raise OrigamiError(f"export: the scale factor must be a positive number (got {k})")
+    return k
+
+
 def _cmd_export(args):
     from . import io
     from .fabrication.unfold import unfold
     surface = io.read(args.file, frame=args.frame)
     done = {}
-    if args.dxf or args.svg:
+
+    def flat_pattern(s):
         if args.net:
             from .fabrication.nets import net
-            pattern = net(surface, tabs=args.tabs)
-        else:
-            pattern = unfold(surface)
+            return net(s, tabs=args.tabs)
+        return unfold(s)
+
+    k = _export_scale(surface, args, flat_pattern if (args.dxf or args.svg) else None)
+    if k != 1.0:
+        surface = surface.with_vertices(surface.vertices * k)
+        done["scale"] = k
+    if args.dxf or args.svg:
+        pattern = flat_pattern(surface)
         if args.dxf:
             from .io.dxf import write_crease_dxf
             done["dxf"] = write_crease_dxf(pattern, args.dxf, profile=args.profile,
@@ -155,13 +185,16 @@ def _cmd_export(args):
                           rho_max=args.rho_max, hinge_gap=args.hinge_gap, kerf=args.kerf)
         write_step(tp, args.step)
         done["step"] = {"solids": len(tp.solids), "volume": float(tp.total_volume)}
-    if not done:
+    if not (args.dxf or args.svg or args.step):
         raise OrigamiError("export: nothing to do (give --dxf, --svg and/or --step)")
     if args.json:
         _dump({k: _jsonable(v) for k, v in done.items()})
     else:
-        for k in done:
-            print(f"wrote {getattr(args, k)}")
+        for key in done:
+            if key == "scale":
+                print(f"scaled by {done[key]:.6g} (model units → mm)")
+            else:
+                print(f"wrote {getattr(args, key)}")
     return 0
 
 
@@ -240,6 +273,11 @@ def build_parser():
     s.add_argument("--step", help="STEP of thick panels (cadquery: pip install '.[step]')")
     s.add_argument("--profile", choices=["plain", "laser", "oripa"], default="plain")
     s.add_argument("--kerf", type=float, default=0.0)
+    s.add_argument("--scale", type=float, default=None,
+                   help="multiply the model by this factor first (output units are mm; "
+                        "thickness, kerf and hinge gap are given in output units)")
+    s.add_argument("--fit", type=float, default=None, metavar="MM",
+                   help="scale so that the longest side of the flat pattern is MM")
     s.add_argument("--net", action="store_true", help="a net (cut edges) for non-developable surfaces")
     s.add_argument("--tabs", action="store_true", help="glue tabs on the net's cut edges")
     s.add_argument("--thickness", type=float, default=1.0, help="panel thickness per side")

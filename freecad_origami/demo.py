@@ -17,6 +17,9 @@ from .errors import OrigamiError
 
 DATA_SUFFIXES = (".fold", ".obj", ".svg")
 
+#: longest side (mm) of the demo's cut sheets (crease patterns and the net)
+SHEET_MM = 200.0
+
 
 def shared_dir(explicit=None):
     """The shared data folder: explicit argument, $ORIGAMI_SHARED, or ../shared beside the checkout."""
@@ -127,7 +130,7 @@ def _pipeline(out, failures):
     # fabrication: crease patterns (DXF laser/oripa, SVG), a net, thick panels and STEP
     f_out = out / "fabrication"
     f_out.mkdir(exist_ok=True)
-    from .fabrication.unfold import unfold
+    from .fabrication.unfold import as_drawing, unfold
     from .io.dxf import write_crease_dxf
     from .io.svg_write import write_crease_svg
     for name in ("miura", "curved"):
@@ -137,17 +140,25 @@ def _pipeline(out, failures):
             s = designs[name].surface
             if name in motions:  # the crease pattern with the motion's mountain/valley letters
                 s = s.with_vertices(motions[name].frames[len(motions[name].frames) // 2])
-            cp = unfold(s)
-            write_crease_dxf(cp, f_out / f"{name}-laser.dxf", profile="laser", kerf=0.0,
-                             dash=0.2, gap=0.1, corner_skip=0.05)
+            # a sheet to cut: the longest side of the flat pattern is SHEET_MM millimetres
+            x0, y0, x1, y1 = as_drawing(unfold(s)).bounds()
+            k = SHEET_MM / max(x1 - x0, y1 - y0)
+            cp = unfold(s.with_vertices(s.vertices * k))
+            write_crease_dxf(cp, f_out / f"{name}-laser.dxf", profile="laser", kerf=0.0)
             write_crease_dxf(cp, f_out / f"{name}-oripa.dxf", profile="oripa")
             write_crease_svg(cp, f_out / f"{name}.svg")
-            return f"crease pattern closure {cp.closure_error:.1e}: laser/oripa DXF, SVG"
+            return (f"crease pattern {x1 - x0:.3g} × {y1 - y0:.3g} → {k * (x1 - x0):.0f} × "
+                    f"{k * (y1 - y0):.0f} mm, closure {cp.closure_error:.1e}: laser/oripa DXF, "
+                    f"SVG")
         stage("export", name, fn)
     if "snub-dodecahedron" in designs:
         def fn():
             from .fabrication.nets import net
-            n = net(designs["snub-dodecahedron"].surface, tabs=True)
+            snub = designs["snub-dodecahedron"].surface
+            n = net(snub, tabs=True)
+            x0, y0, x1, y1 = as_drawing(n).bounds()
+            snub = snub.with_vertices(snub.vertices * (SHEET_MM / max(x1 - x0, y1 - y0)))
+            n = net(snub, tabs=True)
             write_crease_dxf(n, f_out / "snub-dodecahedron-net.dxf", profile="laser")
             write_crease_svg(n, f_out / "snub-dodecahedron-net.svg")
             return (f"net: {n.n_islands} island(s), {n.n_cut_pairs} cut pairs, "

@@ -28,6 +28,7 @@ written atomically (a temporary file in the target directory, then ``os.replace`
 """
 from __future__ import annotations
 
+import logging
 import math
 import os
 
@@ -215,7 +216,16 @@ def write_crease_dxf(pattern, path, *, profile="plain", kerf=0.0, dash=5.0, gap=
         skipped[kind] = skipped.get(kind, 0) + 1
 
     if profile == "oripa":
-        doc = ezdxf.new("R12")
+        # R12 has no $INSUNITS; newer ezdxf log a warning when ezdxf.new sets its default
+        log = logging.getLogger("ezdxf")
+        level = log.level
+        log.setLevel(logging.ERROR)
+        try:
+            doc = ezdxf.new("R12")
+        finally:
+            log.setLevel(level)
+        if "$INSUNITS" in doc.header:
+            del doc.header["$INSUNITS"]
         layers = ORIPA_LAYERS
     else:
         doc = ezdxf.new("R2010")

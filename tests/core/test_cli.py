@@ -99,6 +99,13 @@ def test_demo_writes_outputs(tmp_path):
         for o in r["outputs"]:
             assert (out / o).stat().st_size > 0
     assert "failures" in p.stdout
+    # the cut sheets are made to be cut: longest side 200 mm, no ezdxf warnings on the way
+    import ezdxf
+    from ezdxf import bbox
+    for name in ("miura-laser.dxf", "curved-laser.dxf", "snub-dodecahedron-net.dxf"):
+        size = bbox.extents(ezdxf.readfile(out / "fabrication" / name).modelspace()).size
+        assert abs(max(size.x, size.y) - 200.0) < 1e-6, name
+    assert "INSUNITS" not in p.stdout + p.stderr
 
 
 # ------------------------------------------------------------------ design / analyze / fold / export
@@ -178,3 +185,36 @@ def test_fold_and_export(tmp_path):
     assert d["insunits"] == 4 and d["lines"]
     back = io.read(svg)
     assert back.n_panels == make_example("miura-folded").n_panels
+
+
+def test_export_fit_and_scale_set_the_sheet_size_in_mm(tmp_path):
+    """--fit 300: the longest side of the cut sheet is 300 mm (read back with ezdxf, and in the
+    SVG's width/height); --scale multiplies every length; both at once is refused."""
+    import ezdxf
+    from ezdxf import bbox
+    from freecad_origami import io
+    from freecad_origami.core.generators import make_example
+    from freecad_origami.fabrication.unfold import as_drawing, unfold
+    src = tmp_path / "miura.fold"
+    io.write(make_example("miura-folded"), src)
+    x0, y0, x1, y1 = as_drawing(unfold(io.read(src))).bounds()
+    dxf, svg = tmp_path / "fit.dxf", tmp_path / "fit.svg"
+    out = json.loads(run("export", src, "--dxf", dxf, "--svg", svg, "--fit", 300,
+                         "--json").stdout)
+    k = 300.0 / max(x1 - x0, y1 - y0)
+    assert abs(out["scale"] - k) < 1e-9 * k
+    size = bbox.extents(ezdxf.readfile(dxf).modelspace()).size
+    assert abs(max(size.x, size.y) - 300.0) < 1e-6
+    assert abs(min(size.x, size.y) - k * min(x1 - x0, y1 - y0)) < 1e-6
+    import xml.etree.ElementTree as ET
+    root = ET.parse(svg).getroot()
+    assert root.get("width").endswith("mm")
+    assert float(root.get("width")[:-2]) > 300.0         # the sheet plus its margin
+    dxf2 = tmp_path / "scaled.dxf"
+    run("export", src, "--dxf", dxf2, "--scale", 10)
+    size2 = bbox.extents(ezdxf.readfile(dxf2).modelspace()).size
+    assert abs(size2.x - 10 * (x1 - x0)) < 1e-6 and abs(size2.y - 10 * (y1 - y0)) < 1e-6
+    p = run("export", src, "--dxf", tmp_path / "x.dxf", "--scale", 2, "--fit", 100, check=False)
+    assert p.returncode == 2 and "not both" in p.stderr and not (tmp_path / "x.dxf").exists()
+    p = run("export", src, "--dxf", tmp_path / "y.dxf", "--scale", -1, check=False)
+    assert p.returncode == 2 and "positive" in p.stderr and not (tmp_path / "y.dxf").exists()
