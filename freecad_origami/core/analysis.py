@@ -51,7 +51,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..errors import OrigamiError, OrigamiWarning
-from .sparse_spd import SPDFactor, spd_solve_operator
+from .sparse_spd import SPDFactor, small_singular
 from .. import tolerances as tol
 
 __all__ = ["compatibility_matrix", "data_precision", "vertex_second_order_forms",
@@ -512,13 +512,12 @@ def _branch(N, c, res, dim, g):
 def _sparse_small_singular(C, rank_tol, k0=16):
     """Small singular values and right vectors of a sparse C (E_in > :data:`DENSE_MAX`).
 
-    Shift-invert ``eigsh`` on CᵀC just below zero, the subspace grown until it holds every
-    singular value below 1e3× the cut, then a Rayleigh–Ritz SVD of C·Q for accuracy.
+    :func:`~freecad_origami.core.sparse_spd.small_singular` (shift-invert ``eigsh`` on CᵀC
+    just below zero, Rayleigh–Ritz SVD of C·Q) for every singular value below 1e3× the cut.
     Returns (s_max, s ascending, V with matching columns).
     """
     from scipy.sparse.linalg import eigsh
     M = (C.T @ C).tocsc()
-    n = M.shape[0]
     try:  # σ_max only sets the relative cut: a loose estimate is enough
         lmax = float(eigsh(M, k=1, which="LA", tol=1e-4, maxiter=500,
                            return_eigenvectors=False)[0])
@@ -526,23 +525,12 @@ def _sparse_small_singular(C, rank_tol, k0=16):
         lmax = float(abs(M).sum(axis=1).max())
     smax = math.sqrt(max(lmax, 0.0))
     cut = rank_tol * smax
-    k = min(max(k0, 8), n - 1)
-    sigma = -1e-10 * max(lmax, 1e-300)
-    op = spd_solve_operator(M - sigma * sp.identity(n, format="csc"))  # once for every k
-    while True:
-        _, vecs = eigsh(M, k=k, sigma=sigma, which="LM", OPinv=op)
-        Q, _ = np.linalg.qr(vecs)
-        CQ = C @ Q
-        _, sv, Wt = np.linalg.svd(CQ, full_matrices=CQ.shape[0] < CQ.shape[1])
-        sv = np.concatenate([sv, np.zeros(Q.shape[1] - len(sv))])
-        order = np.argsort(sv)
-        sv, V = sv[order], Q @ Wt.T[:, order]
-        if sv[-1] > 1e3 * cut or k >= n - 1:
-            return smax, sv, V
-        if k >= 2000:
-            raise OrigamiError(f"sparse analysis: more than {k} small singular values; the "
-                               f"null space is too large for this version")
-        k = min(2 * k, n - 1)
+    found = small_singular(C, k0=k0, s_stop=1e3 * cut, sigma=-1e-10 * max(lmax, 1e-300),
+                           k_max=2000, AtA=M)
+    if found is None:
+        raise OrigamiError("sparse analysis: more than 2000 small singular values; the "
+                           "null space is too large for this version")
+    return (smax,) + found
 
 
 def _cone_branches_local(surface, N, vertices, normals, *, guide=None, n_starts=12, seed=0,

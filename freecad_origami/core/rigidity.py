@@ -43,7 +43,7 @@ import scipy.sparse as sp
 
 from .. import tolerances as tol
 from ..errors import OrigamiError
-from .sparse_spd import spd_solve_operator
+from .sparse_spd import small_singular
 
 __all__ = [
     "bar_joint_framework", "rigidity_matrix", "trivial_motions", "analyse_framework",
@@ -250,33 +250,12 @@ def _dense(R, cut_rel, want_stresses):
 
 
 def _small_right_singular(A, k0, s_stop):
-    """Right singular pairs of the sparse A for all singular values below ``s_stop``.
-
-    Shift-invert ``eigsh`` on AᵀA (σ slightly below 0) for k eigenvectors, then a
-    Rayleigh–Ritz step: the SVD of A·Q on that subspace gives the small singular values of A
-    directly (accurate to ~eps·s_max, where sqrt of AᵀA's eigenvalues would only resolve
-    ~sqrt(eps)·s_max). k doubles until the largest refined value exceeds ``s_stop`` (so every
-    smaller one is inside the subspace). Returns (s ascending, V with matching columns).
-    """
-    from scipy.sparse.linalg import eigsh
-    M = (A.T @ A).tocsc()
-    N = M.shape[0]
+    """Right singular pairs of the sparse A for all singular values below ``s_stop``
+    (:func:`~freecad_origami.core.sparse_spd.small_singular`, σ = −1e-8 × the Gershgorin
+    bound of AᵀA). Returns (s ascending, V with matching columns)."""
+    M = A.T @ A
     scale = float(abs(M).sum(axis=1).max()) or 1.0
-    sigma = -1e-8 * scale
-    k = min(max(k0, 8), N - 1)
-    op = spd_solve_operator(M - sigma * sp.identity(N, format="csc"))  # once for every k
-    while True:
-        _, vecs = eigsh(M, k=k, sigma=sigma, which="LM", OPinv=op)
-        Q, _ = np.linalg.qr(vecs)
-        AQ = A @ Q
-        _, sv, Wt = np.linalg.svd(AQ, full_matrices=AQ.shape[0] < AQ.shape[1])
-        sv = np.concatenate([sv, np.zeros(Q.shape[1] - len(sv))])
-        order = np.argsort(sv)
-        sv = sv[order]
-        V = Q @ Wt.T[:, order]
-        if sv[-1] > s_stop or k >= N - 1:
-            return sv, V
-        k = min(2 * k, N - 1)
+    return small_singular(A, k0=k0, s_stop=s_stop, sigma=-1e-8 * scale, AtA=M)
 
 
 def _sparse(R, cut_rel, want_stresses, k_hint):

@@ -45,7 +45,8 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.sparse import csgraph
 
-__all__ = ["nested_dissection", "ordering", "SPDFactor", "spd_solve_operator"]
+__all__ = ["nested_dissection", "ordering", "SPDFactor", "spd_solve_operator",
+           "small_singular"]
 
 #: below this order SuperLU orders (``small_ordering``): measured on the solvers' matrices, its
 #: minimum-degree orderings are then as good and cheaper than a Python-level dissection (e.g.
@@ -250,3 +251,33 @@ def spd_solve_operator(A, **kw):
     ``kw`` passed on), e.g. the ``OPinv`` of a shift-invert ``eigsh``."""
     f = SPDFactor(A, **kw)
     return spla.LinearOperator(A.shape, matvec=f.solve, matmat=f.solve, dtype=float)
+
+
+def small_singular(A, *, k0, s_stop, sigma, k_max=None, AtA=None):
+    """Every singular value of the sparse A below ``s_stop``, with right singular vectors.
+
+    Shift-invert ``eigsh`` on the SPD AᵀA − σ I (``sigma`` slightly below 0; one
+    :class:`SPDFactor` for the whole search) for k eigenvectors, then a Rayleigh–Ritz step: the
+    SVD of A·Q on that subspace gives the small singular values of A directly (accurate to
+    ~eps·s_max, where the square roots of AᵀA's eigenvalues would only resolve
+    ~sqrt(eps)·s_max). k starts at max(k0, 8) and doubles until the largest refined value
+    exceeds ``s_stop`` (so every smaller one is inside the subspace) or reaches the order of AᵀA.
+    ``AtA``: AᵀA when the caller has it already. Returns (s ascending, V with matching
+    columns), or None when more than ``k_max`` eigenvectors would be needed."""
+    M = sp.csc_matrix(A.T @ A if AtA is None else AtA)
+    n = M.shape[0]
+    k = min(max(k0, 8), n - 1)
+    op = spd_solve_operator(M - sigma * sp.identity(n, format="csc"))
+    while True:
+        _, vecs = spla.eigsh(M, k=k, sigma=sigma, which="LM", OPinv=op)
+        Q, _ = np.linalg.qr(vecs)
+        AQ = A @ Q
+        _, sv, Wt = np.linalg.svd(AQ, full_matrices=AQ.shape[0] < AQ.shape[1])
+        sv = np.concatenate([sv, np.zeros(Q.shape[1] - len(sv))])
+        order = np.argsort(sv)
+        sv, V = sv[order], Q @ Wt.T[:, order]
+        if sv[-1] > s_stop or k >= n - 1:
+            return sv, V
+        if k_max is not None and k >= k_max:
+            return None
+        k = min(2 * k, n - 1)

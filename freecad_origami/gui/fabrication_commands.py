@@ -20,12 +20,12 @@ from __future__ import annotations
 
 import math
 import os
-import traceback
 
 import FreeCAD
 import FreeCADGui
 
 from ..errors import OrigamiError, FileFormatError
+from .commands import _Command as _BaseCommand, _qt
 from . import thick_viewprovider  # noqa: F401  (registers the view-provider factories)
 
 #: export formats: (filter text, extension, DXF profile)
@@ -40,31 +40,8 @@ EXPORT_FORMATS = (
 _PARAMS = "User parameter:BaseApp/Preferences/Mod/Origami"
 
 
-def _icon(name):
-    import freecad_origami
-    return os.path.join(freecad_origami.ICONS_DIR, name)
-
-
-def _qt():
-    from PySide import QtCore, QtGui
-    try:
-        from PySide import QtWidgets
-    except ImportError:  # FreeCAD 0.20 has no PySide.QtWidgets
-        QtWidgets = QtGui
-    return QtCore, QtGui, QtWidgets
-
-
 def _dialogs():
     return FreeCAD.GuiUp and not os.environ.get("ORIGAMI_NO_DIALOGS")
-
-
-def _report(title, message, error=True):
-    (FreeCAD.Console.PrintError if error else FreeCAD.Console.PrintWarning)(
-        f"Origami: {title}: {message}\n")
-    if _dialogs():
-        _, _, QtWidgets = _qt()
-        QtWidgets.QMessageBox.warning(FreeCADGui.getMainWindow(), f"Origami: {title}",
-                                      str(message))
 
 
 # ------------------------------------------------------------------ selection
@@ -257,29 +234,11 @@ def open_fold(source=None, frames=24, motion=None):
 
 
 # ------------------------------------------------------------------ commands
-class _Command:
-    name = ""
-    icon = ""
-    menu = ""
-    tooltip = ""
-
-    def GetResources(self):
-        return {"Pixmap": _icon(self.icon), "MenuText": self.menu, "ToolTip": self.tooltip}
+class _Command(_BaseCommand):
+    """The fabrication commands act on a selected origami surface."""
 
     def IsActive(self):
         return FreeCAD.ActiveDocument is not None and selected_source() is not None
-
-    def Activated(self):
-        try:
-            self.run()
-        except OrigamiError as exc:
-            _report(self.menu.replace("&", "").rstrip("."), exc)
-        except Exception as exc:
-            FreeCAD.Console.PrintError(traceback.format_exc())
-            _report(self.menu.replace("&", "").rstrip("."), f"unexpected error: {exc}")
-
-    def run(self):
-        raise NotImplementedError
 
 
 class ThickPanelsCommand(_Command):
