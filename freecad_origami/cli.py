@@ -6,7 +6,7 @@ info FILE [--json] [--frame K]             topology of a FOLD, OBJ or SVG file
 convert IN OUT [--frame K]                 FOLD/OBJ/SVG in, FOLD/OBJ out
 design (--example NAME | --from FILE) --out OUT.fold [--reciprocal R.obj] [--tensegrity T.json]
                                            a first-order flexible form (paper §3)
-analyze FILE [--json]                      first-order modes, self-stresses, classification
+analyze FILE [--json] [--snap] [--max-seconds S]  modes, self-stresses, classification
 fold FILE --to DEG --frames N --out OUT.fold   rigid-folding simulation written as file_frames
 export FILE [--dxf D] [--svg S] [--step P] [--fit MM] [--thickness T] …  crease patterns, solids
 demo [--out DIR]                           the main job: every built-in example and shared file
@@ -94,8 +94,8 @@ def _cmd_design(args):
 def _cmd_analyze(args):
     from . import io
     from .core.analysis import analyze_file_report
-    surface = io.read(args.file, frame=args.frame)
-    rep = analyze_file_report(surface)
+    surface = io.read(args.file, frame=args.frame, snap=args.snap)
+    rep = analyze_file_report(surface, max_seconds=args.max_seconds)
     rep["file"] = args.file
     if args.json:
         _dump(rep)
@@ -103,6 +103,14 @@ def _cmd_analyze(args):
         for k in ("classification", "dof", "first_order_modes", "self_stresses", "flat"):
             if k in rep:
                 print(f"{k:>18}: {rep[k]}")
+        print(f"{'reason':>18}: {rep.get('reason', '')}")
+        tols = rep.get("tolerances") or {}
+        print(f"{'tolerances':>18}: " + ", ".join(
+            f"{k} {v:.3g}" for k, v in tols.items() if isinstance(v, (int, float))))
+        for w in rep.get("warnings") or []:
+            print(f"warning: {w}")
+    if not rep.get("success", True):
+        raise OrigamiError(f"analyze: {args.file}: {rep.get('message') or rep.get('reason')}")
     return 0
 
 
@@ -110,10 +118,19 @@ def _cmd_fold(args):
     from . import io
     from .io import fold as fold_io
     from .core.folding import simulate_folding
+    from .errors import OrigamiWarning
     surface = io.read(args.file, frame=args.frame)
-    res = simulate_folding(surface, to_degrees=args.to, frames=args.frames)
-    if not res.frames:
-        raise SolverError(f"fold: {res.message or res.stopped_because}")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", OrigamiWarning)
+        res = simulate_folding(surface, to_degrees=args.to, frames=args.frames)
+    if len(res.frames) <= 1:
+        # not one step away from the start: a rigid input (or one that cannot start) is an
+        # error, not a one-frame "motion"
+        raise SolverError(f"fold: {args.file} does not fold: no motion from its start state "
+                          f"({res.message or res.stopped_because})")
+    for w in caught:                             # the simulation's warnings, once
+        if not issubclass(w.category, OrigamiWarning):
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
     fold_io.write_fold(surface.with_vertices(res.frames[0]), args.out,
                        frames=res.surfaces()[1:],
                        extra={"file_origami:folding": res.to_dict()})
@@ -253,6 +270,10 @@ def build_parser():
     s = sub.add_parser("analyze", help="first-order modes, self-stresses and classification")
     s.add_argument("file")
     s.add_argument("--frame", type=int, default=None)
+    s.add_argument("--snap", action="store_true", help=SNAP_HELP)
+    s.add_argument("--max-seconds", dest="max_seconds", type=float, default=60.0,
+                   help="time limit: past it the analysis stops and names the step it gave "
+                        "up on (default 60; the searches are bounded by their own budgets)")
     s.add_argument("--json", action="store_true")
     s.set_defaults(func=_cmd_analyze)
 

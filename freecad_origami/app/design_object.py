@@ -339,6 +339,8 @@ def solve(obj, *, transaction=True, **solver_options):
         if not res.success:
             raise SolverError(f"{_where(obj)}: {res.message}")
         results = _results(res.state, res.rank)
+        if results["FirstOrderModes"] == 0:
+            raise SolverError(f"{_where(obj)}: no flexible form found (0 first-order modes)")
     except OrigamiError as exc:
         msg = str(exc)
         FreeCAD.Console.PrintError(f"Origami: solve failed: {msg}\n")

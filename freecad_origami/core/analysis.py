@@ -44,23 +44,25 @@ reported alongside on non-flat states.
 from __future__ import annotations
 
 import math
+import time
 import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
 
-from ..errors import OrigamiError, OrigamiWarning
+from ..errors import OrigamiError, OrigamiWarning, SolverError
 from .sparse_spd import SPDFactor, small_singular
 from .. import tolerances as tol
 
-__all__ = ["compatibility_matrix", "data_precision", "vertex_second_order_forms",
+__all__ = ["compatibility_matrix", "data_precision", "surface_precision", "Budget",
+           "AnalysisGaveUp", "vertex_second_order_forms",
            "hole_second_order_forms", "locally_flat_vertices", "second_order_forms",
            "quadratic_cone_branches", "flat_branches", "singular_branches",
            "continuation_test", "analyze", "analyze_file_report", "AnalysisReport",
            "CLASSIFICATIONS", "DENSE_MAX"]
 
-CLASSIFICATIONS = ("rigid", "infinitesimal", "finite")
+CLASSIFICATIONS = ("rigid", "infinitesimal", "finite", "undetermined")
 
 #: matrices with at most this many columns are analysed with a dense SVD
 DENSE_MAX = 4000
@@ -161,10 +163,15 @@ def compatibility_matrix(surface, X=None, *, flat=None, holes=True):
 
 
 # ================================================================ rank decisions
-def data_precision(X, scale=None):
+def data_precision(X, scale=None, share=0.6):
     """Relative precision of the coordinates (half a unit in the last significant digit
     present, over the model scale): ~1e-7 for a file with 6–7 digits, ~1e-16 for computed
-    data."""
+    data.
+
+    The digits are those of most coordinates (at least ``share`` of them, up to 12
+    significant digits): a drawing's vertices carry its digits, while the points where
+    its lines cross are computed from them and carry all 16 — they are no more precise
+    than the lines they come from."""
     X = np.asarray(X, float).ravel()
     X = X[X != 0]
     if scale is None:
@@ -177,13 +184,30 @@ def data_precision(X, scale=None):
         unit = 10.0 ** (e - digits + 1)
         m = X / unit
         ok = np.abs(m - np.round(m)) <= 1e-3
-        if ok.all():
+        if ok.all() or (digits <= 12 and ok.mean() >= share):
             # ≤ 3 significant digits: small integers / simple fractions, taken as exact
-            worst = float(np.max(0.5 * unit)) if digits > 3 else 0.0
+            worst = float(np.max(0.5 * unit[ok])) if digits > 3 else 0.0
             break
     else:
         worst = float(np.max(np.abs(X))) * tol.EPS
     return max(worst / scale, float(tol.EPS))
+
+
+def surface_precision(surface):
+    """:func:`data_precision` of a surface's used vertices, and not finer than what was done
+    to them on reading: a snapped drawing (``--snap``) was moved by up to its
+    ``max_displacement``, so it is no more precise than that."""
+    X = surface.vertices[surface.used_vertices]
+    prec = data_precision(X, surface.scale)
+    snap = surface.metadata.get("svg:snap") if isinstance(surface.metadata, dict) else None
+    if isinstance(snap, dict):
+        try:
+            moved = float(snap.get("max_displacement", 0.0))
+        except (TypeError, ValueError):
+            moved = 0.0
+        if math.isfinite(moved) and moved > 0:
+            prec = max(prec, moved / surface.scale)
+    return float(prec)
 
 
 def _auto_rank_tol(prec):
@@ -363,30 +387,30 @@ def second_order_forms(surface, modes, stresses=None, X=None, rel_flat=1e-9):
     nv = 3 * len(forms)
     B = np.zeros((nv + 6 * len(hforms), m, m))
     for i, (ks, A) in enumerate(forms):
-        Nv = N[ks]
-        B[3 * i:3 * i + 3] = np.einsum("ki,akl,lj->aij", Nv, A, Nv)
+        Nv = N[ks]                               # (deg, m): two matrix products, O(deg m²)
+        B[3 * i:3 * i + 3] = np.matmul(Nv.T[None], np.matmul(A, Nv[None]))
     triv = []
     flat_idx, normals = locally_flat_vertices(surface, X, rel_flat)
     for i, nrm in zip(flat_idx, normals):
-        triv.append(np.einsum("a,aij->ij", nrm, B[3 * i:3 * i + 3]))
+        triv.append(np.tensordot(nrm, B[3 * i:3 * i + 3], axes=1))
     for hi, (ks, A, xi) in enumerate(hforms):
         r0 = nv + 6 * hi
         if len(ks):
             Nh = N[ks]
-            B[r0:r0 + 6] = np.einsum("ki,akl,lj->aij", Nh, A, Nh)
+            B[r0:r0 + 6] = np.matmul(Nh.T[None], np.matmul(A, Nh[None]))
             _, sv, Vt = np.linalg.svd(xi, full_matrices=True)
             rank = int(np.sum(sv > rel_flat * max(float(sv[0]), 1e-300)))
             dirs = Vt[rank:]
         else:
             dirs = np.eye(6)
         for d in dirs:
-            triv.append(np.einsum("a,aij->ij", d, B[r0:r0 + 6]))
+            triv.append(np.tensordot(d, B[r0:r0 + 6], axes=1))
     trivial = np.asarray(triv, float).reshape(-1, m, m)
     if stresses is None or np.size(stresses) == 0:
         stress = np.zeros((0, m, m))
     else:
         Wt = np.asarray(stresses, float)[:len(B)]
-        stress = np.einsum("rs,rij->sij", Wt, B)
+        stress = np.tensordot(Wt, B, axes=(0, 0))          # BLAS, not a loop
     return trivial, stress
 
 
@@ -402,50 +426,126 @@ def _degenerate_hole_rows(surface, X=None, rel=1e-9):
     return n
 
 
-def _solve_quadratic_cone(Q, c0, iters=200, tol_q=1e-13):
-    """Gauss–Newton/LM for cᵀ Q_v c = 0 (all v), |c| = 1, from c0. Returns (c, max|q|)."""
-    c = c0 / np.linalg.norm(c0)
-    lam = 1e-3
-    m = len(c)
+class AnalysisGaveUp(SolverError):
+    """The analysis stopped at a step because its time limit (``max_seconds``) ran out; the
+    message names the step and what had been done."""
+
+    def __init__(self, step, message):
+        super().__init__(message)
+        self.step = step
+
+
+class Budget:
+    """The work limits of one analysis.
+
+    * ``max_seconds`` (wall clock, optional): checked between the units of work (each
+      Gauss–Newton iteration of the second-order search, each continuation step); when it
+      runs out :class:`AnalysisGaveUp` names the step and what was done.
+    * a deterministic cap on the second-order search: Gauss–Newton iterations over all its
+      starts, at most ``cone_flops`` floating-point operations worth (an iteration on q
+      quadratic forms of an m-dimensional mode space costs ≈ 2 q m² + 4 q m min(q, m)),
+      never fewer than ``min_cone_iterations``. The search stops early when starts stop
+      finding new branches; what it used and why it stopped is reported.
+    """
+
+    def __init__(self, max_seconds=None, cone_flops=2e9, min_cone_iterations=60):
+        if max_seconds is not None:
+            max_seconds = float(max_seconds)
+            if not (max_seconds >= 0 and math.isfinite(max_seconds)):
+                raise OrigamiError(f"analysis: max_seconds must be a finite number ≥ 0, "
+                                   f"got {max_seconds}")
+        self.max_seconds = max_seconds
+        self.cone_flops = float(cone_flops)
+        self.min_cone_iterations = int(min_cone_iterations)
+        self.t0 = time.perf_counter()
+        self.searches = []          # one dict per second-order search
+
+    def elapsed(self):
+        return time.perf_counter() - self.t0
+
+    def check(self, step, done=""):
+        """Raise :class:`AnalysisGaveUp` if the time limit has run out."""
+        if self.max_seconds is not None and self.elapsed() > self.max_seconds:
+            raise AnalysisGaveUp(step, (
+                f"analysis gave up at step '{step}' after {self.elapsed():.3g} s "
+                f"(time limit {self.max_seconds:g} s)" + (f": {done}" if done else "")))
+
+    def cone_iterations(self, n_forms, m):
+        q = max(int(n_forms), 1)
+        cost = 2.0 * q * m * m + 4.0 * q * m * min(q, m)
+        return int(max(self.min_cone_iterations, self.cone_flops // max(cost, 1.0)))
+
+    def to_dict(self):
+        return {"max_seconds": self.max_seconds, "seconds": float(self.elapsed()),
+                "cone_flops": self.cone_flops, "second_order_searches": list(self.searches)}
+
+
+def _solve_quadratic_cone(Q, c0, iters=40, tol_q=1e-13, budget=None, step="second order"):
+    """Levenberg–Marquardt for cᵀ Q_v c = 0 (all v), |c| = 1, from c0.
+
+    Each step is the damped minimum-norm Gauss–Newton step in the tangent space of the
+    sphere, from an SVD of the projected Jacobian: δ = −Σ_i s_i/(s_i² + μ²) v_i u_iᵀ q. The
+    damping μ never falls below 1e-8·s_max, so a rank-deficient Jacobian (more unknowns
+    than independent forms, the usual case) is never inverted where it is singular — the
+    step does not depend on rounding. Returns (c, max|q|, iterations)."""
+    Q = np.asarray(Q, float)
+    nq, m = Q.shape[0], Q.shape[1]
+    Qf = Q.reshape(nq * m, m)
+    c = np.asarray(c0, float) / np.linalg.norm(c0)
 
     def resid(c):
-        return np.einsum("vij,i,j->v", Q, c, c)
+        Qc = (Qf @ c).reshape(nq, m)
+        return Qc @ c, Qc
 
-    q = resid(c)
+    q, Qc = resid(c)
     f = float(q @ q)
-    for _ in range(iters):
+    lam = 1e-3
+    it = 0
+    for it in range(1, iters + 1):
+        if budget is not None:
+            budget.check(step, "in the search for second-order folding directions")
         if np.max(np.abs(q)) < tol_q:
+            it -= 1
             break
-        Jq = 2.0 * np.einsum("vij,j->vi", Q, c)
-        # tangent-space step (|c| = 1): project the Jacobian
-        Pt = np.eye(m) - np.outer(c, c)
-        Jt = Jq @ Pt
-        g = Jt.T @ q
-        M = Jt.T @ Jt
+        Jq = 2.0 * Qc                          # ∂q/∂c (Q symmetric)
+        Jt = Jq - np.outer(Jq @ c, c)          # projected onto the tangent of |c| = 1
+        U, s, Vt = np.linalg.svd(Jt, full_matrices=False)
+        if len(s) == 0 or s[0] <= 0:
+            break
+        Uq = U.T @ q
         improved = False
-        for _k in range(12):
-            step = -np.linalg.solve(M + lam * (np.trace(M) / m + 1e-30) * np.eye(m), g)
-            cn = c + Pt @ step
+        for _k in range(8):
+            mu = max(lam, 1e-8) * s[0]
+            step_c = -(Vt.T @ (s / (s * s + mu * mu) * Uq))
+            cn = c + step_c - c * float(c @ step_c)
             cn /= np.linalg.norm(cn)
-            qn = resid(cn)
+            qn, Qcn = resid(cn)
             fn = float(qn @ qn)
             if fn < f:
-                c, q, f = cn, qn, fn
-                lam = max(lam / 10, 1e-15)
+                c, q, Qc, f = cn, qn, Qcn, fn
+                lam = lam / 10
                 improved = True
                 break
-            lam *= 10
+            lam = min(lam * 10, 1e8)
         if not improved:
             break
-    return c, float(np.max(np.abs(q))) if len(q) else 0.0
+    return c, (float(np.max(np.abs(q))) if len(q) else 0.0), it
 
 
-def quadratic_cone_branches(Q, N, *, guide=None, n_starts=None, seed=0, rel=1e-9):
+def quadratic_cone_branches(Q, N, *, guide=None, n_starts=None, seed=0, rel=1e-9,
+                            budget=None, step="second order", patience=6):
     """Real solutions of cᵀ Q_i c = 0 (all i), |c| = 1 by multi-start Gauss–Newton: the
-    second-order folding directions ρ̇ = N c. See :func:`flat_branches` for the output."""
+    second-order folding directions ρ̇ = N c. See :func:`flat_branches` for the output.
+
+    The search is bounded: at most ``n_starts`` starts (default min(200, 24 + 4 m)) and at
+    most :meth:`Budget.cone_iterations` Gauss–Newton iterations in all; it stops early when
+    ``patience`` starts in a row find no new branch after one was found, or when it has
+    found 4 points on a cone of dimension ≥ 2 (a family, not separate branches). The output's
+    ``search`` says what was used and why it stopped."""
     N = np.asarray(N, float)
     E_in, m = N.shape
-    out = {"first_order_modes_raw": int(m), "branches": [], "min_residual": None}
+    out = {"first_order_modes_raw": int(m), "branches": [], "min_residual": None,
+           "search": {"starts": 0, "iterations": 0, "stopped_because": "nothing to search"}}
     if m == 0:
         return out
     Q = np.asarray(Q, float).reshape(-1, m, m)
@@ -460,34 +560,56 @@ def quadratic_cone_branches(Q, N, *, guide=None, n_starts=None, seed=0, rel=1e-9
         c = N.T @ g if g is not None and np.linalg.norm(N.T @ g) > 0 else np.eye(m)[0]
         out["branches"].append(_branch(N, c / np.linalg.norm(c), 0.0, int(m), g))
         out["min_residual"] = 0.0
+        out["search"]["stopped_because"] = "no active second-order condition"
         return out
+    budget = Budget() if budget is None else budget
+    max_it = budget.cone_iterations(len(Q), m)
     rng = np.random.default_rng(seed)
-    starts = []
+    if n_starts is None:
+        n_starts = int(min(200, 24 + 4 * m))
+    guided = None
     if g is not None:
         c0 = N.T @ g
         if np.linalg.norm(c0) > 0:
-            starts.append(c0)
-    if n_starts is None:
-        n_starts = int(min(200, 24 + 4 * m))
-    for _ in range(n_starts):
-        starts.append(rng.standard_normal(m))
+            guided = c0
     found = []
     best_res = math.inf
-    for c0 in starts:
-        c, res = _solve_quadratic_cone(Q, c0)
+    used = 0
+    starts = 0
+    since_new = 0
+    stopped = "all starts tried"
+    total = n_starts + (guided is not None)
+    for i in range(total):
+        if used >= max_it:
+            stopped = f"iteration budget ({max_it}) spent"
+            break
+        c0 = guided if (i == 0 and guided is not None) else rng.standard_normal(m)
+        c, res, it = _solve_quadratic_cone(Q, c0, iters=min(40, max(1, max_it - used)),
+                                           budget=budget, step=step)
+        used += max(it, 1)
+        starts += 1
         best_res = min(best_res, res)
-        if res > rel:
-            continue
-        if any(abs(float(c @ c2)) > 1 - 1e-6 for c2, _ in found):
-            continue
-        found.append((c, res))
+        new = res <= rel and not any(abs(float(c @ c2)) > 1 - 1e-6 for c2, _, _ in found)
+        if new:
+            Jq = 2.0 * (Q.reshape(-1, m) @ c).reshape(len(Q), m)
+            sv = np.linalg.svd(Jq, compute_uv=False)
+            rk = int(np.sum(sv > max(1e-6, 0.1 * rel)))
+            found.append((c, res, int(m - rk)))
+            since_new = 0
+        else:
+            since_new += 1
+        if found and since_new >= patience:
+            stopped = f"{patience} starts in a row found no new branch"
+            break
+        if len(found) >= 4 and all(d >= 2 for _, _, d in found):
+            stopped = "4 points found on a cone of dimension ≥ 2"
+            break
     out["min_residual"] = float(best_res)
-    branches = []
-    for c, res in found:
-        Jq = 2.0 * np.einsum("vij,j->vi", Q, c)
-        sv = np.linalg.svd(Jq, compute_uv=False)
-        rk = int(np.sum(sv > max(1e-6, 10 * rel)))
-        branches.append(_branch(N, c, res, int(m - rk), g))
+    out["search"] = {"starts": int(starts), "iterations": int(used),
+                     "iteration_budget": int(max_it), "max_starts": int(total),
+                     "stopped_because": stopped}
+    budget.searches.append(dict(out["search"], step=step, forms=int(len(Q)), modes=int(m)))
+    branches = [_branch(N, c, res, d, g) for c, res, d in found]
     branches.sort(key=lambda b: (-b["sign_agreement"], b["residual"]))
     out["branches"] = branches
     return out
@@ -534,7 +656,7 @@ def _sparse_small_singular(C, rank_tol, k0=16):
 
 
 def _cone_branches_local(surface, N, vertices, normals, *, guide=None, n_starts=12, seed=0,
-                         rel=1e-9, iters=100):
+                         rel=1e-9, iters=100, budget=None):
     """Eq. 9 at the given interior vertices (positions into interior_vertices) on the mode
     space N without forming m × m matrices per vertex (for large models): q_v = u_vᵀ A_v u_v
     with u = N c restricted to the vertex's foldlines."""
@@ -570,22 +692,49 @@ def _cone_branches_local(surface, N, vertices, normals, *, guide=None, n_starts=
         [rng.standard_normal(m) for _ in range(n_starts)]
     out = {"first_order_modes_raw": int(m), "branches": [], "min_residual": None}
     found, best = [], math.inf
+    budget = Budget() if budget is None else budget
+    nq = len(sel)
+    # one iteration: the batched forms (≈ 4 Σ deg² m) and a damped solve in the smaller of
+    # the row and column spaces
+    k = min(nq, m)
+    cost = 4.0 * sum(len(ks) ** 2 for ks, _ in sel) * m + 2.0 * k * k * max(nq, m) + k ** 3
+    max_it = int(max(budget.min_cone_iterations, budget.cone_flops // max(cost, 1.0)))
+    used, since_new, stopped = 0, 0, "all starts tried"
+    dims = []
+    n_done = 0
     for c in starts:
+        if used >= max_it:
+            stopped = f"iteration budget ({max_it}) spent"
+            break
+        n_done += 1
         c = c / np.linalg.norm(c)
         q, J = resid_jac(c)
         lam = 1e-3
-        for _ in range(iters):
+        for _ in range(min(iters, 40)):
+            if used >= max_it:
+                break
+            budget.check("second order (Eq. 9)", "in the search for second-order folding "
+                         "directions (batched forms)")
             if np.max(np.abs(q)) < 1e-13:
                 break
+            used += 1
             Jt = J - np.outer(J @ c, c)          # J projected onto the tangent of |c| = 1
-            Mm = Jt.T @ Jt
-            step = -np.linalg.solve(Mm + lam * (np.trace(Mm) / m + 1e-30) * np.eye(m),
-                                    Jt.T @ q)
+            # damped Gauss–Newton, the damping never below 1e-10 of the mean curvature (the
+            # normal matrix is singular when there are more modes than forms)
+            lam = max(lam, 1e-10)
+            if nq < m:
+                K = Jt @ Jt.T
+                mu = lam * (np.trace(K) / max(nq, 1) + 1e-300)
+                step = -(Jt.T @ np.linalg.solve(K + mu * np.eye(nq), q))
+            else:
+                Mm = Jt.T @ Jt
+                mu = lam * (np.trace(Mm) / m + 1e-300)
+                step = -np.linalg.solve(Mm + mu * np.eye(m), Jt.T @ q)
             cn = c + step - c * float(c @ step)
             cn /= np.linalg.norm(cn)
             qn, Jn = resid_jac(cn)
             if qn @ qn < q @ q:
-                c, q, J, lam = cn, qn, Jn, max(lam / 10, 1e-15)
+                c, q, J, lam = cn, qn, Jn, lam / 10
             else:
                 lam *= 10
                 if lam > 1e12:
@@ -595,10 +744,24 @@ def _cone_branches_local(surface, N, vertices, normals, *, guide=None, n_starts=
         if res <= rel and not any(abs(float(c @ c2)) > 1 - 1e-6 for c2 in found):
             found.append(c)
             sv = np.linalg.svd(J, compute_uv=False)
-            out["branches"].append(_branch(N, c, res, int(m - np.sum(sv > max(1e-6, 10 * rel))),
-                                           g))
+            dims.append(int(m - np.sum(sv > max(1e-6, 0.1 * rel))))
+            out["branches"].append(_branch(N, c, res, dims[-1], g))
+            since_new = 0
+        else:
+            since_new += 1
+        if found and since_new >= 6:
+            stopped = "6 starts in a row found no new branch"
+            break
+        if len(found) >= 4 and all(d >= 2 for d in dims):
+            stopped = "4 points found on a cone of dimension ≥ 2"
+            break
     out["branches"].sort(key=lambda b: (-b["sign_agreement"], b["residual"]))
     out["min_residual"] = float(best)
+    out["search"] = {"starts": int(n_done), "iterations": int(used),
+                     "iteration_budget": int(max_it), "max_starts": int(len(starts)),
+                     "stopped_because": stopped, "method": "batched Eq. 9 forms"}
+    budget.searches.append(dict(out["search"], step="second order (Eq. 9)", forms=int(nq),
+                                modes=int(m)))
     return out
 
 
@@ -645,20 +808,37 @@ def flat_branches(surface, *, guide=None, modes=None, stresses=None, n_starts=No
                                    rel=rel)
 
 
-def singular_branches(surface, *, guide=None, seed=0, rank_tol=1e-9, n_starts=None):
+def singular_branches(surface, *, guide=None, seed=0, rank_tol=None, n_starts=None,
+                      rel=None):
     """Second-order branches of a flat or partly flat state, dense (:func:`flat_branches`)
     for up to :data:`DENSE_MAX` foldlines, else sparse (Eq. 9 at the locally flat vertices
-    only; the stress test of non-trivial self-stresses is skipped)."""
+    only; the stress test of non-trivial self-stresses is skipped).
+
+    ``rank_tol`` and ``rel`` (the second-order residual accepted) default to what the
+    data's precision allows, as in :func:`analyze`: a drawing with 3 decimals is
+    flat-foldable only to its precision."""
+    prec = surface_precision(surface)
+    if rank_tol is None:
+        rank_tol = _auto_rank_tol(prec)
+    if rel is None:
+        rel = max(1e-9, 100.0 * prec)
     E_in = len(surface.foldlines)
     if E_in <= DENSE_MAX:
-        return flat_branches(surface, guide=guide, seed=seed, rank_tol=rank_tol,
-                             n_starts=n_starts)
-    C, _ = compatibility_matrix(surface, flat=False)
-    smax, sv, V = _sparse_small_singular(C, rank_tol)
-    m = int(np.sum(sv <= rank_tol * smax))
-    idx, normals = locally_flat_vertices(surface)
-    return _cone_branches_local(surface, V[:, :m], idx, normals, guide=guide, seed=seed,
-                                n_starts=12 if n_starts is None else n_starts)
+        N, W, _, _ = _modes_and_stresses(surface, rank_tol)
+        m = N.shape[1]
+        n_flat = len(locally_flat_vertices(surface, rel=max(rank_tol, 1e-9))[0])
+        if (n_flat + 6 * len(surface.holes) + W.shape[1]) * m * m <= FORMS_MAX:
+            return flat_branches(surface, guide=guide, seed=seed, modes=N, stresses=W,
+                                 n_starts=n_starts, rel=rel)
+        V = N
+    else:
+        C, _ = compatibility_matrix(surface, flat=False)
+        smax, sv, V = _sparse_small_singular(C, rank_tol)
+        m = int(np.sum(sv <= rank_tol * smax))
+        V = V[:, :m]
+    idx, normals = locally_flat_vertices(surface, rel=max(rank_tol, 1e-9))
+    return _cone_branches_local(surface, V, idx, normals, guide=guide, seed=seed,
+                                n_starts=12 if n_starts is None else n_starts, rel=rel)
 
 
 # ============================================================== continuation evidence
@@ -708,7 +888,7 @@ def _refresh_modes(J, N, shift=1e-12):
 
 
 def continuation_test(surface, *, n_steps=6, step_degrees=None, seed=0, rank_tol=1e-8,
-                      direction=None, max_iter=6, precision=0.0):
+                      direction=None, max_iter=6, precision=0.0, budget=None):
     """Evidence for a finite motion of a non-flat state (method-notes §5).
 
     Predictor along a first-order mode of the rigid-panel model (a random combination, or
@@ -774,6 +954,8 @@ def continuation_test(surface, *, n_steps=6, step_degrees=None, seed=0, rank_tol
         ok = False
         hist = []
         for it in range(max_iter + 1):
+            if budget is not None:
+                budget.check("continuation", f"{step} of {n_steps} steps done")
             rr = model.residual(Xk)
             res = float(np.max(np.abs(rr)))
             hist.append(res)
@@ -828,14 +1010,47 @@ def continuation_test(surface, *, n_steps=6, step_degrees=None, seed=0, rank_tol
     return out
 
 
-def _singular_continuation(surface, branch_rates, n_frames=4, degrees=6.0, given=None):
+def _singular_continuation(surface, branch_rates, n_frames=4, degrees=6.0, given=None,
+                           precision=0.0):
     """Fold a singular (flat or partly flat) state a few degrees along a second-order
     branch with :func:`~freecad_origami.core.folding.simulate_folding`; (ok, info).
 
     Evidence for a finite motion: the target is reached with ≤ 5 corrector iterations per
     step, and the vertex displacement from the start (an invariant independent of the
     driven fold) grows in proportion to the driver angle (last frame ≈ 2 × the middle one).
+
+    The corrector first aims at the strict residual (1e-12 × scale). Data rounded to a few
+    digits are a mechanism only to their relative ``precision``, and float64 corrections on
+    a model of a few hundred vertices do not always reach 1e-12 either: if the strict run
+    fails it is repeated with the target 10 × max(precision, 1e-10) × scale. Over the
+    2° steps (1° off flat) of this test a shaky state leaves a residual of order
+    h² × scale ≥ 3e-4 × scale, which such a target does not hide as long as
+    precision ≤ 1e-5 (above that the looser run is not made). ``info`` says which target
+    was used (``residual_tol``, ``strict``) and, for the looser one, why the strict one
+    failed.
     """
+    s = float(surface.scale)
+    ok, info = _fold_a_little(surface, branch_rates, n_frames, degrees, given, None)
+    info["residual_tol"] = 1e-12 * s
+    info["strict"] = True
+    if ok or precision > 1e-5:
+        return ok, info
+    loose = 10.0 * max(precision, 1e-10) * s
+    ok2, info2 = _fold_a_little(surface, branch_rates, n_frames, degrees, given, loose)
+    info2["residual_tol"] = loose
+    info2["strict"] = False
+    info2["strict_result"] = info.get("reason", "")
+    if ok2:
+        info2["reason"] = (f"{info2['reason']}, to the data's precision (relative "
+                           f"{precision:.2g}: corrector target {loose:.3g} = 10 × max(precision, "
+                           f"1e-10) × scale); at the strict target {1e-12 * s:.3g} it failed "
+                           f"({info['reason']}). The drawing is rigid-foldable to its "
+                           f"precision: `design --from FILE` makes the motion exact (Eq. 10) "
+                           f"by moving vertices by about that much")
+    return ok2, info2
+
+
+def _fold_a_little(surface, branch_rates, n_frames, degrees, given, residual_tol):
     from .folding import simulate_folding
     rates = np.asarray(branch_rates, float)
     k = int(np.argmax(np.abs(rates)))
@@ -850,7 +1065,7 @@ def _singular_continuation(surface, branch_rates, n_frames=4, degrees=6.0, given
             res = simulate_folding(surface, to_degrees=target, frames=n_frames,
                                    driver=int(surface.foldlines[k]), branch=branch,
                                    step_degrees=2.0, check_collisions=False,
-                                   stop_at_flat_folded=False)
+                                   stop_at_flat_folded=False, residual_tol=residual_tol)
         except OrigamiError as exc:
             return False, {"finite": False, "reason": str(exc)}
     info = res.to_dict()
@@ -866,8 +1081,15 @@ def _singular_continuation(surface, branch_rates, n_frames=4, degrees=6.0, given
     ok = res.stopped_because == "target" and (max(its) if its else 99) <= 5 and \
         moved >= 0.5 * degrees and linear
     info["finite"] = bool(ok)
-    info["reason"] = (f"folded {moved:.3g}° along the branch, ≤ {max(its) if its else 0} "
-                      f"corrector iterations per step" if ok else res.message)
+    if ok:
+        info["reason"] = (f"folded {moved:.3g}° along the branch, ≤ {max(its) if its else 0} "
+                          f"corrector iterations per step")
+    elif res.stopped_because == "target" and not linear:
+        info["reason"] = (f"{res.message}, but the displacement from the start did not grow "
+                          f"with the fold (ratio {ratio:.3g}, expected {expected:.3g}): a "
+                          f"jump, not a motion")
+    else:
+        info["reason"] = res.message
     return ok, info
 
 
@@ -905,6 +1127,15 @@ class AnalysisReport:
     reason: str = ""
     warnings: list = field(default_factory=list)
     mode_basis: np.ndarray | None = field(default=None, repr=False)
+    #: False when the surface could not be classified (non-planar panels, a degenerate
+    #: configuration): ``classification`` is then 'undetermined' and ``message`` says why
+    success: bool = True
+    message: str = ""
+    #: the tolerances the verdict used (rank, second order, continuation residual), each
+    #: derived from the data's precision
+    tolerances: dict | None = None
+    #: what the bounded searches used (:class:`Budget`)
+    budget: dict | None = None
 
     def to_dict(self):
         """A JSON-ready dict (no numpy types, no infinities: ∞ is written as None)."""
@@ -928,7 +1159,7 @@ class AnalysisReport:
             "singular_values", "gap_ratio", "rank", "rank_tol", "data_precision", "n_rows",
             "n_foldlines", "n_interior_vertices", "n_holes", "kind", "first_order_modes_raw",
             "degenerate_rows", "vertex_model_modes", "bar_joint", "second_order", "continuation", "reason",
-            "warnings")}
+            "warnings", "success", "message", "tolerances", "budget")}
         return clean(d)
 
 
@@ -947,7 +1178,7 @@ def _bar_joint_check(surface, rank_tol):
 
 
 def analyze(surface, *, frames=None, rank_tol=None, continuation=True, bar_joint=True,
-            seed=0):
+            seed=0, max_seconds=None, budget=None):
     """Classify the flexibility of ``surface`` in its current state.
 
     Steps: (1) rank of the hinge compatibility matrix C (dense SVD, rank at ``rank_tol``
@@ -971,16 +1202,25 @@ def analyze(surface, *, frames=None, rank_tol=None, continuation=True, bar_joint
         Run the continuation evidence (else first-order modes are reported 'infinitesimal').
     bar_joint : bool
         Add the independent bar-and-joint count (rigidity.py) on non-flat states.
+    max_seconds : float, optional
+        Time limit: when it runs out, :class:`AnalysisGaveUp` (a
+        :class:`~freecad_origami.errors.SolverError`) names the step it gave up on. Without
+        it the work is still bounded (:class:`Budget`: the second-order search has an
+        iteration cap from the problem's size, the continuations a step cap).
+    budget : Budget, optional
+        The limits to use (``max_seconds`` is ignored then).
 
     Returns
     -------
-    AnalysisReport
+    AnalysisReport (its ``budget`` says what the bounded searches used)
     """
     if len(surface.foldlines) == 0:
         raise OrigamiError(f"analyze: surface {surface.name!r} has no foldlines")
+    if budget is None:
+        budget = Budget(max_seconds=max_seconds)
     X = surface.vertices
     flat = bool(surface.is_flat)
-    prec = data_precision(X[surface.used_vertices], surface.scale)
+    prec = surface_precision(surface)
     if rank_tol is None:
         rank_tol = _auto_rank_tol(prec)
     q_rel = max(1e-9, 100.0 * prec)        # second-order residuals (dimensionless forms)
@@ -988,12 +1228,28 @@ def analyze(surface, *, frames=None, rank_tol=None, continuation=True, bar_joint
     if surface.kind == "other":
         warn.append(f"surface kind 'other' (genus {surface.genus}): loops around handles "
                     f"are not constrained; modes may be overcounted")
+    tols = {"data_precision": float(prec), "rank_tol": float(rank_tol),
+            "second_order": float(q_rel), "planarity": float(_planarity_tol(prec))}
+    bad = _invalid_state(surface, prec)
+    if bad is not None:
+        rep = AnalysisReport(
+            name=surface.name, classification="undetermined", dof=0, first_order_modes=0,
+            self_stresses=0, flat=flat, singular_values=[], gap_ratio=math.nan, rank=0,
+            rank_tol=float(rank_tol), data_precision=float(prec), n_rows=0,
+            n_foldlines=int(len(surface.foldlines)),
+            n_interior_vertices=int(len(surface.interior_vertices)),
+            n_holes=int(len(surface.holes)), kind=surface.kind, warnings=warn + [bad],
+            reason=bad, tolerances=tols)
+        return _done(rep, budget)
     C, rows = compatibility_matrix(surface, flat=False)
     E_in = C.shape[1]
     if E_in > DENSE_MAX:
-        return _done(_analyze_large(surface, C, flat=flat, prec=prec, rank_tol=rank_tol,
-                                    q_rel=q_rel, continuation=continuation, seed=seed,
-                                    warn=warn))
+        rep = _analyze_large(surface, C, flat=flat, prec=prec, rank_tol=rank_tol,
+                             q_rel=q_rel, continuation=continuation, seed=seed, warn=warn,
+                             budget=budget)
+        tols["continuation_residual"] = (rep.continuation or {}).get("residual_tol")
+        rep.tolerances = tols
+        return _done(rep, budget)
     A = C.toarray()
     U, s, Vt = np.linalg.svd(A, full_matrices=True)
     r, gap, cut, around = _rank_with_gap(s, rank_tol)
@@ -1013,7 +1269,7 @@ def analyze(surface, *, frames=None, rank_tol=None, continuation=True, bar_joint
         data_precision=float(prec), n_rows=int(C.shape[0]), n_foldlines=int(E_in),
         n_interior_vertices=int(len(surface.interior_vertices)),
         n_holes=int(len(surface.holes)), kind=surface.kind, first_order_modes_raw=m_raw,
-        mode_basis=N, warnings=warn)
+        mode_basis=N, warnings=warn, tolerances=tols)
     rep.degenerate_rows = n_degenerate
     if flat:
         rep.bar_joint = None
@@ -1029,7 +1285,15 @@ def analyze(surface, *, frames=None, rank_tol=None, continuation=True, bar_joint
     if m_raw == 0:
         rep.classification, rep.dof = "rigid", 0
         rep.reason = "no first-order folding mode (C has full column rank)"
-        return _done(rep)
+        return _done(rep, budget)
+    n_forms = len(flat_idx) + 6 * len(surface.holes) + W.shape[1]
+    if singular and n_forms * m_raw * m_raw > FORMS_MAX:
+        # the dense m × m forms would not fit: Eq. 9 vertex by vertex (batched), as for
+        # large models
+        return _done(_local_second_order(surface, rep, N, flat=flat, q_rel=q_rel, seed=seed,
+                                         signs=signs, continuation=continuation, prec=prec,
+                                         rank_tol=rank_tol, budget=budget, tols=tols),
+                     budget)
     trivial, stress = second_order_forms(surface, N, W, rel_flat=max(rank_tol, 1e-9))
     so = {"locally_flat_vertices": int(len(flat_idx)), "stress_forms": int(len(stress)),
           "tolerance": float(q_rel)}
@@ -1039,8 +1303,11 @@ def analyze(surface, *, frames=None, rank_tol=None, continuation=True, bar_joint
         # (Partly flat, non-flat states keep the raw first-order count, which is what a
         # bar-joint model sees; the second-order test below then separates shaky from
         # flexible.)
-        br = quadratic_cone_branches(trivial, N, guide=signs, seed=seed, rel=q_rel)
+        budget.check("second order (Eq. 9)")
+        br = quadratic_cone_branches(trivial, N, guide=signs, seed=seed, rel=q_rel,
+                                     budget=budget, step="second order (Eq. 9)")
         so["flat_branches"] = len(br["branches"])
+        so["search_flat"] = br["search"]
         so["min_residual_flat"] = br["min_residual"]
         if not br["branches"]:
             so["n_branches"], so["min_residual"], so["branches"] = 0, br["min_residual"], []
@@ -1050,31 +1317,36 @@ def analyze(surface, *, frames=None, rank_tol=None, continuation=True, bar_joint
                           f"conditions (Eq. 9 at {len(flat_idx)} interior vertices, "
                           f"{len(surface.holes)} hole closure(s); smallest residual "
                           f"{br['min_residual']:.3g})")
-            return _done(rep)
+            return _done(rep, budget)
         rep.first_order_modes = int(max(b["tangent_dim"] for b in br["branches"]))
     active_stress = len(stress) and float(np.max(np.abs(stress))) > q_rel
     if flat and not active_stress:
         pass                                   # same system as above: reuse its branches
     else:
         Q = np.concatenate([trivial, stress]) if singular else stress
-        br = quadratic_cone_branches(Q, N, guide=signs, seed=seed, rel=q_rel)
+        budget.check("second-order stress test")
+        br = quadratic_cone_branches(Q, N, guide=signs, seed=seed, rel=q_rel,
+                                     budget=budget, step="second-order stress test")
     so["n_branches"] = len(br["branches"])
     so["min_residual"] = br["min_residual"]
+    so["search"] = br["search"]
     so["branches"] = [{k: v for k, v in b.items() if k != "rates"} for b in br["branches"]]
     if not br["branches"]:
         rep.classification, rep.dof = "infinitesimal", 0
         rep.reason = (f"{rep.first_order_modes} first-order mode(s), none extends to second "
                       f"order (stress test; smallest residual {br['min_residual']:.3g}): "
                       f"shaky, not flexible")
-        return _done(rep)
+        return _done(rep, budget)
     best = br["branches"][0]
     if not continuation:
         rep.classification, rep.dof = "infinitesimal", 0
         rep.reason = f"{rep.first_order_modes} first-order mode(s); continuation not run"
-        return _done(rep)
+        return _done(rep, budget)
     if singular:
-        ok, info = _singular_continuation(surface, best["rates"])
+        budget.check("continuation (folding simulation)")
+        ok, info = _singular_continuation(surface, best["rates"], given=best, precision=prec)
         rep.continuation = info
+        tols["continuation_residual"] = info.get("residual_tol")
         if ok:
             rep.classification, rep.dof = "finite", int(best["tangent_dim"])
             kind = "flat" if flat else (f"{n_degenerate} identically vanishing rows "
@@ -1085,14 +1357,16 @@ def analyze(surface, *, frames=None, rank_tol=None, continuation=True, bar_joint
             rep.classification, rep.dof = "infinitesimal", 0
             rep.reason = ("second-order branches exist but no finite motion was found: "
                           f"{info.get('reason', '')}")
-        return _done(rep)
+        return _done(rep, budget)
     direction = None
     if best["tangent_dim"] < m_raw:
         from .folding import hinge_rates_to_vertex_velocities
         direction = hinge_rates_to_vertex_velocities(surface, best["rates"])
+    budget.check("continuation")
     info = continuation_test(surface, n_steps=n_steps, seed=seed, direction=direction,
-                             rank_tol=max(rank_tol, 1e-9), precision=prec)
+                             rank_tol=max(rank_tol, 1e-9), precision=prec, budget=budget)
     rep.continuation = info
+    tols["continuation_residual"] = info.get("residual_tol")
     rep.vertex_model_modes = info.get("modes")
     if info.get("modes") is not None and info["modes"] != m_raw:
         warn.append(f"rigid-panel vertex model has {info['modes']} modes, the hinge "
@@ -1105,10 +1379,96 @@ def analyze(surface, *, frames=None, rank_tol=None, continuation=True, bar_joint
         rep.classification, rep.dof = "infinitesimal", 0
         rep.reason = (f"{m_raw} first-order mode(s) but no finite motion: "
                       f"{info.get('reason', '')}")
-    return _done(rep)
+    return _done(rep, budget)
 
 
-def _analyze_large(surface, C, *, flat, prec, rank_tol, q_rel, continuation, seed, warn):
+#: largest number of entries of the dense second-order forms (q × m × m) the dense
+#: classification builds (≈ 160 MB); above it Eq. 9 is evaluated vertex by vertex
+FORMS_MAX = 20_000_000
+
+
+def _local_second_order(surface, rep, N, *, flat, q_rel, seed, signs, continuation, prec,
+                        rank_tol, budget, tols):
+    """Second order at the locally flat vertices with batched per-vertex forms (no m × m
+    matrices), then the folding-simulation continuation; the stress test of non-trivial
+    self-stresses and the hole terms are skipped (said in the warnings)."""
+    flat_idx, normals = locally_flat_vertices(surface, rel=max(rank_tol, 1e-9))
+    m_raw = N.shape[1]
+    budget.check("second order (Eq. 9)")
+    br = _cone_branches_local(surface, N, flat_idx, normals, guide=signs, seed=seed,
+                              rel=q_rel, budget=budget)
+    so = {"locally_flat_vertices": int(len(flat_idx)), "n_branches": len(br["branches"]),
+          "min_residual": br["min_residual"], "search": br["search"], "tolerance": float(q_rel),
+          "branches": [{k: v for k, v in b.items() if k != "rates"} for b in br["branches"]]}
+    rep.second_order = so
+    rep.warnings.append(
+        f"{m_raw} first-order modes: the second order is evaluated vertex by vertex (Eq. 9 "
+        f"at {len(flat_idx)} flat vertices); the stress test of "
+        f"{rep.self_stresses} non-trivial self-stress(es) and the hole terms are skipped")
+    if not br["branches"]:
+        if flat:
+            rep.first_order_modes = 0
+            rep.classification, rep.dof = "rigid", 0
+            rep.reason = (f"flat: {m_raw} first-order modes, none satisfies Eq. 9 (smallest "
+                          f"residual {br['min_residual']:.3g})")
+        else:
+            rep.classification, rep.dof = "infinitesimal", 0
+            rep.reason = "no first-order mode satisfies Eq. 9 at the flat vertices"
+        return rep
+    best = br["branches"][0]
+    if flat:
+        rep.first_order_modes = int(max(b["tangent_dim"] for b in br["branches"]))
+    if not continuation:
+        rep.classification, rep.dof = "infinitesimal", 0
+        rep.reason = f"{rep.first_order_modes} first-order mode(s); continuation not run"
+        return rep
+    budget.check("continuation (folding simulation)")
+    ok, info = _singular_continuation(surface, best["rates"], given=best, precision=prec)
+    rep.continuation = info
+    tols["continuation_residual"] = info.get("residual_tol")
+    if ok:
+        rep.classification, rep.dof = "finite", int(best["tangent_dim"])
+        rep.reason = f"{len(br['branches'])} second-order branch(es); {info['reason']}"
+    else:
+        rep.classification, rep.dof = "infinitesimal", 0
+        rep.reason = ("second-order branches exist but no finite motion was found: "
+                      f"{info.get('reason', '')}")
+    return rep
+
+
+def _planarity_tol(prec):
+    """Largest distance of a panel's vertex from its plane, relative to the mean edge, that
+    the data's precision explains (10× the precision, at least 1e-7)."""
+    return max(1e-7, 10.0 * prec)
+
+
+def _invalid_state(surface, prec):
+    """Why ``surface`` cannot be classified in the hinge formulation (rigid planar panels
+    joined by foldlines of positive length), or None: a non-planar panel beyond what the
+    data's precision explains, or a foldline of (nearly) zero length."""
+    L = surface.edge_lengths
+    mean = float(L.mean()) if len(L) else 1.0
+    fl = surface.foldlines
+    short = np.flatnonzero(L[fl] <= 1e-9 * mean)
+    if len(short):
+        u, v = surface.edges[fl[short[0]]]
+        return (f"degenerate configuration: foldline {int(fl[short[0]])} ({int(u)}–{int(v)}) "
+                f"has length {float(L[fl[short[0]]]):.3g} ({len(short)} such foldline(s)); "
+                f"nothing is classified")
+    err = surface.planarity_error / mean
+    tol_p = _planarity_tol(prec)
+    worst = int(np.argmax(err)) if len(err) else 0
+    if len(err) and err[worst] > tol_p:
+        n = int(np.sum(err > tol_p))
+        return (f"panel {worst} is not planar: a vertex is {err[worst]:.3g} of the mean edge "
+                f"off its plane (tolerance {tol_p:.3g} from the data's precision; {n} "
+                f"non-planar panel(s)); the hinge formulation assumes rigid planar panels, so "
+                f"nothing is classified")
+    return None
+
+
+def _analyze_large(surface, C, *, flat, prec, rank_tol, q_rel, continuation, seed, warn,
+                   budget):
     """:func:`analyze` for more than :data:`DENSE_MAX` foldlines: sparse null space
     (shift-invert eigsh), Eq. 9 at the locally flat vertices evaluated vertex by vertex,
     no stress test of non-trivial self-stresses and no second-order hole terms (reported in
@@ -1146,8 +1506,9 @@ def _analyze_large(surface, C, *, flat, prec, rank_tol, q_rel, continuation, see
     signs = _signs(surface)
     best = None
     if len(flat_idx):
+        budget.check("second order (Eq. 9)")
         br = _cone_branches_local(surface, N, flat_idx, normals, guide=signs, seed=seed,
-                                  rel=q_rel)
+                                  rel=q_rel, budget=budget)
         rep.second_order = {"locally_flat_vertices": int(len(flat_idx)),
                             "n_branches": len(br["branches"]),
                             "min_residual": br["min_residual"],
@@ -1169,12 +1530,13 @@ def _analyze_large(surface, C, *, flat, prec, rank_tol, q_rel, continuation, see
         rep.classification = "infinitesimal"
         rep.reason = f"{rep.first_order_modes} first-order mode(s); continuation not run"
         return rep
+    budget.check("continuation (folding simulation)")
     if best is not None:
-        ok, info = _singular_continuation(surface, best["rates"], given=best)
+        ok, info = _singular_continuation(surface, best["rates"], given=best, precision=prec)
         dof = int(best["tangent_dim"])
     else:
         rates = N @ np.random.default_rng(seed).standard_normal(m_raw)
-        ok, info = _singular_continuation(surface, rates, given=None)
+        ok, info = _singular_continuation(surface, rates, given=None, precision=prec)
         dof = m_raw
     rep.continuation = info
     if ok:
@@ -1186,7 +1548,27 @@ def _analyze_large(surface, C, *, flat, prec, rank_tol, q_rel, continuation, see
     return rep
 
 
-def _done(rep):
+def _settle(rep):
+    """``success`` and ``message`` from the verdict: a surface that could not be classified
+    is not a success; a bounded search that found nothing says so in the warnings."""
+    if rep.classification == "undetermined":
+        rep.success = False
+    so = rep.second_order or {}
+    for key in ("search", "search_flat"):
+        s = so.get(key)
+        if s and not so.get("n_branches") and "budget" in s.get("stopped_because", ""):
+            rep.warnings.append(
+                f"the second-order search stopped after {s['starts']} start(s): "
+                f"{s['stopped_because']}; no branch was found within it, so "
+                f"'{rep.classification}' is the verdict within this budget")
+    if not rep.message:
+        rep.message = f"{rep.classification}: {rep.reason}" if rep.reason else rep.classification
+
+
+def _done(rep, budget=None):
+    if budget is not None:
+        rep.budget = budget.to_dict()
+    _settle(rep)
     for w in rep.warnings:
         warnings.warn(w, OrigamiWarning, stacklevel=3)
     return rep

@@ -518,7 +518,7 @@ def _assignment_signs(surface):
 def simulate_folding(surface, *, to_degrees=None, frames=20, driver=None, branch=None,
                      max_steps=2000, step_degrees=2.0, flat_tol_degrees=0.5,
                      check_rank=None, check_collisions=True, stop_at_flat_folded=True,
-                     reference=None, pin_panel=0):
+                     reference=None, pin_panel=0, residual_tol=None):
     """Follow the rigid folding motion of ``surface`` (a finitely flexible surface).
 
     Parameters
@@ -553,6 +553,10 @@ def simulate_folding(surface, *, to_degrees=None, frames=20, driver=None, branch
     stop_at_flat_folded : bool
         Stop when a fold reaches ±(180 − ``flat_tol_degrees``) while growing (default).
         False follows the kinematics through (collisions ignored, as in the paper).
+    residual_tol : float, optional
+        Corrector target (length units) when it must be looser than the default 1e-12 ×
+        scale: input data rounded to a few digits are a mechanism only to their precision
+        (the analysis passes 10 × the data's relative precision × scale).
 
     Returns
     -------
@@ -570,6 +574,8 @@ def simulate_folding(surface, *, to_degrees=None, frames=20, driver=None, branch
     s = model.scale
     # corrector target: 1e-12 × scale, but not below the round-off of the coordinates
     tol_abs = max(1e-2 * tol.RESIDUAL_REL * s, 100.0 * tol.EPS * float(np.max(np.abs(X))))
+    if residual_tol is not None:
+        tol_abs = max(tol_abs, float(residual_tol))
     res = FoldingResult(surface=surface)
     if check_rank is None:
         check_rank = len(model.free_cols) <= 1200

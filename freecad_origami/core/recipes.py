@@ -100,11 +100,14 @@ def recipe_options(surface, preset=None):
         # the intermediate rings (paper Fig. 7; see generators.tower for why not every ring)
         from .generators import tower_side_vertices
         return {"developable": list(map(int, tower_side_vertices(surface)))}
-    if preset == "square-tube":
-        # its mechanism (square ↔ rhombus) folds two opposite hinges and unfolds the other
-        # two: no single mountain/valley sign fits all four, so the margin is |w| ≥ α
+    if preset in ("square-tube", "eggbox"):
+        # square tube: its mechanism (square ↔ rhombus) folds two opposite hinges and
+        # unfolds the other two. Eggbox (folded, not developable, not flat: Eq. 11, never
+        # Eq. 10): along its motion tan(ρ1/2)·tan(ρ2/2) stays constant (method-notes §4), so
+        # one crease family folds further while the other unfolds. Either way no single
+        # mountain/valley sign fits every hinge, so the margin is |w| ≥ α
         return {"signs": np.full(len(surface.foldlines), np.nan)}
-    if preset in ("miura", "curved", "generalized-miura", "eggbox") or \
+    if preset in ("miura", "curved", "generalized-miura") or \
             (preset is None and surface.kind != "closed" and surface.is_flat
              and len(surface.interior_vertices) > 0):
         return {"flat": True, "developable": "all", "flat_foldable": "all"}
@@ -135,6 +138,9 @@ def design_surface(surface, *, name=None, preset=None, options=None, **solve_kw)
     if surface.n_vertices <= 3000:
         k, _, _, gap = weight_modes(res.state)
         d.first_order_modes, d.mode_gap = int(k), float(gap)
+        if k == 0:
+            raise SolverError(f"design of {d.name!r}: no flexible form found (0 first-order "
+                              f"modes at the solution, {res.message})")
     return d
 
 

@@ -454,7 +454,16 @@ def initial_solution(state, *, closeness=1e-2, decay=1e-2, min_closeness=1e-10,
     U = st.U()
     degenerate = _degeneracy(st)
     success = bool(res <= tol_residual and st.margin_ok() and ok_sign and not degenerate)
-    if success:
+    trivial = bool(len(st.W) == 0 or np.max(np.abs(st.W)) <= 1e-6 * float(state.alpha))
+    if success and trivial:
+        # w = 0 satisfies every homogeneous row (Eq. 11/10, holes) when no margin holds it
+        # away: that is no first-order mode at all, not a flexible form
+        success = False
+        message = (f"no flexible form found: the solution has w = 0 (every fold rate "
+                   f"vanishes; max |w| = {float(np.max(np.abs(st.W))) if len(st.W) else 0:.3g}), "
+                   f"0 first-order modes. Assign mountain/valley folds (the margin |w| ≥ α) "
+                   f"or start from another shape")
+    elif success:
         message = (f"converged in step {steps}: max residual {res:.2e}, U = {U:.2e}")
     else:
         name, where, val = st.worst_row()
