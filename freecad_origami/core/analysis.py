@@ -32,6 +32,11 @@ chosen branch) that converges in a few iterations per step while an invariant ch
 proportion to the path length (method-notes §5). A first-order mode without such a motion,
 or one failing the stress test, is 'infinitesimal'.
 
+The work is bounded (:class:`Budget`): the second-order search has an iteration budget
+from the problem's size and stops early when new starts find nothing new; an optional time
+limit makes :func:`analyze` raise :class:`AnalysisGaveUp` naming the step. A panel off its
+plane or a zero-length foldline is reported ('undetermined'), never classified.
+
 Rank decisions use a tolerance chosen from the data precision (:func:`data_precision`) and
 are moved to the clearest singular-value gap nearby; the report gives the singular values
 around the cut and the gap ratio. Up to :data:`DENSE_MAX` foldlines use dense SVDs, larger
@@ -1100,7 +1105,11 @@ class AnalysisReport:
 
     ``classification`` is 'rigid' (no first-order mode; for flat states none that extends to
     second order), 'infinitesimal' (first-order modes but no finite motion found) or 'finite'
-    (a continuation confirmed a motion). ``dof`` is the number of independent finite modes.
+    (a continuation confirmed a motion) or 'undetermined' (not classified: a panel is not
+    planar or a foldline has zero length; ``success`` is False and ``message`` says why).
+    ``dof`` is the number of independent finite modes. ``tolerances`` lists the tolerances
+    the verdict used, each derived from the data's precision; ``budget`` what the bounded
+    searches used.
     """
     name: str
     classification: str
