@@ -661,7 +661,7 @@ def _sparse_small_singular(C, rank_tol, k0=16):
 
 
 def _cone_branches_local(surface, N, vertices, normals, *, guide=None, n_starts=12, seed=0,
-                         rel=1e-9, iters=100, budget=None):
+                         rel=1e-9, iters=40, budget=None):
     """Eq. 9 at the given interior vertices (positions into interior_vertices) on the mode
     space N without forming m × m matrices per vertex (for large models): q_v = u_vᵀ A_v u_v
     with u = N c restricted to the vertex's foldlines."""
@@ -715,7 +715,7 @@ def _cone_branches_local(surface, N, vertices, normals, *, guide=None, n_starts=
         c = c / np.linalg.norm(c)
         q, J = resid_jac(c)
         lam = 1e-3
-        for _ in range(min(iters, 40)):
+        for _ in range(iters):
             if used >= max_it:
                 break
             budget.check("second order (Eq. 9)", "in the search for second-order folding "
@@ -1257,6 +1257,8 @@ def analyze(surface, *, frames=None, rank_tol=None, continuation=True, bar_joint
                              q_rel=q_rel, continuation=continuation, seed=seed, warn=warn,
                              budget=budget)
         tols["continuation_residual"] = (rep.continuation or {}).get("residual_tol")
+        if rep.second_order and rep.second_order.get("tolerance"):
+            tols["second_order"] = float(rep.second_order["tolerance"])
         rep.tolerances = tols
         return _done(rep, budget)
     A = C.toarray()
@@ -1516,11 +1518,16 @@ def _analyze_large(surface, C, *, flat, prec, rank_tol, q_rel, continuation, see
     best = None
     if len(flat_idx):
         budget.check("second order (Eq. 9)")
+        # the sparse modes are null vectors only to their singular values: Eq. 9 evaluated
+        # on them cannot be smaller than that, so the accepted residual is not either
+        nul = float(sv[m_raw - 1]) / smax if smax > 0 else 0.0
+        q_rel = max(q_rel, 10.0 * nul)
         br = _cone_branches_local(surface, N, flat_idx, normals, guide=signs, seed=seed,
                                   rel=q_rel, budget=budget)
         rep.second_order = {"locally_flat_vertices": int(len(flat_idx)),
                             "n_branches": len(br["branches"]),
-                            "min_residual": br["min_residual"],
+                            "min_residual": br["min_residual"], "search": br["search"],
+                            "tolerance": float(q_rel),
                             "branches": [{k: v for k, v in b.items() if k != "rates"}
                                          for b in br["branches"]]}
         if not br["branches"]:
@@ -1559,17 +1566,36 @@ def _analyze_large(surface, C, *, flat, prec, rank_tol, q_rel, continuation, see
 
 def _settle(rep):
     """``success`` and ``message`` from the verdict: a surface that could not be classified
-    is not a success; a bounded search that found nothing says so in the warnings."""
+    is not a success; a bounded search that found nothing says so in the warnings, and when
+    it also came close (smallest residual within 1000× of the tolerance) it decided
+    nothing: 'undetermined'."""
+    so = rep.second_order or {}
+    srch = so.get("search") or so.get("search_flat")
+    mr, tq = so.get("min_residual"), so.get("tolerance")
+    cut = bool(srch and "budget" in srch.get("stopped_because", ""))
+    if so and not so.get("n_branches") and rep.classification in ("rigid", "infinitesimal"):
+        marginal = mr is not None and tq and math.isfinite(mr) and mr < 1e3 * tq
+        if cut and marginal:
+            was = rep.classification
+            rep.classification, rep.dof = "undetermined", 0
+            rep.first_order_modes = rep.first_order_modes_raw
+            rep.reason = (f"second-order search inconclusive: it spent its budget "
+                          f"({srch['iterations']} Gauss–Newton iterations, {srch['starts']} "
+                          f"start(s)) and came within {mr:.3g} of a second-order direction "
+                          f"(tolerance {tq:.3g}) without reaching one; '{was}' is not claimed")
+            rep.warnings.append(rep.reason)
+        elif cut:
+            rep.warnings.append(
+                f"the second-order search stopped after {srch['starts']} start(s): "
+                f"{srch['stopped_because']}; no branch was found within it (smallest "
+                f"residual {mr:.3g}), so '{rep.classification}' is the verdict within this "
+                f"budget")
+        elif marginal:
+            rep.warnings.append(
+                f"marginal second-order verdict: the smallest residual found ({mr:.3g}) is "
+                f"within 1000× of the tolerance ({tq:.3g})")
     if rep.classification == "undetermined":
         rep.success = False
-    so = rep.second_order or {}
-    for key in ("search", "search_flat"):
-        s = so.get(key)
-        if s and not so.get("n_branches") and "budget" in s.get("stopped_because", ""):
-            rep.warnings.append(
-                f"the second-order search stopped after {s['starts']} start(s): "
-                f"{s['stopped_because']}; no branch was found within it, so "
-                f"'{rep.classification}' is the verdict within this budget")
     if not rep.message:
         rep.message = f"{rep.classification}: {rep.reason}" if rep.reason else rep.classification
 

@@ -102,6 +102,21 @@ def test_cone_search_stays_within_an_explicit_budget():
     assert rep2.second_order["min_residual"] > 1e-6
 
 
+def test_a_search_cut_close_to_a_solution_claims_nothing():
+    """A budget that runs out while the residual is within 1000× of the tolerance decides
+    nothing: 'undetermined', not 'rigid' (the default budget then finds the direction)."""
+    s = G.quad_grid(4, 4, jitter=1e-6, seed=3)
+    rep = quiet(analyze, s, budget=Budget(cone_flops=0, min_cone_iterations=3))
+    srch = rep.second_order["search_flat"]
+    assert srch["iterations"] == 3 and "budget" in srch["stopped_because"]
+    assert 0 < rep.second_order["min_residual"] < 1e3 * rep.second_order["tolerance"]
+    assert rep.classification == "undetermined" and not rep.success
+    assert "inconclusive" in rep.reason and rep.first_order_modes == rep.first_order_modes_raw
+    full = quiet(analyze, s)
+    assert full.classification != "undetermined"
+    assert full.second_order["min_residual"] <= full.second_order["tolerance"]
+
+
 def test_max_seconds_gives_up_naming_the_step():
     s = G.quad_grid(4, 4, jitter=0.2, seed=1)
     with pytest.raises(AnalysisGaveUp) as ei:
