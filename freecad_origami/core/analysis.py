@@ -1188,6 +1188,17 @@ def _bar_joint_check(surface, rank_tol):
 
 def analyze(surface, *, frames=None, rank_tol=None, continuation=True, bar_joint=True,
             seed=0, max_seconds=None, budget=None):
+    try:
+        return _analyze(surface, frames=frames, rank_tol=rank_tol, continuation=continuation,
+                        bar_joint=bar_joint, seed=seed, max_seconds=max_seconds,
+                        budget=budget)
+    except np.linalg.LinAlgError as exc:   # never expected: one clear error, not a traceback
+        raise SolverError(f"analysis of {surface.name!r}: a linear solve failed ({exc}); "
+                          f"the configuration is numerically degenerate") from None
+
+
+def _analyze(surface, *, frames=None, rank_tol=None, continuation=True, bar_joint=True,
+             seed=0, max_seconds=None, budget=None):
     """Classify the flexibility of ``surface`` in its current state.
 
     Steps: (1) rank of the hinge compatibility matrix C (dense SVD, rank at ``rank_tol``
@@ -1478,6 +1489,9 @@ def _invalid_state(surface, prec):
     return None
 
 
+analyze.__doc__ = _analyze.__doc__
+
+
 def _analyze_large(surface, C, *, flat, prec, rank_tol, q_rel, continuation, seed, warn,
                    budget):
     """:func:`analyze` for more than :data:`DENSE_MAX` foldlines: sparse null space
@@ -1605,7 +1619,7 @@ def _done(rep, budget=None):
         rep.budget = budget.to_dict()
     _settle(rep)
     for w in rep.warnings:
-        warnings.warn(w, OrigamiWarning, stacklevel=3)
+        warnings.warn(w, OrigamiWarning, stacklevel=4)
     return rep
 
 

@@ -316,3 +316,16 @@ def test_fold_of_a_rigid_input_is_one_error_and_writes_nothing(tmp_path):
     out.write_bytes(b"old contents")
     p = run("fold", src, "--out", out, check=False)
     assert p.returncode == 2 and out.read_bytes() == b"old contents"
+
+
+def test_a_failed_linear_solve_is_a_solver_error(monkeypatch):
+    """Whatever linear solve fails inside the analysis (9 fuzz cases raised LinAlgError out
+    of it), the caller gets one SolverError naming the surface, which the command line
+    prints as one `error:` line."""
+    import freecad_origami.core.analysis as A
+
+    def broken(*a, **k):
+        raise np.linalg.LinAlgError("Singular matrix")
+    monkeypatch.setattr(A, "_rank_with_gap", broken)
+    with pytest.raises(SolverError, match="'hex-like'.*linear solve failed"):
+        quiet(analyze, G.miura(2, 2, H=0.4, name="hex-like"))
