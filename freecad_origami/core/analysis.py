@@ -489,7 +489,9 @@ def _solve_quadratic_cone(Q, c0, iters=40, tol_q=1e-13, budget=None, step="secon
     """Levenberg–Marquardt for cᵀ Q_v c = 0 (all v), |c| = 1, from c0.
 
     Each step is the damped minimum-norm Gauss–Newton step in the tangent space of the
-    sphere, from an SVD of the projected Jacobian: δ = −Σ_i s_i/(s_i² + μ²) v_i u_iᵀ q. The
+    sphere, from the singular values s_i and right vectors v_i of the projected Jacobian
+    (an eigendecomposition of its m × m normal matrix, half the work of its SVD; then
+    s_i u_iᵀ q = v_iᵀ Jᵀ q): δ = −Σ_i s_i/(s_i² + μ²) v_i u_iᵀ q. The
     damping μ never falls below 1e-8·s_max, so a rank-deficient Jacobian (more unknowns
     than independent forms, the usual case) is never inverted where it is singular — the
     step does not depend on rounding. Returns (c, max|q|, iterations)."""
@@ -514,14 +516,16 @@ def _solve_quadratic_cone(Q, c0, iters=40, tol_q=1e-13, budget=None, step="secon
             break
         Jq = 2.0 * Qc                          # ∂q/∂c (Q symmetric)
         Jt = Jq - np.outer(Jq @ c, c)          # projected onto the tangent of |c| = 1
-        U, s, Vt = np.linalg.svd(Jt, full_matrices=False)
-        if len(s) == 0 or s[0] <= 0:
+        s2, V = np.linalg.eigh(Jt.T @ Jt)
+        s2 = np.maximum(s2, 0.0)
+        top = float(s2[-1]) if len(s2) else 0.0
+        if top <= 0:
             break
-        Uq = U.T @ q
+        Vg = V.T @ (Jt.T @ q)
         improved = False
         for _k in range(8):
-            mu = max(lam, 1e-8) * s[0]
-            step_c = -(Vt.T @ (s / (s * s + mu * mu) * Uq))
+            mu2 = max(lam, 1e-8) ** 2 * top
+            step_c = -(V @ (Vg / (s2 + mu2)))
             cn = c + step_c - c * float(c @ step_c)
             cn /= np.linalg.norm(cn)
             qn, Qcn = resid(cn)
@@ -538,7 +542,7 @@ def _solve_quadratic_cone(Q, c0, iters=40, tol_q=1e-13, budget=None, step="secon
 
 
 def quadratic_cone_branches(Q, N, *, guide=None, n_starts=None, seed=0, rel=1e-9,
-                            budget=None, step="second order", patience=6):
+                            budget=None, step="second order", patience=6, initial=()):
     """Real solutions of cᵀ Q_i c = 0 (all i), |c| = 1 by multi-start Gauss–Newton: the
     second-order folding directions ρ̇ = N c. See :func:`flat_branches` for the output.
 
@@ -583,12 +587,15 @@ def quadratic_cone_branches(Q, N, *, guide=None, n_starts=None, seed=0, rel=1e-9
     starts = 0
     since_new = 0
     stopped = "all starts tried"
-    total = n_starts + (guided is not None)
+    first = [np.asarray(c, float) for c in initial if np.linalg.norm(c) > 0]
+    if guided is not None:
+        first.append(guided)
+    total = n_starts + len(first)
     for i in range(total):
         if used >= max_it:
             stopped = f"iteration budget ({max_it}) spent"
             break
-        c0 = guided if (i == 0 and guided is not None) else rng.standard_normal(m)
+        c0 = first[i] if i < len(first) else rng.standard_normal(m)
         c, res, it = _solve_quadratic_cone(Q, c0, iters=min(40, max(1, max_it - used)),
                                            budget=budget, step=step)
         used += max(it, 1)
@@ -1347,8 +1354,11 @@ def _analyze(surface, *, frames=None, rank_tol=None, continuation=True, bar_join
     else:
         Q = np.concatenate([trivial, stress]) if singular else stress
         budget.check("second-order stress test")
+        # the flat search's solutions already satisfy Eq. 9: start there
+        warm = [N.T @ b["rates"] for b in br["branches"]] if flat else ()
         br = quadratic_cone_branches(Q, N, guide=signs, seed=seed, rel=q_rel,
-                                     budget=budget, step="second-order stress test")
+                                     budget=budget, step="second-order stress test",
+                                     initial=warm)
     so["n_branches"] = len(br["branches"])
     so["min_residual"] = br["min_residual"]
     so["search"] = br["search"]

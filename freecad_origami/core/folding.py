@@ -556,7 +556,7 @@ def simulate_folding(surface, *, to_degrees=None, frames=20, driver=None, branch
     residual_tol : float, optional
         Corrector target (length units) when it must be looser than the default 1e-12 ×
         scale: input data rounded to a few digits are a mechanism only to their precision
-        (the analysis passes 10 × the data's relative precision × scale).
+        (the analysis passes 10 × max(precision, 1e-10) × scale, precision relative).
 
     Returns
     -------
