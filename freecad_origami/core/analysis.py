@@ -489,9 +489,7 @@ def _solve_quadratic_cone(Q, c0, iters=40, tol_q=1e-13, budget=None, step="secon
     """Levenberg–Marquardt for cᵀ Q_v c = 0 (all v), |c| = 1, from c0.
 
     Each step is the damped minimum-norm Gauss–Newton step in the tangent space of the
-    sphere, from the singular values s_i and right vectors v_i of the projected Jacobian
-    (an eigendecomposition of its m × m normal matrix, half the work of its SVD; then
-    s_i u_iᵀ q = v_iᵀ Jᵀ q): δ = −Σ_i s_i/(s_i² + μ²) v_i u_iᵀ q. The
+    sphere, from an SVD of the projected Jacobian: δ = −Σ_i s_i/(s_i² + μ²) v_i u_iᵀ q. The
     damping μ never falls below 1e-8·s_max, so a rank-deficient Jacobian (more unknowns
     than independent forms, the usual case) is never inverted where it is singular — the
     step does not depend on rounding. Returns (c, max|q|, iterations)."""
@@ -516,16 +514,14 @@ def _solve_quadratic_cone(Q, c0, iters=40, tol_q=1e-13, budget=None, step="secon
             break
         Jq = 2.0 * Qc                          # ∂q/∂c (Q symmetric)
         Jt = Jq - np.outer(Jq @ c, c)          # projected onto the tangent of |c| = 1
-        s2, V = np.linalg.eigh(Jt.T @ Jt)
-        s2 = np.maximum(s2, 0.0)
-        top = float(s2[-1]) if len(s2) else 0.0
-        if top <= 0:
+        U, s, Vt = np.linalg.svd(Jt, full_matrices=False)
+        if len(s) == 0 or s[0] <= 0:
             break
-        Vg = V.T @ (Jt.T @ q)
+        Uq = U.T @ q
         improved = False
         for _k in range(8):
-            mu2 = max(lam, 1e-8) ** 2 * top
-            step_c = -(V @ (Vg / (s2 + mu2)))
+            mu = max(lam, 1e-8) * s[0]
+            step_c = -(Vt.T @ (s / (s * s + mu * mu) * Uq))
             cn = c + step_c - c * float(c @ step_c)
             cn /= np.linalg.norm(cn)
             qn, Qcn = resid(cn)
@@ -1022,6 +1018,24 @@ def continuation_test(surface, *, n_steps=6, step_degrees=None, seed=0, rank_tol
     return out
 
 
+def _try_branches(surface, branches, prec, budget, tries=3):
+    """:func:`_singular_continuation` along the first ``tries`` second-order branches (best
+    sign agreement first) until one folds: (ok, info, branch). A flat state with many
+    branches may fold along some and not others (or the start may jump off one); 'no
+    finite motion' is said only after each was tried. ``info['branches_tried']`` counts."""
+    info, best = {}, branches[0]
+    for i, b in enumerate(branches[:max(1, tries)]):
+        budget.check("continuation (folding simulation)", f"{i} branch(es) tried")
+        ok, info = _singular_continuation(surface, b["rates"], given=b, precision=prec)
+        info["branches_tried"] = i + 1
+        if ok:
+            return True, info, b
+        if i == 0:
+            first_fail = info
+    first_fail["branches_tried"] = info["branches_tried"]
+    return False, first_fail, best
+
+
 def _singular_continuation(surface, branch_rates, n_frames=4, degrees=6.0, given=None,
                            precision=0.0):
     """Fold a singular (flat or partly flat) state a few degrees along a second-order
@@ -1375,8 +1389,7 @@ def _analyze(surface, *, frames=None, rank_tol=None, continuation=True, bar_join
         rep.reason = f"{rep.first_order_modes} first-order mode(s); continuation not run"
         return _done(rep, budget)
     if singular:
-        budget.check("continuation (folding simulation)")
-        ok, info = _singular_continuation(surface, best["rates"], given=best, precision=prec)
+        ok, info, best = _try_branches(surface, br["branches"], prec, budget)
         rep.continuation = info
         tols["continuation_residual"] = info.get("residual_tol")
         if ok:
@@ -1454,8 +1467,7 @@ def _local_second_order(surface, rep, N, *, flat, q_rel, seed, signs, continuati
         rep.classification, rep.dof = "infinitesimal", 0
         rep.reason = f"{rep.first_order_modes} first-order mode(s); continuation not run"
         return rep
-    budget.check("continuation (folding simulation)")
-    ok, info = _singular_continuation(surface, best["rates"], given=best, precision=prec)
+    ok, info, best = _try_branches(surface, br["branches"], prec, budget, tries=2)
     rep.continuation = info
     tols["continuation_residual"] = info.get("residual_tol")
     if ok:
@@ -1572,7 +1584,7 @@ def _analyze_large(surface, C, *, flat, prec, rank_tol, q_rel, continuation, see
         return rep
     budget.check("continuation (folding simulation)")
     if best is not None:
-        ok, info = _singular_continuation(surface, best["rates"], given=best, precision=prec)
+        ok, info, best = _try_branches(surface, br["branches"], prec, budget, tries=2)
         dof = int(best["tangent_dim"])
     else:
         rates = N @ np.random.default_rng(seed).standard_normal(m_raw)
