@@ -1,8 +1,11 @@
 """Issue 14 (part B): the analysis is bounded, does not depend on rounding luck, judges
 drawings at their own precision, and never claims what it did not check.
 
-Every test here failed on the code before the fix (a hang, a LinAlgError, a wrong verdict,
-a missing warning, a "success" without a mode, a partial output file)."""
+The tests of reported bugs failed on the code before the fix (a hang, a wrong verdict, a
+missing warning, a "success" without a mode, a partial output file). The LinAlgError that
+`analyze miura-ori.svg` raised with one BLAS thread did not reproduce on this machine; the
+cone step that raised it is tested by its contract (defined on rank-deficient Jacobians),
+and any linear-algebra failure inside the analysis by its error path."""
 import json
 import math
 import os
@@ -143,8 +146,8 @@ def test_cli_max_seconds(tmp_path):
 # ------------------------------------------------------------------- rounding luck
 def test_cone_step_on_a_rank_deficient_jacobian_is_defined():
     """More modes than forms: the normal matrix of the Gauss–Newton step is singular. The
-    old step added a damping that fell below rounding (LinAlgError with one BLAS thread);
-    the SVD step with a floored damping converges to a real solution instead."""
+    old step solved it with a damping that could fall below rounding (LinAlgError with one
+    BLAS thread); the SVD step with a floored damping is defined there and converges."""
     rng = np.random.default_rng(0)
     m = 12
     A = rng.standard_normal((m, m))
@@ -163,7 +166,7 @@ def test_cone_step_on_a_rank_deficient_jacobian_is_defined():
 @need_data
 def test_drawn_miura_analyses_with_one_blas_thread():
     """`analyze miura-ori.svg` raised LinAlgError: Singular matrix with
-    OPENBLAS_NUM_THREADS=1 (and answered with two)."""
+    OPENBLAS_NUM_THREADS=1 (and answered with two); it answers, with the right verdict."""
     env = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
     p = run("analyze", OSIM / "miura-ori.svg", "--json", env=env, check=False)
     assert p.returncode == 0, p.stderr
