@@ -206,6 +206,11 @@ def _jsonable(v):
         return str(v)
 
 
+def _cmd_check(args):
+    from .io.check import main_check
+    return main_check(args.file, as_json=args.json)
+
+
 def _cmd_demo(args):
     from .demo import run_demo
     return run_demo(args.out, shared=args.shared)
@@ -287,6 +292,12 @@ def build_parser():
     s.add_argument("--hinge-gap", dest="hinge_gap", type=float, default=0.0)
     s.add_argument("--json", action="store_true")
     s.set_defaults(func=_cmd_export)
+
+    s = sub.add_parser("check", help="validate a FOLD/OBJ/SVG/DXF file: structure and meaning "
+                       "(exit 0 clean, 1 problems found, 2 unreadable)")
+    s.add_argument("file")
+    s.add_argument("--json", action="store_true")
+    s.set_defaults(func=_cmd_check)
 
     s = sub.add_parser("demo", help="run the demo pipeline on the built-in examples")
     s.add_argument("--out", default="out/demo", help="output folder (created)")

@@ -16,6 +16,8 @@ Every problem with a file raises :class:`~freecad_origami.errors.FileFormatError
 import os
 
 from ..errors import FileFormatError
+# the validator (cheap to import: numpy only at module level); ``io.check`` is the function
+from .check import check  # noqa: E402,F401
 
 #: extensions :func:`read` understands
 READ_EXTENSIONS = (".fold", ".obj", ".svg")

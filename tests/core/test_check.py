@@ -1,0 +1,212 @@
+"""``check`` finds each interoperability problem of issue 11 on files the project wrote before
+the fixes (fixtures in data/check/, written by the demo of commit ef078f5), and nothing on what
+it writes now."""
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from freecad_origami import io
+from freecad_origami.io.check import check, OS_MERGE_UNITS
+from freecad_origami.errors import FileFormatError
+
+DATA = os.path.join(os.path.dirname(__file__), "data", "check")
+
+
+def fx(name):
+    return os.path.join(DATA, name)
+
+
+def problems(rep, code):
+    return [p for p in rep.problems if p.code == code]
+
+
+# ----------------------------------------------------------------- the old files, one by one
+def test_mirrored_motion_found():
+    """Item 1: the curved motion's frame has every crease's angle against its inherited letter."""
+    rep = check(fx("curved-motion.fold"))
+    sign = [p for p in problems(rep, "angle-sign") if p.frame == 1]
+    geo = [p for p in problems(rep, "letter-geometry") if p.frame == 1]
+    d = json.load(open(fx("curved-motion.fold")))
+    n_creases = sum(a in "MV" for a in d["edges_assignment"])
+    assert n_creases == 104
+    assert len(sign) == n_creases and len(geo) == n_creases
+    assert 3 in {p.index for p in geo}
+
+
+def test_flat_pattern_without_targets_found():
+    """Item 2: -0.0 on every crease of the flat Miura; the SVG's opacity 0."""
+    rep = check(fx("miura-design.fold"))
+    assert len(problems(rep, "angle-sign")) == 24          # 14 M + 10 V, all -0
+    svg = check(fx("miura-cp.svg"))
+    assert len(problems(svg, "angle-sign")) == 24
+    assert all("opacity 0" in p.message for p in problems(svg, "angle-sign"))
+
+
+def test_null_border_angles_found():
+    """Item 3."""
+    rep = check(fx("miura-design.fold"))
+    nulls = problems(rep, "angle-null")
+    assert len(nulls) == 16 and all("(B)" in p.message for p in nulls)
+
+
+def test_stale_angles_found():
+    """Item 4: tube.fold keeps the example's angles after the design moved the vertices."""
+    rep = check(fx("tube-design.fold"))
+    stale = problems(rep, "angle-geometry")
+    assert len(stale) == 30
+    worst = max(float(p.message.split("off by ")[1].rstrip("°)")) for p in stale)
+    assert 40 < worst < 50
+
+
+def test_letters_against_geometry_found():
+    """Item 5: 30 convex "V" edges on the snub example, 8 reflex "M" on the tower, and the
+    freeform design's self-intersection."""
+    assert len(problems(check(fx("snub-example.fold")), "letter-geometry")) == 30
+    assert len(problems(check(fx("tower-design.fold")), "letter-geometry")) == 8
+    rep = check(fx("snub-freeform-design.fold"))
+    assert problems(rep, "crossing")
+    flipped = problems(rep, "letter-geometry")
+    assert len(flipped) == 1 and "-17" in flipped[0].message     # V at about -172°
+
+
+def test_net_outline_and_vertex_merge_found():
+    """Items 6 and 7: the net's outline in cut green, and vertices closer than Origami
+    Simulator's 3-unit merge (1 user unit = 1 mm)."""
+    rep = check(fx("snub-net.svg"))
+    assert problems(rep, "outline-cut")
+    assert len(problems(rep, "os-merge")) >= 20
+
+
+def test_dxf_extents_found():
+    """Item 8: $EXTMIN/$EXTMAX left at ±1e20."""
+    rep = check(fx("miura-oripa.dxf"))
+    ext = problems(rep, "dxf-extents")
+    assert len(ext) == 1 and "1e+20" in ext[0].message
+
+
+def test_missing_face_edge_keys_found():
+    """Item 10."""
+    rep = check(fx("miura-design.fold"))
+    keys = {p.index for p in problems(rep, "topology-missing")}
+    assert keys == {"faces_edges", "edges_faces"}
+
+
+# ----------------------------------------------------------------- structure, synthetic
+def _square():
+    return {"file_spec": 1.1, "vertices_coords": [[0, 0], [1, 0], [1, 1], [0, 1]],
+            "edges_vertices": [[0, 1], [1, 2], [2, 3], [3, 0], [0, 2]],
+            "edges_assignment": ["B", "B", "B", "B", "V"],
+            "edges_foldAngle": [0, 0, 0, 0, 90],
+            "faces_vertices": [[0, 1, 2], [0, 2, 3]],
+            "faces_edges": [[0, 1, 4], [4, 2, 3]],
+            "edges_faces": [[0, None], [0, None], [1, None], [1, None], [1, 0]]}
+
+
+def test_clean_square_passes_and_each_defect_is_named():
+    assert check(_square()).ok
+    d = _square()
+    d["faces_vertices"][1] = [0, 3, 2]          # clockwise
+    d["faces_edges"][1] = [3, 2, 4]
+    rep = check(d)
+    assert [p.index for p in problems(rep, "orientation")] == [1]
+    d = _square()
+    d["edges_vertices"][4] = [0, 7]
+    assert problems(check(d), "structure")[0].index == 4
+    d = _square()
+    d["edges_foldAngle"][4] = 200
+    assert problems(check(d), "angle-range")[0].index == 4
+    d = _square()
+    d["edges_assignment"][4] = "M"
+    assert problems(check(d), "angle-sign")[0].index == 4
+    d = _square()
+    d["faces_edges"][0] = [0, 1, 2]
+    assert problems(check(d), "topology")[0].index == 0
+    d = _square()
+    d["file_frames"] = [{"frame_parent": 5, "frame_inherit": True}]
+    assert problems(check(d), "frames")
+    d = _square()
+    d["file_frames"] = [{"frame_parent": 1, "frame_inherit": True}]
+    assert any("itself" in p.message for p in problems(check(d), "frames"))
+    d = _square()
+    d["edges_assignment"][4] = "C"
+    assert problems(check(d), "spec")                 # C needs 1.2
+    d = _square()
+    d["foo"] = 1
+    rep = check(d)
+    assert rep.ok and rep.warnings[0].code == "keys-custom"
+
+
+def test_folded_frame_angle_against_geometry():
+    d = _square()
+    d["vertices_coords"] = [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]]
+    # fold face 1 (0, 2, 3) up about the diagonal by 90°: vertex 3 moves to the +z side
+    c = np.array([0.5, 0.5, 0.0])
+    p3 = np.array([0.0, 1.0, 0.0]) - c
+    axis = np.array([1.0, 1.0, 0.0]) / np.sqrt(2)
+    perp = p3 - (p3 @ axis) * axis
+    up = np.cross(axis, perp)
+    d["vertices_coords"][3] = (c + (p3 @ axis) * axis + up).tolist()
+    rep = check(d)
+    geo = problems(rep, "angle-geometry") + problems(rep, "letter-geometry")
+    # the written +90 is either right or off by 180 - one of the two signs must be flagged
+    d2 = json.loads(json.dumps(d))
+    d2["edges_foldAngle"][4] = -90
+    d2["edges_assignment"][4] = "M"
+    rep2 = check(d2)
+    geo2 = problems(rep2, "angle-geometry") + problems(rep2, "letter-geometry")
+    assert (len(geo) == 0) != (len(geo2) == 0)
+    d3 = json.loads(json.dumps(d))
+    d3["edges_foldAngle"][4] = 89.99
+    assert problems(check(d3), "angle-geometry") or problems(check(d3), "letter-geometry")
+
+
+def test_kawasaki_and_maekawa_on_a_claimed_flat_fold():
+    # a degree-4 vertex at the centre, sectors 80/100/100/80: not flat-foldable
+    ang = np.radians([0, 80, 180, 260])
+    centre = [0.0, 0.0]
+    far = [[2 * np.cos(a), 2 * np.sin(a)] for a in ang]
+    # a quad-free fan: triangles centre-far[i]-far[i+1]
+    X = [centre] + far
+    faces = [[0, 1, 2], [0, 2, 3], [0, 3, 4], [0, 4, 1]]
+    edges = [[0, 1], [0, 2], [0, 3], [0, 4], [1, 2], [2, 3], [3, 4], [4, 1]]
+    d = {"file_spec": 1.1, "vertices_coords": X, "edges_vertices": edges,
+         "edges_assignment": ["M", "V", "V", "V", "B", "B", "B", "B"],
+         "edges_foldAngle": [-180, 180, 180, 180, 0, 0, 0, 0], "faces_vertices": faces}
+    rep = check(d)
+    assert [w.index for w in rep.warnings if w.code == "kawasaki"] == [0]
+    assert not [w for w in rep.warnings if w.code == "maekawa"]     # 1 M, 3 V: Maekawa holds
+    d["edges_assignment"][:4] = ["M", "M", "V", "V"]
+    d["edges_foldAngle"][:4] = [-180, -180, 180, 180]
+    assert [w.index for w in check(d).warnings if w.code == "maekawa"] == [0]
+    d["edges_foldAngle"][:4] = [-90, -90, 90, 90]    # no claim of flat folding
+    assert not [w for w in check(d).warnings if w.code in ("kawasaki", "maekawa")]
+
+
+def test_unreadable_is_an_error(tmp_path):
+    p = tmp_path / "bad.fold"
+    p.write_text("{not json")
+    with pytest.raises(FileFormatError):
+        check(p)
+    with pytest.raises(FileFormatError):
+        check(tmp_path / "x.stl")
+
+
+def test_cli_exit_codes(tmp_path):
+    def run(*a):
+        return subprocess.run([sys.executable, "-m", "freecad_origami", "check", *a],
+                              capture_output=True, text=True)
+    r = run(fx("tube-design.fold"))
+    assert r.returncode == 1 and "angle-geometry" in r.stdout
+    good = tmp_path / "sq.fold"
+    good.write_text(json.dumps(_square()))
+    r = run(str(good), "--json")
+    assert r.returncode == 0 and json.loads(r.stdout)["ok"] is True
+    bad = tmp_path / "bad.fold"
+    bad.write_text("[")
+    r = run(str(bad))
+    assert r.returncode == 2 and r.stderr.startswith("error: ") and "Traceback" not in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
