@@ -593,6 +593,85 @@ def _rebuild_faces(X, dim, EV, where):
 
 
 # ===================================================================== writing
+# ===================================================================== meaning
+#: |dihedral| (radians) below which a 3D edge is flat (letter F, angle 0)
+FLAT_EDGE_RAD = 1e-9
+
+
+def flat_foldable_vertices(surface, kawasaki_tol=1e-6):
+    """(V,) bool: interior vertices whose M/V creases satisfy Kawasaki (alternating sector
+    sums within ``kawasaki_tol`` radians) and Maekawa (|#M − #V| = 2); True on the boundary
+    and at vertices without M/V creases (they claim nothing)."""
+    ok = np.ones(surface.n_vertices, dtype=bool)
+    fl = surface.foldlines
+    a = surface.assignment
+    mv = np.zeros(len(surface.edges), dtype=bool)
+    mv[fl] = np.isin(a[fl], ("M", "V"))
+    if not mv.any():
+        return ok
+    kaw = surface.kawasaki_error()
+    for v in surface.interior_vertices:
+        fan = surface.vertex_fans[v]
+        es = surface.halfedge_edge[fan]
+        if not mv[es].any():
+            continue
+        if not mv[es].all():
+            ok[v] = False      # F or U creases at the vertex: Kawasaki over M/V not claimed
+            continue
+        nm = int(np.count_nonzero(a[es] == "M"))
+        nv = len(es) - nm
+        k = kaw[v]
+        ok[v] = bool(np.isfinite(k) and k <= kawasaki_tol and abs(nm - nv) == 2)
+    return ok
+
+
+def meaningful_edge_data(surface):
+    """The assignment and fold angles (degrees) a writer puts in a file for ``surface``.
+
+    * A folded (non-flat) state: letters and angles are the geometry's — every foldline's
+      angle is its dihedral (valley +), its letter M or V by the sign (F when flat within
+      :data:`FLAT_EDGE_RAD`; C and J letters are kept), the border B with 0.
+    * A flat crease pattern: angles are targets. An M or V crease without a target (NaN or
+      0) gets ±180° when every interior end vertex folds flat (Kawasaki and Maekawa),
+      a target of the wrong sign takes the letter's sign; B, F, U, C, J without a value
+      get 0 (FOLD: "zero for flat, unassigned and border").
+
+    Returns ``(assignment (E,) str, fold_angle (E,) float)``; an M/V crease of a flat
+    pattern that folds flat nowhere and has no target stays NaN (written as null; ``check``
+    reports it).
+    """
+    a = np.array(surface.assignment, dtype="<U1")
+    ang = np.array(surface.fold_angle, dtype=float)
+    bnd = surface.is_boundary_edge
+    if len(a) == 0:
+        return a, ang
+    if not surface.is_flat:
+        rho = surface.fold_angles
+        fl = surface.foldlines
+        keep = np.isin(a[fl], ("C", "J"))
+        letters = np.where(rho[fl] > FLAT_EDGE_RAD, "V",
+                           np.where(rho[fl] < -FLAT_EDGE_RAD, "M", "F"))
+        a[fl] = np.where(keep, a[fl], letters)
+        ang[:] = 0.0
+        ang[fl] = np.where(np.abs(rho[fl]) > FLAT_EDGE_RAD, np.degrees(rho[fl]), 0.0)
+        a[bnd & (a != "C")] = "B"
+        return a, ang
+    ff = flat_foldable_vertices(surface)
+    E = surface.edges
+    mv = np.isin(a, ("M", "V")) & ~bnd
+    sign = np.where(a == "V", 1.0, -1.0)
+    missing = mv & ~(np.isfinite(ang) & (ang != 0))
+    can = ff[E[:, 0]] & ff[E[:, 1]]
+    ang = np.where(missing & can, 180.0 * sign, ang)
+    wrong = mv & np.isfinite(ang) & (ang != 0) & (np.sign(ang) != sign)
+    ang = np.where(wrong, -ang, ang)
+    other = ~mv & ~np.isfinite(ang)
+    ang[other] = 0.0
+    ang[np.isin(a, ("B", "F"))] = 0.0
+    return a, ang
+
+
+
 def write_fold(surface, path=None, *, frames=None, extra=None, frame_unit=None):
     """Write a Surface as a FOLD dict (and as a ``.fold`` JSON file when ``path`` is given).
 
@@ -670,7 +749,13 @@ def write_fold(surface, path=None, *, frames=None, extra=None, frame_unit=None):
 
     assignment = [""] * n_out
     angles = [None] * n_out
-    sa, sf = surface.assignment, surface.fold_angle
+    # what the file says is what the geometry (or, flat, the target) means; the design's
+    # own letters, where they differ, stay in edges_origami:assignment
+    sa, sf = meaningful_edge_data(surface)
+    if np.any(sa != surface.assignment) and \
+            not (extra and "edges_" + PREFIX + "assignment" in extra):
+        extra = dict(extra or {})
+        extra["edges_" + PREFIX + "assignment"] = [str(x) for x in surface.assignment]
     for i in range(n_out):
         e = int(emap[i])
         if e >= 0:
@@ -722,12 +807,14 @@ def write_fold(surface, path=None, *, frames=None, extra=None, frame_unit=None):
     out["vertices_coords"] = (X[:, :2] if dim == 2 else X).tolist()
     out["edges_vertices"] = out_edges
     out["edges_assignment"] = assignment
-    if any(a is not None for a in angles) or layout.get("has_fold_angle", False):
+    if any(a is not None for a in angles) or layout.get("has_fold_angle", False) or \
+            any(a in ("M", "V") for a in assignment):
         out["edges_foldAngle"] = angles
     out["faces_vertices"] = [p.tolist() for p in surface.panels]
 
     # ---- keys kept from the file
-    derived = [k for k in DERIVED_KEYS if k in meta]
+    # faces_edges and edges_faces always (tools such as fold-convert --flat-fold need them)
+    derived = [k for k in DERIVED_KEYS if k in meta or k in ("faces_edges", "edges_faces")]
     for key, v in meta.items():
         if key in out or key in DERIVED_KEYS or key in HELD_KEYS or key == "file_frames" \
                 or key in _LINK_KEYS or key == "file_creator":
@@ -756,7 +843,8 @@ def write_fold(surface, path=None, *, frames=None, extra=None, frame_unit=None):
 
     # ---- frames
     if frames is not None:
-        out["file_frames"] = [_motion_frame(surface, fr, i, emap) for i, fr in enumerate(frames)]
+        out["file_frames"] = [_motion_frame(surface, fr, i, emap, assignment)
+                              for i, fr in enumerate(frames)]
     elif "file_frames" in meta:
         if same_vertices and (same_edges or not layout.get("edges_vertices")) and \
                 (same_faces or not layout.get("faces_from_file")):
@@ -861,7 +949,7 @@ def _extra_keys(surface, extra, emap, n_out):
     return res
 
 
-def _motion_frame(surface, fr, i, emap):
+def _motion_frame(surface, fr, i, emap, key_letters):
     if isinstance(fr, Surface):
         Xk = np.asarray(fr.vertices, dtype=float)
     else:
@@ -878,11 +966,21 @@ def _motion_frame(surface, fr, i, emap):
         raise FileFormatError(f"write_fold: frames[{i}] has non-finite coordinates")
     st = fr if isinstance(fr, Surface) and fr.panels is surface.panels else \
         surface.with_vertices(Xk)
-    rho = np.degrees(st.fold_angles)
-    ang = [None if e < 0 else float(rho[e]) for e in emap]
-    return {"frame_classes": ["foldedForm"], "frame_attributes": ["3D"],
-            "frame_parent": 0, "frame_inherit": True,
-            "vertices_coords": Xk.tolist(), "edges_foldAngle": ang}
+    # the frame's own letters and angles, from its geometry (a motion can be the mirror
+    # image of the key frame's assignment: then the letters say so)
+    la, lang = meaningful_edge_data(st)
+    ang = [None if e < 0 else float(lang[e]) for e in emap]
+    letters = [key_letters[j] if e < 0 else str(la[e]) for j, e in enumerate(emap)]
+    out = {"frame_classes": ["foldedForm"], "frame_attributes": ["3D"],
+           "frame_parent": 0, "frame_inherit": True,
+           "vertices_coords": Xk.tolist(), "edges_assignment": letters,
+           "edges_foldAngle": ang}
+    swapped = sum(1 for p, q in zip(key_letters, letters)
+                  if {p, q} == {"M", "V"})
+    if swapped:
+        out["frame_description"] = (f"mirror image of the key frame's assignment on {swapped} "
+                                    f"crease(s): M and V swapped")
+    return out
 
 
 def _jsonable(x, where):

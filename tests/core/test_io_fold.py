@@ -15,6 +15,7 @@ import pytest
 from freecad_origami import io as fio
 from freecad_origami.core.surface import Surface
 from freecad_origami.errors import FileFormatError, OrigamiWarning
+from freecad_origami.io.fold import meaningful_edge_data
 from freecad_origami.io.fold import (
     DERIVED_KEYS, HELD_KEYS, LAYOUT_KEY, fold_frames, read_fold, read_fold_frames, write_fold,
 )
@@ -137,8 +138,13 @@ def test_external_fold_loads_and_round_trips(path, tmp_path):
     assert len(s2.panels) == len(s1.panels)
     assert all(np.array_equal(a, b) for a, b in zip(s1.panels, s2.panels))
     assert np.array_equal(s2.edges, s1.edges)
-    assert np.array_equal(s2.assignment, s1.assignment)
-    assert np.array_equal(s2.fold_angle, s1.fold_angle, equal_nan=True)
+    # what is written is what the geometry (3D) or the target (flat) means (issue 11)
+    a1, f1 = meaningful_edge_data(s1)
+    assert np.array_equal(s2.assignment, a1)
+    assert np.array_equal(s2.fold_angle, f1, equal_nan=True)
+    if not np.array_equal(a1, s1.assignment):     # the file's own letters are kept aside
+        assert d["edges_origami:assignment"] == [str(s1.assignment[s1.edge_index(u, v)])
+                                                 for u, v in raw["edges_vertices"]]
     # edge order of the file is kept
     assert d["edges_vertices"] == raw["edges_vertices"]
     # every other key survives (derived topology is recomputed, checked elsewhere)
@@ -385,7 +391,8 @@ def test_file_missing_some_panel_edges():
     assert sorted(map(tuple, out["edges_vertices"])) == sorted(map(tuple, s.edges.tolist()))
     t = read_fold(out)
     assert np.array_equal(t.assignment, s.assignment)
-    assert np.array_equal(t.fold_angle, s.fold_angle, equal_nan=True)
+    # the border's unknown angles are written as FOLD's 0 (issue 11), the crease's kept
+    assert np.array_equal(t.fold_angle, np.where(np.isnan(s.fold_angle), 0.0, s.fold_angle))
 
 
 def test_frame_unit_and_spec_version():
@@ -417,7 +424,7 @@ def test_new_surface_without_metadata():
     s = Surface([[0, 0, 0], [1, 0, 0], [1, 1, 0.5], [0, 1, 0]], [[0, 1, 2, 3]])
     d = write_fold(s)
     assert d["frame_classes"] == ["foldedForm"] and d["faces_vertices"] == [[0, 1, 2, 3]]
-    assert "edges_foldAngle" not in d
+    assert d["edges_foldAngle"] == [0.0] * 4      # border edges: 0, never null (issue 11)
     assert read_fold(d).n_panels == 1
 
 
