@@ -445,6 +445,9 @@ class FoldingResult:
     warnings : list of str
     branch : dict
         How the start direction was chosen (flat start: second-order branch data).
+    mirrored : bool
+        True when the motion folds the mirror image of the assignment (every M crease goes
+        positive, every V negative): only with ``mirror=True`` or an explicit ``branch``.
     """
     surface: object
     frames: list = field(default_factory=list)
@@ -457,6 +460,7 @@ class FoldingResult:
     warnings: list = field(default_factory=list)
     branch: dict = field(default_factory=dict)
     message: str = ""
+    mirrored: bool = False
 
     @property
     def n_frames(self):
@@ -471,13 +475,20 @@ class FoldingResult:
         ``edges_foldAngle`` (degrees), plus a ``frame_title``; JSON-ready."""
         out = []
         for i, (X, a) in enumerate(zip(self.frames, self.fold_angles)):
-            out.append({
-                "frame_title": f"folding step {i}",
+            a = np.asarray(a, float)
+            # letters of the state itself: a mirrored motion's frames say M/V swapped
+            letters = np.where(a > 1e-7, "V", np.where(a < -1e-7, "M", "F"))
+            letters = np.where(self.surface.is_boundary_edge, "B", letters)
+            fr = {
+                "frame_title": f"folding step {i}" + (" (mirror image of the assignment)"
+                                                      if self.mirrored and i else ""),
                 "frame_classes": ["foldedForm"],
                 "frame_attributes": ["3D"],
                 "vertices_coords": [[float(c) for c in row] for row in X],
-                "edges_foldAngle": [float(x) for x in a],
-            })
+                "edges_assignment": [str(x) for x in letters],
+                "edges_foldAngle": [float(x) if abs(x) > 1e-7 else 0.0 for x in a],
+            }
+            out.append(fr)
         return out
 
     def to_dict(self):
@@ -492,6 +503,7 @@ class FoldingResult:
             "driver_angles": [float(a[self.driver]) for a in self.fold_angles],
             "warnings": list(self.warnings),
             "message": self.message,
+            "mirrored": bool(self.mirrored),
         }
 
 
@@ -516,7 +528,7 @@ def _assignment_signs(surface):
 
 
 def simulate_folding(surface, *, to_degrees=None, frames=20, driver=None, branch=None,
-                     max_steps=2000, step_degrees=2.0, flat_tol_degrees=0.5,
+                     mirror=False, max_steps=2000, step_degrees=2.0, flat_tol_degrees=0.5,
                      check_rank=None, check_collisions=True, stop_at_flat_folded=True,
                      reference=None, pin_panel=0):
     """Follow the rigid folding motion of ``surface`` (a finitely flexible surface).
@@ -539,6 +551,11 @@ def simulate_folding(surface, *, to_degrees=None, frames=20, driver=None, branch
         best match these signs (default: the M/V assignment); a dict (an entry of
         ``analysis.flat_branches(...)["branches"]``) is used as it is. From a folded state: the sign of
         the motion (default: continue away from flat, i.e. |ρ_driver| increasing).
+    mirror : bool
+        From a flat state, when ``to_degrees`` has the sign opposite to the driver's on the
+        branch that follows the assignment: False (default) follows the assignment and folds
+        the driver to −``to_degrees`` (mountains go negative; a warning says so); True folds
+        the mirror image (M and V swapped, :attr:`FoldingResult.mirrored`).
     max_steps : int
         Maximum number of internal continuation steps.
     step_degrees : float
@@ -649,10 +666,23 @@ def simulate_folding(surface, *, to_degrees=None, frames=20, driver=None, branch
         target = math.radians(float(to_degrees))
         toward_flat_fold = False
         if (target - start) * direction < 0:
-            direction = -direction
-            if is_flat:
-                res.warnings.append("the target lies on the other side: following the "
-                                    "branch with reversed rates (M/V swapped)")
+            if is_flat and not mirror and given is None and \
+                    (branch is None or isinstance(branch, str)) and np.any(signs != 0):
+                # the assignment decides the side: fold the driver to the mirrored target
+                res.warnings.append(
+                    f"to_degrees={math.degrees(target):+.6g}° would fold the mirror image of "
+                    f"the assignment (driver edge {int(surface.foldlines[k])} is "
+                    f"{surface.assignment[surface.foldlines[k]]}): folding it to "
+                    f"{-math.degrees(target):+.6g}° instead (mirror=True folds the mirror "
+                    f"image)")
+                target = -target
+            else:
+                direction = -direction
+                if is_flat:
+                    res.mirrored = True
+                    res.warnings.append("the target lies on the other side: following the "
+                                        "branch with reversed rates (the mirror image: M/V "
+                                        "swapped)")
     if abs(target) >= math.pi:
         raise OrigamiError(f"target fold angle {math.degrees(target):.6g}° is outside (−180, 180)")
     frame_targets = start + (target - start) * np.arange(1, frames + 1) / frames

@@ -321,7 +321,8 @@ def write_obj(surface, path, *, crease_pattern=None):
         Rows of vertices in no panel may be NaN (written as 0 0).
 
     Every edge gets one ``#e i j type angle`` line (1-based, in ``surface.edges``
-    order; angle = ``fold_angle`` in degrees, NaN → 0).
+    order; type and angle as :func:`.fold.meaningful_edge_data` gives them: a folded
+    state's from its geometry, a flat pattern's targets; NaN → 0).
     """
     if not isinstance(surface, Surface):
         raise FileFormatError(f"write_obj expects a Surface, got {type(surface).__name__}")
@@ -367,7 +368,8 @@ def write_obj(surface, path, *, crease_pattern=None):
     E = surface.edges
     out.append(f"# {len(E)} edges: #e i j type(0 boundary, 1 flat, 2 valley, 3 mountain) "
                f"angle(degrees)")
-    for (u, v), a, ang in zip(E, surface.assignment, surface.fold_angle):
+    from .fold import meaningful_edge_data   # a folded state's letters are its geometry's
+    for (u, v), a, ang in zip(E, *meaningful_edge_data(surface)):
         a = str(a)
         line = f"#e {u + 1} {v + 1} {ASSIGNMENT_TO_TYPE[a]} {_fmt(0.0 if np.isnan(ang) else ang)}"
         if a in ("U", "C", "J"):

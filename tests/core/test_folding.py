@@ -282,3 +282,40 @@ def test_interpenetration_of_panels_sharing_only_a_vertex():
     X1 = X0.copy()
     X1[3, 2], X1[4, 2] = 0.5, 1.5
     assert panels_interpenetrate(s, X1) is None
+
+
+def _disagreeing_creases(surf, res):
+    """Creases (over all frames after the start) whose angle sign contradicts the letter."""
+    a = surf.assignment
+    sign = np.where(a == "V", 1.0, np.where(a == "M", -1.0, 0.0))
+    bad = 0
+    for ang in res.fold_angles[1:]:
+        bad += int(np.count_nonzero((sign != 0) & (np.sign(ang) != sign)))
+    return bad
+
+
+def test_target_of_the_wrong_sign_follows_the_assignment():
+    """Issue 11 item 1: asked for +150° on a driver whose branch goes negative, the old code
+    folded the M/V mirror image (every crease against its letter); now the motion follows
+    the assignment and says so, and mirror=True is the only way to the mirror image."""
+    surf = G.miura(4, 4, gamma=GAMMA)
+    first = simulate_folding(surf, to_degrees=150.0, frames=4, check_rank=False)
+    k = first.driver
+    # the side the assignment sends the driver to
+    side = 1.0 if surf.assignment[k] == "V" else -1.0
+    res = simulate_folding(surf, to_degrees=-side * 150.0, frames=4, check_rank=False)
+    assert res.success and not res.mirrored
+    assert _disagreeing_creases(surf, res) == 0
+    assert abs(res.fold_angles[-1][res.driver] - side * 150.0) < 1e-6
+    assert any("mirror" in w for w in res.warnings)
+    mir = simulate_folding(surf, to_degrees=-side * 150.0, frames=4, check_rank=False,
+                           mirror=True)
+    assert mir.mirrored
+    n_creases = int(np.count_nonzero(np.isin(surf.assignment, ("M", "V"))))
+    assert _disagreeing_creases(surf, mir) == 4 * n_creases
+    # its FOLD frames carry the swapped letters of their own geometry
+    from freecad_origami.io.fold import write_fold
+    from freecad_origami.io.check import check
+    d = write_fold(surf, frames=mir.surfaces()[1:])
+    assert "mirror image" in d["file_frames"][0]["frame_description"]
+    assert check(d).ok, check(d).text()
