@@ -19,8 +19,12 @@ Profiles
     LINE entities only, layers CutLine (3), MountainLine (1), ValleyLine (5); boundary,
     cut and tab lines are cuts. ORIPA has no flat/unassigned class here, so F/U/J lines are
     left out (counted in the returned ``skipped``). R12 cannot store ``$INSUNITS``.
+    ORIPA draws DXF y downwards, so this profile writes (x, −y): ORIPA shows the pattern
+    as drawn, not mirrored (other DXF viewers show it upside down). It is the only profile
+    ORIPA reads correctly.
 
-All profiles: millimetres (``$INSUNITS`` = 4 and ``doc.units = MM`` for R2010),
+All profiles: header extents ``$EXTMIN``/``$EXTMAX`` set to the drawing's bounding box
+(viewers zoom to them), millimetres (``$INSUNITS`` = 4 and ``doc.units = MM`` for R2010),
 coordinates multiplied by ``scale_mm`` (dash, gap, corner_skip and kerf are in mm, after
 scaling), an explicit colour on every entity as well as on its layer, no zero-length and
 no duplicate segments (segments equal up to 1e-9 of the drawing size are written once),
@@ -207,6 +211,9 @@ def write_crease_dxf(pattern, path, *, profile="plain", kerf=0.0, dash=5.0, gap=
     dr = as_drawing(pattern)
     S = dr.segments * float(scale_mm)
     outlines = [o * float(scale_mm) for o in dr.outlines]
+    if profile == "oripa":      # ORIPA's y axis points down: write (x, −y), see above
+        S = S.copy()
+        S[:, :, 1] *= -1.0
     x0, y0, x1, y1 = dr.bounds()
     size = max(x1 - x0, y1 - y0, 1e-300) * float(scale_mm)
     segset = _SegmentSet(1e-9 * size)
@@ -288,6 +295,15 @@ def write_crease_dxf(pattern, path, *, profile="plain", kerf=0.0, dash=5.0, gap=
             else:
                 line(a, b, "CUT")
 
+    pts = [np.asarray(S, float).reshape(-1, 2)] + [np.asarray(o, float).reshape(-1, 2)
+                                                   for o in outlines]
+    pts = np.concatenate(pts) if pts else np.zeros((0, 2))
+    if len(pts):
+        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        if kerf > 0 and profile == "laser":
+            lo, hi = lo - kerf, hi + kerf     # the offset outlines lie up to ~kerf outside
+        doc.header["$EXTMIN"] = (float(lo[0]), float(lo[1]), 0.0)
+        doc.header["$EXTMAX"] = (float(hi[0]), float(hi[1]), 0.0)
     with atomic_path(path) as tmp:
         doc.saveas(tmp)
     return {"path": os.fspath(path), "profile": profile, "dxfversion": doc.dxfversion,

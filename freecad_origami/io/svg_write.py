@@ -1,10 +1,12 @@
 """Write crease patterns and nets as Origami Simulator SVG.
 
 Palette (``docs/formats.md``): ``#ff0000`` mountain, ``#0000ff`` valley, ``#000000``
-boundary, ``#00ff00`` cut (net cut copies and glue-tab outlines too), ``#ffff00``
-facet/flat (F and J), ``#ff00ff`` undriven hinge (U). A mountain or valley line carries
-its fold angle as ``opacity = |angle| / 180`` (1 when the angle is unknown), so Origami
-Simulator folds it to ``±opacity · 180°``; other lines have opacity 1.
+boundary — and every outline, including a net's cut copies and glue-tab outlines (Origami
+Simulator reads a green outline as slits and splits the sheet) —, ``#00ff00`` cuts inside
+the sheet, ``#ffff00`` facet/flat (F and J), ``#ff00ff`` undriven hinge (U). A mountain or
+valley line carries its target fold angle as ``opacity = |angle| / 180`` (1 when the angle
+is unknown), so Origami Simulator folds it to ``±opacity · 180°``; other lines have
+opacity 1.
 
 Coordinates: one SVG user unit is ``scale`` model units; **y is flipped** (an SVG point is
 (x, −y)) because SVG's y axis points down, so a reader that flips back
@@ -12,11 +14,14 @@ Coordinates: one SVG user unit is ``scale`` model units; **y is flipped** (an SV
 unmirrored. The ``viewBox`` frames the drawing with a margin; numbers are written with 17
 significant digits (exact round trip). The file is written atomically.
 
-Physical size: the root element carries ``width``/``height`` equal to the viewBox extent in
-millimetres by default (``unit="mm"``), so one user unit prints as 1 mm and, with the default
-``scale=1``, one model unit (the project's model unit is the millimetre) is 1 mm in a browser,
-Inkscape or on paper. Origami Simulator ignores the root size (it reads the coordinates and
-rescales the pattern itself), so the import is unchanged.
+Physical size: one SVG user unit is ``user_unit`` = 0.01 mm by default and the root element
+carries ``width``/``height`` in millimetres (``unit="mm"``), so with the default ``scale=1``
+one model unit (the project's model unit is the millimetre) is 1 mm in a browser, Inkscape
+or on paper, and a coordinate written to 17 digits loses nothing. Origami Simulator ignores
+the root size: it merges vertices closer than 3 *user units* — with 1 unit = 1 mm that
+swallowed real vertices of a 200 mm net; with 0.01 mm it takes vertices 0.03 mm apart.
+Readers that do not apply the root size (:func:`freecad_origami.io.svg.read_svg`) get the
+coordinates in user units, 100 × the model's.
 """
 from __future__ import annotations
 
@@ -52,7 +57,7 @@ _UNITS = ("mm", "cm", "in", "pt", "pc", "px", "Q")
 
 
 def write_crease_svg(pattern, path, *, stroke_width=None, scale=1.0, margin=None, unit="mm",
-                     title=None):
+                     title=None, user_unit=0.01):
     """Write ``pattern`` (CreasePattern2D, Net, LineDrawing or a developable Surface) as an
     Origami Simulator SVG.
 
@@ -61,14 +66,16 @@ def write_crease_svg(pattern, path, *, stroke_width=None, scale=1.0, margin=None
     stroke_width : float, optional
         In SVG user units; default 0.2 % of the drawing's diagonal.
     scale : float
-        SVG user units per model unit.
+        Output length (``unit``) per model unit.
+    user_unit : float
+        The size of one SVG user unit in ``unit`` (default 0.01: coordinates are written in
+        hundredths of a millimetre).
     margin : float, optional
         Space around the drawing in the viewBox (default 2 % of the diagonal).
     unit : str or None
         Unit of the root ``width``/``height`` (default ``"mm"``): they equal the viewBox
-        width and height in that unit, so one user unit is one ``unit`` (one model unit is
-        ``scale`` units). One of ``mm, cm, in, pt, pc, px, Q``; ``None`` or ``""`` omits
-        them (viewBox only).
+        width and height times ``user_unit``. One of ``mm, cm, in, pt, pc, px, Q``;
+        ``None`` or ``""`` omits them (viewBox only).
     title : str, optional
         A ``<title>`` element.
 
@@ -83,7 +90,9 @@ def write_crease_svg(pattern, path, *, stroke_width=None, scale=1.0, margin=None
     dr = as_drawing(pattern)
     if not scale > 0:
         raise ValueError(f"write_crease_svg: scale must be positive, got {scale}")
-    S = dr.segments * float(scale)
+    if not user_unit > 0:
+        raise ValueError(f"write_crease_svg: user_unit must be positive, got {user_unit}")
+    S = dr.segments * (float(scale) / float(user_unit))
     S = S.copy()
     S[:, :, 1] *= -1.0  # SVG y points down
     if len(S):
@@ -101,16 +110,19 @@ def write_crease_svg(pattern, path, *, stroke_width=None, scale=1.0, margin=None
     w, h = hi - lo + 2 * margin
     size = ""
     if unit:
-        size = f' width="{_num(w)}{unit}" height="{_num(h)}{unit}"'
+        size = f' width="{_num(w * user_unit)}{unit}" height="{_num(h * user_unit)}{unit}"'
     lines = []
     counts = {}
     order = sorted(range(len(S)), key=lambda i: _ORDER.get(dr.kinds[i], 2))
     tiny = 1e-12 * diag
+    on_outline = np.asarray(dr.on_outline, dtype=bool)
     for i in order:
         k = str(dr.kinds[i])
         (ax, ay), (bx, by) = S[i]
         if math.hypot(bx - ax, by - ay) <= tiny:
             continue
+        if k in ("C", "T") and on_outline[i]:
+            k = "B"     # an outline is the sheet's boundary for Origami Simulator
         colour = PALETTE.get(k, PALETTE["F"])
         op = ""
         if k in ("M", "V"):

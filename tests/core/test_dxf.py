@@ -136,11 +136,31 @@ def test_oripa_profile(tmp_path, miura_cp):
     want = {"M": ("MountainLine", 1), "V": ("ValleyLine", 5), "B": ("CutLine", 3)}
     by_key = {_seg_key(l["start"], l["end"]): l for l in r["lines"]}
     assert len(r["lines"]) == len(cp.edges)
-    P = cp.points2d
+    # ORIPA draws y downwards: the profile writes (x, -y) so ORIPA shows it unmirrored
+    P = cp.points2d * np.array([1.0, -1.0])
     for e, (u, v) in enumerate(cp.edges):
         l = by_key[_seg_key(P[u], P[v])]
         assert (l["layer"], l["color"]) == want[cp.assignment[e]]
     _check_no_zero_or_duplicate(r["lines"])
+
+
+@pytest.mark.parametrize("profile", ["plain", "laser", "oripa"])
+def test_header_extents_bound_the_drawing(tmp_path, miura_cp, profile):
+    """Issue 11 item 8: $EXTMIN/$EXTMAX were left at +-1e20."""
+    import ezdxf
+    from freecad_origami.io.check import check
+    path = tmp_path / f"{profile}.dxf"
+    write_crease_dxf(miura_cp, path, profile=profile, kerf=0.2 if profile == "laser" else 0)
+    doc = ezdxf.readfile(path)
+    lo, hi = doc.header["$EXTMIN"], doc.header["$EXTMAX"]
+    r = read_crease_dxf(path)
+    pts = [l["start"] for l in r["lines"]] + [l["end"] for l in r["lines"]]
+    pts += [p for pl in r["polylines"] for p in pl["points"]]
+    P = np.array(pts, float)
+    assert np.all(P.min(axis=0) >= np.array(lo[:2]) - 1e-9)
+    assert np.all(P.max(axis=0) <= np.array(hi[:2]) + 1e-9)
+    assert np.all(np.array(hi[:2]) - np.array(lo[:2]) <= np.ptp(P, axis=0) + 0.41)
+    assert check(path).ok
 
 
 def test_oripa_skips_unassigned(tmp_path):

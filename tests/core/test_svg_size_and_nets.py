@@ -37,8 +37,9 @@ def test_svg_has_mm_size_equal_to_viewbox(tmp_path, what):
     root = _root(path)
     x0, y0, w, h = map(float, root.get("viewBox").split())
     assert w > 0 and h > 0
-    assert abs(_mm(root.get("width")) - w) <= 1e-9
-    assert abs(_mm(root.get("height")) - h) <= 1e-9
+    # one user unit is 0.01 mm (Origami Simulator merges vertices within 3 user units)
+    assert abs(_mm(root.get("width")) - 0.01 * w) <= 1e-9
+    assert abs(_mm(root.get("height")) - 0.01 * h) <= 1e-9
 
 
 def test_svg_size_keeps_reader_counts(tmp_path):
@@ -67,7 +68,7 @@ def test_svg_size_with_scale_and_other_units(tmp_path):
     write_crease_svg(cp, p3, unit="in")
     r = _root(p3)
     assert r.get("width").endswith("in")
-    assert float(r.get("width")[:-2]) == pytest.approx(float(r.get("viewBox").split()[2]))
+    assert float(r.get("width")[:-2]) == pytest.approx(0.01 * float(r.get("viewBox").split()[2]))
     with pytest.raises(ValueError):
         write_crease_svg(cp, tmp_path / "bad.svg", unit="furlong")
 

@@ -13,6 +13,8 @@ from test_nets import cube
 from test_unfold import folded_miura
 
 NS = "{http://www.w3.org/2000/svg}"
+#: SVG user units per model unit (one user unit is 0.01 mm by default)
+UU = 100.0
 COLOUR = {"M": "#ff0000", "V": "#0000ff", "B": "#000000", "C": "#00ff00", "F": "#ffff00",
           "U": "#ff00ff"}
 
@@ -43,8 +45,8 @@ def test_palette_opacity_and_y_flip(tmp_path):
     P = cp.points2d
     by_key = {_key(a, b): (c, o) for a, b, c, o in lines}
     for e, (u, v) in enumerate(cp.edges):
-        pu = (P[u, 0], -P[u, 1])            # SVG y = −y
-        pv = (P[v, 0], -P[v, 1])
+        pu = (UU * P[u, 0], -UU * P[u, 1])            # SVG y = −y, in 0.01 mm
+        pv = (UU * P[v, 0], -UU * P[v, 1])
         colour, op = by_key[_key(pu, pv)]
         k = cp.assignment[e]
         assert colour == COLOUR[k]
@@ -71,12 +73,16 @@ def test_unknown_angle_is_opacity_one(tmp_path):
     assert len(ops) == len(flat.foldlines) and all(o == 1.0 for o in ops)
 
 
-def test_net_cuts_and_tabs_are_green(tmp_path):
+def test_net_outline_is_black(tmp_path):
+    """Issue 11 item 6: the net's outline (cut copies and tab outlines) is drawn as boundary,
+    so Origami Simulator does not read it as slits."""
     nt = net(cube(), tabs=True)
     _, lines = _lines(write_crease_svg(nt, tmp_path / "cube.svg")["path"])
     green = sum(c == COLOUR["C"] for _, _, c, _ in lines)
+    black = sum(c == COLOUR["B"] for _, _, c, _ in lines)
     red = sum(c == COLOUR["M"] for _, _, c, _ in lines)
-    assert green == 2 * nt.n_cut_pairs - len(nt.tabs) + 3 * len(nt.tabs)
+    assert green == 0
+    assert black == 2 * nt.n_cut_pairs - len(nt.tabs) + 3 * len(nt.tabs)
     assert red == 5 + len(nt.tabs)       # 5 folds of the tree + one hinge per tab
     assert all(o == pytest.approx(0.5) for _, _, c, o in lines if c == COLOUR["M"])
 
@@ -90,7 +96,8 @@ def test_round_trip_through_reader(tmp_path):
     # same number of mountains and valleys
     for k in "MV":
         assert (s.assignment == k).sum() == (cp.assignment == k).sum()
-    # the same vertices, not mirrored (the reader flips y back)
+    # the same vertices, not mirrored (the reader flips y back), in user units
+    s = s.with_vertices(s.vertices / UU)
     A = np.array(sorted(map(tuple, np.round(s.vertices[:, :2], 9))))
     B = np.array(sorted(map(tuple, np.round(cp.points2d, 9))))
     assert A.shape == B.shape
@@ -123,6 +130,7 @@ def test_real_origami_simulator_file_round_trip(tmp_path, name):
         np.testing.assert_allclose(cp.points2d, s.vertices[:, :2], atol=1e-12 * s.scale)
         write_crease_svg(cp, tmp_path / name)
         s2 = svg.read_svg(tmp_path / name)
+    s2 = s2.with_vertices(s2.vertices / UU)
     for k in "MVBFUC":
         assert (s2.assignment == k).sum() == (s.assignment == k).sum()
     np.testing.assert_allclose(np.sort(np.nan_to_num(s2.fold_angle, nan=999.0)),
