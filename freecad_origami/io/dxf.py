@@ -214,6 +214,7 @@ def write_crease_dxf(pattern, path, *, profile="plain", kerf=0.0, dash=5.0, gap=
     if profile == "oripa":      # ORIPA's y axis points down: write (x, −y), see above
         S = S.copy()
         S[:, :, 1] *= -1.0
+        outlines = [o * np.array([1.0, -1.0]) for o in outlines]
     x0, y0, x1, y1 = dr.bounds()
     size = max(x1 - x0, y1 - y0, 1e-300) * float(scale_mm)
     segset = _SegmentSet(1e-9 * size)
@@ -302,8 +303,13 @@ def write_crease_dxf(pattern, path, *, profile="plain", kerf=0.0, dash=5.0, gap=
         lo, hi = pts.min(axis=0), pts.max(axis=0)
         if kerf > 0 and profile == "laser":
             lo, hi = lo - kerf, hi + kerf     # the offset outlines lie up to ~kerf outside
-        doc.header["$EXTMIN"] = (float(lo[0]), float(lo[1]), 0.0)
-        doc.header["$EXTMAX"] = (float(hi[0]), float(hi[1]), 0.0)
+        emin, emax = (float(lo[0]), float(lo[1]), 0.0), (float(hi[0]), float(hi[1]), 0.0)
+        try:  # ezdxf copies the model space layout's extents into the header on save
+            msp.dxf.extmin, msp.dxf.extmax = emin, emax
+        except (AttributeError, TypeError, ValueError, ezdxf.DXFError):
+            pass
+        doc.header["$EXTMIN"] = emin
+        doc.header["$EXTMAX"] = emax
     with atomic_path(path) as tmp:
         doc.saveas(tmp)
     return {"path": os.fspath(path), "profile": profile, "dxfversion": doc.dxfversion,
