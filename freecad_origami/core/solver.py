@@ -51,7 +51,8 @@ back onto the constraint set. Both need a pseudo-inverse *truncated at the numer
 * Eq. 12 is kept exactly by exploiting homogeneity: every hard constraint is homogeneous in W
   (Eq. 11 and hole rows linear, Eq. 10 area rows quadratic, G constraints independent of W), so
   after the corrector W is rescaled by max(1, α / min_e s_e w_e). A step that would flip the
-  sign of a constrained w (a mountain becoming a valley) is rejected, as is one that makes an
+  sign of a constrained w (a mountain becoming a valley) is rejected, as is one that carries
+  a dihedral through ±180° (two panels folding through each other), or one that makes an
   edge shorter than ``min_edge_rel`` × the mean edge length.
 """
 from __future__ import annotations
@@ -605,6 +606,9 @@ def drag_step(state, displacement, *, weights=None, tol_residual=tol.RESIDUAL_RE
     ok_edge, msg = _min_edge_ok(state, X, min_edge_rel)
     if not ok_edge:
         return reject(msg, mn.rank, total_it)
+    msg = _through_180(state, X)
+    if msg:
+        return reject(msg, mn.rank, total_it)
     new = state.with_z(np.concatenate([z[:V3], W]))
     res = new.max_residual()
     if res > tol_residual:
@@ -612,6 +616,25 @@ def drag_step(state, displacement, *, weights=None, tol_residual=tol.RESIDUAL_RE
     return StepResult(state=new, success=True, message="ok", residual=res, rank=mn.rank,
                       newton_iterations=total_it, displacement=X - state.X,
                       refactorized=refactorized, time=time.perf_counter() - t0)
+
+
+def _through_180(state, X):
+    """Why the step from ``state.X`` to ``X`` carries a dihedral through ±180° (two panels
+    folding through each other: the sign of the fold angle changes on the far side, where
+    |ρ_old| + |ρ_new| > π), or "" when none does."""
+    s = state.surface
+    fl = s.foldlines
+    if len(fl) == 0:
+        return ""
+    a = s.with_vertices(state.X).fold_angles[fl]
+    b = s.with_vertices(X).fold_angles[fl]
+    bad = (np.sign(a) * np.sign(b) < 0) & (np.abs(a) + np.abs(b) > np.pi)
+    if not bad.any():
+        return ""
+    i = int(np.flatnonzero(bad)[0])
+    u, v = s.edges[fl[i]]
+    return (f"the step folds edge ({u}, {v}) through ±180° (from {np.degrees(a[i]):+.4g}° to "
+            f"{np.degrees(b[i]):+.4g}°): its panels would pass through each other")
 
 
 # --------------------------------------------------------------------- analysis helper

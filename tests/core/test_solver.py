@@ -468,3 +468,29 @@ def test_tower_partial_developability():
     assert rig.first_order_analysis(cur).first_order_modes == 1
     bad = initial_solution(DesignState(s, developable=list(range(n * (L + 1)))))
     assert not bad.success and bad.U > 1e-3 and "stalled" in bad.message
+
+
+def test_drag_guard_rejects_a_dihedral_through_180():
+    """Issue 11 item 5: the freeform snub was dragged until a "V" edge passed through 180°
+    (its two triangles through each other); the guard names such a step."""
+    import types
+    from freecad_origami.core.solver import _through_180
+    from freecad_origami.core.surface import Surface
+
+    def hinge(deg):
+        # two triangles on the x axis hinge; the second rotated about it by deg
+        t = np.radians(deg)
+        return np.array([[0, 0, 0], [1, 0, 0], [0.5, 1, 0],
+                         [0.5, -np.cos(t), np.sin(t)]], float)
+    s = Surface(hinge(0.0), [[0, 1, 2], [1, 0, 3]])
+    e = s.foldlines[0]
+    a170 = np.degrees(s.with_vertices(hinge(170.0)).fold_angles[e])
+    a190 = np.degrees(s.with_vertices(hinge(190.0)).fold_angles[e])
+    assert abs(abs(a170) - 170) < 1e-9 and abs(abs(a190) - 170) < 1e-9 and a170 * a190 < 0
+    st = types.SimpleNamespace(surface=s, X=hinge(170.0))
+    msg = _through_180(st, hinge(190.0))
+    assert "through ±180°" in msg and "(0, 1)" in msg
+    assert _through_180(st, hinge(175.0)) == ""
+    # through flat (0°) is the margin's business, not this guard's
+    st0 = types.SimpleNamespace(surface=s, X=hinge(10.0))
+    assert _through_180(st0, hinge(-10.0)) == ""
