@@ -289,7 +289,8 @@ def build_parser():
     s.add_argument("--method", choices=["tapered", "offset"], default="tapered")
     s.add_argument("--rho-max", dest="rho_max", type=float, default=None,
                    help="largest fold angle (degrees) the panels must allow")
-    s.add_argument("--hinge-gap", dest="hinge_gap", type=float, default=0.0)
+    s.add_argument("--hinge-gap", dest="hinge_gap", type=float, default=None,
+                   help="clear gap at each crease, mm (default 5 %% of the thickness)")
     s.add_argument("--json", action="store_true")
     s.set_defaults(func=_cmd_export)
 

@@ -181,6 +181,12 @@ class ThickPanels:
 
 
 # ------------------------------------------------------------------ builder
+#: default hinge gap, as a fraction of the (smallest) thickness: with no gap the side faces
+#: of neighbouring panels touch along the hinge and a STEP compound of the panels is one
+#: self-intersecting shape to CAD checkers (FreeCAD's shape check reports SelfIntersect)
+DEFAULT_GAP_REL = 0.05
+
+
 def thick_panels(surface, thickness, *, method="tapered", rho_max=None, frames=None,
                  hinge_gap=0.0, kerf=0.0, side=None):
     """Thick-panel solids for ``surface`` (its current, possibly folded, state).
@@ -200,8 +206,11 @@ def thick_panels(surface, thickness, *, method="tapered", rho_max=None, frames=N
         (from the data, else its M/V assignment, else both sides).
     frames : sequence of Surfaces or (V, 3) arrays, optional
         A motion; used for the default ``rho_max``.
-    hinge_gap : float
+    hinge_gap : float or None
         Clear gap between the side faces at each crease (each panel pulled back by gap/2).
+        0 (the library default, exact geometry) gives panels that touch along their hinges;
+        ``None`` is the product default of ``export`` and the demo: :data:`DEFAULT_GAP_REL`
+        × the smallest thickness, so neighbouring panels never touch.
     kerf : float
         Material removed by the cutter: every edge pulled in by kerf/2.
     side : "both" | "top" | "bottom" (tapered; default "both") or "auto" | "top" | "bottom"
@@ -217,7 +226,10 @@ def thick_panels(surface, thickness, *, method="tapered", rho_max=None, frames=N
     if t.shape != (F,) or np.any(~(t > 0)):
         raise OrigamiError(f"thickness must be > 0 (a scalar or one value per panel), "
                            f"got {thickness!r}")
-    if hinge_gap < 0 or kerf < 0:
+    if hinge_gap is None:
+        hinge_gap = DEFAULT_GAP_REL * float(np.min(t))
+    hinge_gap = float(hinge_gap)
+    if not (hinge_gap >= 0) or not (kerf >= 0):
         raise OrigamiError("hinge_gap and kerf must be ≥ 0")
     rho = _rho_sides(surface, rho_max, frames)
     fl = surface.foldlines

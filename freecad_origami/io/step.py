@@ -8,6 +8,16 @@ layer (:mod:`freecad_origami.app.part_step`), so this io module never imports Fr
 Each solid is built from its planar faces: polygon wire → planar face → sewn shell →
 solid, checked with ``isValid()`` and a closed shell; one compound holds all solids.
 Lengths are written as they are (the STEP unit is millimetre).
+
+Opening the file in FreeCAD: the GUI's File → Import and ``Part.read(path)`` (or
+``Part.Shape().read(path)``) read the compound fine in FreeCAD 0.20 and 1.0. FreeCAD
+0.20.2's *headless* ``Import.insert`` / ``Import.open`` (``freecadcmd``) crashes with a
+segmentation fault on any STEP file with more than one solid — every multi-solid compound,
+not only ours (a FreeCAD bug); use ``Part.read`` there. Panels built with ``hinge_gap=0`` touch
+along their hinges, and FreeCAD's shape check reports the compound as self-intersecting;
+``export`` and the demo use ``hinge_gap=None`` of
+:func:`freecad_origami.fabrication.thick.thick_panels` (5 % of the thickness), which keeps
+them apart.
 """
 from __future__ import annotations
 

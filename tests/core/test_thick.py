@@ -434,3 +434,25 @@ def test_offset_mixed_sides_one_sided_bevel():
     rep = interference(frames, lambda q: thick_panels(q, 0.1, method="offset",
                                                       frames=frames[:3]))
     assert not rep.ok and {(f, g) for _, f, g, _ in rep.interfering} == {(1, 2)}
+
+
+def test_default_hinge_gap_keeps_panels_apart():
+    """Issue 11 item 9: with gap 0 neighbouring panels touch (clearance ~0, FreeCAD's shape
+    check reports SelfIntersect on the STEP compound); the product default (None, used by
+    export and the demo) keeps them apart."""
+    import warnings
+    from freecad_origami.core import generators as G
+    from freecad_origami.core.folding import simulate_folding
+    from freecad_origami.fabrication.thick import DEFAULT_GAP_REL, interference
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        surf = G.miura(3, 3)
+        res = simulate_folding(surf, to_degrees=120.0, frames=4, check_rank=False)
+    S = res.surfaces()
+    t = 0.02 * S[2].scale
+    touching = interference(S, lambda X: thick_panels(X, t, frames=S, hinge_gap=0.0))
+    apart = interference(S, lambda X: thick_panels(X, t, frames=S, hinge_gap=None))
+    assert abs(touching.min_clearance) < 1e-9 * t
+    assert apart.min_clearance > 0.1 * DEFAULT_GAP_REL * t
+    tp = thick_panels(S[2], t, frames=S, hinge_gap=None)
+    assert tp.params["hinge_gap"] == pytest.approx(DEFAULT_GAP_REL * t)
