@@ -121,10 +121,13 @@ def _pipeline(out, failures):
                 if not res.frames:
                     raise RuntimeError(res.message or res.stopped_because)
                 motions[name] = res
-                fold_io.write_fold(s, m_out / f"{name}-motion.fold", frames=res.surfaces()[1:])
+                # the key frame: the flat pattern with its targets; every frame its own letters
+                fold_io.write_fold(cut_sheet_pattern(s, res), m_out / f"{name}-motion.fold",
+                                   frames=res.surfaces()[1:])
                 a = res.to_dict()["driver_angles"]
-                return (f"{len(res.frames)} frames to {a[-1]:.0f}°, stopped: {res.stopped_because}, "
-                        f"max residual {max(res.residuals):.1e}")
+                return (f"{len(res.frames)} frames to {a[-1]:.0f}°"
+                        f"{' (mirror image of the assignment)' if res.mirrored else ''}, "
+                        f"stopped: {res.stopped_because}, max residual {max(res.residuals):.1e}")
             stage("fold", name, fn)
 
     # fabrication: crease patterns (DXF laser/oripa, SVG), a net, thick panels and STEP
@@ -133,16 +136,16 @@ def _pipeline(out, failures):
     from .fabrication.unfold import as_drawing, unfold
     from .io.dxf import write_crease_dxf
     from .io.svg_write import write_crease_svg
+    sheet_scale = {}
     for name in ("miura", "curved"):
         if name not in designs:
             continue
         def fn(name=name):
-            s = designs[name].surface
-            if name in motions:  # the crease pattern with the motion's mountain/valley letters
-                s = s.with_vertices(motions[name].frames[len(motions[name].frames) // 2])
+            s = cut_sheet_pattern(designs[name].surface, motions.get(name))
             # a sheet to cut: the longest side of the flat pattern is SHEET_MM millimetres
             x0, y0, x1, y1 = as_drawing(unfold(s)).bounds()
             k = SHEET_MM / max(x1 - x0, y1 - y0)
+            sheet_scale[name] = k
             cp = unfold(s.with_vertices(s.vertices * k))
             write_crease_dxf(cp, f_out / f"{name}-laser.dxf", profile="laser", kerf=0.0)
             write_crease_dxf(cp, f_out / f"{name}-oripa.dxf", profile="oripa")
@@ -168,12 +171,16 @@ def _pipeline(out, failures):
         def fn():
             from .fabrication.thick import thick_panels, interference
             res = motions["miura"]
-            surfaces = res.surfaces()
+            # at the cut sheet's scale (millimetres), with the product's default hinge gap
+            k = sheet_scale.get("miura", 1.0)
+            surfaces = [S.with_vertices(S.vertices * k) for S in res.surfaces()]
             folded = surfaces[len(surfaces) // 2]
             t = 0.02 * folded.scale
-            tp = thick_panels(folded, t, frames=surfaces)
-            msg = f"{len(tp.solids)} solids, volume {tp.total_volume:.4g}"
-            rep = interference(surfaces[::3], lambda S: thick_panels(S, t, frames=surfaces))
+            tp = thick_panels(folded, t, frames=surfaces, hinge_gap=None)
+            msg = (f"{len(tp.solids)} solids, {t:.2g} mm per side, hinge gap "
+                   f"{tp.params['hinge_gap']:.2g} mm, volume {tp.total_volume:.4g} mm³")
+            rep = interference(surfaces[::3],
+                               lambda S: thick_panels(S, t, frames=surfaces, hinge_gap=None))
             msg += f", worst clearance {rep.min_clearance:.2g} over {len(surfaces[::3])} states"
             import importlib.util
             if importlib.util.find_spec("cadquery") is not None:
@@ -205,6 +212,20 @@ def _pipeline(out, failures):
                     f"{info['design_residual']:.1e}, {info['thick_solids']} thick-panel solids")
         stage("freecad", "document", fn)
     return stages
+
+
+def cut_sheet_pattern(surface, motion=None):
+    """The flat design with the targets its crease pattern carries (FOLD, SVG, DXF): ±180°
+    where it folds flat (Kawasaki and Maekawa), else the angles of the motion's last state
+    (the design's target state)."""
+    import numpy as np
+    from .io.fold import meaningful_edge_data
+    a, ang = meaningful_edge_data(surface)
+    if motion is not None and motion.fold_angles:
+        last = np.asarray(motion.fold_angles[-1], float)
+        gap = np.isin(a, ("M", "V")) & ~np.isfinite(ang)
+        ang = np.where(gap, last, ang)
+    return surface.with_edge_data(a, ang)
 
 
 def run_demo(out, shared=None):

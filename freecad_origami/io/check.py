@@ -541,7 +541,10 @@ def _check_frame(fr, k, sink, opts, spec_v):
             if r is None:
                 continue
             L = letters[e]
-            if L == "M" and r > tol:
+            stacked = 180.0 - abs(r) <= tol     # folded flat: ±180° are the same state
+            if stacked:
+                pass
+            elif L == "M" and r > tol:
                 sink.add("letter-geometry", f"edge {e}{_ename(edges, e)} is M but the panels "
                          f"fold as a valley (dihedral {r:+.4g}°)", frame=k, kind="edge", index=e)
             elif L == "V" and r < -tol:
@@ -552,9 +555,12 @@ def _check_frame(fr, k, sink, opts, spec_v):
                 sink.add("letter-geometry", f"edge {e}{_ename(edges, e)} is {L} (flat) but the "
                          f"panels meet at {r:+.4g}°", frame=k, kind="edge", index=e)
             a = angles[e]
-            if a is not None and abs(a - r) > tol:
+            off = abs(a - r) if a is not None else 0.0
+            if stacked:
+                off = min(off, 360.0 - off)
+            if a is not None and off > tol:
                 sink.add("angle-geometry", f"edge {e}{_ename(edges, e)}: fold angle {a:+.6g}° but "
-                         f"the panels' dihedral is {r:+.6g}° (off by {abs(a - r):.3g}°)",
+                         f"the panels' dihedral is {r:+.6g}° (off by {off:.3g}°)",
                          frame=k, kind="edge", index=e)
         _check_crossing(P, faces, k, sink)
     elif not folded_form:

@@ -651,9 +651,14 @@ def meaningful_edge_data(surface):
         keep = np.isin(a[fl], ("C", "J"))
         letters = np.where(rho[fl] > FLAT_EDGE_RAD, "V",
                            np.where(rho[fl] < -FLAT_EDGE_RAD, "M", "F"))
+        # folded flat onto each other (|ρ| = 180°): the geometry cannot tell M from V,
+        # the given letter decides
+        stacked = (np.pi - np.abs(rho[fl]) <= FLAT_EDGE_RAD) & np.isin(a[fl], ("M", "V"))
+        letters = np.where(stacked, a[fl], letters)
+        r = np.where(stacked, np.where(a[fl] == "V", np.pi, -np.pi), rho[fl])
         a[fl] = np.where(keep, a[fl], letters)
         ang[:] = 0.0
-        ang[fl] = np.where(np.abs(rho[fl]) > FLAT_EDGE_RAD, np.degrees(rho[fl]), 0.0)
+        ang[fl] = np.where(np.abs(r) > FLAT_EDGE_RAD, np.degrees(r), 0.0)
         a[bnd & (a != "C")] = "B"
         return a, ang
     ff = flat_foldable_vertices(surface)

@@ -106,6 +106,33 @@ def test_demo_writes_outputs(tmp_path):
         size = bbox.extents(ezdxf.readfile(out / "fabrication" / name).modelspace()).size
         assert abs(max(size.x, size.y) - 200.0) < 1e-6, name
     assert "INSUNITS" not in p.stdout + p.stderr
+    # issue 11: every file the demo writes means what it says
+    from freecad_origami.io.check import check
+    checked, bad = 0, {}
+    for f in sorted(out.rglob("*")):
+        if f.suffix.lower() in (".fold", ".obj", ".svg", ".dxf"):
+            rep = check(f)
+            checked += 1
+            if not rep.ok:
+                bad[str(f.relative_to(out))] = rep.text(3)
+    assert checked >= 80 and not bad, "\n".join(bad.values())
+    # motions follow the design's assignment: every frame's letters are the key frame's
+    for name in ("miura", "curved"):
+        d = json.loads((out / "motions" / f"{name}-motion.fold").read_text())
+        key = d["edges_assignment"]
+        assert all(abs(a) == 180.0 for a, l in zip(d["edges_foldAngle"], key) if l in "MV")
+        for fr in d["file_frames"]:
+            assert [l for l in fr["edges_assignment"] if l in "MV"] == \
+                [l for l in key if l in "MV"], name
+            assert "frame_description" not in fr
+    # the thick panels' STEP at the cut sheets' scale (was 3.4 mm across)
+    if (out / "fabrication" / "miura-thick.step").exists():
+        import importlib.util
+        if importlib.util.find_spec("cadquery") is not None:
+            import cadquery as cq
+            bb = cq.importers.importStep(str(out / "fabrication" / "miura-thick.step")).val() \
+                .BoundingBox()
+            assert 50.0 < max(bb.xlen, bb.ylen, bb.zlen) <= 200.0 + 1e-6
 
 
 # ------------------------------------------------------------------ design / analyze / fold / export
