@@ -1,4 +1,4 @@
-"""``check``: does a file mean what it says? A validator for FOLD, OBJ and SVG files.
+"""``check``: does a file mean what it says? A validator for FOLD, OBJ, SVG and DXF files.
 
 Structure is the easy half (every FOLD tool validates keys and index ranges); the other half
 is *meaning*: a mountain whose angle is positive, a crease with no target, an angle that is
@@ -37,6 +37,14 @@ SVG (Origami Simulator)
     closer than :data:`OS_MERGE_UNITS` user units (Origami Simulator merges them and loses
     a vertex); the outline is drawn as boundary (black), not as cut (green: Origami
     Simulator reads a cut outline as slits); flat foldability as for a flat FOLD frame.
+DXF
+    ezdxf's audit, no zero-length line, header extents ``$EXTMIN``/``$EXTMAX`` that bound
+    the drawing.
+
+Warnings (reported, not failing the check): keys without a namespace, a missing
+``file_spec``, Kawasaki/Maekawa at a vertex whose creases target ±180°, SVG faces that could
+not be built. A FOLD edge folded flat onto its neighbour (|dihedral| = 180°) may carry either
+sign.
 
 :func:`check` returns a :class:`CheckReport`; an unreadable file raises
 :class:`~freecad_origami.errors.FileFormatError`.

@@ -143,10 +143,13 @@ def test_obj_round_trip_real_models(tmp_path, name):
     t = read_obj(p)
     assert np.array_equal(t.vertices, s.vertices)
     assert [x.tolist() for x in t.panels] == [x.tolist() for x in s.panels]
-    assert np.array_equal(t.assignment, s.assignment)
-    both = np.isfinite(s.fold_angle) & np.isfinite(t.fold_angle)
-    assert np.array_equal(t.fold_angle[both], s.fold_angle[both])
-    mv = np.isin(s.assignment, ["M", "V"]) & np.isfinite(s.fold_angle) & (s.fold_angle != 0)
+    # written with the meaning of the geometry (issue 11: the box's letters contradict it)
+    from freecad_origami.io.fold import meaningful_edge_data
+    sa, sf = meaningful_edge_data(s)
+    assert np.array_equal(t.assignment, sa)
+    both = np.isfinite(sf) & np.isfinite(t.fold_angle)
+    assert np.allclose(t.fold_angle[both], sf[both], rtol=0, atol=1e-9)
+    mv = np.isin(sa, ["M", "V"]) & np.isfinite(sf) & (sf != 0)
     assert np.array_equal(np.isfinite(t.fold_angle[mv]), np.ones(mv.sum(), bool))
     cp = t.metadata["crease_pattern"]
     assert cp.min() == 0 and cp.max() == 1
