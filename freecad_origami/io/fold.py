@@ -690,8 +690,11 @@ def write_fold(surface, path=None, *, frames=None, extra=None, frame_unit=None):
     frames : sequence of (V, 3) arrays or Surfaces, optional
         A motion, written as ``file_frames``: each frame has ``frame_parent`` 0,
         ``frame_inherit`` true, ``frame_classes`` ``["foldedForm"]``, its own
-        ``vertices_coords`` and its ``edges_foldAngle`` (the dihedral angles of that
-        state, degrees, in the written edge order; ``null`` for non-panel edges).
+        ``vertices_coords``, ``edges_assignment`` and ``edges_foldAngle`` (the letters and
+        dihedral angles of that state, degrees, in the written edge order; ``null`` for
+        non-panel edges; a frame whose letters swap M and V against the key frame says so
+        in ``frame_description``). A flat key frame's creases without a target get the
+        last frame's angles.
         Replaces any ``file_frames`` kept from a file.
     extra : dict, optional
         Additional keys, e.g. ``{"edges_origami:weight": w}``. Values may be numpy
@@ -757,6 +760,17 @@ def write_fold(surface, path=None, *, frames=None, extra=None, frame_unit=None):
     # what the file says is what the geometry (or, flat, the target) means; the design's
     # own letters, where they differ, stay in edges_origami:assignment
     sa, sf = meaningful_edge_data(surface)
+    if frames is not None and len(frames) and surface.is_flat:
+        # a flat key frame's creases without a target: the motion's last state is the target
+        gap = np.isin(sa, ("M", "V")) & ~np.isfinite(sf)
+        if gap.any():
+            last = frames[-1]
+            last = last if isinstance(last, Surface) else \
+                surface.with_vertices(np.asarray(last, dtype=float).reshape(-1, 3)
+                                      if np.asarray(last).shape[-1] == 3 else
+                                      np.column_stack([np.asarray(last, float),
+                                                       np.zeros(len(last))]))
+            sf = np.where(gap, np.degrees(last.fold_angles), sf)
     if np.any(sa != surface.assignment) and \
             not (extra and "edges_" + PREFIX + "assignment" in extra):
         extra = dict(extra or {})

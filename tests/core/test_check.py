@@ -210,3 +210,30 @@ def test_cli_exit_codes(tmp_path):
     r = run(str(bad))
     assert r.returncode == 2 and r.stderr.startswith("error: ") and "Traceback" not in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1
+
+
+def test_flat_key_frame_without_flat_foldability_takes_the_motion_target():
+    """A flat pattern that does not fold flat (here a Miura whose letters break Maekawa at
+    no vertex, but written with targets unknown and no flat-foldability claim possible) gets
+    the motion's last state as its target, never null."""
+    import warnings
+    from freecad_origami.core import generators as G
+    from freecad_origami.core.folding import simulate_folding
+    from freecad_origami.io.fold import write_fold
+    surf = G.miura(3, 3)
+    # a non-flat-foldable sector layout: perturb one interior vertex in the plane
+    X = surf.vertices.copy()
+    v = int(surf.interior_vertices[0])
+    X[v, :2] += 0.05 * surf.scale
+    bent = surf.with_vertices(X)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = simulate_folding(surf, to_degrees=100.0, frames=3, check_rank=False)
+    # the bent flat surface is not flat-foldable at v: no ±180 claim there
+    d = write_fold(bent.with_edge_data(fold_angle=np.full(len(bent.edges), np.nan)),
+                   frames=[bent.with_vertices(X + (res.frames[-1] - surf.vertices))])
+    ang = d["edges_foldAngle"]
+    assert None not in ang
+    mv = [i for i, a in enumerate(d["edges_assignment"]) if a in "MV"]
+    assert all(ang[i] != 0 for i in mv)
+    assert any(abs(abs(ang[i]) - 180) > 1 for i in mv)      # some target from the motion
