@@ -217,7 +217,12 @@ class TestDragSession(_DocCase):
         ses.begin([0, 1])
         target = X0[0] + np.array([4.0, 1.0, -2.0])
         oks = [ses.step(target) for _ in range(30)]
-        self.assertGreaterEqual(sum(bool(r and r.success) for r in oks), 10)
+        # the shaky snub's edge (0, 5) starts at 166°: a few steps fold it to 180° and the
+        # drag guard (issue 11) rejects the steps that would carry it through
+        self.assertGreaterEqual(sum(bool(r and r.success) for r in oks), 3)
+        for r in oks:
+            if r is not None and not r.success:
+                self.assertIn("through ±180°", r.message)
         # nothing written during the drag
         np.testing.assert_array_equal(_X(obj), X0)
         self.assertEqual(self.doc.UndoCount, n_undo)
@@ -227,6 +232,8 @@ class TestDragSession(_DocCase):
         np.testing.assert_allclose(X1[[5, 6]], X0[[5, 6]], atol=1e-9 * do.ref_length(obj))
         st = do.design_state_from_object(obj)
         self.assertLessEqual(st.max_residual(), TOL)
+        from freecad_origami.core.folding import panels_interpenetrate
+        self.assertIsNone(panels_interpenetrate(st.current_surface(), st.X))
         eq, wmax = _equilibrium(obj)
         self.assertLessEqual(eq, 1e-9 * wmax * do.ref_length(obj))
         self.assertEqual(self.doc.UndoCount, n_undo + 1)
