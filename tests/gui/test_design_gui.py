@@ -366,7 +366,9 @@ class TestDesignGui(unittest.TestCase):
             _settle(2)
         _mouse(gl, "release", qx + 20, qy)
         _settle(5)
-        self.assertGreater(np.linalg.norm(_X(obj)[v] - X0[v]), 0.3)
+        # it moved (the designed snub has 30 hinges at 166°: a drag may soon stop where one
+        # would fold through 180°, issue 11 — so only "moved", not how far)
+        self.assertGreater(np.linalg.norm(_X(obj)[v] - X0[v]), 1e-3)
         panel.reject()
         _settle(5)
         self.assertFalse(FreeCADGui.Control.activeDialog())
