@@ -4,7 +4,7 @@ SHELL := /bin/bash
 OUT ?= out/demo
 VENV_PY := .venv/bin/python
 
-.PHONY: setup demo test test-core test-core-system test-app test-gui bench clean
+.PHONY: setup demo test test-core test-core-system test-app test-gui test-freecad1 bench clean
 
 setup:
 	@bash scripts/setup.sh
@@ -23,6 +23,10 @@ test-app: setup
 
 test-gui: setup
 	bash tests/gui/run.sh
+
+# the app and GUI tiers in FreeCAD 1.0.0 (a Debian 13 chroot, built on first use; root)
+test-freecad1:
+	bash tests/freecad1/run.sh
 
 bench: setup
 	$(VENV_PY) benchmarks/run.py

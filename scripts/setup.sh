@@ -43,9 +43,9 @@ fi
 
 # Link the workbench into FreeCAD's user Mod folder (resolved by FreeCAD itself).
 if [ -f tools/link_mod.py ] && command -v freecadcmd >/dev/null; then
-  link=$(freecadcmd tools/link_mod.py 2>&1 | tail -n 1)
+  link=$(freecadcmd tools/link_mod.py 2>&1 | sed -n 's/^ORIGAMI_MOD_PATH=//p' | tail -n 1)
   case "$link" in
     */Mod/*) echo "setup: workbench linked at $link" ;;
-    *) echo "setup: linking the workbench into FreeCAD's Mod folder failed: $link"; exit 1 ;;
+    *) echo "setup: linking the workbench into FreeCAD's Mod folder failed: '$link'"; exit 1 ;;
   esac
 fi

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # All test tiers; exits non-zero if any tier fails or runs no test.
 #   core (venv: current numpy/scipy), core-system (Debian's Python: numpy 1.24 / scipy 1.10, the
-#   versions FreeCAD embeds), app (freecadcmd headless), gui (FreeCAD under Xvfb).
+#   versions FreeCAD embeds), app (freecadcmd headless), gui (FreeCAD under Xvfb), freecad1
+#   (app and GUI again in FreeCAD 1.0.0: a Debian 13 chroot, built when missing).
 set -uo pipefail
 cd "$(dirname "$0")/.."
 mkdir -p test-output
@@ -20,7 +21,7 @@ run_pytest() {  # name python
 run_pytest core .venv/bin/python
 run_pytest core-system /usr/bin/python3
 
-for tier in app gui; do
+for tier in app gui freecad1; do
   echo "=== tier $tier ==="
   if [ ! -f "tests/$tier/run.sh" ]; then
     echo "tier $tier: tests/$tier/run.sh is missing"; status=1; summary+=("$tier: MISSING"); continue

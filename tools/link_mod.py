@@ -9,7 +9,16 @@ HOME and, on 1.1, on the FreeCAD version)::
 
 The Mod folder is resolved with ``FreeCAD.getUserAppDataDir() + "Mod"``, never hard-coded.
 Idempotent: a correct link is left alone, a wrong link is replaced; a real folder or file
-named ``Origami`` is never touched (error). Prints the link's path on the last line.
+named ``Origami`` is never touched (error), except a copy made by this script.
+
+``ORIGAMI_MOD_INSTALL=copy`` installs a COPY of the checkout instead of a link, the way the
+Addon Manager installs a workbench (its own folder in the Mod folder, no link back): the
+files of the checkout without ``.git``, ``.venv``, ``out``, ``test-output`` and caches; a
+previous copy (marked by a file ``.origami-mod-copy``) or link is replaced.
+
+Output: one line ``ORIGAMI_MOD_PATH=<path>`` (FreeCAD 1.0 prints its banner *after* a
+script's output, so callers look for the marker, never at the last line); with
+``ORIGAMI_MOD_PATH_FILE=<file>`` the path is also written to that file.
 Once linked, FreeCAD puts ``<Mod>/Origami`` on ``sys.path``, so ``import freecad_origami``
 works inside FreeCAD and the workbench loads from ``Init.py`` / ``InitGui.py``.
 Environment: ``ORIGAMI_LINK_NAME`` overrides the link name (default ``Origami``).
@@ -60,15 +69,57 @@ def link(target=None, name=LINK_NAME):
         if os.path.realpath(path) == target:
             return path
         os.unlink(path)  # wrong or dangling link
+    elif os.path.isdir(path) and os.path.isfile(os.path.join(path, COPY_MARK)):
+        import shutil
+        shutil.rmtree(path)  # a copy made by copy(): replaced by the link
     elif os.path.exists(path):
         raise SystemExit(f"link_mod: {path} exists and is not a symlink; remove it first")
     os.symlink(target, path)
     return path
 
 
+COPY_MARK = ".origami-mod-copy"
+COPY_IGNORE = (".git", ".venv", "out", "test-output", "__pycache__", ".pytest_cache", "*.pyc",
+               "*.egg-info")
+
+
+def copy(target=None, name=LINK_NAME):
+    """Install a copy of the checkout as ``<user Mod>/<name>`` (what the Addon Manager
+    does); replace an earlier copy or a link; return its path."""
+    import shutil
+    FreeCAD = _import_freecad()
+    target = os.path.realpath(target or _checkout_dir())
+    if not os.path.isfile(os.path.join(target, "InitGui.py")):
+        raise SystemExit(f"link_mod: {target} does not look like the checkout (no InitGui.py)")
+    path = os.path.join(user_mod_dir(FreeCAD), name)
+    if os.path.islink(path):
+        os.unlink(path)
+    elif os.path.isdir(path):
+        if not os.path.isfile(os.path.join(path, COPY_MARK)):
+            raise SystemExit(f"link_mod: {path} exists and is not a copy made by link_mod; "
+                             f"remove it first")
+        shutil.rmtree(path)
+    elif os.path.exists(path):
+        raise SystemExit(f"link_mod: {path} exists and is not a folder; remove it first")
+    tmp = path + ".partial"
+    shutil.rmtree(tmp, ignore_errors=True)
+    shutil.copytree(target, tmp, symlinks=True, ignore=shutil.ignore_patterns(*COPY_IGNORE))
+    with open(os.path.join(tmp, COPY_MARK), "w") as fh:
+        fh.write(target + "\n")
+    os.rename(tmp, path)
+    return path
+
+
 def main():
-    path = link()
-    print(path)
+    mode = os.environ.get("ORIGAMI_MOD_INSTALL", "link")
+    if mode not in ("link", "copy"):
+        raise SystemExit(f"link_mod: ORIGAMI_MOD_INSTALL must be link or copy, not {mode!r}")
+    path = copy() if mode == "copy" else link()
+    out = os.environ.get("ORIGAMI_MOD_PATH_FILE")
+    if out:
+        with open(out, "w") as fh:
+            fh.write(path + "\n")
+    print(f"ORIGAMI_MOD_PATH={path}")
     sys.stdout.flush()
 
 

@@ -5,7 +5,7 @@ console, tests)::
     design = api.make_design(doc, "snub-dodecahedron")       # surface + solved design
     fig = api.make_reciprocal_figure(design)
     thick = api.make_thick_panels(design, thickness=1.0)
-    cp = api.make_crease_pattern(design, mode="net")
+    cp = api.make_crease_pattern(design)                # closed: its net (a message says so)
     state = api.make_fold_state(surface_or_design, fold_angle=-120)
 
 Every function taking ``doc`` accepts ``doc=None`` (the source object's document, else the
@@ -95,7 +95,9 @@ def make_thick_panels(design, thickness=None, doc=None, **kw):
 
 def make_crease_pattern(design, doc=None, **kw):
     """An ``OrigamiCreasePattern`` of a design or surface (``app.crease_pattern_object``;
-    keywords: mode "unfold"/"net", tabs, tab_width, name, label)."""
+    keywords: mode "unfold"/"net", tabs, tab_width, name, label). Without ``mode`` a surface
+    that develops is unfolded in one piece and any other (a closed polyhedron such as the snub
+    dodecahedron, a tube, a curved surface) gets its net, with a console message saying so."""
     from .crease_pattern_object import make_crease_pattern as _make
     return _make(_doc(doc, design), design, **kw)
 

@@ -215,14 +215,41 @@ def export(obj, path, profile="plain", **kw):
 
 
 # -------------------------------------------------------------------- factory
-def make_crease_pattern(doc, source, mode="unfold", tabs=False, tab_width=0.0,
+def choose_mode(surface):
+    """``(mode, reason)`` for a surface when no mode is given: ``("unfold", "")`` when it
+    unfolds isometrically in one piece, else ``("net", why)`` — a closed polyhedron, a tube
+    or a surface with angle defects (it does not develop) gets its net. Errors other than
+    "does not develop" (e.g. a non-planar panel) are raised."""
+    from ..fabrication.unfold import unfold, NotDevelopableError
+    try:
+        unfold(surface)
+    except NotDevelopableError as exc:
+        kind = getattr(surface, "kind", "")
+        what = {"closed": "a closed surface", "disk with holes": "a surface with holes"}.get(
+            kind, "a surface that does not develop")
+        detail = str(exc).split(";")[0].replace("unfold: ", "").replace(
+            "the surface is not developable: ", "")
+        return "net", f"{what}, which does not develop into one piece ({detail})"
+    return "unfold", ""
+
+
+def make_crease_pattern(doc, source, mode=None, tabs=False, tab_width=0.0,
                         name="CreasePattern", label=None):
     """Add an ``OrigamiCreasePattern`` of ``source`` to ``doc``, recompute it, return it.
 
-    The pattern is computed before the object is kept; on any failure the object is
-    removed again and the error raised."""
+    ``mode`` None (the default): ``"unfold"`` when the surface develops into one piece, else
+    ``"net"`` (closed or non-developable surfaces: the net is what one cuts out), with a
+    message on FreeCAD's console saying so. ``"unfold"`` asked of a surface that does not
+    develop is an error. The pattern is computed before the object is kept; on any failure
+    the object is removed again and the error raised."""
     from .thick_object import surface_of
-    surface_of(source)
+    surface = surface_of(source)
+    if mode is None:
+        mode, why = choose_mode(surface)
+        if why:
+            FreeCAD.Console.PrintMessage(
+                f"Origami: '{source.Label}' is {why}: making its net instead of a one-piece "
+                f"crease pattern (Mode 'net')\n")
     if mode not in MODES:
         raise OrigamiError(f"unknown crease-pattern mode {mode!r} ({', '.join(MODES)})")
     # build() first: a clear error now, not a recompute traceback

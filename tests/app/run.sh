@@ -9,12 +9,15 @@
 # Requirements missing (freecadcmd): with CI=true always a failure; otherwise a failure
 # too, unless SKIP_FREECAD=1 (then the tier is skipped with exit 0).
 # ORIGAMI_APP_TESTS=test_app.TestSurfaceObject runs a subset (unittest names, space separated;
-# default: test_app, then every other tests/app/test_*.py module; one freecadcmd run per name).
-# Output: test-output/app.log; last line "app: N passed, M failed".
+# default: test_app, then every other tests/app/test_*.py module; one freecadcmd run per name,
+# `freecadcmd tests/app/runner.py`). ORIGAMI_MOD_INSTALL=copy installs a copy of the checkout
+# in the Mod folder (as the Addon Manager does) instead of the link; ORIGAMI_APP_TESTS_DIR=dir
+# takes the test modules from another folder (tests/freecad1).
+# Output (ORIGAMI_TEST_OUTPUT, default test-output): app.log; last line "app: N passed, M failed".
 set -u
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 cd "$ROOT"
-OUT="$ROOT/test-output"
+OUT="${ORIGAMI_TEST_OUTPUT:-$ROOT/test-output}"  # another folder for parallel runs
 LOG="$OUT/app.log"
 mkdir -p "$OUT"
 
@@ -37,30 +40,47 @@ else
     export HOME="$(mktemp -d -t origami-home-XXXXXX)"
     CLEAN_HOME="$HOME"
 fi
-trap '[ -n "$CLEAN_HOME" ] && rm -rf "$CLEAN_HOME"' EXIT
+MODFILE="$(mktemp -t origami-modpath-XXXXXX)"
+trap 'rm -f "$MODFILE"; [ -n "$CLEAN_HOME" ] && rm -rf "$CLEAN_HOME"' EXIT
 
+# the checkout goes into the Mod folder of *this* HOME (FreeCAD resolves the folder): a link,
+# or with ORIGAMI_MOD_INSTALL=copy a copy as the Addon Manager makes it. The path comes back
+# in a file (FreeCAD 1.0 prints its banner after the script's output: no `tail -n 1`).
 {
-    echo "== app tier: $(date -u +%FT%TZ), HOME=$HOME, $FREECADCMD"
-    # link the checkout into the Mod folder of *this* HOME (FreeCAD resolves it)
-    "$FREECADCMD" "$ROOT/tools/link_mod.py" 2>&1 | tail -n 1
+    echo "== app tier: $(date -u +%FT%TZ), HOME=$HOME, $FREECADCMD, install ${ORIGAMI_MOD_INSTALL:-link}"
+    ORIGAMI_MOD_PATH_FILE="$MODFILE" "$FREECADCMD" "$ROOT/tools/link_mod.py" 2>&1
 } > "$LOG"
-MODLINK="$(tail -n 1 "$LOG")"
-if [ ! -L "$MODLINK" ]; then
-    echo "!!! app tier: tools/link_mod.py did not create the Mod link (got: $MODLINK)" >&2
+MODLINK="$(cat "$MODFILE" 2>/dev/null || true)"
+if [ "${ORIGAMI_MOD_INSTALL:-link}" = "copy" ]; then
+    [ -n "$MODLINK" ] && [ -d "$MODLINK" ] && [ ! -L "$MODLINK" ] || MODLINK_BAD=1
+else
+    [ -n "$MODLINK" ] && [ -L "$MODLINK" ] || MODLINK_BAD=1
+fi
+if [ -n "${MODLINK_BAD:-}" ]; then
+    echo "!!! app tier: tools/link_mod.py did not install the workbench in the Mod folder (got: '$MODLINK')" >&2
     cat "$LOG" >&2
     echo "app: 0 passed, 1 failed"
     exit 1
 fi
+export ORIGAMI_MOD_PATH="$MODLINK"
+# the shared/ folder beside the checkout, for tests that read its data (a copied install
+# does not sit beside it)
+if [ -z "${ORIGAMI_SHARED:-}" ] && [ -d "$ROOT/../shared" ]; then
+    export ORIGAMI_SHARED="$(cd "$ROOT/../shared" && pwd)"
+fi
 
-# -t must be the FIRST argument (freecad-notes); the test module is found via PYTHONPATH
+# one freecadcmd run per name, through tests/app/runner.py (it puts tests/app on sys.path:
+# no PYTHONPATH, no -t, the same on FreeCAD 0.20 and 1.x)
 set +e
 RC=0
 NRUNS=0
-DEFAULT_TESTS="test_app $(cd "$ROOT/tests/app" && ls test_*.py | sed 's/\.py$//' | grep -vx test_app | tr '\n' ' ')"
+TESTS_DIR="${ORIGAMI_APP_TESTS_DIR:-$ROOT/tests/app}"  # tests/freecad1 for the Addon Manager check
+DEFAULT_TESTS="$(cd "$TESTS_DIR" && ls test_*.py | sed 's/\.py$//' | sort | awk '$0 == "test_app" {print; next} {r = r " " $0} END {print r}' | tr '\n' ' ')"
 for T in ${ORIGAMI_APP_TESTS:-$DEFAULT_TESTS}; do
     NRUNS=$(( NRUNS + 1 ))
-    PYTHONPATH="$ROOT/tests/app${PYTHONPATH:+:$PYTHONPATH}" \
-        "$FREECADCMD" -t "$T" >> "$LOG" 2>&1 || RC=$?
+    echo "== freecadcmd: $T" >> "$LOG"
+    ORIGAMI_APP_TESTS="$T" ORIGAMI_APP_TESTS_DIR="$TESTS_DIR" \
+        "$FREECADCMD" "$ROOT/tests/app/runner.py" >> "$LOG" 2>&1 || RC=$?
 done
 set -e
 

@@ -116,6 +116,77 @@ class TestApi(_DocCase):
         self.assertEqual(len(self.doc.Objects), n)
 
 
+class TestCreasePatternDefault(_DocCase):
+    """make_crease_pattern without a mode: a surface that develops is unfolded in one piece,
+    a closed one (the snub dodecahedron) gets its net (issue 12)."""
+
+    def test_closed_design_gives_its_net_and_survives_reopen(self):
+        from freecad_origami.app import crease_pattern_object as cpo
+        design = api.make_design(self.doc, "snub-dodecahedron")
+        s = do.surface_from_design(design)
+        self.assertEqual(s.kind, "closed")
+        mode, why = cpo.choose_mode(s)
+        self.assertEqual(mode, "net")
+        self.assertIn("closed surface", why)
+        self.assertIn("does not develop", why)
+        cp = api.make_crease_pattern(design)
+        self.assertTrue(cp.isValid(), cp.State)
+        self.assertEqual(cp.Mode, "net")
+        self.assertTrue(cp.Label.endswith("net"), cp.Label)
+        # counted from the surface, not from the net: a closed surface has no boundary, each
+        # island is a spanning tree of its panels, every other edge is a cut pair drawn twice
+        E, F = len(s.edges), s.n_panels
+        self.assertEqual((E, F), (150, 92))
+        joined = F - cp.NumIslands
+        self.assertEqual(cp.NumCutPairs, E - joined)
+        self.assertEqual(cp.Kinds.count("C"), 2 * cp.NumCutPairs)
+        self.assertEqual(sum(cp.Kinds.count(k) for k in "MVF"), joined)
+        self.assertEqual(cp.Kinds.count("B"), 0)
+        self.assertEqual(len(cp.Shape.Edges), cp.NumSegments)
+        # every panel drawn once: its polygon's area equals the 3D panel's
+        sizes = list(cp.PanelSizes)
+        self.assertEqual(sorted(sizes), sorted(len(p) for p in s.panels))
+        P = np.array([(v.x, v.y) for v in cp.PanelPoints], float)
+        areas2d, k = [], 0
+        for n in sizes:
+            Q = P[k:k + n]
+            k += n
+            areas2d.append(0.5 * abs(np.dot(Q[:, 0], np.roll(Q[:, 1], -1))
+                                     - np.dot(np.roll(Q[:, 0], -1), Q[:, 1])))
+        want = _panel_areas(s, s.vertices)
+        self.assertLess(abs(sum(areas2d) - want.sum()), 1e-9 * want.sum())
+        # save, close, reopen: still a net with the same drawing
+        name, kinds, n = cp.Name, cp.Kinds, cp.NumSegments
+        path = os.path.join(self.tmp, "snub-net.FCStd")
+        self.doc.saveAs(path)
+        FreeCAD.closeDocument(self.doc.Name)
+        doc = FreeCAD.openDocument(path)
+        self.doc = doc
+        obj = doc.getObject(name)
+        self.assertEqual(obj.Mode, "net")
+        obj.touch()
+        doc.recompute()
+        self.assertTrue(obj.isValid(), obj.State)
+        self.assertEqual((obj.Kinds, obj.NumSegments), (kinds, n))
+
+    def test_developable_surface_unfolds_in_one_piece(self):
+        surf = api.make_surface(self.doc, "miura-folded")
+        cp = api.make_crease_pattern(surf)
+        self.assertTrue(cp.isValid(), cp.State)
+        self.assertEqual(cp.Mode, "unfold")
+        self.assertEqual(cp.NumIslands, 1)
+        self.assertEqual(cp.NumCutPairs, 0)
+        self.assertLess(cp.ClosureError, 1e-9)
+
+    def test_unfold_asked_of_a_closed_surface_is_an_error(self):
+        surf = api.make_surface(self.doc, "snub-dodecahedron")
+        n = len(self.doc.Objects)
+        with self.assertRaises(OrigamiError) as cm:
+            api.make_crease_pattern(surf, mode="unfold")
+        self.assertIn("net", str(cm.exception))
+        self.assertEqual(len(self.doc.Objects), n)
+
+
 class TestFoldState(_DocCase):
     def test_two_angles_save_reopen(self):
         surf = api.make_surface(self.doc, "miura-folded")

@@ -21,18 +21,22 @@ def _main():
     if here not in sys.path:
         sys.path.insert(0, here)
     code = 2
+    # the report goes to the process's own stdout: FreeCAD 1.0's GUI redirects sys.stdout to
+    # its report view (run.sh reads that through --log-file)
+    out = sys.__stdout__ or sys.stdout
     try:
         import FreeCAD
         names = os.environ.get("ORIGAMI_GUI_TESTS",
                                "test_gui test_design_gui test_fabrication_gui test_api_gui").split()
         suite = unittest.defaultTestLoader.loadTestsFromNames(names)
-        result = unittest.TextTestRunner(stream=sys.stdout, verbosity=2).run(suite)
+        result = unittest.TextTestRunner(stream=out, verbosity=2).run(suite)
         code = 0 if result.wasSuccessful() and result.testsRun > 0 else 1
         for name in list(FreeCAD.listDocuments()):
             FreeCAD.closeDocument(name)
     except BaseException:
-        traceback.print_exc(file=sys.stdout)
+        traceback.print_exc(file=out)
     finally:
+        out.flush()
         sys.stdout.flush()
         sys.stderr.flush()
         os._exit(code)

@@ -50,29 +50,49 @@ else
 fi
 trap '[ -n "$CLEAN_HOME" ] && rm -rf "$CLEAN_HOME"' EXIT
 
+# the workbench into the Mod folder of *this* HOME: a link, or with ORIGAMI_MOD_INSTALL=copy a
+# copy as the Addon Manager makes it. The path comes back in a file (FreeCAD 1.0 prints its
+# banner after the script's output: no `tail -n 1`).
+MODFILE="$(mktemp -t origami-modpath-XXXXXX)"
+trap 'rm -f "$MODFILE"; [ -n "$CLEAN_HOME" ] && rm -rf "$CLEAN_HOME"' EXIT
 {
-    echo "== gui tier: $(date -u +%FT%TZ), HOME=$HOME, $FREECAD"
+    echo "== gui tier: $(date -u +%FT%TZ), HOME=$HOME, $FREECAD, install ${ORIGAMI_MOD_INSTALL:-link}"
     if [ -n "$FREECADCMD" ]; then
-        "$FREECADCMD" "$ROOT/tools/link_mod.py" 2>&1 | tail -n 1
+        ORIGAMI_MOD_PATH_FILE="$MODFILE" "$FREECADCMD" "$ROOT/tools/link_mod.py" 2>&1
     else
-        /usr/bin/python3 "$ROOT/tools/link_mod.py" 2>&1 | tail -n 1
+        ORIGAMI_MOD_PATH_FILE="$MODFILE" /usr/bin/python3 "$ROOT/tools/link_mod.py" 2>&1
     fi
 } > "$LOG"
-MODLINK="$(tail -n 1 "$LOG")"
-if [ ! -L "$MODLINK" ]; then
-    echo "!!! gui tier: tools/link_mod.py did not create the Mod link (got: $MODLINK)" >&2
+MODLINK="$(cat "$MODFILE" 2>/dev/null || true)"
+if [ "${ORIGAMI_MOD_INSTALL:-link}" = "copy" ]; then
+    [ -n "$MODLINK" ] && [ -d "$MODLINK" ] && [ ! -L "$MODLINK" ] || MODLINK_BAD=1
+else
+    [ -n "$MODLINK" ] && [ -L "$MODLINK" ] || MODLINK_BAD=1
+fi
+if [ -n "${MODLINK_BAD:-}" ]; then
+    echo "!!! gui tier: tools/link_mod.py did not install the workbench in the Mod folder (got: '$MODLINK')" >&2
     cat "$LOG" >&2
     echo "gui: 0 passed, 1 failed"
     exit 1
+fi
+export ORIGAMI_MOD_PATH="$MODLINK"
+# the shared/ folder beside the checkout, for tests that read its data (a copied install
+# does not sit beside it)
+if [ -z "${ORIGAMI_SHARED:-}" ] && [ -d "$ROOT/../shared" ]; then
+    export ORIGAMI_SHARED="$(cd "$ROOT/../shared" && pwd)"
 fi
 
 rm -f "$SHOTS"/*.png
 export ORIGAMI_GUI_TESTS_DIR="$ROOT/tests/gui" ORIGAMI_GUI_OUT="$SHOTS" ORIGAMI_NO_DIALOGS=1
 export QTWEBENGINE_DISABLE_SANDBOX=1
 set +e
+# --log-file: what FreeCAD's report view shows (FreeCAD 1.0 sends Python's stdout there, not
+# to the terminal: tracebacks of commands are only seen in this file), on 0.20 and 1.x
+FCLOG="$OUT/freecad-gui.log"
+rm -f "$FCLOG"
 timeout "${ORIGAMI_GUI_TIMEOUT:-900}" "$XVFB_RUN" -a -s "-screen 0 1280x1024x24" \
-    sh -c '"$0" "$1"; echo "FREECAD_EXIT=$?"' "$FREECAD" "$ROOT/tests/gui/gui_driver.py" \
-    >> "$LOG" 2>&1
+    sh -c '"$0" "$1" --log-file "$2"; echo "FREECAD_EXIT=$?"' "$FREECAD" "$ROOT/tests/gui/gui_driver.py" \
+    "$FCLOG" >> "$LOG" 2>&1
 XRC=$?
 set -e
 
@@ -89,6 +109,10 @@ REASONS=()
 if [ -z "$RC" ]; then STATUS=1; REASONS+=("FreeCAD did not finish (xvfb-run/timeout exit $XRC)")
 elif [ "$RC" -ne 0 ]; then STATUS=1; REASONS+=("freecad exit code $RC"); fi
 if grep -q "Traceback" "$LOG"; then STATUS=1; REASONS+=("a Traceback in the output"); fi
+if [ -f "$FCLOG" ] && grep -q "Traceback" "$FCLOG"; then
+    STATUS=1; REASONS+=("a Traceback in FreeCAD's report log ($FCLOG)")
+    grep -B2 -A12 "Traceback" "$FCLOG" | head -n 60 >&2
+fi
 if [ "$RAN" -le 0 ]; then STATUS=1; REASONS+=("no test ran"); fi
 if [ "$FAILED" -gt 0 ]; then STATUS=1; fi
 if ! grep -Eq '^OK( \(.*\))?$' "$LOG"; then STATUS=1; REASONS+=("no unittest OK line"); fi
