@@ -26,6 +26,10 @@ def _main():
     out = sys.__stdout__ or sys.stdout
     try:
         import FreeCAD
+        # FreeCAD 1.0 animates view changes (viewIsometric, viewTop: 500 ms on a timer); a
+        # screenshot taken after fitAll would catch the camera still moving
+        FreeCAD.ParamGet("User parameter:BaseApp/Preferences/View").SetBool(
+            "UseNavigationAnimations", False)
         names = os.environ.get("ORIGAMI_GUI_TESTS",
                                "test_gui test_design_gui test_fabrication_gui test_api_gui").split()
         suite = unittest.defaultTestLoader.loadTestsFromNames(names)

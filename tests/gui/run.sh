@@ -83,7 +83,7 @@ if [ -z "${ORIGAMI_SHARED:-}" ] && [ -d "$ROOT/../shared" ]; then
 fi
 
 rm -f "$SHOTS"/*.png
-export ORIGAMI_GUI_TESTS_DIR="$ROOT/tests/gui" ORIGAMI_GUI_OUT="$SHOTS" ORIGAMI_NO_DIALOGS=1
+export ORIGAMI_GUI_TESTS_DIR="${ORIGAMI_GUI_TESTS_DIR:-$ROOT/tests/gui}" ORIGAMI_GUI_OUT="$SHOTS" ORIGAMI_NO_DIALOGS=1
 export QTWEBENGINE_DISABLE_SANDBOX=1
 set +e
 # --log-file: what FreeCAD's report view shows (FreeCAD 1.0 sends Python's stdout there, not
