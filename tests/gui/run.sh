@@ -10,6 +10,9 @@
 # HOME: a fresh temporary HOME per run (the Mod link is made inside it; the user's FreeCAD
 # configuration is never touched); ORIGAMI_TEST_HOME=/dir uses that directory instead.
 # ORIGAMI_GUI_TESTS="test_gui.TestWorkbench.test_3_example_miura_screenshot" runs a subset.
+# ORIGAMI_MOD_INSTALL=copy installs a copy of the checkout in the Mod folder (as the Addon
+# Manager does) instead of the link. FreeCAD's report view goes to freecad-gui.log
+# (--log-file; FreeCAD 1.0 shows Python's stdout only there): a Traceback in it fails too.
 # Requirements missing (freecad, xvfb-run): with CI=true always a failure; otherwise a
 # failure too, unless SKIP_FREECAD=1 (then the tier is skipped with exit 0).
 # Output (ORIGAMI_TEST_OUTPUT, default test-output): gui.log, screenshots in test-output/gui/ (miura.png, miura_folded.png,
