@@ -9,7 +9,7 @@ cd "$(dirname "$0")/.."
 ROOT=$(pwd)
 
 APT_PKGS=(freecad xvfb xauth imagemagick python3-numpy python3-scipy python3-ezdxf python3-pytest
-          python3-venv python3-pip)
+          python3-venv python3-pip openbox xdotool wmctrl x11-utils)
 missing=()
 for p in "${APT_PKGS[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

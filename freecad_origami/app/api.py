@@ -104,4 +104,7 @@ def make_fold_state(design_or_surface, fold_angle=None, doc=None, **kw):
     """An ``OrigamiFoldState`` of a design or surface at driver angle ``fold_angle`` (degrees;
     None: the source's own state)."""
     from .fold_state_object import make_fold_state as _make
-    return _make(_doc(doc, design_or_surface), design_or_surface, fold_angle=fold_angle, **kw)
+    obj = _make(_doc(doc, design_or_surface), design_or_surface, fold_angle=fold_angle, **kw)
+    if FreeCAD.GuiUp and getattr(design_or_surface, "ViewObject", None) is not None:
+        design_or_surface.ViewObject.Visibility = False  # shown instead of its source
+    return obj

@@ -60,7 +60,7 @@ _PROPERTIES = (
     output_prop("App::PropertyInteger", "NumIslands", "Summary", "Number of separate pieces"),
     output_prop("App::PropertyInteger", "NumCutPairs", "Summary",
                 "Number of cut pairs (net mode)"),
-    output_prop("App::PropertyFloat", "ClosureError", "Summary",
+    output_prop("App::PropertyPrecision", "ClosureError", "Summary",
                 "Unfold mode: largest disagreement of a vertex's 2D positions, relative to the "
                 "mean edge length (developable: about 1e-12)"),
     output_prop("App::PropertyVector", "Offset", "Summary",
@@ -89,11 +89,18 @@ class OrigamiCreasePattern(Feature):
     def _compute(self, obj):
         return build(obj)
 
+    CHECKS = {"TabWidth": lambda o: _tab_width_problem(o)}
+
     def _write(self, obj, result):
         shape, values = result
         for k, v in values.items():
             setattr(obj, k, v)
         obj.Shape = shape  # last: the view provider redraws on "Shape" from the data above
+
+
+def _tab_width_problem(obj):
+    from .thick_object import _check_length
+    return _check_length(obj.TabWidth, "TabWidth")
 
 
 #: bring a restored object to :data:`SCHEMA_VERSION` (idempotent)
@@ -222,7 +229,9 @@ def make_crease_pattern(doc, source, mode="unfold", tabs=False, tab_width=0.0,
     The pattern is computed before the object is kept; on any failure the object is
     removed again and the error raised."""
     from .thick_object import surface_of
+    from .thick_object import check_number
     surface_of(source)
+    tab_width = check_number(tab_width, "tab_width", minimum=0.0)
     if mode not in MODES:
         raise OrigamiError(f"unknown crease-pattern mode {mode!r} ({', '.join(MODES)})")
     # build() first: a clear error now, not a recompute traceback

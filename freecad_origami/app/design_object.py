@@ -88,9 +88,9 @@ _PROPERTIES = (
     Prop("App::PropertyFloat", "Rate", "Constraints",
          "Reference fold rate c; the weight margin is alpha = c / mean edge length",
          default=1.0),
-    output_prop("App::PropertyFloat", "Residual", "Result",
+    output_prop("App::PropertyPrecision", "Residual", "Result",
                 "Largest constraint residual (dimensionless, relative to the model size)"),
-    output_prop("App::PropertyFloat", "U", "Result", "Objective U of the initial solution"),
+    output_prop("App::PropertyPrecision", "U", "Result", "Objective U of the initial solution"),
     output_prop("App::PropertyInteger", "FirstOrderModes", "Result",
                 "Number of first-order folding modes (weight null space at the current shape)"),
     output_prop("App::PropertyInteger", "Rank", "Result",
@@ -101,7 +101,7 @@ _PROPERTIES = (
                 "Duration of the last solve in seconds"),
     output_prop("App::PropertyVectorList", "ReciprocalSegments", "Result",
                 "Reciprocal figure: two points per foldline (figure units: fold rates)"),
-    output_prop("App::PropertyFloat", "ReciprocalClosure", "Result",
+    output_prop("App::PropertyPrecision", "ReciprocalClosure", "Result",
                 "Relative closure error of the reciprocal figure"),
     Prop("App::PropertyFloatList", "Reference", "Reference",
          "Reference quantities of the design state: length, origin (3), plane frame e1, e2, n "
@@ -121,6 +121,9 @@ class OrigamiDesign(Feature):
     SCHEMA_VERSION = SCHEMA_VERSION
     PROPERTIES = _PROPERTIES
     Error = InvalidSurfaceError
+
+    CHECKS = {"Rate": lambda o: (None if math.isfinite(o.Rate) and o.Rate > 0 else
+                                 "Rate (the reference fold rate c) must be > 0")}
 
     def _compute(self, obj):
         from .surface_object import surface_to_shape
@@ -223,6 +226,9 @@ def design_state_from_object(obj, X=None, W=None, *, fixed=None, developable=Non
     if not fresh and len(rv) == 13 and rv[0] > 0:
         ref = dict(ref_length=float(rv[0]), origin=rv[1:4].copy(),
                    frame=rv[4:13].reshape(3, 3).copy())
+    if not (math.isfinite(obj.Rate) and obj.Rate > 0):
+        raise SolverError(f"{_where(obj)}: Rate must be > 0 (the margin alpha = Rate / mean "
+                          f"edge length keeps every fold's sign), got {obj.Rate:g}")
     fixed = list(obj.FixedVertices) if fixed is None else list(fixed)
     bad = [v for v in fixed if not 0 <= int(v) < len(X)]
     if bad:
@@ -239,7 +245,7 @@ def design_state_from_object(obj, X=None, W=None, *, fixed=None, developable=Non
             planarity=bool(pl), developable="all" if (dev and interior) else None,
             flat_foldable="all" if (ff and interior) else None,
             fixed={int(v): X[int(v)].copy() for v in fixed} or None,
-            rate=float(obj.Rate) if obj.Rate > 0 else 1.0, **ref)
+            rate=float(obj.Rate), **ref)
     except OrigamiError as exc:
         raise SolverError(f"{_where(obj)}: {exc}") from None
 
@@ -283,7 +289,7 @@ def _reciprocal(obj, surface):
         return [], 0.0
     pts = [vec(p) for p in rf.segments.reshape(-1, 3)]
     c = rf.relative_closure_error
-    return pts, float(c) if math.isfinite(c) else -1.0
+    return pts, float(c) if math.isfinite(c) else math.inf
 
 
 # ------------------------------------------------------------------- creation
@@ -423,6 +429,7 @@ class DragSession:
         self.last = None
         self.steps_ok = 0
         self.steps_rejected = 0
+        self.limited = False
 
     # the constraint set may change between drags (panel options): rebuild the state then
     def make_state(self, X=None, W=None):
@@ -458,6 +465,7 @@ class DragSession:
         d = np.asarray(target, dtype=float).reshape(3) - st.X[self.picked[0]]
         n = float(np.linalg.norm(d))
         lim = self.max_step_rel * st.ref_length
+        self.limited = n > lim  # the GUI says so: the vertex lags behind the cursor
         if n > lim:
             d *= lim / n
         if n == 0.0:

@@ -73,6 +73,27 @@ def add_properties(obj, table):
         obj.setEditorMode(p.name, p.mode)
 
 
+#: property types holding one float (their value converts between them)
+_NUMBER_TYPES = {"App::PropertyFloat", "App::PropertyPrecision", "App::PropertyAngle",
+                 "App::PropertyLength", "App::PropertyDistance", "App::PropertyVolume"}
+
+
+def retype_numbers(obj, table):
+    """A number property saved with another number type than ``table`` now gives (e.g. a
+    float that became an angle with its unit) is added again with the new type, value kept."""
+    for p in table:
+        if p.name not in obj.PropertiesList or p.type not in _NUMBER_TYPES:
+            continue
+        old = obj.getTypeIdOfProperty(p.name)
+        if old == p.type or old not in _NUMBER_TYPES:
+            continue
+        value = getattr(obj, p.name)
+        value = float(getattr(value, "Value", value))
+        obj.removeProperty(p.name)
+        obj.addProperty(p.type, p.name, p.group, p.tooltip, PROP_OUTPUT if p.output else 0)
+        setattr(obj, p.name, value)
+
+
 def reset_enumerations(obj, table):
     """Give every enumeration of ``table`` its current items, keeping the selected one when it
     is still an item (else the first)."""
@@ -87,6 +108,12 @@ def reset_enumerations(obj, table):
 def vec(p):
     """A ``FreeCAD.Vector`` of a 3-sequence."""
     return FreeCAD.Vector(float(p[0]), float(p[1]), float(p[2]))
+
+
+def _shown(value):
+    """A property value as the property editor shows it (a Quantity with its unit)."""
+    q = getattr(value, "UserString", None)
+    return q if q is not None else repr(value)
 
 
 #: proxy Type → factory(view_object), registered by the GUI (app/ never imports it)
@@ -151,8 +178,57 @@ class Feature(Stateless):
     def _write(self, obj, result):
         raise NotImplementedError
 
+    # ------------------------------------------------------ refused inputs
+    #: property name → ``check(obj) -> message or None`` for the inputs a user edits in the
+    #: property editor; a value the check refuses is put back (see :meth:`onChanged`)
+    CHECKS = {}
+
+    def onBeforeChange(self, obj, prop):
+        if prop in self.CHECKS:
+            try:
+                old = getattr(obj, prop)
+            except Exception:
+                return
+            self.__dict__.setdefault("_before", {})[prop] = old
+
     def onChanged(self, obj, prop):
-        pass
+        if prop in self.CHECKS:
+            self.refuse_bad_value(obj, prop)
+
+    def refuse_bad_value(self, obj, prop):
+        """A value of ``prop`` that its check refuses is put back to the value before the
+        change, with ONE line in the report view (no traceback, no failed recompute): the
+        property editor then shows what the object really uses. Returns the message or None.
+
+        Nothing is checked while the document is restoring or undoing, nor when the previous
+        value was refused too (a property being filled in for the first time)."""
+        before = self.__dict__.get("_before", {})
+        if prop not in before:
+            return None
+        old = before.pop(prop)
+        doc = getattr(obj, "Document", None)
+        if doc is None or getattr(doc, "Restoring", False) or getattr(doc, "Transacting", False):
+            return None
+        if getattr(self, "_refusing", False):
+            return None
+        msg = self.CHECKS[prop](obj)
+        if not msg:
+            return None
+        self._refusing = True
+        try:
+            new = getattr(obj, prop)
+            setattr(obj, prop, old)
+            if self.CHECKS[prop](obj):  # the old value was not valid either: keep the new one
+                setattr(obj, prop, new)
+                return None
+        except Exception:
+            return None
+        finally:
+            self._refusing = False
+        text = f"{self.where(obj)}: {msg}; {prop} stays {_shown(getattr(obj, prop))}"
+        FreeCAD.Console.PrintError(f"Origami: {text}\n")
+        self.__dict__["last_refusal"] = text
+        return text
 
     # ------------------------------------------------------------ migration
     @classmethod
@@ -163,6 +239,7 @@ class Feature(Stateless):
         had = set(obj.PropertiesList)
         version = obj.SchemaVersion if "SchemaVersion" in had else 0
         table = cls.properties()
+        retype_numbers(obj, table)
         add_properties(obj, table)
         reset_enumerations(obj, table)
         cls._upgrade(obj, version, had)

@@ -51,10 +51,10 @@ _PROPERTIES = (
          "Fold angle of the driving foldline (degrees, valley +, mountain -)"),
     output_prop("App::PropertyInteger", "Frames", "Result",
                 "Number of cached frames of the motion"),
-    output_prop("App::PropertyFloat", "Residual", "Result",
+    output_prop("App::PropertyPrecision", "Residual", "Result",
                 "Largest relative change of a distance inside a panel in the shown state"),
-    output_prop("App::PropertyFloat", "MinAngle", "Result", "Smallest driver angle of the motion"),
-    output_prop("App::PropertyFloat", "MaxAngle", "Result", "Largest driver angle of the motion"),
+    output_prop("App::PropertyAngle", "MinAngle", "Result", "Smallest driver angle of the motion"),
+    output_prop("App::PropertyAngle", "MaxAngle", "Result", "Largest driver angle of the motion"),
     output_prop("App::PropertyInteger", "DriverEdge", "Result",
                 "Edge index of the driving foldline"),
     output_prop("App::PropertyString", "Status", "Result", "Outcome of the last simulation"),
@@ -90,10 +90,15 @@ class OrigamiFoldState(Feature):
     def _compute(self, obj):
         return compute(obj)
 
+    CHECKS = {"FoldAngle": lambda o: fold_angle_problem(o, _value(o.FoldAngle))}
+
     def _write(self, obj, out):
         shape = out.pop("Shape")
+        shown = out.pop("FoldAngle", None)
         for k, v in out.items():
             setattr(obj, k, v)
+        if shown is not None:  # FoldAngle says what the view shows, never something else
+            obj.FoldAngle = shown
         obj.Shape = shape  # last: the view provider redraws on Shape
 
 
@@ -103,6 +108,39 @@ migrate = OrigamiFoldState.migrate
 is_fold_state_object = OrigamiFoldState.is_instance
 set_view_provider_factory = OrigamiFoldState.set_view_provider_factory
 _where = OrigamiFoldState.where
+
+
+def _value(q):
+    return float(getattr(q, "Value", q))
+
+
+def _range_text(lo, hi):
+    return f"[{_deg(lo)}, {_deg(hi)}]"
+
+
+def _deg(a):
+    a = 0.0 if abs(a) < 5e-7 else a  # never "-0.0°"
+    return f"{a:.6g}°"
+
+
+def fold_angle_problem(obj, angle, lo=None, hi=None):
+    """Why driver angle ``angle`` (degrees) cannot be shown (None if it can): not finite, or
+    outside the simulated motion [MinAngle, MaxAngle] (checked once a motion is cached)."""
+    if not math.isfinite(angle):
+        return f"FoldAngle must be a finite angle, got {angle}"
+    if lo is None:
+        if not int(getattr(obj, "Frames", 0) or 0):
+            return None
+        lo, hi = _value(obj.MinAngle), _value(obj.MaxAngle)
+    tol = 1e-7 * max(1.0, abs(lo), abs(hi))
+    if lo - tol <= angle <= hi + tol:
+        return None
+    hint = ""
+    if lo < 0 and hi <= 0 and angle > 0 or lo >= 0 and hi > 0 and angle < 0:
+        hint = (" (the driving fold is a " + ("mountain: its angles are negative"
+                if hi <= 0 else "valley: its angles are positive")
+                + "; FOLD convention valley +, mountain -)")
+    return f"FoldAngle {_deg(angle)} is outside the motion {_range_text(lo, hi)}{hint}"
 
 
 def surface_hash(surface):
@@ -201,12 +239,17 @@ def compute(obj):
                    MotionVertices=[vec(p) for p in frames.reshape(-1, 3)],
                    Frames=int(len(angles)), DriverEdge=driver,
                    MinAngle=float(angles[0]), MaxAngle=float(angles[-1]), Status=status)
-    want = float(obj.FoldAngle.Value if hasattr(obj.FoldAngle, "Value") else obj.FoldAngle)
+    want = _value(obj.FoldAngle)
+    if not math.isfinite(want):
+        raise OrigamiError(f"{_where(obj)}: FoldAngle must be a finite angle, got {want}")
     X, a = state_at(surface, frames, angles, driver, want)
     if abs(a - want) > 1e-9:
+        # the motion changed under it (a new source): show the nearest end and say so
         FreeCAD.Console.PrintWarning(
-            f"Origami: {_where(obj)}: FoldAngle {want:g} deg is outside the motion "
-            f"[{angles[0]:.6g}, {angles[-1]:.6g}]; showing {a:.6g} deg\n")
+            f"Origami: {_where(obj)}: FoldAngle {_deg(want)} is outside the motion "
+            f"{_range_text(angles[0], angles[-1])}; FoldAngle set to {_deg(a)}, the "
+            f"state shown\n")
+        out["FoldAngle"] = float(a)
     shown = surface.with_vertices(X)
     out["Shape"] = surface_to_shape(shown)
     out["Residual"] = float(panel_distance_error(surface, X))
@@ -222,8 +265,10 @@ def make_fold_state(doc, source, fold_angle=None, name="FoldState", label=None):
     """Add an ``OrigamiFoldState`` of ``source`` (surface or design) to ``doc``, recompute it
     and return it. ``fold_angle`` None: the source's own driver angle. On failure the object
     is removed again and the error raised."""
-    from .thick_object import surface_of
+    from .thick_object import surface_of, check_number
     surface_of(source)  # a clear error before anything is added
+    if fold_angle is not None:
+        fold_angle = check_number(fold_angle, "fold_angle", unit="deg")
     with OrigamiFoldState.new_object(doc, name) as obj:
         obj.Label = label or f"{source.Label} folded"
         obj.Source = source
@@ -239,5 +284,8 @@ def make_fold_state(doc, source, fold_angle=None, name="FoldState", label=None):
         if fold_angle is None:
             d0 = np.abs(frames - np.asarray(surface.vertices)[None]).reshape(len(angles), -1)
             fold_angle = float(angles[int(np.argmin(d0.max(axis=1)))])
+        problem = fold_angle_problem(obj, fold_angle, float(angles[0]), float(angles[-1]))
+        if problem:
+            raise OrigamiError(f"{_where(obj)}: {problem}")
         obj.FoldAngle = float(fold_angle)
     return obj

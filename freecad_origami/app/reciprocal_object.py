@@ -27,9 +27,9 @@ _PROPERTIES = (
     Prop("App::PropertyLink", "Source", "Reciprocal", "The solved OrigamiDesign"),
     output_prop("App::PropertyInteger", "Segments", "Result",
                 "Number of line segments (foldlines)"),
-    output_prop("App::PropertyFloat", "ClosureError", "Result",
+    output_prop("App::PropertyPrecision", "ClosureError", "Result",
                 "Closure error of the figure (figure units: fold rates)"),
-    output_prop("App::PropertyFloat", "RelativeClosureError", "Result",
+    output_prop("App::PropertyPrecision", "RelativeClosureError", "Result",
                 "Closure error divided by the largest segment"),
 )
 
@@ -91,8 +91,8 @@ def compute(obj):
     c = rf.closure_error
     rc = rf.relative_closure_error
     return {"Shape": Part.Compound(edges), "Segments": int(len(seg)),
-            "ClosureError": float(c) if math.isfinite(c) else -1.0,
-            "RelativeClosureError": float(rc) if math.isfinite(rc) else -1.0}
+            "ClosureError": float(c) if math.isfinite(c) else math.inf,
+            "RelativeClosureError": float(rc) if math.isfinite(rc) else math.inf}
 
 
 def make_reciprocal_object(doc, design, name="ReciprocalFigure", label=None):

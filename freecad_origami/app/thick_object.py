@@ -107,6 +107,15 @@ class OrigamiThickPanels(Feature):
     def _compute(self, obj):
         return build(obj)
 
+    CHECKS = {
+        "Thickness": lambda o: _check_length(o.Thickness, "Thickness", positive=True),
+        "RhoMax": lambda o: (None if 0.0 <= float(o.RhoMax.Value) < 180.0 else
+                             "RhoMax must be in [0°, 180°) (0 = the design's fold range)"),
+        "HingeGap": lambda o: _check_length(o.HingeGap, "HingeGap"),
+        "Kerf": lambda o: _check_length(o.Kerf, "Kerf"),
+        "HingeSize": lambda o: _check_length(o.HingeSize, "HingeSize"),
+    }
+
     def _write(self, obj, result):
         shape, summary, placement = result
         if placement is not None and not _same_placement(obj.Placement, placement):
@@ -117,6 +126,36 @@ class OrigamiThickPanels(Feature):
             cur = getattr(cur, "Value", cur)
             if cur != v:
                 setattr(obj, k, v)
+
+
+def _check_length(q, name, positive=False):
+    """The message refusing length ``q`` of property ``name`` (None if it is fine)."""
+    v = float(getattr(q, "Value", q))
+    if not math.isfinite(v):
+        return f"{name} must be a finite length"
+    if positive and v <= 0:
+        return f"{name} must be > 0 mm"
+    if v < 0:
+        return f"{name} must be >= 0 mm"
+    return None
+
+
+def check_number(value, name, *, positive=False, minimum=None, maximum=None, unit="mm"):
+    """``float(value)`` of an argument of the Python API, or a clear
+    :class:`~freecad_origami.errors.OrigamiError` naming ``name`` (wrong type, NaN, inf,
+    zero or negative when ``positive``, below ``minimum`` / not below ``maximum``)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise OrigamiError(f"{name} must be a number, got {type(value).__name__} {value!r}")
+    v = float(value)
+    if not math.isfinite(v):
+        raise OrigamiError(f"{name} must be finite, got {v}")
+    if positive and v <= 0:
+        raise OrigamiError(f"{name} must be > 0 {unit}, got {v:g}")
+    if minimum is not None and v < minimum:
+        raise OrigamiError(f"{name} must be >= {minimum:g} {unit}, got {v:g}")
+    if maximum is not None and v >= maximum:
+        raise OrigamiError(f"{name} must be < {maximum:g} {unit}, got {v:g}")
+    return v
 
 
 #: bring a restored object to :data:`SCHEMA_VERSION` (idempotent): missing properties are
@@ -335,6 +374,12 @@ def make_thick_panels(doc, source, thickness=None, method="tapered", rho_max=0.0
     raised, so the document is never left half-changed.
     """
     surface = surface_of(source)  # a clear error before anything is added
+    if thickness is not None:
+        thickness = check_number(thickness, "thickness", positive=True)
+    rho_max = check_number(rho_max or 0.0, "rho_max", minimum=0.0, maximum=180.0, unit="deg")
+    hinge_gap = check_number(hinge_gap, "hinge_gap", minimum=0.0)
+    kerf = check_number(kerf, "kerf", minimum=0.0)
+    hinge_size = check_number(hinge_size, "hinge_size", minimum=0.0)
     if method not in METHODS:
         raise OrigamiError(f"unknown thick-panel method {method!r} ({', '.join(METHODS)})")
     if hinges not in HINGES:

@@ -150,6 +150,9 @@ class ViewProvider(Stateless):
         for typ, name, tip, default in cls.PROPERTIES:
             if name not in have:
                 vobj.addProperty(typ, name, "Origami", tip)
+                if name in ("MountainColor", "ValleyColor"):  # Edit → Preferences → Origami
+                    from . import preferences
+                    default = preferences.get_color(name, default)
                 setattr(vobj, name, default)
 
     def attach(self, vobj):
@@ -185,10 +188,40 @@ class CoinViewProvider(ViewProvider):
         return mode
 
     def updateData(self, obj, prop):
-        # redraw on the geometry properties only, not on every property write (they come
-        # one by one and are inconsistent in between)
-        if prop in self.GEOMETRY_PROPERTIES and getattr(self, "root", None) is not None:
+        # The geometry properties redraw at once (a recompute writes them last). Any other
+        # data property (undo, redo and restore write them one by one, in no useful order,
+        # possibly without touching the geometry ones) redraws once the writes are over,
+        # from the event loop: the view always shows what the properties say.
+        if getattr(self, "root", None) is None:
+            return
+        if prop in self.GEOMETRY_PROPERTIES:
             self._update_geometry(obj)
+        elif prop not in ("Label", "Label2", "Visibility", "ExpressionEngine"):
+            self.schedule_redraw()
+
+    def schedule_redraw(self):
+        """Redraw from the object's properties once the current writes are over (coalesced;
+        from the Qt event loop, outside any Coin traversal)."""
+        if getattr(self, "_redraw_pending", False):
+            return
+        self._redraw_pending = True
+        try:
+            from PySide import QtCore
+        except ImportError:
+            self.redraw()
+            return
+        QtCore.QTimer.singleShot(0, self.redraw)
+
+    def redraw(self):
+        """Refill the scene from the object's properties now."""
+        self._redraw_pending = False
+        try:
+            obj = self.ViewObject.Object
+            if getattr(self, "root", None) is not None and obj is not None:
+                self._update_geometry(obj)
+                self._restyle(self.ViewObject)
+        except Exception:  # the object was deleted meanwhile
+            pass
 
     def onChanged(self, vobj, prop):
         if getattr(self, "root", None) is None:

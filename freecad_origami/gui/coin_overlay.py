@@ -330,10 +330,11 @@ class ViewInteraction:
     are always consumed while the interaction is installed. Coordinates are Coin pixels.
     """
 
-    def __init__(self, view, on_press, on_drag, on_release, on_escape):
+    def __init__(self, view, on_press, on_drag, on_release, on_escape, key_widgets=()):
         from pivy import coin
-        QtCore, _, _ = _qt()
+        QtCore, _, QtWidgets = _qt()
         self.view = view
+        self.key_widgets = list(key_widgets)
         self.on_press, self.on_drag = on_press, on_drag
         self.on_release, self.on_escape = on_release, on_escape
         self.dragging = False
@@ -357,6 +358,12 @@ class ViewInteraction:
         if viewer is not None and hasattr(viewer, "isRedirectedToSceneGraph"):
             self._redirect = viewer.isRedirectedToSceneGraph()
             viewer.setRedirectToSceneGraph(True)
+        # Qt level: a release anywhere ends the drag (the selection or another widget may
+        # take the Coin release event); Esc in the view or in ``key_widgets`` is ours
+        self._filter = _make_filter(self)
+        self._app = QtWidgets.QApplication.instance()
+        if self._app is not None and self._filter is not None:
+            self._app.installEventFilter(self._filter)
 
     def _viewer(self):
         try:
@@ -366,6 +373,12 @@ class ViewInteraction:
 
     def close(self):
         self._timer.stop()
+        if getattr(self, "_filter", None) is not None and self._app is not None:
+            try:
+                self._app.removeEventFilter(self._filter)
+            except Exception:
+                pass
+        self._filter = None
         for typ, cb in self._registered:
             try:
                 self.view.removeEventCallbackPivy(typ, cb)
@@ -422,3 +435,67 @@ class ViewInteraction:
         pos, self._latest = self._latest, None
         if pos is not None and self.dragging:
             self.on_drag(*pos)
+
+    def end_drag(self):
+        """End the drag now (the button went up somewhere): the last motion counts, then
+        ``on_release``. Nothing happens when no drag runs."""
+        if not self.dragging:
+            return False
+        self._timer.stop()
+        if self._latest is not None:
+            self._flush()
+        self.dragging = False
+        self.on_release(None, None)
+        return True
+
+    def escape(self):
+        """Esc from the keyboard, wherever the focus is (the view or a key widget)."""
+        if self.on_escape():
+            self._timer.stop()
+            self._latest = None
+            self.dragging = False
+
+    def owns_key_target(self, widget):
+        """True for a widget whose Esc is ours: a key widget or inside one, or the 3D view."""
+        w = widget
+        while w is not None:
+            if any(w is k for k in self.key_widgets):
+                return True
+            name = w.metaObject().className() if hasattr(w, "metaObject") else ""
+            if name in ("QOpenGLWidget", "QGLWidget", "Gui::View3DInventor",
+                        "Gui::View3DInventorViewer") or "QuarterWidget" in name:
+                return True
+            w = w.parentWidget() if hasattr(w, "parentWidget") else None
+        return False
+
+
+def _make_filter(interaction):
+    """A QObject event filter for ``interaction`` (None without Qt)."""
+    try:
+        QtCore, _, QtWidgets = _qt()
+    except ImportError:
+        return None
+
+    class _Filter(QtCore.QObject):
+        def eventFilter(self, obj, ev):  # noqa: N802 (Qt's name)
+            try:
+                t = ev.type()
+                it = interaction
+                if t == QtCore.QEvent.MouseButtonRelease and it.dragging:
+                    if ev.button() == QtCore.Qt.LeftButton:
+                        defer(it.end_drag)
+                elif t == QtCore.QEvent.MouseMove and it.dragging:
+                    if not (ev.buttons() & QtCore.Qt.LeftButton):
+                        defer(it.end_drag)  # the release went somewhere else
+                elif t in (QtCore.QEvent.KeyPress, QtCore.QEvent.ShortcutOverride) \
+                        and ev.key() == QtCore.Qt.Key_Escape \
+                        and isinstance(obj, QtWidgets.QWidget) and it.owns_key_target(obj):
+                    if t == QtCore.QEvent.KeyPress:
+                        it.escape()
+                    ev.accept()
+                    return True
+            except Exception:  # never break the event loop
+                return False
+            return False
+
+    return _Filter()

@@ -287,6 +287,10 @@ def solve_selected():
         else:
             out.append(make_and_solve(o))
     _fit()
+    if FreeCAD.GuiUp and out:  # the new (or re-solved) designs are what the user works on
+        FreeCADGui.Selection.clearSelection()
+        for o in out:
+            FreeCADGui.Selection.addSelection(o)
     return out
 
 
@@ -414,6 +418,9 @@ def register():
     design_object.set_view_provider_factory(attach_view_provider)
     for cls in COMMAND_CLASSES:
         FreeCADGui.addCommand(cls.name, cls())
+    from . import document_observer, preferences
+    document_observer.install()
+    preferences.register()
     from . import import_shape  # Origami_ImportShape, Origami_FoldState, Origami_ReciprocalFigure
     import_shape.register()
 

@@ -77,6 +77,23 @@ def reciprocal_placement(X, segment_points, gap=0.25, size=0.7):
     return s, target - s * pc
 
 
+def figure_objects(design, visible=True):
+    """The ``OrigamiReciprocalFigure`` objects of ``design`` (shown ones when ``visible``):
+    while one is shown, the design does not draw its own copy of the figure (drawn once)."""
+    out = []
+    try:
+        users = list(design.InList)
+    except Exception:
+        return out
+    for o in users:
+        if getattr(getattr(o, "Proxy", None), "Type", None) != "OrigamiReciprocalFigure":
+            continue
+        v = getattr(o, "ViewObject", None)
+        if not visible or (v is not None and v.Visibility):
+            out.append(o)
+    return out
+
+
 class ViewProviderOrigamiDesign(cl.CoinViewProvider):
     """Coin display of an origami design (see the module docstring)."""
 
@@ -86,7 +103,8 @@ class ViewProviderOrigamiDesign(cl.CoinViewProvider):
     PROPERTIES = cl.color_properties(_COLORS) + (
         ("App::PropertyFloat", "CreaseWidth", "Line width of the creases in pixels", 3.0),
         ("App::PropertyBool", "ShowReciprocal",
-         "Draw the reciprocal figure beside the surface", True),
+         "Draw the reciprocal figure beside the surface (not while a Reciprocal figure "
+         "object of this design is shown: the figure is drawn once)", True),
         ("App::PropertyBool", "HiddenCreases",
          "Draw creases hidden behind panels as thin pale lines", True),
         ("App::PropertyPercent", "PanelTransparency", "Transparency of the panels", 0),
@@ -154,14 +172,47 @@ class ViewProviderOrigamiDesign(cl.CoinViewProvider):
         base = getattr(self.Object, "Base", None) if hasattr(self, "Object") else None
         return [base] if base is not None else []
 
+    # ------------------------------------------------------------ edit mode
+    # FreeCAD's convention: double-click / "Drag vertices..." → Gui document setEdit →
+    # setEdit here opens the drag panel; OK / Cancel → resetEdit → unsetEdit closes it.
     def doubleClicked(self, vobj):
+        import FreeCAD
+        import FreeCADGui
+        from ..errors import OrigamiError
+        from . import drag_taskpanel
+        try:
+            drag_taskpanel.check_can_open(vobj.Object)
+        except OrigamiError as exc:
+            FreeCAD.Console.PrintWarning(f"Origami: {exc}\n")
+            return True
+        gdoc = FreeCADGui.getDocument(vobj.Object.Document.Name)
+        if gdoc.getInEdit() is None:
+            gdoc.setEdit(vobj.Object.Name, 0)
+        return True
+
+    def setEdit(self, vobj, mode=0):
+        if mode != 0:
+            return None  # other edit modes (Transform, ...) stay FreeCAD's
         import FreeCAD
         from ..errors import OrigamiError
         from . import drag_taskpanel
         try:
-            drag_taskpanel.open_drag_panel(vobj.Object)
+            drag_taskpanel.show_panel(vobj.Object)
         except OrigamiError as exc:
             FreeCAD.Console.PrintWarning(f"Origami: {exc}\n")
+            return False
+        return True
+
+    def unsetEdit(self, vobj, mode=0):
+        if mode != 0:
+            return None
+        import FreeCADGui
+        from . import drag_taskpanel
+        panel = drag_taskpanel.ACTIVE
+        if panel is not None:
+            panel._cleanup()
+        if FreeCADGui.Control.activeDialog():
+            FreeCADGui.Control.closeDialog()
         return True
 
     def setupContextMenu(self, vobj, menu):
@@ -197,7 +248,8 @@ class ViewProviderOrigamiDesign(cl.CoinViewProvider):
                                          and self.hidden_switch.getNumChildren() else -1)
         self.rec_material.diffuseColor.setValue(*cl.rgb(vobj.ReciprocalColor))
         self.rec_style.lineWidth.setValue(max(0.5 * width, 1.0))
-        show = vobj.ShowReciprocal and not getattr(self, "_live", False)
+        show = (vobj.ShowReciprocal and not getattr(self, "_live", False)
+                and not figure_objects(vobj.Object))
         self.rec_switch.whichChild = coin.SO_SWITCH_ALL if show else -1
 
     def _update_geometry(self, obj):

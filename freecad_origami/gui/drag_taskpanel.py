@@ -8,7 +8,15 @@ through the picked vertex, or an axis / a coordinate plane through it). The surf
 reciprocal figure) updates live through the overlay's SoCoordinate3 only; the document is not
 touched during the drag. Release commits ONE undoable transaction (Vertices, Weights, results;
 recompute). Esc during a drag, or Cancel, restores the state before the drag; Cancel also
-undoes what the panel committed; OK closes.
+undoes what the panel committed; OK closes. Esc means the same wherever the keyboard focus
+is (the 3D view or any widget of the panel): it cancels the drag in progress, else clears the
+vertex selection; it never closes the panel. While the panel is open no other object in the
+3D view can be picked, and a mouse release anywhere (over another object, outside the view)
+ends the drag. Undo / Redo while the panel is open: a drag in progress is cancelled and the
+overlay and the read-out show the document again (:mod:`.document_observer`).
+
+The panel is FreeCAD's edit mode of the design: double-click, the context menu and
+``Origami_Drag`` call ``setEdit``; OK and Cancel ``resetEdit``.
 
 The logic lives in :class:`DragTaskPanel` methods that tests can call (``press``, ``drag``,
 ``release``, ``escape`` in Coin pixel coordinates), the Coin plumbing in
@@ -30,6 +38,13 @@ from .design_viewprovider import (topology_lists, line_indices, reciprocal_place
                                   _COLORS)
 
 PICK_RADIUS_PX = 14.0
+HELP_TEXT = (
+    "Click a vertex and drag it: the design follows within its constraints. "
+    "Shift+click adds or removes vertices (they move together). Each release is one undo "
+    "step. Esc, in the 3D view or in this panel, cancels the drag in progress (the shape "
+    "before it comes back), otherwise clears the vertex selection; it never closes the "
+    "panel. OK keeps the drags; Cancel undoes every drag made since the panel opened. "
+    "Undo and Redo work while the panel is open, and the panel follows them.")
 PLANES = ("View plane", "X axis", "Y axis", "Z axis", "XY plane", "XZ plane", "YZ plane")
 _AXES = {"X axis": (1, 0, 0), "Y axis": (0, 1, 0), "Z axis": (0, 0, 1)}
 _NORMALS = {"XY plane": (0, 0, 1), "XZ plane": (0, 1, 0), "YZ plane": (1, 0, 0)}
@@ -60,6 +75,8 @@ class DragTaskPanel:
         self.session = do.DragSession(obj)
         self.selection = []
         self.committed = []  # transaction titles this panel committed (Cancel undoes them)
+        self._undo0 = int(self.doc.UndoCount)  # Cancel undoes back to here
+        self._writing = False  # the panel itself writes to the document
         self.plane_mode = PLANES[0]
         self.last_message = ""
         self._grab = self._anchor = None  # drag-plane point under the mouse at the press
@@ -87,12 +104,20 @@ class DragTaskPanel:
         self._vp = getattr(vobj, "Proxy", None)
         if hasattr(self._vp, "set_live"):
             self._vp.set_live(True)
-        self._selectable = getattr(vobj, "Selectable", None)
-        if self._selectable is not None:
-            vobj.Selectable = False
+        # nothing else in the 3D view takes the mouse while the panel is open: a selection
+        # gate refuses every pick (a gate, not the view property Selectable: view properties
+        # are recorded in the open edit transaction and would leave an "Edit" undo step)
         FreeCADGui.Selection.clearSelection()
+        self._gate = _NoSelection()
+        try:
+            FreeCADGui.Selection.addSelectionGate(self._gate)
+        except Exception:
+            self._gate = None
         self.interaction = co.ViewInteraction(self.view, self.press, self.drag, self.release,
-                                              self.escape)
+                                              self.escape, key_widgets=[self.form])
+        self._observer = _ObjectObserver(self)
+        FreeCAD.addDocumentObserver(self._observer)
+        self._refresh_pending = False
         self._closed = False
         self._update_readout(self.session.make_state())
 
@@ -102,10 +127,8 @@ class DragTaskPanel:
         self.form = QtWidgets.QWidget()
         self.form.setWindowTitle("Drag vertices")
         lay = QtWidgets.QVBoxLayout(self.form)
-        help_ = QtWidgets.QLabel(
-            "Click a vertex and drag it: the design follows within its constraints. "
-            "Shift+click adds or removes vertices (they move together). "
-            "Esc cancels a drag; each release is one undo step.")
+        help_ = QtWidgets.QLabel(HELP_TEXT)
+        self.help_label = help_
         help_.setWordWrap(True)
         lay.addWidget(help_)
         self.selection_label = QtWidgets.QLabel("Selected: none")
@@ -187,7 +210,12 @@ class DragTaskPanel:
                                        f"{state.n_vars - rank} degrees of freedom of the design")
         if res is not None:
             self.newton_label.setText(f"{res.newton_iterations} ({1e3 * res.time:.1f} ms)")
-            if res.success:
+            if res.success and self.session.limited:
+                self.message_label.setText(
+                    f"<span style='color:#b60'>Step limited to "
+                    f"{self.session.max_step_rel:g} mean edge lengths: the vertex catches up "
+                    f"with the cursor over the next moves.</span>")
+            elif res.success:
                 self.message_label.setText("")
             else:
                 self.message_label.setText(f"<span style='color:#b00'>Step rejected: "
@@ -218,9 +246,13 @@ class DragTaskPanel:
         if new == sorted(self.obj.FixedVertices):
             return
         title = "Lock vertices" if locked else "Unlock vertices"
-        self.doc.openTransaction(title)
-        self.obj.FixedVertices = new
-        self.doc.commitTransaction()
+        self._writing = True
+        try:
+            self.doc.openTransaction(title)
+            self.obj.FixedVertices = new
+            self.doc.commitTransaction()
+        finally:
+            self._writing = False
         self.committed.append(title)
         self.session.fixed = new
         self._show(do.vertices_array(self.obj))
@@ -230,9 +262,13 @@ class DragTaskPanel:
         if bool(getattr(self.obj, prop)) == bool(on):
             return
         title = f"{'Enable' if on else 'Disable'} {prop}"
-        self.doc.openTransaction(title)
-        setattr(self.obj, prop, bool(on))
-        self.doc.commitTransaction()
+        self._writing = True
+        try:
+            self.doc.openTransaction(title)
+            setattr(self.obj, prop, bool(on))
+            self.doc.commitTransaction()
+        finally:
+            self._writing = False
         self.committed.append(title)
         st = self.session.make_state()
         self._update_readout(st)
@@ -249,9 +285,12 @@ class DragTaskPanel:
 
     def press(self, x, y, shift=False, ctrl=False):
         """Mouse press at Coin pixel (x, y); True if it picked a vertex (drag started)."""
+        self.last_press = (x, y)
         try:
+            if self.session.active:  # a press while a drag runs: that drag ends first
+                self._commit()
             X = self._current_X()
-            v = co.nearest_vertex(self.view, X, x, y, PICK_RADIUS_PX)
+            v = co.nearest_vertex(self.view, X, x, y, pick_radius())
             if v is None:
                 if not shift and self.selection:
                     self.selection = []
@@ -331,6 +370,9 @@ class DragTaskPanel:
         co.defer(self._commit)
 
     def _commit(self):
+        if not self.session.active:
+            return
+        self._writing = True
         try:
             if self.session.commit():
                 self.committed.append("Drag vertices")
@@ -340,6 +382,50 @@ class DragTaskPanel:
         except Exception as exc:
             self.session.cancel()
             self._error("commit", exc)
+        finally:
+            self._writing = False
+
+    # ------------------------------------------------ the document changed
+    def document_changed(self, what="change"):
+        """The design changed outside the panel (Undo, Redo, the property editor): cancel a
+        drag in progress and show the document again."""
+        self._refresh_pending = False
+        if self._closed:
+            return
+        was = self.session.active
+        if was:
+            self.session.cancel()
+            self.interaction.dragging = False
+        try:
+            n = len(self.obj.Vertices)
+        except Exception:  # the design was deleted
+            return
+        self.selection = [v for v in self.selection if v < n]
+        self.session.fixed = list(self.obj.FixedVertices)
+        for prop, cb in self.checks.items():
+            cb.blockSignals(True)
+            cb.setChecked(bool(getattr(self.obj, prop)))
+            cb.blockSignals(False)
+        X = do.vertices_array(self.obj)
+        self._show(X)
+        try:
+            self._update_readout(self.session.make_state())
+        except OrigamiError as exc:
+            self.message_label.setText(str(exc))
+            return
+        words = {"undo": "Undo", "redo": "Redo"}.get(what, "The design changed")
+        self.message_label.setText(f"{words}: the panel shows the document again"
+                                   + (" (the drag in progress was cancelled)." if was
+                                      else "."))
+
+    def _object_changed(self, prop):
+        if self._writing or self._closed or self._refresh_pending:
+            return
+        if prop in ("Vertices", "FixedVertices", "Weights", "Developability",
+                    "FlatFoldability", "Planarity"):
+            self._refresh_pending = True
+            co.defer(self.document_changed, "change" if not self.doc.Transacting
+                     else "undo")
 
     def escape(self):
         """Esc: cancel a running drag (True if there was one); otherwise clear the vertex
@@ -353,7 +439,7 @@ class DragTaskPanel:
             return False
         self.session.cancel()
         self._show(do.vertices_array(self.obj))
-        self.message_label.setText("Drag cancelled.")
+        self.message_label.setText("Drag cancelled: the shape before it is back.")
         self._update_readout(self.session.make_state())
         return True
 
@@ -382,23 +468,31 @@ class DragTaskPanel:
         if self.session.active:
             self.session.cancel()
         self._cleanup()
-        FreeCADGui.Control.closeDialog()
+        self._close()
         return True
 
     def reject(self):
         if self.session.active:
             self.session.cancel()
-        # undo what this panel committed, newest first (only our own steps)
-        for title in reversed(self.committed):
-            names = list(getattr(self.doc, "UndoNames", []) or [])
-            if names and names[0] == title:
+        # undo what was committed since the panel opened (what Undo already took back is
+        # not undone twice); the observer recomputes what the undo leaves touched
+        self._writing = True
+        try:
+            while int(self.doc.UndoCount) > self._undo0:
                 self.doc.undo()
-            else:
-                break
+        finally:
+            self._writing = False
         self.committed = []
         self._cleanup()
-        FreeCADGui.Control.closeDialog()
+        self._close()
         return True
+
+    def _close(self):
+        gdoc = FreeCADGui.getDocument(self.doc.Name)
+        if gdoc is not None and gdoc.getInEdit() is not None:
+            gdoc.resetEdit()  # unsetEdit closes the dialog
+        if FreeCADGui.Control.activeDialog():
+            FreeCADGui.Control.closeDialog()
 
     def _cleanup(self):
         global ACTIVE
@@ -406,28 +500,83 @@ class DragTaskPanel:
             return
         self._closed = True
         self.interaction.close()
+        try:
+            FreeCAD.removeDocumentObserver(self._observer)
+        except Exception:
+            pass
         self.overlay.hide()
         if hasattr(self._vp, "set_live"):
             self._vp.set_live(False)
-        if self._selectable is not None:
+        if self._gate is not None:
             try:
-                self.obj.ViewObject.Selectable = self._selectable
+                FreeCADGui.Selection.removeSelectionGate()
             except Exception:
                 pass
+            self._gate = None
         if ACTIVE is self:
             ACTIVE = None
 
 
-def open_drag_panel(obj):
-    """Open the drag task panel on design ``obj``; return it."""
-    global ACTIVE
-    if FreeCADGui.Control.activeDialog():
-        if ACTIVE is not None and ACTIVE.obj is obj:
-            return ACTIVE
+class _NoSelection:
+    """Selection gate of the open panel: nothing in the 3D view or the tree gets selected."""
+
+    def allow(self, doc, obj, sub):
+        return False
+
+
+class _ObjectObserver:
+    """Forwards changes of the panel's design to the panel (deferred, coalesced)."""
+
+    def __init__(self, panel):
+        self.panel = panel
+
+    def slotChangedObject(self, obj, prop):
+        p = self.panel
+        try:
+            same = obj.Name == p.obj.Name and obj.Document.Name == p.doc.Name
+        except Exception:  # deleted meanwhile
+            return
+        if same:
+            p._object_changed(prop)
+
+
+def pick_radius():
+    """The pick radius in pixels (preference ``PickRadius``, else :data:`PICK_RADIUS_PX`)."""
+    from . import preferences
+    return preferences.get_float("PickRadius", PICK_RADIUS_PX)
+
+
+def check_can_open(obj):
+    """Raise a clear :class:`OrigamiError` if the drag panel cannot open on ``obj``."""
+    if not do.is_design_object(obj):
+        raise OrigamiError(f"'{obj.Label}' is not an Origami design")
+    if FreeCADGui.Control.activeDialog() and not (ACTIVE is not None and ACTIVE.obj is obj):
         raise OrigamiError("another task dialog is open: close it first")
     if not len(obj.Weights):
         raise OrigamiError(f"'{obj.Label}' is not solved yet: run Solve first")
+
+
+def show_panel(obj):
+    """Create the panel and show it (the view provider's ``setEdit`` calls this)."""
+    global ACTIVE
+    if ACTIVE is not None and ACTIVE.obj is obj and not ACTIVE._closed:
+        return ACTIVE
+    check_can_open(obj)
     panel = DragTaskPanel(obj)
     FreeCADGui.Control.showDialog(panel)
     ACTIVE = panel
     return panel
+
+
+def open_drag_panel(obj):
+    """Open the drag task panel on design ``obj`` as FreeCAD's edit mode of the design
+    (``setEdit``); return it."""
+    check_can_open(obj)
+    if ACTIVE is not None and ACTIVE.obj is obj and not ACTIVE._closed:
+        return ACTIVE
+    gdoc = FreeCADGui.getDocument(obj.Document.Name)
+    gdoc.setEdit(obj.Name, 0)
+    if ACTIVE is None or ACTIVE.obj is not obj:
+        raise OrigamiError(f"the drag panel did not open on '{obj.Label}' (see the report "
+                           f"view)")
+    return ACTIVE

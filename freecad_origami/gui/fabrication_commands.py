@@ -27,6 +27,7 @@ import FreeCADGui
 from ..errors import OrigamiError, FileFormatError
 from .commands import _Command as _BaseCommand, _qt
 from . import thick_viewprovider  # noqa: F401  (registers the view-provider factories)
+from . import preferences
 
 #: export formats: (filter text, extension, DXF profile)
 EXPORT_FORMATS = (
@@ -100,6 +101,10 @@ def make_thick_panels(source=None, doc=None, thickness=None, method="tapered", r
     source = _source_or_selection(source)
     doc = doc or source.Document
     surface = thick_object.surface_of(source)
+    if thickness is None and preferences.get_float("DefaultThickness") > 0:
+        thickness = preferences.get_float("DefaultThickness")  # Edit → Preferences → Origami
+    if not kerf and preferences.get_float("DefaultKerf") > 0:
+        kerf = preferences.get_float("DefaultKerf")
     rho = 0.0 if rho_max is None else float(rho_max)
     if rho_max is None:
         from ..fabrication.thick import thick_panels
@@ -159,8 +164,32 @@ def make_crease_pattern(source=None, doc=None, mode=None, tabs=False, tab_width=
 
 
 # -------------------------------------------------------------------- export
-def export_object(obj, path, profile="plain", frames=None):
+def sheet_scale(pattern, fit=None, scale=None):
+    """The factor from model units to mm of a crease-pattern export: ``scale`` as given, or
+    ``fit`` mm for the longest side of the flat pattern; 1 when neither is given."""
+    if fit is not None and scale is not None:
+        raise OrigamiError("export: give a sheet size (fit) or a scale, not both")
+    if scale is not None:
+        k = float(scale)
+    elif fit is not None:
+        from ..fabrication.unfold import as_drawing
+        x0, y0, x1, y1 = as_drawing(pattern).bounds()
+        extent = max(x1 - x0, y1 - y0)
+        k = float(fit) / extent if extent > 0 else float("nan")
+    else:
+        return 1.0
+    if not (math.isfinite(k) and k > 0):
+        raise OrigamiError(f"export: the scale factor must be a positive number (got {k:g}); "
+                           f"the sheet size must be > 0 mm")
+    return k
+
+
+def export_object(obj, path, profile="plain", frames=None, fit=None, scale=None):
     """Export ``obj`` to ``path`` by extension; returns a summary dict.
+
+    Crease patterns (DXF, SVG) are written in mm: ``fit`` scales the flat pattern so that its
+    longest side is ``fit`` mm (the preference ``SheetSize`` in the Export command), ``scale``
+    multiplies by a factor instead; neither: 1 model unit = 1 mm.
 
     * ``.dxf`` (``profile`` plain / laser / oripa) and ``.svg``: the crease pattern of an
       ``OrigamiCreasePattern``, or the unfolded pattern of a surface.
@@ -178,21 +207,22 @@ def export_object(obj, path, profile="plain", frames=None):
     label = obj.Label
     if ext in (".dxf", ".svg"):
         if cpo.is_crease_pattern_object(obj):
-            res = cpo.export(obj, p, profile=profile)
+            pattern = cpo.pattern_of(obj)
         elif _is_surface_like(obj):
             from ..fabrication.unfold import unfold
             pattern = unfold(surface_of(obj))
-            if ext == ".dxf":
-                from ..io.dxf import write_crease_dxf
-                res = write_crease_dxf(pattern, p, profile=profile)
-            else:
-                from ..io.svg_write import write_crease_svg
-                res = write_crease_svg(pattern, p, unit="mm", title=label)
         else:
             raise OrigamiError(f"'{label}' has no crease pattern to write as {ext} "
                                f"(select a surface or a crease pattern)")
+        k = sheet_scale(pattern, fit, scale)
+        if ext == ".dxf":
+            from ..io.dxf import write_crease_dxf
+            res = write_crease_dxf(pattern, p, profile=profile, scale_mm=k)
+        else:
+            from ..io.svg_write import write_crease_svg
+            res = write_crease_svg(pattern, p, unit="mm", title=label, scale=k)
         return {"path": p, "format": ext[1:], "profile": profile if ext == ".dxf" else None,
-                "result": res}
+                "scale": k, "result": res}
     if ext == ".fold":
         from ..io.fold import write_fold
         if _is_surface_like(obj):
@@ -287,6 +317,8 @@ class ExportCommand(_Command):
                     "ORIGAMI_EXPORT_PATH is not set; nothing written\n")
                 return
             profile = os.environ.get("ORIGAMI_EXPORT_PROFILE", "plain")
+            fit = float(os.environ.get("ORIGAMI_EXPORT_FIT") or preferences.get_float(
+                "SheetSize"))
         else:
             _, _, QtWidgets = _qt()
             params = FreeCAD.ParamGet(_PARAMS)
@@ -302,8 +334,20 @@ class ExportCommand(_Command):
             if fmt is not None and not os.path.splitext(path)[1]:
                 path += fmt[1]
             profile = fmt[2] if fmt is not None and fmt[2] else "plain"
-        res = export_object(obj, path, profile=profile)
-        FreeCAD.Console.PrintMessage(f"Origami: exported '{obj.Label}' to {res['path']}\n")
+            fit = preferences.get_float("SheetSize")
+            if os.path.splitext(path)[1].lower() in (".dxf", ".svg"):
+                fit, ok = QtWidgets.QInputDialog.getDouble(
+                    FreeCADGui.getMainWindow(), "Export origami",
+                    "Sheet size: longest side of the pattern in mm (0 = 1 model unit per mm)",
+                    fit, 0.0, 100000.0, 1)
+                if not ok:
+                    return
+        ext = os.path.splitext(path)[1].lower()
+        res = export_object(obj, path, profile=profile,
+                            fit=fit if fit > 0 and ext in (".dxf", ".svg") else None)
+        note = f" (scale {res['scale']:.4g} mm per unit)" if res.get("scale", 1.0) != 1.0 else ""
+        FreeCAD.Console.PrintMessage(f"Origami: exported '{obj.Label}' to {res['path']}"
+                                     f"{note}\n")
 
 
 class FoldCommand(_Command):

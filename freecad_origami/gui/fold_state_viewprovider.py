@@ -10,6 +10,11 @@ from .surface_viewprovider import ViewProviderOrigamiSurface
 class ViewProviderOrigamiFoldState(ViewProviderOrigamiSurface):
     ICON = "Origami_FoldState.svg"
 
+    def claimChildren(self):
+        """The source sits under the fold state in the tree (like a PartDesign feature)."""
+        src = getattr(getattr(self, "Object", None), "Source", None)
+        return [src] if src is not None else []
+
 
 def attach_view_provider(vobj):
     ViewProviderOrigamiFoldState(vobj)

@@ -212,7 +212,7 @@ class FoldTaskPanel:
     # ---------------------------------------------------------------- actions
     def _label(self, i):
         self.angle_label.setText(f"Frame {i + 1} / {len(self.frames)}, "
-                                 f"fold angle {self.angles[i]:.1f}°")
+                                 f"fold angle {_angle_text(self.angles[i])}")
 
     def set_frame(self, i):
         """Show frame ``i`` (display only)."""
@@ -318,3 +318,9 @@ def open_fold_panel(obj, frames=24, motion=None):
 
 #: the Fold panel shown last (closed before another one opens)
 _ACTIVE = None
+
+
+def _angle_text(a):
+    """An angle in degrees with one decimal, never "-0.0°"."""
+    t = f"{float(a):.1f}"
+    return ("0.0" if t in ("-0.0", "0.0") else t) + "°"

@@ -352,6 +352,7 @@ def command_classes():
                 doc.openTransaction(f"Fold state of {o.Label}")
                 try:
                     make_fold_state(doc, o)
+                    o.ViewObject.Visibility = False  # the state replaces its source on screen
                 except Exception:
                     doc.abortTransaction()
                     raise

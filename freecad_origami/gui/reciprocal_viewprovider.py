@@ -18,6 +18,42 @@ class ViewProviderOrigamiReciprocal(ViewProvider):
             pass
 
 
+    def attach(self, vobj):
+        super().attach(vobj)
+        self._restyle_source()
+
+    def updateData(self, obj, prop):
+        if prop == "Source":
+            self._restyle_source()
+
+    def onChanged(self, vobj, prop):
+        if prop == "Visibility":
+            self._restyle_source()
+
+    def onDelete(self, vobj, subelements):
+        from PySide import QtCore
+        src = getattr(vobj.Object, "Source", None)
+        QtCore.QTimer.singleShot(0, lambda: _restyle(src))
+        return True
+
+    def _restyle_source(self):
+        """The design draws its own figure only while no figure object shows it."""
+        from PySide import QtCore
+        try:
+            src = self.Object.Source
+        except Exception:
+            return
+        QtCore.QTimer.singleShot(0, lambda: _restyle(src))
+
+
+def _restyle(design):
+    try:
+        vp = design.ViewObject.Proxy
+        vp._restyle(design.ViewObject)
+    except Exception:  # no design (deleted) or not ours
+        pass
+
+
 def attach_view_provider(vobj):
     ViewProviderOrigamiReciprocal(vobj)
     return vobj.Proxy

@@ -208,10 +208,17 @@ class TestThickPanelsObject(_DocCase):
     def test_bad_parameters_raise_clear_errors(self):
         src = self.surface(0.5)
         obj = to.make_thick_panels(self.doc, src, thickness=2.0, rho_max=120)
+        # values the property itself refuses: put back at once, one line, no recompute
+        for prop, value, message in (("Thickness", 0.0, "Thickness must be > 0 mm"),
+                                     ("RhoMax", 200.0, "RhoMax must be in [0°, 180°)")):
+            good = getattr(obj, prop).Value
+            setattr(obj, prop, value)
+            self.assertAlmostEqual(getattr(obj, prop).Value, good, msg=prop)
+            self.assertIn(message, obj.Proxy.last_refusal)
+            self.assertIn(f"{prop} stays", obj.Proxy.last_refusal)
+            to.build(obj)  # still builds
         cases = [
-            ("Thickness", 0.0, "Thickness must be > 0"),
             ("RhoMax", 0.0, "set RhoMax below 180 deg"),  # Miura targets are ±180°
-            ("RhoMax", 200.0, "RhoMax must be in [0, 180)"),
             ("Kerf", 50.0, "no material left"),
         ]
         for prop, value, message in cases:
@@ -407,9 +414,11 @@ class TestCreasePatternObject(_DocCase):
 
 
 class TestRecomputeFailureInFreeCAD(unittest.TestCase):
-    """A bad parameter during a real recompute: the object is marked invalid, the message is
-    reported, the previous shape stays, FreeCAD does not crash. In a child freecadcmd, since
-    FreeCAD prints the (expected) traceback of the failed execute()."""
+    """Thickness 0 is refused by the property (one line, no traceback, still valid). A bad
+    parameter the property cannot judge (a RhoMax below the fold range) fails the real
+    recompute: the object is marked invalid, the message is reported, the previous shape
+    stays, FreeCAD does not crash. In a child freecadcmd, since FreeCAD prints the
+    (expected) traceback of the failed execute()."""
 
     SCRIPT = textwrap.dedent("""
         import sys, json
@@ -422,12 +431,15 @@ class TestRecomputeFailureInFreeCAD(unittest.TestCase):
         src = make_surface_object(doc, miura_ori(4, 4, a=20, b=20, fold=0.5))
         obj = make_thick_panels(doc, src, thickness=2.0, rho_max=120)
         vol = obj.Shape.Volume
-        obj.Thickness = 0.0
+        obj.Thickness = 0.0  # refused by the property: no recompute failure, no traceback
+        doc.recompute()
+        print("REFUSED " + json.dumps(dict(valid=obj.isValid(), t=obj.Thickness.Value)))
+        obj.RhoMax = 0.0  # the Miura's fold range reaches 180 deg: the recompute fails
         doc.recompute()
         r = dict(state=obj.State, valid=obj.isValid(), same=abs(obj.Shape.Volume - vol) < 1e-9,
                  solids=len(obj.Shape.Solids))
         print("RESULT " + json.dumps(r))
-        obj.Thickness = 2.0
+        obj.RhoMax = 120.0
         doc.recompute()
         print("FIXED " + json.dumps(dict(valid=obj.isValid())))
     """)
@@ -454,7 +466,15 @@ class TestRecomputeFailureInFreeCAD(unittest.TestCase):
         self.assertFalse(r["valid"])
         self.assertTrue(r["same"], "a failed recompute changed the shape")
         self.assertEqual(r["solids"], 16)
-        self.assertIn("Origami: OrigamiThickPanels 'Miura-ori thick': Thickness must be > 0", out)
+        self.assertIn("Origami: OrigamiThickPanels 'Miura-ori thick': Thickness must be > 0 mm;"
+                      " Thickness stays 2", out)
+        before = out.split("REFUSED ", 1)[0]
+        self.assertNotIn("Traceback", before)  # a refused value prints one line only
+        self.assertNotIn("Recompute failed", before)
+        q = json.loads(out.split("REFUSED ", 1)[1].splitlines()[0])
+        self.assertTrue(q["valid"])
+        self.assertEqual(q["t"], 2.0)
+        self.assertIn("set RhoMax below 180 deg", out)
         self.assertTrue(f["valid"], f)
 
 

@@ -1,7 +1,8 @@
 """Run the GUI tests inside a started FreeCAD: ``freecad tests/gui/gui_driver.py``.
 
 FreeCAD executes this file once its main window is up. It runs the unittest names in
-ORIGAMI_GUI_TESTS (default ``test_gui test_design_gui test_fabrication_gui``), prints the
+ORIGAMI_GUI_TESTS (default ``test_gui test_design_gui test_fabrication_gui test_api_gui
+test_workflow_gui``) under a window manager (openbox) it starts on the display, prints the
 usual unittest report to stdout, closes every document (an unsaved one would block the exit
 on a dialog) and leaves with ``os._exit(0)`` on success, 1 on failure, 2 if the tests could not even be loaded.
 """
@@ -9,6 +10,22 @@ import os
 import sys
 import traceback
 import unittest
+
+
+def _start_window_manager():
+    """A small window manager (openbox) on the Xvfb display, so focus, activation and
+    maximizing work as on a desktop and xdotool input reaches the focused widget; None when
+    there is no display or no openbox (the xdotool tests then fail, naming it)."""
+    import shutil
+    import subprocess
+    exe = shutil.which("openbox")
+    if not exe or not os.environ.get("DISPLAY"):
+        print("note: no window manager (openbox or DISPLAY missing)")
+        return None
+    proc = subprocess.Popen([exe, "--sm-disable"], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    os.environ["ORIGAMI_WINDOW_MANAGER"] = "openbox"
+    return proc
 
 
 def _main():
@@ -21,10 +38,12 @@ def _main():
     if here not in sys.path:
         sys.path.insert(0, here)
     code = 2
+    wm = _start_window_manager()
     try:
         import FreeCAD
         names = os.environ.get("ORIGAMI_GUI_TESTS",
-                               "test_gui test_design_gui test_fabrication_gui test_api_gui").split()
+                               "test_gui test_design_gui test_fabrication_gui test_api_gui "
+                               "test_workflow_gui").split()
         suite = unittest.defaultTestLoader.loadTestsFromNames(names)
         result = unittest.TextTestRunner(stream=sys.stdout, verbosity=2).run(suite)
         code = 0 if result.wasSuccessful() and result.testsRun > 0 else 1
@@ -33,6 +52,8 @@ def _main():
     except BaseException:
         traceback.print_exc(file=sys.stdout)
     finally:
+        if wm is not None:
+            wm.terminate()
         sys.stdout.flush()
         sys.stderr.flush()
         os._exit(code)
