@@ -359,7 +359,9 @@ class ViewInteraction:
             self._redirect = viewer.isRedirectedToSceneGraph()
             viewer.setRedirectToSceneGraph(True)
         # Qt level: a release anywhere ends the drag (the selection or another widget may
-        # take the Coin release event); Esc in the view or in ``key_widgets`` is ours
+        # take the Coin release event); Esc in the view or in ``key_widgets`` is ours, press
+        # and release (nothing else sees it: not the task dialog's Cancel, not the viewer's
+        # "leave edit mode")
         self._filter = _make_filter(self)
         self._app = QtWidgets.QApplication.instance()
         if self._app is not None and self._filter is not None:
@@ -487,7 +489,8 @@ def _make_filter(interaction):
                 elif t == QtCore.QEvent.MouseMove and it.dragging:
                     if not (ev.buttons() & QtCore.Qt.LeftButton):
                         defer(it.end_drag)  # the release went somewhere else
-                elif t in (QtCore.QEvent.KeyPress, QtCore.QEvent.ShortcutOverride) \
+                elif t in (QtCore.QEvent.KeyPress, QtCore.QEvent.ShortcutOverride,
+                           QtCore.QEvent.KeyRelease) \
                         and ev.key() == QtCore.Qt.Key_Escape \
                         and isinstance(obj, QtWidgets.QWidget) and it.owns_key_target(obj):
                     if t == QtCore.QEvent.KeyPress:

@@ -62,9 +62,6 @@ def available_examples():
     out = [
         ("miura", "Miura-ori, 4 × 4 crease pattern (flat, 20 mm panels)",
          lambda: examples_basic.miura_ori(4, 4, a=20.0, b=20.0, name="Miura-ori")),
-        ("miura_folded", "Miura-ori, 4 × 4, partly folded (20 mm panels)",
-         lambda: examples_basic.miura_ori(4, 4, a=20.0, b=20.0, fold=0.4,
-                                          name="Miura-ori folded")),
     ]
     try:
         from ..core import generators
@@ -110,10 +107,22 @@ def _generator_example(name):
     return out
 
 
+def _miura_partly_folded():
+    from ..core import examples_basic
+    return examples_basic.miura_ori(4, 4, a=20.0, b=20.0, fold=0.4, name="Miura-ori folded")
+
+
+#: examples add_example still accepts but the New-example list no longer shows (the list had
+#: two near-identical folded Miura-ori; "miura-folded" of the generators stays)
+_UNLISTED = {"miura_folded": ("Miura-ori, 4 × 4, partly folded (20 mm panels)",
+                              _miura_partly_folded)}
+
+
 def add_example(key="miura", doc=None):
     """Add example ``key`` of :func:`available_examples` to ``doc`` (default: the active
     document, created if there is none) as one undoable step; return the new object."""
     examples = {k: (label, build) for k, label, build in available_examples()}
+    examples.update({k: v for k, v in _UNLISTED.items() if k not in examples})
     if key not in examples:
         raise KeyError(f"unknown example {key!r}; available: {', '.join(examples)}")
     label, build = examples[key]

@@ -119,7 +119,9 @@ class TestDesignGui(unittest.TestCase):
             self.assertTrue(os.path.isfile(res["Pixmap"]), res["Pixmap"])
             self.assertTrue(res["ToolTip"])
         keys = [k for k, _l, _b in commands.available_examples()]
-        self.assertEqual(keys[:2], ["miura", "miura_folded"])  # the basic ones first
+        self.assertEqual(keys[0], "miura")  # the basic one first
+        # one folded Miura-ori in the list, not two near-identical ones
+        self.assertEqual([k for k in keys if "miura" in k and "fold" in k], ["miura-folded"])
         for k in ("snub-dodecahedron", "tower", "tube", "curved"):
             self.assertIn(k, keys)
         _, _, QtWidgets = _qt()

@@ -261,8 +261,15 @@ class TestFabricationCommands(unittest.TestCase):
                 asked["filters"] = filters.split(";;")
                 return p("dialog"), asked["filters"][1]
 
+        class FakeInputDialog:
+            @staticmethod
+            def getDouble(parent, title, label, value, lo, hi, decimals):
+                asked["sheet"] = (label, value)
+                return 0.0, True  # 0: one model unit per mm
+
         class FakeWidgets:
             QFileDialog = FakeFileDialog
+            QInputDialog = FakeInputDialog
             QMessageBox = QtWidgets.QMessageBox
 
         fc._qt = lambda: (QtCore, QtGui, FakeWidgets)
@@ -274,6 +281,7 @@ class TestFabricationCommands(unittest.TestCase):
         finally:
             fc._qt, fc._dialogs = real_qt, real_dialogs
         self.assertEqual(len(asked["filters"]), len(fc.EXPORT_FORMATS))
+        self.assertIn("Sheet size", asked["sheet"][0])  # the sheet size is asked for
         self.assertTrue(os.path.isfile(p("dialog.dxf")), "no DXF from the dialog path")
         types = [e.dxftype() for e in ezdxf.readfile(p("dialog.dxf")).modelspace()]
         self.assertEqual(types.count("LWPOLYLINE"), 1)  # the laser profile's cut outline

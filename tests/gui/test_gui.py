@@ -280,7 +280,7 @@ class TestWorkbench(unittest.TestCase):
             @staticmethod
             def getItem(parent, title, label, items, current=0, editable=False):
                 picked["items"] = list(items)
-                return items[1], True  # the folded Miura
+                return [i for i in items if "folded" in i][0], True  # the folded Miura
 
         class FakeFileDialog:
             path = SVG_MIURA
@@ -302,7 +302,9 @@ class TestWorkbench(unittest.TestCase):
             FreeCADGui.runCommand("Origami_NewExample")
             _settle()
             self.assertEqual(len(picked["items"]), len(commands.available_examples()))
-            self.assertEqual([o.Label for o in doc.Objects], ["Miura-ori folded"])
+            folded = [b for _k, lab, b in commands.available_examples() if "folded" in lab]
+            self.assertEqual(len(folded), 1)  # one folded Miura-ori in the list
+            self.assertEqual([o.Label for o in doc.Objects], [folded[0]().name])
             FreeCADGui.runCommand("Origami_ImportSurface")
             _settle()
             self.assertIn("*.fold", picked["filters"])

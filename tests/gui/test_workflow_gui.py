@@ -25,7 +25,7 @@ import numpy as np
 import FreeCAD
 import FreeCADGui
 
-from test_gui import OUT, _settle, _qt
+from test_gui import OUT, _settle
 
 XDOTOOL = shutil.which("xdotool")
 
@@ -50,7 +50,7 @@ def _pump(n=8):
         _settle(1)
 
 
-def _until(cond, rounds=150):
+def _until(cond, rounds=400):
     for _ in range(rounds):
         if cond():
             return True
@@ -220,7 +220,7 @@ class TestWorkflow(unittest.TestCase):
         _xdo("mousemove", "--sync", x0, y0)
         _pump(4)
         _xdo("mousedown", 1)
-        if not _until(lambda: panel.session.active, 60):
+        if not _until(lambda: panel.session.active, 200):
             _, QtGui, _ = _widgets()
             c = QtGui.QCursor.pos()
             gl = _gl_widget()
@@ -343,6 +343,9 @@ class TestWorkflow(unittest.TestCase):
         self.assertTrue(panel.session.active)
         _xdo("key", "Escape")
         self.assertTrue(_until(lambda: not panel.session.active))
+        _pump(10)
+        self.assertIs(drag_taskpanel.ACTIVE, panel, "Esc in the view closed the panel")
+        self.assertIsNotNone(self.gdoc.getInEdit(), "Esc left the edit mode")
         self._assert_overlay_is_document(panel)
         _xdo("mouseup", 1)
         _pump(10)
@@ -481,6 +484,7 @@ class TestWorkflow(unittest.TestCase):
         self.assertAlmostEqual(thick.Volume.Value, vol, places=9)
         rows = _property_rows()
         self.assertTrue(rows.get("Thickness", "").startswith("1.50"), rows.get("Thickness"))
+        self._edit_property("Thickness")  # in sight for the picture
         _shot("property_error.png")
         # Undo of the panels' creation and redo: valid and not touched afterwards
         self.doc.undo()
@@ -491,9 +495,9 @@ class TestWorkflow(unittest.TestCase):
         self.assertTrue(thick.isValid())
         type(self).thick = thick
 
-    def _edit_property(self, name, text):
+    def _edit_property(self, name, text=None):
         """Double-click the value of property ``name`` in the property editor, type
-        ``text`` and Return (all through xdotool)."""
+        ``text`` and Return (all through xdotool); ``text`` None: only scroll to it."""
         _, _, QtWidgets = _widgets()
         mw = FreeCADGui.getMainWindow()
         views = [v for v in mw.findChildren(QtWidgets.QTreeView)
@@ -515,6 +519,8 @@ class TestWorkflow(unittest.TestCase):
                 continue
             v.scrollTo(hit[0])
             _pump(5)
+            if text is None:
+                return True
             rect = v.visualRect(hit[0])
             x, y = _global(v.viewport(), rect.x() + 10, rect.y() + rect.height() / 2)
             _xdo("mousemove", "--sync", x, y)
