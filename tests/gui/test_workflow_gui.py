@@ -403,6 +403,52 @@ class TestWorkflow(unittest.TestCase):
         self.assertNotIn("Touched", self.figure.State)
         self.assertTrue(self.design.isValid() and self.figure.isValid())
 
+    def test_04b_undo_on_a_reopened_document(self):
+        """Item 1 on a saved and reopened document: OK after a drag, then Ctrl+Z — the view
+        providers of the restored objects show the document."""
+        from freecad_origami.gui import drag_taskpanel
+        import tempfile
+        if drag_taskpanel.ACTIVE is not None:
+            drag_taskpanel.ACTIVE.accept()
+            _pump(5)
+        cls = type(self)
+        saved = cls.doc, cls.design, cls.figure, cls.gdoc, cls.view
+        tmp = tempfile.mkdtemp(prefix="origami-reopen-")
+        path = os.path.join(tmp, "reopen.FCStd")
+        names = (self.design.Name, self.figure.Name)
+        self.doc.saveAs(path)
+        FreeCAD.closeDocument(self.doc.Name)
+        doc = FreeCAD.openDocument(path)
+        try:
+            cls.doc, cls.design, cls.figure = doc, doc.getObject(names[0]), doc.getObject(names[1])
+            cls.gdoc = FreeCADGui.getDocument(doc.Name)
+            cls.view = cls.gdoc.ActiveView
+            cls.view.viewIsometric()
+            cls.view.fitAll()
+            _pump(10)
+            self._assert_view_is_document()
+            X0 = _X(self.design)
+            panel = self._open_panel()
+            self._drag(panel, steps=6)
+            self.assertTrue(_until(lambda: not panel.session.active))
+            self.assertGreater(np.abs(_X(self.design) - X0).max(), 1e-3)
+            panel.accept()
+            _pump(10)
+            _focus_view(self.view)
+            n = self.doc.UndoCount
+            _xdo("key", "ctrl+z")
+            self.assertTrue(_until(lambda: self.doc.UndoCount == n - 1))
+            self.assertTrue(_until(lambda: "Touched" not in self.design.State))
+            _pump(10)
+            self.assertLess(np.abs(_X(self.design) - X0).max(), 1e-12)
+            self._assert_view_is_document()
+            self.assertNotIn("Touched", self.figure.State)
+        finally:
+            # later tests keep working on the reopened document
+            if cls.doc is not doc:
+                cls.doc, cls.design, cls.figure, cls.gdoc, cls.view = saved
+            shutil.rmtree(tmp, ignore_errors=True)
+
     # --------------------------------------------------------------- 8
     def test_05_double_click_opens_the_panel_through_set_edit(self):
         """Item 8: a real double-click on the design in the tree opens the drag panel as
