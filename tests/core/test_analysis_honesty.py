@@ -278,12 +278,16 @@ def test_design_with_no_first_order_mode_fails(tmp_path):
     assert not res.success and "no flexible form found" in res.message
     with pytest.raises(SolverError, match="no flexible form found"):
         quiet(design_surface, cube)
+    # Through the CLI: the FOLD writer gives a 3D state the letters its geometry means (every
+    # cube edge convex: "M"), so the design from the file asks for mountains everywhere and
+    # stalls instead; either way it is one honest error and no output.
     src, out = tmp_path / "cube.fold", tmp_path / "out.fold"
     io.write(cube, src)
     p = run("design", "--from", src, "--out", out, check=False)
     assert p.returncode == 2 and not out.exists()
     err = [ln for ln in p.stderr.splitlines() if ln.startswith("error:")]
-    assert len(err) == 1 and "no flexible form found" in err[0]
+    assert len(err) == 1 and ("no flexible form found" in err[0]
+                              or "did not converge" in err[0]), err
 
 
 def test_eggbox_example_designs_and_moves():
