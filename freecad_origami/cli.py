@@ -169,6 +169,7 @@ def _cmd_export(args):
     if k != 1.0:
         surface = surface.with_vertices(surface.vertices * k)
         done["scale"] = k
+    _check_export_values(surface, args)
     if args.dxf or args.svg:
         pattern = flat_pattern(surface)
         if args.dxf:
@@ -198,6 +199,35 @@ def _cmd_export(args):
     return 0
 
 
+def _check_export_values(surface, args):
+    """After scaling: a kerf as wide as the narrowest panel, or a laser profile with more
+    dashes than :data:`MAX_DASHES`, is refused before anything is cut or written."""
+    import numpy as np
+    if args.kerf or args.hinge_gap:
+        X = surface.vertices
+        areas = surface.panel_areas
+        perim = np.array([np.linalg.norm(X[np.roll(p, -1)] - X[p], axis=1).sum()
+                          for p in surface.panels])
+        width = 4.0 * areas / perim            # twice the inradius of a tangential polygon
+        i = int(np.argmin(width))
+        for name, value in (("--kerf", args.kerf), ("--hinge-gap", args.hinge_gap)):
+            if value and value >= width[i]:
+                raise OrigamiError(
+                    f"export: {name} {value:g} mm is not smaller than the narrowest panel "
+                    f"(panel {i}, about {width[i]:.3g} mm across): the cut would remove it")
+    if args.dxf and args.profile == "laser":
+        import inspect
+        from .io.dxf import write_crease_dxf
+        par = inspect.signature(write_crease_dxf).parameters
+        period = float(par["dash"].default) + float(par["gap"].default)
+        n = float(surface.edge_lengths.sum()) / period + len(surface.edges)
+        if n > MAX_DASHES:
+            raise OrigamiError(
+                f"export: the laser profile would draw about {n:.3g} crease dashes (more "
+                f"than {MAX_DASHES:,}); the pattern is {float(np.ptp(surface.vertices, axis=0).max()):.3g} "
+                f"mm long — give a smaller --fit or --scale")
+
+
 def _jsonable(v):
     try:
         json.dumps(v, default=_json_default)
@@ -215,8 +245,97 @@ SNAP_HELP = ("SVG: make nearly flat-foldable vertices exactly flat-foldable (dra
              "few digits)")
 
 
+# ------------------------------------------------------------- argument validation
+#: most frames ``fold`` writes (each holds every vertex)
+MAX_FRAMES = 10_000
+#: most crease dashes the laser profile may draw
+MAX_DASHES = 1_000_000
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with its errors as one line ``error: …`` and exit status 2."""
+
+    def error(self, message):
+        self.exit(2, f"error: {self.prog}: {message} (see {self.prog} --help)\n")
+
+
+def _number_check(name, value, *, positive=False, nonnegative=False, lo=None, hi=None,
+                  integer=False):
+    import math
+    if value is None:
+        return
+    g = (lambda v: str(v)) if isinstance(value, int) else (lambda v: f"{v:g}")
+    if not math.isfinite(value):
+        raise OrigamiError(f"{name} must be a finite number, got {value}")
+    if positive and not value > 0:
+        raise OrigamiError(f"{name} must be positive, got {g(value)}")
+    if nonnegative and value < 0:
+        raise OrigamiError(f"{name} must be 0 or more, got {g(value)}")
+    if lo is not None and value < lo or hi is not None and value > hi:
+        if lo is None:
+            raise OrigamiError(f"{name} must be at most {g(hi)}, got {g(value)}")
+        raise OrigamiError(f"{name} must be between {g(lo)} and {g(hi)}, got {g(value)}")
+
+
+#: per command: (option, attribute, check keywords)
+_NUMBERS = {
+    "fold": [("--to", "to", {"lo": -180.0, "hi": 180.0}),
+             ("--frames", "frames", {"lo": 1, "hi": MAX_FRAMES})],
+    "export": [("--kerf", "kerf", {"nonnegative": True}),
+               ("--scale", "scale", {"positive": True}),
+               ("--fit", "fit", {"positive": True}),
+               ("--thickness", "thickness", {"positive": True}),
+               ("--rho-max", "rho_max", {"positive": True, "hi": 180.0}),
+               ("--hinge-gap", "hinge_gap", {"nonnegative": True})],
+}
+#: per command: (option label, attribute, allowed extensions or None) of every output
+_OUTPUTS = {
+    "convert": [("output", "output", None)],
+    "design": [("--out", "out", (".fold",)), ("--reciprocal", "reciprocal", (".obj",)),
+               ("--tensegrity", "tensegrity", (".json", ".csv"))],
+    "fold": [("--out", "out", (".fold",))],
+    "export": [("--dxf", "dxf", (".dxf",)), ("--svg", "svg", (".svg",)),
+               ("--step", "step", (".step", ".stp"))],
+}
+_INPUTS = {"info": "file", "convert": "input", "design": "source", "analyze": "file",
+           "fold": "file", "export": "file"}
+
+
+def _validate_args(args):
+    """Refuse bad values and output paths before any work is done (one clear error)."""
+    import os
+    cmd = args.command
+    if getattr(args, "frame", None) is not None and args.frame < 0:
+        raise OrigamiError(f"--frame must be 0 or more, got {args.frame}")
+    for opt, attr, kw in _NUMBERS.get(cmd, ()):
+        _number_check(opt, getattr(args, attr, None), **kw)
+    src = getattr(args, _INPUTS.get(cmd, ""), None)
+    seen = {}
+    for label, attr, exts in _OUTPUTS.get(cmd, ()):
+        out = getattr(args, attr, None)
+        if out is None:
+            continue
+        if not out:
+            raise OrigamiError(f"{label}: the output file name is empty")
+        if exts and not out.lower().endswith(exts):
+            raise OrigamiError(f"{label} {out}: the file name must end with "
+                               f"{' or '.join(exts)}")
+        real = os.path.realpath(out)
+        if src and os.path.exists(src) and os.path.exists(out) and os.path.samefile(src, out) \
+                or src and real == os.path.realpath(src):
+            raise OrigamiError(f"{label} {out}: is the input file; write to another file")
+        if real in seen:
+            raise OrigamiError(f"{label} {out}: the same file is also given as {seen[real]}")
+        seen[real] = label
+        folder = os.path.dirname(os.path.abspath(out))
+        if not os.path.isdir(folder):
+            raise OrigamiError(f"{label} {out}: the folder {folder} does not exist")
+        if os.path.isdir(out):
+            raise OrigamiError(f"{label} {out}: is a folder, not a file")
+
+
 def build_parser():
-    p = argparse.ArgumentParser(
+    p = _Parser(
         prog="freecad-origami",
         description="Design flexible origami with reciprocal figures (Tachi's method).")
     sub = p.add_subparsers(dest="command", required=True)
@@ -297,11 +416,14 @@ def build_parser():
 
 
 def main(argv=None):
+    from .io.atomic import transaction
     args = build_parser().parse_args(argv)
     try:
+        _validate_args(args)
         with warnings.catch_warnings():
             warnings.simplefilter("default")
-            return args.func(args)
+            with transaction():       # every output of the command appears, or none
+                return args.func(args)
     except OrigamiError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

@@ -178,8 +178,7 @@ class Surface:
         """(H, 2) directed panel edges (v_i, v_{i+1}); corner i of panel f is row offsets[f]+i."""
         if not self._panels:
             return np.zeros((0, 2), dtype=np.int64)
-        tail = np.concatenate(self._panels)
-        head = np.concatenate([np.roll(p, -1) for p in self._panels])
+        tail, head, _ = _flat_halfedges(self._panels)
         return np.column_stack([tail, head])
 
     @cached_property
@@ -665,9 +664,7 @@ class Surface:
         if n == 0:
             return P
         # edge → list of (panel, direction)
-        tails = np.concatenate(P)
-        heads = np.concatenate([np.roll(p, -1) for p in P])
-        pan = np.repeat(np.arange(n), [len(p) for p in P])
+        tails, heads, pan = _flat_halfedges(P)
         lo, hi = np.minimum(tails, heads), np.maximum(tails, heads)
         fwd = tails < heads
         V = max(len(self._vertices), 1)
@@ -705,8 +702,7 @@ class Surface:
         P = [p[::-1] if flip[i] else p for i, p in enumerate(P)]
         # global orientation: closed → outward; open → mean normal towards +z
         X = self._vertices
-        tails = np.concatenate(P)
-        heads = np.concatenate([np.roll(p, -1) for p in P])
+        tails, heads, _ = _flat_halfedges(P)
         total = np.cross(X[tails], X[heads]).sum(axis=0)
         boundary = any(e - s == 1 for s, e in zip(starts, ends))
         if not boundary:
@@ -729,10 +725,8 @@ class Surface:
         bad = np.flatnonzero(counts > 2)
         if len(bad):
             e = self._edge_table[0][bad[0]]
-            panels = sorted(set(self.halfedge_panel[self.halfedge_edge == bad[0]].tolist()))
-            raise InvalidSurfaceError(
-                f"non-manifold edge ({e[0]}, {e[1]}): shared by {counts[bad[0]]} panels "
-                f"{panels}")
+            panels = np.unique(self.halfedge_panel[self.halfedge_edge == bad[0]])
+            raise InvalidSurfaceError(_nonmanifold_message(e, counts[bad[0]], panels, len(bad)))
         # two panels traversing the same edge in the same direction after orientation
         H = self.halfedges
         he = self.halfedge_edge
@@ -797,6 +791,9 @@ def _as_vertices(vertices):
 
 
 def _as_panels(panels, n_vertices):
+    fast = _as_panels_fast(panels)
+    if fast is not None:
+        return fast
     out = []
     for i, p in enumerate(panels):
         try:
@@ -813,17 +810,100 @@ def _as_panels(panels, n_vertices):
     return out
 
 
+#: a panel side shorter than this times the model's bounding-box diagonal has zero length
+_ZERO_LENGTH_REL = 1e-9
+#: how many elements an error message lists before "… and N more"
+_LIST_MAX = 5
+
+
+def _few(items, total=None):
+    """'a, b, c, d, e and N more' (at most :data:`_LIST_MAX` items named)."""
+    items = [int(x) for x in list(items)[:_LIST_MAX]]
+    total = len(items) if total is None else int(total)
+    text = ", ".join(str(x) for x in items)
+    if total > len(items):
+        text += f" and {total - len(items)} more"
+    return text
+
+
+def _nonmanifold_message(e, count, panels, n_bad):
+    more = f" ({n_bad - 1} other edge{'s' if n_bad > 2 else ''} too)" if n_bad > 1 else ""
+    return (f"non-manifold edge ({int(e[0])}, {int(e[1])}): shared by {int(count)} panels "
+            f"{_few(panels, len(panels))}{more}")
+
+
+def _flat_halfedges(panels):
+    """(tails, heads, panel) of every directed panel side, panels concatenated in order."""
+    sizes = np.fromiter((len(p) for p in panels), dtype=np.int64, count=len(panels))
+    tail = np.concatenate(panels).astype(np.int64, copy=False)
+    off = np.concatenate([[0], np.cumsum(sizes)])
+    pan = np.repeat(np.arange(len(panels)), sizes)
+    nxt = np.arange(1, len(tail) + 1)
+    nxt = np.where(nxt == off[pan + 1], off[pan], nxt)
+    return tail, tail[nxt], pan
+
+
+def _as_panels_fast(panels):
+    """Lists of Python ints (what the readers make) as int64 arrays in one conversion;
+    None when the input is anything else (the general path then checks it)."""
+    import itertools
+    if not isinstance(panels, (list, tuple)) or not panels or \
+            not all(type(p) in (list, tuple) for p in panels):
+        return None
+    flat = list(itertools.chain.from_iterable(panels))
+    if not all(type(x) is int for x in flat):
+        return None
+    try:
+        arr = np.array(flat, dtype=np.int64)
+    except OverflowError:
+        return None
+    ends = list(itertools.accumulate(len(p) for p in panels))
+    return [arr[a:b] for a, b in zip([0] + ends[:-1], ends)]
+
+
 def _validate_input(X, panels):
+    """Vectorised checks of the panel lists: size, index range, repeated vertices,
+    zero-length sides and edges shared by more than two panels (before anything slower)."""
     V = len(X)
     if not panels:
         raise InvalidSurfaceError("the surface has no panels")
-    for i, p in enumerate(panels):
-        if len(p) < 3:
-            raise InvalidSurfaceError(f"panel {i} has {len(p)} vertices (at least 3 needed)")
-        out = (p < 0) | (p >= V)
-        if out.any():
-            raise InvalidSurfaceError(
-                f"panel {i} refers to vertex {int(p[out][0])}, out of range 0..{V - 1}")
-        u, c = np.unique(p, return_counts=True)
-        if (c > 1).any():
-            raise InvalidSurfaceError(f"panel {i} repeats vertex {int(u[c > 1][0])}")
+    sizes = np.fromiter((len(p) for p in panels), dtype=np.int64, count=len(panels))
+    small = np.flatnonzero(sizes < 3)
+    if len(small):
+        i = int(small[0])
+        raise InvalidSurfaceError(f"panel {i} has {sizes[i]} vertices (at least 3 needed)")
+    tail, head, pan = _flat_halfedges(panels)
+    out = np.flatnonzero((tail < 0) | (tail >= V))
+    if len(out):
+        i = int(pan[out[0]])
+        raise InvalidSurfaceError(
+            f"panel {i} refers to vertex {int(tail[out[0]])}, out of range 0..{V - 1}")
+    key = pan * V + tail
+    ks = np.sort(key)
+    rep = np.flatnonzero(ks[1:] == ks[:-1])
+    if len(rep):
+        k = int(ks[rep[0]])
+        raise InvalidSurfaceError(f"panel {k // V} repeats vertex {k % V}")
+    length = np.linalg.norm(X[head] - X[tail], axis=1)
+    scale = tol.model_scale(X)
+    short = np.flatnonzero(length <= _ZERO_LENGTH_REL * scale)
+    if len(short):
+        j = int(short[0])
+        where = sorted({int(pan[k]) for k in short[:_LIST_MAX]})
+        raise InvalidSurfaceError(
+            f"panel {int(pan[j])} has a zero-length side ({int(tail[j])}, {int(head[j])}): "
+            f"vertices {int(tail[j])} and {int(head[j])} are {length[j]:.3g} apart "
+            f"({len(short)} such side{'s' if len(short) > 1 else ''}, in panels "
+            f"{_few(where, len(np.unique(pan[short])))})")
+    lo, hi = np.minimum(tail, head), np.maximum(tail, head)
+    ek = lo * max(V, 1) + hi
+    order = np.argsort(ek, kind="stable")
+    es = ek[order]
+    starts = np.flatnonzero(np.r_[True, es[1:] != es[:-1]])
+    counts = np.diff(np.r_[starts, len(es)])
+    bad = np.flatnonzero(counts > 2)
+    if len(bad):
+        s0 = starts[bad[0]]
+        e = (int(es[s0] // max(V, 1)), int(es[s0] % max(V, 1)))
+        panels_of = np.unique(pan[order[s0:s0 + counts[bad[0]]]])
+        raise InvalidSurfaceError(_nonmanifold_message(e, counts[bad[0]], panels_of, len(bad)))

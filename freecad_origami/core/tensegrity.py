@@ -57,15 +57,16 @@ class Tensegrity:
         }
 
     def write_json(self, path):
-        with open(path, "w") as fh:
-            json.dump(self.to_dict(), fh, indent=1)
+        from ..io.atomic import atomic_write_text      # atomic, and staged in a transaction
+        atomic_write_text(path, json.dumps(self.to_dict(), indent=1))
 
     def write_csv(self, path):
-        with open(path, "w") as fh:
-            fh.write("member,u,v,kind,force,fold\n")
-            for i, ((a, b), k, N, f) in enumerate(zip(self.members, self.kinds, self.forces,
-                                                     self.assignment)):
-                fh.write(f"{i},{a},{b},{k},{N:.12g},{f}\n")
+        from ..io.atomic import atomic_write_text
+        rows = ["member,u,v,kind,force,fold"]
+        for i, ((a, b), k, N, f) in enumerate(zip(self.members, self.kinds, self.forces,
+                                                 self.assignment)):
+            rows.append(f"{i},{a},{b},{k},{N:.12g},{f}")
+        atomic_write_text(path, "\n".join(rows) + "\n")
 
 
 def tensegrity(surface, W):

@@ -80,7 +80,7 @@ import warnings
 
 import numpy as np
 
-from .atomic import atomic_write_text
+from .atomic import atomic_write_text, check_input_file
 from ..errors import FileFormatError, InvalidSurfaceError, OrigamiWarning
 from ..core.surface import ASSIGNMENTS, Surface
 from .. import tolerances as tol
@@ -101,6 +101,8 @@ _LINK_KEYS = ("frame_parent", "frame_inherit")
 _STRING_LISTS = ("file_classes", "frame_classes", "frame_attributes")
 #: largest |fold angle| accepted (degrees), a little slack for rounding
 _MAX_ANGLE = 180.0 + 1e-6
+#: deepest nesting of arrays and objects read or written (a FOLD file needs 5 levels)
+MAX_NESTING = 100
 
 
 # ===================================================================== reading
@@ -158,12 +160,14 @@ def read_fold_frames(source):
 def _load(source):
     """(dict, label) from a path or a dict; FileFormatError for anything unreadable."""
     if isinstance(source, dict):
+        _check_nesting(source, "<FOLD dict>")
         return copy.deepcopy(source), "<FOLD dict>"
     if not isinstance(source, (str, bytes, os.PathLike)):
         raise FileFormatError(
             f"FOLD source must be a path or a dict, got {type(source).__name__}")
     path = os.fsdecode(os.fspath(source))
     label = path
+    check_input_file(path, label)
     try:
         with open(path, "rb") as fh:
             raw = fh.read()
@@ -180,12 +184,31 @@ def _load(source):
     except json.JSONDecodeError as exc:
         raise FileFormatError(f"{label}: invalid JSON at line {exc.lineno}, column "
                               f"{exc.colno}: {exc.msg}") from None
-    except (RecursionError, ValueError) as exc:
+    except RecursionError:
+        raise FileFormatError(f"{label}: invalid JSON: arrays or objects nested too deeply "
+                              f"(a FOLD file nests at most {MAX_NESTING} levels)") from None
+    except ValueError as exc:
         raise FileFormatError(f"{label}: invalid JSON: {exc}") from None
     if not isinstance(data, dict):
         raise FileFormatError(f"{label}: the top level must be a JSON object, "
                               f"got {_jtype(data)}")
+    _check_nesting(data, label)
     return data, label
+
+
+def _check_nesting(data, label):
+    """FileFormatError naming the top-level key whose value nests arrays/objects deeper
+    than :data:`MAX_NESTING` levels (checked without recursion)."""
+    for key, value in data.items():
+        todo = [(value, 2)]
+        while todo:
+            x, depth = todo.pop()
+            if isinstance(x, (dict, list, tuple)):
+                if depth > MAX_NESTING:
+                    raise FileFormatError(
+                        f"{label}: key {str(key)!r} nests arrays or objects more than "
+                        f"{MAX_NESTING} levels deep")
+                todo.extend((v, depth + 1) for v in (x.values() if isinstance(x, dict) else x))
 
 
 def _jtype(x):
@@ -768,6 +791,7 @@ def write_fold(surface, path=None, *, frames=None, extra=None, frame_unit=None):
             f"write_fold: the surface's topology differs from the file it was read from; "
             f"dropped per-element keys that no longer match: {', '.join(sorted(dropped))}",
             OrigamiWarning, stacklevel=2)
+    _check_nesting(out, os.fspath(path) if path is not None else "write_fold")
     out = _jsonable(out, "write_fold")
     if path is not None:
         atomic_write_text(path, _dumps(out))
@@ -919,4 +943,5 @@ def _dumps(data):
 def write_fold_data(data, path):
     """Write an already-built FOLD dict (e.g. from :func:`write_fold` plus extra frames) as a
     ``.fold`` file, atomically, in the same layout as :func:`write_fold`."""
+    _check_nesting(data, os.fspath(path))
     atomic_write_text(path, _dumps(_jsonable(data, os.fspath(path))))

@@ -33,7 +33,7 @@ import numpy as np
 
 from ..errors import FileFormatError, InvalidSurfaceError, OrigamiWarning
 from ..core.surface import ASSIGNMENTS, Surface
-from .atomic import atomic_write_text
+from .atomic import atomic_write_text, check_input_file
 
 #: ``#e`` type → FOLD assignment
 TYPE_TO_ASSIGNMENT = {0: "B", 1: "F", 2: "V", 3: "M"}
@@ -74,6 +74,7 @@ def read_obj(path):
     """
     path = os.fsdecode(os.fspath(path))
     label = path
+    check_input_file(path, label)
     try:
         with open(path, "rb") as fh:
             raw = fh.read()

@@ -12,6 +12,8 @@ Lengths are written as they are (the STEP unit is millimetre).
 from __future__ import annotations
 
 
+import numpy as np
+
 from .atomic import atomic_path
 from ..errors import FileFormatError, OrigamiError
 
@@ -36,8 +38,42 @@ def _solid_list(solids):
     return out
 
 
-def _sew_tolerance(P):
-    return 1e-7 * P.scale
+#: attempts to sew one solid: (vertex merge distance, sewing tolerance), both relative to the
+#: solid's own size (its bounding-box diagonal), never to the model. A tapered panel beside a
+#: steep bevel can have an edge of 1e-8..1e-6 of its size, which OpenCASCADE's faces lose; the
+#: first attempt that gives one closed, valid shell with the right volume is kept.
+SEW_ATTEMPTS = ((0.0, 1e-7), (0.0, 1e-5), (1e-6, 1e-7))
+
+
+def _sew_tolerance(P, rel=1e-7):
+    return rel * P.scale
+
+
+def _volume_tolerance(P, sew_tol):
+    """How far OpenCASCADE's volume may differ from the polyhedron's: 1e-6 relative, plus
+    the volume swept by moving every face by the sewing tolerance (tiny solids)."""
+    area = float(np.linalg.norm(P.face_vector_areas(), axis=1).sum())
+    return 1e-6 * abs(P.volume) + sew_tol * area
+
+
+def _merged_faces(P, eps):
+    """The faces of ``P`` with vertices closer than ``eps`` merged (faces left with fewer
+    than 3 vertices dropped)."""
+    X = np.asarray(P.vertices, dtype=float)
+    if eps <= 0:
+        return X, [list(f) for f in P.faces]
+    rep = np.arange(len(X))
+    for i in range(len(X)):
+        if rep[i] == i:
+            close = np.flatnonzero(np.linalg.norm(X[i + 1:] - X[i], axis=1) <= eps) + i + 1
+            rep[close[rep[close] == close]] = i
+    faces = []
+    for f in P.faces:
+        g = [int(rep[v]) for v in f]
+        g = [v for j, v in enumerate(g) if v != g[j - 1]]
+        if len(set(g)) >= 3:
+            faces.append(g)
+    return X, faces
 
 
 # ------------------------------------------------------------------- cadquery
@@ -59,14 +95,16 @@ def polyhedra_to_cadquery(solids):
     from OCP.TopAbs import TopAbs_SHELL
     from OCP.TopExp import TopExp_Explorer
     from OCP.TopoDS import TopoDS
-    out = []
-    for k, P in enumerate(_solid_list(solids)):
-        label = P.name or f"solid {k}"
-        X = P.vertices
-        sew = BRepBuilderAPI_Sewing(_sew_tolerance(P))
-        for f in P.faces:
+    def attempt(P, label, merge_rel, sew_rel):
+        X, faces = _merged_faces(P, merge_rel * P.scale)
+        tol = _sew_tolerance(P, sew_rel)
+        sew = BRepBuilderAPI_Sewing(tol)
+        for f in faces:
             wire = cq.Wire.makePolygon([cq.Vector(*map(float, X[i])) for i in f], close=True)
-            face = cq.Face.makeFromWires(wire)
+            try:
+                face = cq.Face.makeFromWires(wire)
+            except ValueError as exc:            # e.g. "wires not planar"
+                return None, f"{label}: OpenCASCADE cannot make a face: {exc}"
             sew.Add(face.wrapped)
         sew.Perform()
         sewn = sew.SewedShape()
@@ -76,16 +114,29 @@ def polyhedra_to_cadquery(solids):
             shells.append(TopoDS.Shell_s(exp.Current()))
             exp.Next()
         if len(shells) != 1:
-            raise OrigamiError(f"{label}: sewing its faces gave {len(shells)} shells")
+            return None, f"{label}: sewing its faces gave {len(shells)} shells"
         shell = cq.Shell(shells[0])
         if not shell.Closed():
-            raise OrigamiError(f"{label}: its faces do not form a closed shell")
+            return None, f"{label}: its faces do not form a closed shell"
         solid = cq.Solid(ShapeFix_Solid().SolidFromShell(shells[0]))
         if not solid.isValid():
-            raise OrigamiError(f"{label}: OpenCASCADE reports an invalid solid")
-        if abs(solid.Volume() - P.volume) > 1e-6 * max(abs(P.volume), 1e-300):
-            raise OrigamiError(f"{label}: OpenCASCADE volume {solid.Volume():.9g} differs "
-                               f"from the polyhedron's {P.volume:.9g}")
+            return None, f"{label}: OpenCASCADE reports an invalid solid"
+        if abs(solid.Volume() - P.volume) > _volume_tolerance(P, tol):
+            return None, (f"{label}: OpenCASCADE volume {solid.Volume():.9g} differs "
+                          f"from the polyhedron's {P.volume:.9g}")
+        return solid, None
+
+    out = []
+    for k, P in enumerate(_solid_list(solids)):
+        label = P.name or f"solid {k}"
+        first = None
+        for merge_rel, sew_rel in SEW_ATTEMPTS:
+            solid, why = attempt(P, label, merge_rel, sew_rel)
+            if solid is not None:
+                break
+            first = first or why
+        else:
+            raise OrigamiError(first)
         out.append(solid)
     return out
 

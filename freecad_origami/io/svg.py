@@ -79,6 +79,7 @@ from ..errors import FileFormatError, OrigamiWarning, InvalidSurfaceError
 from .. import tolerances
 from ..core.planar import arrange_segments, planar_faces, signed_area
 from ..core.surface import Surface
+from .atomic import check_input_file
 
 try:  # defusedxml protects against entity-expansion attacks; optional
     from defusedxml import ElementTree as _SafeET  # type: ignore
@@ -479,6 +480,7 @@ def read_svg_segments(path, *, colour_tol=0.3, curve_segments=1):
     skipped / ignored elements.
     """
     name = os.fspath(path)
+    check_input_file(path, name, missing_ok=True)
     try:
         parser = _SafeET if _SafeET is not None else ET
         tree = parser.parse(name)
@@ -531,10 +533,12 @@ def read_svg_segments(path, *, colour_tol=0.3, curve_segments=1):
                                                                     f"{name}: {label}")
         if tag in ("svg", "g", "a"):
             counts = {}
+            kids = []
             for child in el:
                 _, ctag = _local(child.tag) if isinstance(child.tag, str) else ("", "?")
                 counts[ctag] = counts.get(ctag, 0) + 1
-                walk(child, M, state, f"{where}/{ctag}[{counts[ctag]}]")
+                kids.append((child, M, state, f"{where}/{ctag}[{counts[ctag]}]"))
+            todo.extend(reversed(kids))     # document order, without recursion
             return
         if tag in _IGNORED_TAGS or tag not in ("line", "polyline", "polygon", "path", "rect"):
             info["ignored_elements"] += 1
@@ -588,15 +592,21 @@ def read_svg_segments(path, *, colour_tol=0.3, curve_segments=1):
         for poly in polys:
             if len(poly) < 2:
                 continue
-            P = np.column_stack([np.asarray(poly, dtype=float), np.ones(len(poly))]) @ M.T
+            with np.errstate(over="ignore", invalid="ignore"):
+                P = np.column_stack([np.asarray(poly, dtype=float), np.ones(len(poly))]) @ M.T
             P = P[:, :2]
+            if not np.isfinite(P).all():
+                raise FileFormatError(f"{where_full}: a coordinate is not finite after the "
+                                      f"transforms (overflow or NaN)")
             for a, b in zip(P[:-1], P[1:]):
                 segs.append((a, b))
                 letters.append(letter)
                 opac.append(op)
                 wheres.append(label)
 
-    walk(root, np.eye(3), {}, "svg")
+    todo = [(root, np.eye(3), {}, "svg")]
+    while todo:
+        walk(*todo.pop())
     for colour, label in unmatched.items():
         warnings.warn(f"{name}: stroke colour {colour!r} (first at {label}) matches no "
                       f"Origami Simulator colour; those lines are ignored",
@@ -657,11 +667,19 @@ def read_svg(path, *, merge_tol_rel=None, colour_tol=0.3, curve_segments=1, snap
     tol = rel * diag
     prio = np.array([_PRIORITY[a] for a in letters])
     order = np.argsort(prio, kind="stable")
-    points, edges, esrc_o = arrange_segments(S[order], tol)
-    esrc = order[esrc_o]
-    if len(edges) == 0:
-        raise FileFormatError(f"{name}: all lines are shorter than the merge tolerance {tol:.3g}")
-    faces = planar_faces(points, edges)
+    if not (np.isfinite(diag) and np.isfinite(tol) and tol > 0):
+        raise FileFormatError(f"{name}: the drawing's extent {diag!r} cannot be used "
+                              f"(coordinates too large)")
+    try:
+        points, edges, esrc_o = arrange_segments(S[order], tol)
+        esrc = order[esrc_o]
+        if len(edges) == 0:
+            raise FileFormatError(f"{name}: all lines are shorter than the merge tolerance "
+                                  f"{tol:.3g}")
+        faces = planar_faces(points, edges)
+    except InvalidSurfaceError as exc:
+        raise FileFormatError(f"{name}: the lines of the drawing cannot be arranged into "
+                              f"faces: {exc}") from None
     if not faces:
         raise FileFormatError(
             f"{name}: the lines form no closed face (e.g. {wheres[esrc[0]]} is not part of "
