@@ -4,7 +4,7 @@ SHELL := /bin/bash
 OUT ?= out/demo
 VENV_PY := .venv/bin/python
 
-.PHONY: setup demo test test-core test-core-system test-app test-gui bench clean
+.PHONY: setup demo test test-core test-core-system test-fuzz test-app test-gui bench clean
 
 setup:
 	@bash scripts/setup.sh
@@ -17,6 +17,9 @@ test: setup
 
 test-core: setup
 	$(VENV_PY) -m pytest tests/core -q
+
+test-fuzz: setup
+	@bash scripts/test.sh fuzz
 
 test-app: setup
 	bash tests/app/run.sh

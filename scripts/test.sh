@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # All test tiers; exits non-zero if any tier fails or runs no test.
 #   core (venv: current numpy/scipy), core-system (Debian's Python: numpy 1.24 / scipy 1.10, the
-#   versions FreeCAD embeds), app (freecadcmd headless), gui (FreeCAD under Xvfb).
+#   versions FreeCAD embeds), fuzz (venv only: 10,000 seeded mutations of the real files through
+#   the readers and writers, tests/fuzz), app (freecadcmd headless), gui (FreeCAD under Xvfb).
+# Usage: scripts/test.sh [TIER ...]   (default: every tier; e.g. `scripts/test.sh fuzz`)
 set -uo pipefail
 cd "$(dirname "$0")/.."
 mkdir -p test-output
@@ -17,10 +19,22 @@ run_pytest() {  # name python
   if [ "$rc" -ne 0 ]; then status=1; summary+=("$name: FAILED (pytest exit $rc)"); else summary+=("$name: ok"); fi
 }
 
-run_pytest core .venv/bin/python
-run_pytest core-system /usr/bin/python3
+tiers=("$@")
+[ ${#tiers[@]} -eq 0 ] && tiers=(core core-system fuzz app gui)
+wants() { local t; for t in "${tiers[@]}"; do [ "$t" = "$1" ] && return 0; done; return 1; }
+
+wants core && run_pytest core .venv/bin/python
+wants core-system && run_pytest core-system /usr/bin/python3
+
+if wants fuzz; then
+  echo "=== tier fuzz: ${ORIGAMI_FUZZ_CASES:-10000} mutated files ==="
+  .venv/bin/python -m pytest tests/fuzz -q -s -p no:cacheprovider 2>&1 | tee test-output/fuzz.log
+  rc=${PIPESTATUS[0]}
+  if [ "$rc" -ne 0 ]; then status=1; summary+=("fuzz: FAILED (pytest exit $rc)"); else summary+=("fuzz: ok"); fi
+fi
 
 for tier in app gui; do
+  wants "$tier" || continue
   echo "=== tier $tier ==="
   if [ ! -f "tests/$tier/run.sh" ]; then
     echo "tier $tier: tests/$tier/run.sh is missing"; status=1; summary+=("$tier: MISSING"); continue

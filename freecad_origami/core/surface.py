@@ -29,6 +29,8 @@ from scipy.sparse.csgraph import connected_components
 from ..errors import InvalidSurfaceError, OrigamiWarning
 from .. import tolerances as tol
 
+#: largest |coordinate| accepted: squares and products of lengths must not overflow
+MAX_COORDINATE = 1e100
 #: FOLD edge assignments understood by the package
 ASSIGNMENTS = ("B", "M", "V", "F", "U", "C", "J")
 
@@ -787,6 +789,11 @@ def _as_vertices(vertices):
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
         raise InvalidSurfaceError(f"vertex {i} has a non-finite coordinate {X[i].tolist()}")
+    big = np.flatnonzero(np.abs(X).max(axis=1) > MAX_COORDINATE) if len(X) else []
+    if len(big):
+        i = int(big[0])
+        raise InvalidSurfaceError(f"vertex {i} has a coordinate too large to compute with "
+                                  f"({np.abs(X[i]).max():.3g}; at most {MAX_COORDINATE:.0e})")
     return X
 
 

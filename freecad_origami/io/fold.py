@@ -198,17 +198,29 @@ def _load(source):
 
 def _check_nesting(data, label):
     """FileFormatError naming the top-level key whose value nests arrays/objects deeper
-    than :data:`MAX_NESTING` levels (checked without recursion)."""
+    than :data:`MAX_NESTING` levels, or (outside the keys the Surface holds, which have
+    their own checks) holds an infinite number, which no JSON writer can write back.
+    Checked without recursion."""
     for key, value in data.items():
-        todo = [(value, 2)]
+        todo = [(value, 2, key in HELD_KEYS)]
         while todo:
-            x, depth = todo.pop()
-            if isinstance(x, (dict, list, tuple)):
+            x, depth, held = todo.pop()
+            if isinstance(x, dict):
                 if depth > MAX_NESTING:
-                    raise FileFormatError(
-                        f"{label}: key {str(key)!r} nests arrays or objects more than "
-                        f"{MAX_NESTING} levels deep")
-                todo.extend((v, depth + 1) for v in (x.values() if isinstance(x, dict) else x))
+                    break
+                todo.extend((v, depth + 1, held or k in HELD_KEYS) for k, v in x.items())
+            elif isinstance(x, (list, tuple)):
+                if depth > MAX_NESTING:
+                    break
+                todo.extend((v, depth + 1, held) for v in x
+                            if isinstance(v, (dict, list, tuple, float)))
+            elif not held and isinstance(x, float) and math.isinf(x):
+                raise FileFormatError(f"{label}: key {str(key)!r} holds a number that is not "
+                                      f"finite ({x!r}); JSON cannot hold it")
+        else:
+            continue
+        raise FileFormatError(f"{label}: key {str(key)!r} nests arrays or objects more than "
+                              f"{MAX_NESTING} levels deep")
 
 
 def _jtype(x):

@@ -129,14 +129,17 @@ def polyhedra_to_cadquery(solids):
     out = []
     for k, P in enumerate(_solid_list(solids)):
         label = P.name or f"solid {k}"
-        first = None
+        reasons = []
         for merge_rel, sew_rel in SEW_ATTEMPTS:
             solid, why = attempt(P, label, merge_rel, sew_rel)
             if solid is not None:
                 break
-            first = first or why
+            why = why[len(label) + 2:]
+            if why not in reasons:
+                reasons.append(why)
         else:
-            raise OrigamiError(first)
+            raise OrigamiError(f"{label}: no valid solid at any sewing tolerance "
+                               f"({'; '.join(reasons)})")
         out.append(solid)
     return out
 

@@ -656,11 +656,16 @@ def read_svg(path, *, merge_tol_rel=None, colour_tol=0.3, curve_segments=1, snap
             f"{name}: no usable lines (line, polyline, polygon, path or rect with an Origami "
             f"Simulator stroke colour); {info['unmatched_colour']} elements had other "
             f"colours, {info['no_stroke']} no stroke")
+    from ..core.surface import MAX_COORDINATE
+    if np.abs(S).max() > MAX_COORDINATE:
+        k = int(np.argmax(np.abs(S).reshape(len(S), -1).max(axis=1)))
+        raise FileFormatError(f"{name}: {wheres[k]}: coordinate {np.abs(S[k]).max():.3g} is "
+                              f"too large to compute with (at most {MAX_COORDINATE:.0e})")
     S = S.copy()
     S[:, :, 1] *= -1.0  # SVG y points down: flip so the pattern is not mirrored
     lo = S.reshape(-1, 2).min(axis=0)
     hi = S.reshape(-1, 2).max(axis=0)
-    diag = float(np.linalg.norm(hi - lo))
+    diag = float(np.hypot(*(hi - lo)))       # hypot: no overflow of the squares
     if diag <= 0:
         raise FileFormatError(f"{name}: all lines have zero length (first: {wheres[0]})")
     rel = SVG_MERGE_REL if merge_tol_rel is None else float(merge_tol_rel)
