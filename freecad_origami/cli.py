@@ -17,6 +17,7 @@ printed as one line ``error: …`` and gives exit status 2; nothing is left half
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import sys
 import warnings
@@ -222,10 +223,11 @@ def _check_export_values(surface, args):
         period = float(par["dash"].default) + float(par["gap"].default)
         n = float(surface.edge_lengths.sum()) / period + len(surface.edges)
         if n > MAX_DASHES:
+            size = float(np.ptp(surface.vertices, axis=0).max())
             raise OrigamiError(
                 f"export: the laser profile would draw about {n:.3g} crease dashes (more "
-                f"than {MAX_DASHES:,}); the pattern is {float(np.ptp(surface.vertices, axis=0).max()):.3g} "
-                f"mm long — give a smaller --fit or --scale")
+                f"than {MAX_DASHES:,}); the model is {size:.3g} mm long — give a smaller "
+                f"--fit or --scale")
 
 
 def _jsonable(v):
@@ -259,8 +261,7 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"error: {self.prog}: {message} (see {self.prog} --help)\n")
 
 
-def _number_check(name, value, *, positive=False, nonnegative=False, lo=None, hi=None,
-                  integer=False):
+def _number_check(name, value, *, positive=False, nonnegative=False, lo=None, hi=None):
     import math
     if value is None:
         return
@@ -422,7 +423,9 @@ def main(argv=None):
         _validate_args(args)
         with warnings.catch_warnings():
             warnings.simplefilter("default")
-            with transaction():       # every output of the command appears, or none
+            # every output of the command appears, or none; the demo is a pipeline of
+            # independent stages that keeps what each finished stage wrote
+            with transaction() if args.command != "demo" else contextlib.nullcontext():
                 return args.func(args)
     except OrigamiError as exc:
         print(f"error: {exc}", file=sys.stderr)

@@ -138,8 +138,9 @@ CASES = [
      r"key 'custom:deep' nests"),
     ("deep-arrays", ["info", "deeparray.fold"], r"deeparray\.fold: invalid JSON: .*nested too"),
     ("deep-unknown-key-5000", ["analyze", "deepkey2.fold"], r"deepkey2\.fold: .*nested too"),
-    ("svg-1000-groups", ["export", "nested.svg", "--svg", "out.svg", "--kerf", "-1"],
-     r"--kerf must be 0 or more"),
+    ("svg-1000-groups", ["export", "nested.svg", "--svg", "out.svg", "--fit", "100",
+                         "--kerf", "150"],                # read (no RecursionError), then refused
+     r"--kerf 150 mm is not smaller than the narrowest panel \(panel 0, about 100 mm"),
     ("svg-overflow-inf", ["info", "overflow.svg"], r"overflow\.svg: .*not finite"),
     ("svg-not-xml", ["info", "notxml.svg"], r"notxml\.svg: not a well-formed XML"),
     ("svg-html", ["info", "html.svg"], r"root element is <html>"),

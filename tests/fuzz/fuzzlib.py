@@ -189,7 +189,8 @@ def mutate_svg(data, rng):
         else:
             for a in list(el.attrib):
                 v = el.attrib[a]
-                nums = [t for t in v.replace(",", " ").split() if t.replace(".", "").replace("-", "").isdigit()]
+                nums = [t for t in v.replace(",", " ").split()
+                        if t.replace(".", "").replace("-", "").isdigit()]
                 if nums:
                     t = rng.choice(nums)
                     el.set(a, v.replace(t, rng.choice(["1e308", "-1e308", "nan", "0", t + "0"]), 1))
