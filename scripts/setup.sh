@@ -2,7 +2,8 @@
 # One-time (and idempotent, quick when done) set-up for a fresh Debian 12 machine, run as root:
 #   1. apt: FreeCAD, Xvfb, ImageMagick and the Python packages FreeCAD's own Python needs;
 #   2. a virtual environment at .venv with the package (editable) and its test extras;
-#   3. the checkout linked into FreeCAD's user Mod folder as "Origami".
+#   3. the checkout linked into FreeCAD's user Mod folder as "Origami";
+#   4. the node packages of the interop tier, in a cache outside the checkout.
 # Called by `make demo` and `make test`; safe to run again.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -48,4 +49,34 @@ if [ -f tools/link_mod.py ] && command -v freecadcmd >/dev/null; then
     */Mod/*) echo "setup: workbench linked at $link" ;;
     *) echo "setup: linking the workbench into FreeCAD's Mod folder failed: $link"; exit 1 ;;
   esac
+fi
+
+# 4. Node packages for the interop tier (Origami Simulator's importer under jsdom, the FOLD library,
+#    Rabbit Ear), pinned by ../shared/tools/origami-simulator/package-lock.json and installed with
+#    `npm ci --ignore-scripts` into a cache outside the checkout, keyed by the lock file's hash:
+#    $ORIGAMI_NPM_CACHE (default /var/cache/freecad-origami)/npm-<hash>/node_modules.
+#    tests/interop/conftest.py finds it the same way. Without node or the shared tools this step
+#    only says so: the interop tier then skips, or fails with CI=true.
+OS_TOOLS="${ORIGAMI_SHARED:-$ROOT/../shared}/tools/origami-simulator"
+if [ ! -f "$OS_TOOLS/package-lock.json" ]; then
+  echo "setup: $OS_TOOLS/package-lock.json not found: interop tier consumers not installed"
+elif ! command -v npm >/dev/null || ! command -v node >/dev/null; then
+  echo "setup: node/npm not found: interop tier consumers not installed"
+else
+  lock_hash=$(sha256sum "$OS_TOOLS/package-lock.json" | cut -c1-16)
+  npm_root=${ORIGAMI_NPM_CACHE:-/var/cache/freecad-origami}
+  npm_dir="$npm_root/npm-$lock_hash"
+  if [ ! -f "$npm_dir/.installed" ]; then
+    echo "setup: installing node packages into $npm_dir"
+    mkdir -p "$npm_root" test-output
+    tmp=$(mktemp -d "$npm_root/.npm-$lock_hash.XXXXXX")
+    cp "$OS_TOOLS/package.json" "$OS_TOOLS/package-lock.json" "$tmp/"
+    if ! (cd "$tmp" && npm ci --ignore-scripts --no-audit --no-fund --loglevel=error) \
+         > test-output/npm.log 2>&1; then
+      cat test-output/npm.log; rm -rf "$tmp"; echo "setup: npm ci failed"; exit 1
+    fi
+    touch "$tmp/.installed"
+    # atomic: a concurrent set-up that finished first wins, ours is dropped
+    if [ -f "$npm_dir/.installed" ]; then rm -rf "$tmp"; else rm -rf "$npm_dir"; mv "$tmp" "$npm_dir"; fi
+  fi
 fi
