@@ -4,7 +4,7 @@ SHELL := /bin/bash
 OUT ?= out/demo
 VENV_PY := .venv/bin/python
 
-.PHONY: setup demo test test-core test-core-system test-app test-gui bench clean
+.PHONY: setup demo test test-core test-core-system test-app test-gui test-interop bench clean
 
 setup:
 	@bash scripts/setup.sh
@@ -23,6 +23,9 @@ test-app: setup
 
 test-gui: setup
 	bash tests/gui/run.sh
+
+test-interop: setup
+	$(VENV_PY) -m pytest tests/interop -q -p no:cacheprovider
 
 bench: setup
 	$(VENV_PY) benchmarks/run.py

@@ -70,6 +70,7 @@ else
     echo "setup: installing node packages into $npm_dir"
     mkdir -p "$npm_root" test-output
     tmp=$(mktemp -d "$npm_root/.npm-$lock_hash.XXXXXX")
+    chmod 755 "$tmp"
     cp "$OS_TOOLS/package.json" "$OS_TOOLS/package-lock.json" "$tmp/"
     if ! (cd "$tmp" && npm ci --ignore-scripts --no-audit --no-fund --loglevel=error) \
          > test-output/npm.log 2>&1; then

@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # All test tiers; exits non-zero if any tier fails or runs no test.
 #   core (venv: current numpy/scipy), core-system (Debian's Python: numpy 1.24 / scipy 1.10, the
-#   versions FreeCAD embeds), app (freecadcmd headless), gui (FreeCAD under Xvfb).
+#   versions FreeCAD embeds), app (freecadcmd headless), gui (FreeCAD under Xvfb), interop (the
+#   demo's and export's files opened by Origami Simulator's importer, the FOLD library, Rabbit Ear,
+#   ezdxf and cadquery: tests/interop).
 set -uo pipefail
 cd "$(dirname "$0")/.."
 mkdir -p test-output
@@ -29,6 +31,11 @@ for tier in app gui; do
   rc=$?
   if [ "$rc" -ne 0 ]; then status=1; summary+=("$tier: FAILED (exit $rc)"); else summary+=("$tier: ok"); fi
 done
+
+echo "=== tier interop ==="
+.venv/bin/python -m pytest tests/interop -q -p no:cacheprovider 2>&1 | tee test-output/interop.log
+rc=${PIPESTATUS[0]}
+if [ "$rc" -ne 0 ]; then status=1; summary+=("interop: FAILED (pytest exit $rc)"); else summary+=("interop: ok"); fi
 
 echo "=== summary ==="
 printf '%s\n' "${summary[@]}"
