@@ -110,8 +110,18 @@ def is_graph_frame(frame):
 
 
 def is_flat(frame):
+    """In the xy plane (2D coordinates or z = 0): a crease pattern as the consumers read one."""
     xs = frame.get("vertices_coords") or []
     return all(len(p) == 2 or abs(p[2]) < 1e-9 for p in xs)
+
+
+def is_planar(frame):
+    """All vertices in one plane (any plane: Origami Simulator's own files lie in y = 0)."""
+    X = coords3(frame)
+    if len(X) < 4:
+        return True
+    s = np.linalg.svd(X - X.mean(0), compute_uv=False)
+    return bool(s[2] <= 1e-9 * max(s[0], 1e-300))
 
 
 def coords3(frame):
@@ -281,6 +291,30 @@ def match_points(ours, theirs, tol):
     tree = cKDTree(np.asarray(ours, float))
     d, i = tree.query(np.asarray(theirs, float))
     return [int(j) if dd <= tol else None for dd, j in zip(d, i)]
+
+
+def align_similar(ours, theirs, rel_tol=1e-4):
+    """theirs[i] ≈ T(ours[j]) for a similarity T (rotation or reflection, scale, shift) found from
+    centroids, RMS radii and principal axes; returns, for each of theirs, the index j of ours
+    (None where no point is within rel_tol of the drawing's size), best of the 8 axis choices."""
+    A = np.asarray(ours, float)[:, :2]
+    B = np.asarray(theirs, float)[:, :2]
+    ca, cb = A.mean(0), B.mean(0)
+    A0, B0 = A - ca, B - cb
+    k = np.sqrt((B0 ** 2).sum(1).mean() / (A0 ** 2).sum(1).mean())
+    _, _, Va = np.linalg.svd(A0, full_matrices=False)
+    _, _, Vb = np.linalg.svd(B0, full_matrices=False)
+    tol = rel_tol * float(np.ptp(B, axis=0).max())
+    best = None
+    for sx in (1.0, -1.0):
+        for sy in (1.0, -1.0):
+            for swap in (False, True):
+                Wa = Va[[1, 0]] if swap else Va
+                R = Vb.T @ np.diag([sx, sy]) @ Wa       # maps ours' axes onto theirs'
+                m = match_points(k * A0 @ R.T + cb, B, tol)
+                if best is None or m.count(None) < best.count(None):
+                    best = m
+    return best
 
 
 # --- tolerances -----------------------------------------------------------------------------

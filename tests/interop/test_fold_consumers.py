@@ -141,7 +141,8 @@ def test_fold_convert_runs_on_every_fold_file(outputs, consumers, work, fold_fil
 # --- fold angles ------------------------------------------------------------------------------
 def _angle_problems(outputs, name, res=None, tol_deg=1e-3):
     """FOLD's meaning of edges_foldAngle in every non-graph frame: no null, M < 0 < V (never 0),
-    B/F/U/C/J 0; in 3D frames equal to the geometric dihedral (tol_deg) with the letter's sign."""
+    B/F/U/C/J 0; in folded (non-planar) frames equal to the geometric dihedral (tol_deg), and
+    each letter of the dihedral's sign."""
     out = []
     frames = _frames(outputs, name)
     for k, frame in enumerate(frames):
@@ -160,8 +161,8 @@ def _angle_problems(outputs, name, res=None, tol_deg=1e-3):
                 (not S.sign_of(l) and l in "BFUCJ" and a != 0) or abs(a) > 180)]
             if wrong:
                 out.append(f"frame {k}: {len(wrong)} angles contradict the letter, e.g. {wrong[:4]}")
-        if S.is_flat(frame) or not frame.get("faces_vertices"):
-            continue
+        if S.is_planar(frame) or not frame.get("faces_vertices"):
+            continue   # a crease pattern: its angles are targets, not its geometry
         geo = S.geometric_fold_angles(frame)
         if angles is not None:
             off = [(e, round(a, 3), round(g, 3)) for e, (a, g) in enumerate(zip(angles, geo))

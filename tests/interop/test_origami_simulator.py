@@ -103,29 +103,24 @@ def test_svg_of_a_flat_foldable_design_matches_it(name, outputs, os_results):
     assert theirs == ours
 
 
-@pytest.mark.parametrize("name", ["export/miura.svg", "export/curved.svg"])
-def test_exported_svg_letters_per_edge_equal_the_fold_file(name, outputs, os_results):
-    """`export X.fold --svg` of a flat pattern: each imported edge, found by its end points
-    (the drawing is the pattern scaled, y flipped or not), has the FOLD file's letter."""
+@pytest.mark.parametrize("name", sorted(FLAT_FOLDABLE_SVG))
+def test_svg_letters_per_edge_equal_the_design(name, outputs, os_results):
+    """Each imported edge, found by its end points (the drawing is the design's crease pattern
+    moved, scaled and maybe mirrored: aligned by centroid, size and principal axes), has the
+    letter the design's FOLD file gives it."""
     raw, _ = _imported(os_results[name])
-    fold = json.loads((outputs / name.replace(".svg", ".fold")).read_text())
-    X = np.array(fold["vertices_coords"], float)[:, :2]
+    fold = json.loads((outputs / FLAT_FOLDABLE_SVG[name]).read_text())
     Y = np.array(raw["vertices_coords"], float)[:, [0, 2]]
-    best = None
-    for flip in (1.0, -1.0):
-        Z = X * [1.0, flip]
-        k = np.ptp(Y[:, 0]) / np.ptp(Z[:, 0])
-        W = Z * k
-        W += Y.min(0) - W.min(0)
-        m = S.match_points(W, Y, 1e-4 * np.ptp(Y, axis=0).max())
-        if best is None or m.count(None) < best.count(None):
-            best = m
-    assert None not in best, f"{best.count(None)} imported vertices are not vertices of the pattern"
+    assert len(Y) == len(fold["vertices_coords"]), \
+        f"{len(Y)} vertices imported, the design has {len(fold['vertices_coords'])}"
+    to_ours = S.align_similar(fold["vertices_coords"], Y)
+    assert None not in to_ours, f"{to_ours.count(None)} imported vertices are not the design's"
     letters = {frozenset(e): a for e, a in zip(fold["edges_vertices"], fold["edges_assignment"])}
-    wrong = [(k, letters.get(frozenset((best[a], best[b]))), got)
+    wrong = [(k, letters.get(frozenset((to_ours[a], to_ours[b]))), got)
              for k, ((a, b), got) in enumerate(zip(raw["edges_vertices"], raw["edges_assignment"]))
-             if letters.get(frozenset((best[a], best[b]))) != got]
-    assert not wrong, f"{len(wrong)} edges with another letter (edge, ours, imported): {wrong[:8]}"
+             if letters.get(frozenset((to_ours[a], to_ours[b]))) != got]
+    assert not wrong, f"{len(wrong)} of {len(raw['edges_vertices'])} edges with another letter " \
+                      f"(edge, design, imported): {wrong[:8]}"
 
 
 @pytest.mark.parametrize("name", ["demo/fabrication/miura.svg", "export/miura.svg"])
