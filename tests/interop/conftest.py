@@ -48,16 +48,17 @@ def _cli(*args, cwd=None, timeout=900):
 
 @pytest.fixture(scope="session")
 def outputs(work):
-    """TMP with demo/ (what `demo` writes) and export/ (what the CLI commands below write).
+    """TMP/files with demo/ (what `demo` writes) and export/ (what the CLI commands below write).
 
     ORIGAMI_INTEROP_OUTPUTS=DIR reuses a DIR an earlier session left (for working on the tests;
     ignored with CI=true)."""
     reuse = os.environ.get("ORIGAMI_INTEROP_OUTPUTS")
     if reuse and not S.CI:
         return Path(reuse)
-    demo = work / "demo"
+    files = work / "files"   # only what our commands write: the tests glob it
+    demo = files / "demo"
     _cli("demo", "--out", demo)
-    ex = work / "export"
+    ex = files / "export"
     ex.mkdir()
     _cli("design", "--example", "miura", "--out", ex / "miura.fold")
     _cli("export", ex / "miura.fold", "--fit", 150, "--svg", ex / "miura.svg",
@@ -72,7 +73,7 @@ def outputs(work):
          "--dxf", ex / "curved-plain.dxf")
     _cli("export", demo / "designs" / "snub-dodecahedron.fold", "--net", "--tabs", "--fit", 200,
          "--svg", ex / "snub-net.svg", "--dxf", ex / "snub-net.dxf", "--profile", "laser")
-    return work
+    return files
 
 
 def _rel(work, p):

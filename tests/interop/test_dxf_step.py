@@ -53,11 +53,14 @@ def test_dxf_header_extents_are_the_drawing(name, outputs):
     from ezdxf import bbox
     box = bbox.extents(doc.modelspace())
     assert box.has_data
-    lo = np.array(doc.header.get("$EXTMIN", (1e20, 1e20, 1e20))[:2], float)
-    hi = np.array(doc.header.get("$EXTMAX", (-1e20, -1e20, -1e20))[:2], float)
-    size = float(np.max(np.array(box.extmax[:2]) - np.array(box.extmin[:2])))
-    assert np.all(np.abs(lo - np.array(box.extmin[:2])) < 1e-6 * size + 1e-9), (lo, box.extmin)
-    assert np.all(np.abs(hi - np.array(box.extmax[:2])) < 1e-6 * size + 1e-9), (hi, box.extmax)
+    xy = lambda v: np.array(tuple(v)[:2], float)  # noqa: E731
+    lo = xy(doc.header.get("$EXTMIN", (1e20, 1e20, 1e20)))
+    hi = xy(doc.header.get("$EXTMAX", (-1e20, -1e20, -1e20)))
+    blo, bhi = xy(box.extmin), xy(box.extmax)
+    size = float(np.max(bhi - blo))
+    assert size > 0
+    assert np.all(np.abs(lo - blo) < 1e-6 * size + 1e-9), f"$EXTMIN {lo}, the drawing starts at {blo}"
+    assert np.all(np.abs(hi - bhi) < 1e-6 * size + 1e-9), f"$EXTMAX {hi}, the drawing ends at {bhi}"
 
 
 @pytest.mark.parametrize("name", sorted(ORIPA))

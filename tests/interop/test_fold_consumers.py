@@ -165,14 +165,19 @@ def _angle_problems(outputs, name, res=None, tol_deg=1e-3):
             continue   # a crease pattern: its angles are targets, not its geometry
         geo = S.geometric_fold_angles(frame)
         if angles is not None:
+            # ±180° are one fold seen from two sides: differences are taken modulo 360°
+            wrap = lambda d: abs((d + 180.0) % 360.0 - 180.0)  # noqa: E731
             off = [(e, round(a, 3), round(g, 3)) for e, (a, g) in enumerate(zip(angles, geo))
-                   if g is not None and a is not None and abs(a - g) > tol_deg]
+                   if g is not None and a is not None and wrap(a - g) > tol_deg]
             if off:
-                worst = max(abs(a - g) for _, a, g in off)
+                worst = max(wrap(a - g) for _, a, g in off)
                 out.append(f"frame {k}: {len(off)} angles differ from the geometry (worst {worst:.3g}°, "
                            f"e.g. edge, file, geometry {off[:3]})")
+        # a face folded flat onto its neighbour (±180°) has no sign in the geometry of the two
+        # faces alone (it takes the layer order): such edges are not judged here
         contra = [(e, l, round(g, 2)) for e, (l, g) in enumerate(zip(letters, geo))
-                  if g is not None and S.sign_of(l) and abs(g) > 1e-6 and math.copysign(1, g) != S.sign_of(l)]
+                  if g is not None and S.sign_of(l) and 1e-6 < abs(g) < 180.0 - 1e-6 and
+                  math.copysign(1, g) != S.sign_of(l)]
         if contra:
             out.append(f"frame {k}: {len(contra)} letters contradict the geometry, e.g. {contra[:4]}")
     return out
