@@ -4,7 +4,7 @@ SHELL := /bin/bash
 OUT ?= out/demo
 VENV_PY := .venv/bin/python
 
-.PHONY: setup demo test test-core test-core-system test-fuzz test-app test-gui test-freecad1 bench clean
+.PHONY: setup demo test test-core test-core-system test-fuzz test-interop test-app test-gui test-freecad1 bench clean
 
 setup:
 	@bash scripts/setup.sh
@@ -18,6 +18,9 @@ test: setup
 test-core: setup
 	$(VENV_PY) -m pytest tests/core -q
 
+test-core-system: setup
+	@bash scripts/test.sh core-system
+
 test-fuzz: setup
 	@bash scripts/test.sh fuzz
 
@@ -26,6 +29,9 @@ test-app: setup
 
 test-gui: setup
 	bash tests/gui/run.sh
+
+test-interop: setup
+	$(VENV_PY) -m pytest tests/interop -q -p no:cacheprovider
 
 # the app and GUI tiers in FreeCAD 1.0.0 (a Debian 13 chroot, built on first use; root)
 test-freecad1:

@@ -2,8 +2,10 @@
 # All test tiers; exits non-zero if any tier fails or runs no test.
 #   core (venv: current numpy/scipy), core-system (Debian's Python: numpy 1.24 / scipy 1.10, the
 #   versions FreeCAD embeds), fuzz (venv only: 10,000 seeded mutations of the real files through
-#   the readers and writers, tests/fuzz), app (freecadcmd headless), gui (FreeCAD under Xvfb),
-#   freecad1 (app and GUI again in FreeCAD 1.0.0: a Debian 13 chroot, built when missing).
+#   the readers and writers, tests/fuzz), interop (the demo's and export's files opened by Origami
+#   Simulator's importer, the FOLD library, Rabbit Ear, ezdxf and cadquery: tests/interop),
+#   app (freecadcmd headless), gui (FreeCAD under Xvfb), freecad1 (app and GUI again in
+#   FreeCAD 1.0.0: a Debian 13 chroot, built when missing).
 # Usage: scripts/test.sh [TIER ...]   (default: every tier; e.g. `scripts/test.sh fuzz`)
 set -uo pipefail
 cd "$(dirname "$0")/.."
@@ -21,7 +23,7 @@ run_pytest() {  # name python
 }
 
 tiers=("$@")
-[ ${#tiers[@]} -eq 0 ] && tiers=(core core-system fuzz app gui freecad1)
+[ ${#tiers[@]} -eq 0 ] && tiers=(core core-system fuzz interop app gui freecad1)
 wants() { local t; for t in "${tiers[@]}"; do [ "$t" = "$1" ] && return 0; done; return 1; }
 
 wants core && run_pytest core .venv/bin/python
@@ -34,6 +36,13 @@ if wants fuzz; then
   if [ "$rc" -ne 0 ]; then status=1; summary+=("fuzz: FAILED (pytest exit $rc)"); else summary+=("fuzz: ok"); fi
 fi
 
+if wants interop; then
+  echo "=== tier interop ==="
+  .venv/bin/python -m pytest tests/interop -q -p no:cacheprovider 2>&1 | tee test-output/interop.log
+  rc=${PIPESTATUS[0]}
+  if [ "$rc" -ne 0 ]; then status=1; summary+=("interop: FAILED (pytest exit $rc)"); else summary+=("interop: ok"); fi
+fi
+
 for tier in app gui freecad1; do
   wants "$tier" || continue
   echo "=== tier $tier ==="
@@ -44,6 +53,7 @@ for tier in app gui freecad1; do
   rc=$?
   if [ "$rc" -ne 0 ]; then status=1; summary+=("$tier: FAILED (exit $rc)"); else summary+=("$tier: ok"); fi
 done
+
 
 echo "=== summary ==="
 printf '%s\n' "${summary[@]}"
