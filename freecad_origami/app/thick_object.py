@@ -365,19 +365,23 @@ def default_thickness(surface):
 
 
 def make_thick_panels(doc, source, thickness=None, method="tapered", rho_max=0.0,
-                      hinge_gap=0.0, kerf=0.0, hinges="none", hinge_size=0.0,
+                      hinge_gap=None, kerf=0.0, hinges="none", hinge_size=0.0,
                       name="ThickPanels", label=None):
     """Add an ``OrigamiThickPanels`` on ``source`` to ``doc``, recompute it, return it.
 
     ``thickness`` None: :func:`default_thickness` of the source. ``rho_max`` in degrees
-    (0 = the design's fold range). On a failure the object is removed again and the error
-    raised, so the document is never left half-changed.
+    (0 = the design's fold range). ``hinge_gap`` None: 5 % of the thickness
+    (``fabrication.thick.DEFAULT_GAP_REL``), so panels never touch along their hinges (0 makes
+    them touch, which FreeCAD's shape check reports as a self-intersecting compound). On a
+    failure the object is removed again and the error raised, so the document is never left
+    half-changed.
     """
     surface = surface_of(source)  # a clear error before anything is added
     if thickness is not None:
         thickness = check_number(thickness, "thickness", positive=True)
     rho_max = check_number(rho_max or 0.0, "rho_max", minimum=0.0, maximum=180.0, unit="deg")
-    hinge_gap = check_number(hinge_gap, "hinge_gap", minimum=0.0)
+    if hinge_gap is not None:
+        hinge_gap = check_number(hinge_gap, "hinge_gap", minimum=0.0)
     kerf = check_number(kerf, "kerf", minimum=0.0)
     hinge_size = check_number(hinge_size, "hinge_size", minimum=0.0)
     if method not in METHODS:
@@ -391,6 +395,9 @@ def make_thick_panels(doc, source, thickness=None, method="tapered", rho_max=0.0
         obj.Thickness = float(default_thickness(surface) if thickness is None else thickness)
         obj.Method = method
         obj.RhoMax = float(rho_max or 0.0)
+        if hinge_gap is None:
+            from ..fabrication.thick import DEFAULT_GAP_REL
+            hinge_gap = DEFAULT_GAP_REL * float(obj.Thickness.Value)
         obj.HingeGap = float(hinge_gap)
         obj.Kerf = float(kerf)
         obj.Hinges = hinges

@@ -54,6 +54,12 @@ TOUCH_REL = 1e-9
 
 
 # --------------------------------------------------------------------------- geometry
+
+# clearance a glue tab keeps from every other outline, in tab heights
+TAB_CLEARANCE = 0.02
+# flattest side a fallback glue tab may have, degrees
+MIN_TAB_SIDE_ANGLE = 10.0
+
 def _signed_area(P):
     x, y = P[:, 0], P[:, 1]
     return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
@@ -667,8 +673,12 @@ def net(surface, *, tabs=False, tab_width=None, tab_angle=45.0, root=0, tree="bf
         he_of_seg = {int(s): h for h, s in enumerate(seg_of_he) if s >= 0}
         # full tab first; then lower and steeper ones (a tab's sides leave the corners at
         # the side angle, so only a smaller angle fits into a narrow gap between panels)
-        configs = [(1.0, tab_angle), (0.5, tab_angle), (1.0, tab_angle / 2),
-                   (0.5, tab_angle / 2), (0.5, tab_angle / 4), (0.25, tab_angle / 8)]
+        # (never flatter than MIN_TAB_SIDE_ANGLE: Origami Simulator's importer removes a
+        # corner whose two lines bend by less than about 8°, and a cutter blurs it too)
+        configs = [(f, a) for f, a in
+                   [(1.0, tab_angle), (0.5, tab_angle), (1.0, tab_angle / 2),
+                    (0.5, tab_angle / 2), (0.5, tab_angle / 4), (0.25, tab_angle / 4)]
+                   if a >= min(tab_angle, MIN_TAB_SIDE_ANGLE)]
         for pid in sorted(by_pair):
             copies = sorted(by_pair[pid], key=lambda s: s_panel[s])
             # every candidate (config-major, then copy) is tested against the same index
@@ -688,15 +698,21 @@ def net(surface, *, tabs=False, tab_width=None, tab_angle=45.0, root=0, tree="bf
                     inset = h / tan
                     # CCW: a→b runs clockwise around the tab (it is outside), so start at b
                     T = np.array([b, a, a + h * nr + inset * d, b + h * nr - inset * d])
-                    trials.append((s, int(island_of[s_panel[s]]), T))
+                    # tested with its free corners moved out by 2 % of its height: a tab
+                    # whose corner merely touches another outline passes the overlap test,
+                    # but a cutter (or Origami Simulator's vertex merge) joins the two lines
+                    m = TAB_CLEARANCE * h
+                    T_test = np.array([b, a, a + (h + m) * nr + (inset - m) * d,
+                                       b + (h + m) * nr - (inset - m) * d])
+                    trials.append((s, int(island_of[s_panel[s]]), T, T_test))
             free = np.zeros(len(trials), dtype=bool)
             for I in {t[1] for t in trials}:
                 ks = [k for k, t in enumerate(trials) if t[1] == I]
-                free[ks] = ~indexes[I].blocked_each([trials[k][2] for k in ks])
+                free[ks] = ~indexes[I].blocked_each([trials[k][3] for k in ks])
             if not free.any():
                 failures.append(pid)
                 continue
-            s, I, T = trials[int(np.argmax(free))]
+            s, I, T, _ = trials[int(np.argmax(free))]
             indexes[I].add([T], ("tab", len(tab_list)))
             tab_of_he[he_of_seg[s]] = len(tab_list)
             tab_list.append(Tab(polygon=T, pair_id=pid, panel=int(s_panel[s]), segment=int(s)))

@@ -90,7 +90,7 @@ def _fallback_rho(surface):
 
 
 def make_thick_panels(source=None, doc=None, thickness=None, method="tapered", rho_max=None,
-                      hinge_gap=0.0, kerf=0.0, hinges="none", hinge_size=0.0):
+                      hinge_gap=None, kerf=0.0, hinges="none", hinge_size=0.0):
     """Add an ``OrigamiThickPanels`` on ``source`` (default: the selection) as one undoable
     step; hides the source in the GUI. Returns the new object.
 

@@ -254,6 +254,7 @@ def write_crease_dxf(pattern, path, *, profile="plain", kerf=0.0, dash=5.0, gap=
         counts[layer] += 1
 
     n_outlines = 0
+    drawn_outlines = outlines      # what is drawn: the laser profile's offset outlines
     if profile == "plain":
         for (a, b), k in zip(S, dr.kinds):
             line(a, b, _KIND_LAYER.get(k, "FACET"))
@@ -266,6 +267,7 @@ def write_crease_dxf(pattern, path, *, profile="plain", kerf=0.0, dash=5.0, gap=
             line(a, b, layer)
     else:  # laser
         tiny = 1e-9 * size
+        drawn_outlines = []
         for loop in outlines:
             Q = _clean_loop(loop, tiny)
             if len(Q) < 3:
@@ -273,6 +275,7 @@ def write_crease_dxf(pattern, path, *, profile="plain", kerf=0.0, dash=5.0, gap=
             if kerf > 0:
                 Q = offset_polygon(Q, 0.5 * kerf, miter_limit=miter_limit)
                 Q = _clean_loop(Q, tiny)
+            drawn_outlines.append(Q)
             msp.add_lwpolyline([(float(x), float(y)) for x, y in Q], format="xy", close=True,
                                dxfattribs={"layer": "CUT", "color": LAYERS["CUT"]})
             counts["CUT"] += 1
@@ -296,13 +299,12 @@ def write_crease_dxf(pattern, path, *, profile="plain", kerf=0.0, dash=5.0, gap=
             else:
                 line(a, b, "CUT")
 
+    # extents: the bounding box of what is drawn (the laser outlines as offset by the kerf)
     pts = [np.asarray(S, float).reshape(-1, 2)] + [np.asarray(o, float).reshape(-1, 2)
-                                                   for o in outlines]
+                                                   for o in drawn_outlines]
     pts = np.concatenate(pts) if pts else np.zeros((0, 2))
     if len(pts):
         lo, hi = pts.min(axis=0), pts.max(axis=0)
-        if kerf > 0 and profile == "laser":
-            lo, hi = lo - kerf, hi + kerf     # the offset outlines lie up to ~kerf outside
         emin, emax = (float(lo[0]), float(lo[1]), 0.0), (float(hi[0]), float(hi[1]), 0.0)
         try:  # ezdxf copies the model space layout's extents into the header on save
             msp.dxf.extmin, msp.dxf.extmax = emin, emax

@@ -284,3 +284,37 @@ def test_developable_tube_rejoins_coincident_copies():
         C = nt.segments[nt.kinds == "C"]
         keys = {tuple(sorted([tuple(np.round(a, 9)), tuple(np.round(b, 9))])) for a, b in C}
         assert len(keys) == len(C)
+
+
+def _point_segment_distance(p, a, b):
+    d = b - a
+    t = min(max(float((p - a) @ d) / float(d @ d), 0.0), 1.0)
+    return float(np.hypot(*(a + t * d - p)))
+
+
+def test_glue_tabs_keep_clear_of_other_outlines_and_have_visible_corners():
+    """Issue 11: on the designed snub's net two tab corners lay 1e-4 of an edge from another
+    outline line (a cutter, and Origami Simulator's vertex merge, join them), and a flat fallback
+    tab (5.6° sides) had corners that Origami Simulator's importer removes as redundant (it drops
+    a vertex whose two lines bend by less than ~8.1°)."""
+    from freecad_origami.core.recipes import design_example
+    from freecad_origami.fabrication import nets as N
+    d = design_example("snub-dodecahedron")
+    n = net(d.surface, tabs=True)
+    assert len(n.tabs) >= 55 and len(n.tabs) + len(n.tab_failures) == 59   # 59 cut pairs
+    assert not n.overlaps
+    segments = [(L[i], L[(i + 1) % len(L)]) for L in n.outlines for i in range(len(L))]
+    for t in n.tabs:
+        P = np.asarray(t.polygon, float)
+        base = P[1] - P[0]
+        h = abs(float(np.cross(base, P[2] - P[0]))) / float(np.hypot(*base))
+        for k in (2, 3):
+            p = P[k]
+            near = min(_point_segment_distance(p, a, b) for a, b in segments
+                       if not (np.allclose(a, p) or np.allclose(b, p)))
+            assert near >= 0.5 * N.TAB_CLEARANCE * h, (t.pair_id, near, h)
+        # every corner of the tab bends the outline by more than 8.1°
+        for k in range(4):
+            u, v = P[k - 1] - P[k], P[(k + 1) % 4] - P[k]
+            c = float(u @ v) / float(np.hypot(*u) * np.hypot(*v))
+            assert abs(c + 1.0) > 0.01, (t.pair_id, k, math.degrees(math.acos(c)))
