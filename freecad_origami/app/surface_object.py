@@ -254,7 +254,12 @@ def write_surface(obj, surface):
     obj.EdgeVertices = [int(i) for i in surface.edges.ravel()]
     obj.Assignment = "".join(str(a) for a in surface.assignment)
     fa = np.asarray(surface.fold_angle, dtype=float)
-    obj.FoldAngles = [] if np.isnan(fa).all() else [float(a) for a in fa]
+    if np.isnan(fa).all():
+        obj.FoldAngles = []
+        return
+    # a border edge does not fold: 0 (as FOLD says), not the "unknown" nan of the property editor
+    fa = np.where(np.isnan(fa) & (np.asarray(surface.assignment) == "B"), 0.0, fa)
+    obj.FoldAngles = [float(a) for a in fa]
 
 
 def make_surface_object(doc, surface, name="Surface", label=None, source_file=""):

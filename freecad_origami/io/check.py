@@ -205,8 +205,10 @@ def check(source, *, angle_tol_degrees=1e-3, kawasaki_tol_degrees=0.01, planarit
         return _check_svg(path, opts)
     if ext == ".dxf":
         return _check_dxf(path)
+    if ext in (".step", ".stp"):
+        return _check_step(path)
     raise FileFormatError(f"{path}: unknown file extension {ext or '(none)'!r}; check reads "
-                          f".fold, .obj, .svg, .dxf")
+                          f".fold, .obj, .svg, .dxf, .step")
 
 
 # ============================================================================ FOLD
@@ -921,6 +923,64 @@ def _check_dxf(path):
 
 def _xy(p):
     return "unset" if p is None else f"({float(p[0]):.6g}, {float(p[1]):.6g})"
+
+
+# ============================================================================ STEP
+def _check_step(path, touch_rel=1e-6):
+    """Thick-panel solids in a STEP file (read with cadquery/OCP, the optional ``step``
+    extra): at least one solid, every solid valid and closed, and no two solids touching or
+    overlapping (panels that touch along a hinge make the compound self-intersecting for
+    FreeCAD's shape check, and a printer or CNC fuses them). Two solids "touch" when their
+    distance is below ``touch_rel`` of the model's size. The bounding box is a note (the
+    size to compare with the cut sheets)."""
+    try:
+        import cadquery as cq
+        from OCP.BRepExtrema import BRepExtrema_DistShapeShape
+    except ImportError:
+        raise FileFormatError(f"{path}: checking STEP needs the optional package cadquery "
+                              f"(pip install cadquery)") from None
+    try:
+        if not os.path.isfile(path):
+            raise OSError("no such file")
+        solids = cq.importers.importStep(str(path)).solids().vals()
+    except Exception as exc:        # noqa: BLE001 - OCP raises plain exceptions
+        raise FileFormatError(f"{path}: not a readable STEP file: {exc}") from None
+    rep = CheckReport(path, "STEP")
+    sink = _Sink()
+    if not solids:
+        sink.add("step-empty", "the file holds no solid")
+    boxes = []
+    for i, sol in enumerate(solids):
+        if not sol.isValid():
+            sink.add("step-invalid", f"solid {i} is not a valid solid", kind="solid", index=i)
+        if not all(sh.Closed() for sh in sol.Shells()):
+            sink.add("step-open", f"solid {i} is not closed", kind="solid", index=i)
+        bb = sol.BoundingBox()
+        boxes.append((bb.xmin, bb.ymin, bb.zmin, bb.xmax, bb.ymax, bb.zmax))
+    if boxes:
+        B = np.array(boxes, float)
+        lo, hi = B[:, :3].min(axis=0), B[:, 3:].max(axis=0)
+        size = float(np.linalg.norm(hi - lo)) or 1.0
+        tol = touch_rel * size
+        touching = []
+        for i in range(len(B)):
+            near = np.flatnonzero(np.all(B[i + 1:, :3] <= B[i, 3:] + tol, axis=1) &
+                                  np.all(B[i + 1:, 3:] >= B[i, :3] - tol, axis=1)) + i + 1
+            for j in near:
+                d = BRepExtrema_DistShapeShape(solids[i].wrapped, solids[int(j)].wrapped)
+                if d.IsDone() and d.Value() <= tol:
+                    touching.append((i, int(j)))
+        for i, j in touching[:20]:
+            sink.add("step-touch", f"solids {i} and {j} touch or overlap: FreeCAD's shape "
+                     f"check calls the compound self-intersecting (leave a hinge gap)",
+                     kind="solid", index=[i, j])
+        if len(touching) > 20:
+            sink.add("step-touch", f"… and {len(touching) - 20} more pairs of solids touch")
+        ext = hi - lo
+        rep.notes.append(f"{len(solids)} solid(s), bounding box {ext[0]:.6g} × {ext[1]:.6g} "
+                         f"× {ext[2]:.6g} (file units, mm for our files)")
+    rep.problems = sink.problems
+    return rep._split()
 
 
 # ============================================================================ command line

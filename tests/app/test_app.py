@@ -140,7 +140,10 @@ class TestSurfaceObject(_DocCase):
         self.assertEqual([tuple(p) for p in back.panels], [tuple(p) for p in s.panels])
         np.testing.assert_array_equal(back.edges, s.edges)
         np.testing.assert_array_equal(back.assignment, s.assignment)
-        self.assertTrue(_same_floats(back.fold_angle, s.fold_angle))
+        # border edges do not fold: stored as 0 (issue 13: the property editor showed nan)
+        want = np.where(np.isnan(s.fold_angle) & (s.assignment == "B"), 0.0, s.fold_angle)
+        self.assertTrue(_same_floats(back.fold_angle, want))
+        self.assertFalse(np.isnan(np.asarray(obj.FoldAngles)[s.assignment == "B"]).any())
         # folded shape: same area as the flat pattern (isometry), one face per panel
         self.assertAlmostEqual(obj.Shape.Area, float(miura_ori(3, 5).panel_areas.sum()),
                                delta=1e-9 * obj.Shape.Area)
@@ -195,7 +198,9 @@ class TestSurfaceObject(_DocCase):
         obj.SourceFile = ""  # nothing to embed
         verts, panels = _vectors(obj), _panels(obj)
         assignment, angles, edges = obj.Assignment, list(obj.FoldAngles), list(obj.EdgeVertices)
-        self.assertTrue(any(math.isnan(a) for a in angles))  # boundary targets unknown
+        # border edges do not fold: 0, never the property editor's nan (issue 13 item 9)
+        self.assertFalse(any(math.isnan(a) for a, c in zip(angles, assignment) if c == "B"))
+        self.assertTrue(any(a == 0.0 for a, c in zip(angles, assignment) if c == "B"))
         name = obj.Name
         path = os.path.join(self.tmp, "miura.FCStd")
         self.doc.saveAs(path)

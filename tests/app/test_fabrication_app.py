@@ -72,9 +72,27 @@ class _DocCase(unittest.TestCase):
 
 
 class TestThickPanelsObject(_DocCase):
-    def test_folded_miura_gives_one_valid_solid_per_panel(self):
+    def test_default_hinge_gap_keeps_panels_apart(self):
+        """Issue 11 item 9: with a hinge gap of 0 the panels touch along their hinges and
+        FreeCAD's shape check calls the compound self-intersecting; the default gap is 5 % of
+        the thickness and no two solids touch."""
         src = self.surface(0.5)
         obj = to.make_thick_panels(self.doc, src, thickness=2.0, rho_max=120)
+        self.assertAlmostEqual(obj.HingeGap.Value, 0.1, places=12)
+        touching = to.make_thick_panels(self.doc, src, thickness=2.0, rho_max=120,
+                                        hinge_gap=0.0, name="Touching")
+        for o, apart in ((obj, True), (touching, False)):
+            sol = o.Shape.Solids
+            d = min(sol[i].distToShape(sol[j])[0]
+                    for i in range(len(sol)) for j in range(i + 1, len(sol)))
+            if apart:
+                self.assertGreater(d, 1e-3, o.Name)
+            else:
+                self.assertLess(d, 1e-7, o.Name)
+
+    def test_folded_miura_gives_one_valid_solid_per_panel(self):
+        src = self.surface(0.5)
+        obj = to.make_thick_panels(self.doc, src, thickness=2.0, rho_max=120, hinge_gap=0.0)
         self.assertTrue(to.is_thick_object(obj))
         self.assertTrue(obj.isValid(), obj.State)
         self.assertNotIn("Touched", obj.State)
@@ -101,14 +119,15 @@ class TestThickPanelsObject(_DocCase):
 
     def test_offset_method_matches_numpy(self):
         src = self.surface(0.5)
-        obj = to.make_thick_panels(self.doc, src, thickness=1.5, method="offset", rho_max=150)
+        obj = to.make_thick_panels(self.doc, src, thickness=1.5, method="offset", rho_max=150,
+                                   hinge_gap=0.0)
         tp = thick_panels(_miura(0.5), 1.5, method="offset", rho_max=150, side="auto")
         self.assertEqual(obj.NumSolids, 16)
         self.assertLess(_rel(obj.Volume.Value, tp.total_volume), 1e-6)
 
     def test_panels_follow_the_design(self):
         src = self.surface(0.5)
-        obj = to.make_thick_panels(self.doc, src, thickness=2.0, rho_max=120)
+        obj = to.make_thick_panels(self.doc, src, thickness=2.0, rho_max=120, hinge_gap=0.0)
         before = _shape_points(obj.Shape)
         _set_vertices(src, _miura(0.8).vertices)
         self.assertIn("Touched", src.State)
@@ -136,7 +155,7 @@ class TestThickPanelsObject(_DocCase):
 
     def test_follows_the_source_placement(self):
         src = self.surface(0.5)
-        obj = to.make_thick_panels(self.doc, src, thickness=2.0, rho_max=120)
+        obj = to.make_thick_panels(self.doc, src, thickness=2.0, rho_max=120, hinge_gap=0.0)
         bb0 = obj.Shape.BoundBox
         src.Placement = FreeCAD.Placement(FreeCAD.Vector(100, 0, 0), FreeCAD.Rotation())
         self.doc.recompute()
@@ -147,7 +166,8 @@ class TestThickPanelsObject(_DocCase):
 
     def test_hinges_add_valid_solids(self):
         src = self.surface(0.5)
-        obj = to.make_thick_panels(self.doc, src, thickness=2.0, rho_max=120, hinges="knuckle")
+        obj = to.make_thick_panels(self.doc, src, thickness=2.0, rho_max=120, hinges="knuckle",
+                                   hinge_gap=0.0)
         n_fold = len(_miura(0.5).foldlines)
         self.assertEqual(obj.NumPanelSolids, 16)
         self.assertEqual(obj.NumSolids, 16 + n_fold * 4)  # 3 knuckles + 1 pin per crease
@@ -173,7 +193,7 @@ class TestThickPanelsObject(_DocCase):
         d.PanelIndices = [int(i) for p in s.panels for i in p]
         d.EdgeVertices = [int(i) for i in s.edges.ravel()]
         d.Assignment = "".join(s.assignment)
-        obj = to.make_thick_panels(self.doc, d, thickness=2.0, rho_max=120)
+        obj = to.make_thick_panels(self.doc, d, thickness=2.0, rho_max=120, hinge_gap=0.0)
         self.assertEqual(obj.NumSolids, 16)
         pat = cpo.make_crease_pattern(self.doc, d)
         self.assertEqual(pat.NumSegments, len(s.edges))
@@ -186,7 +206,7 @@ class TestThickPanelsObject(_DocCase):
         src = self.surface(0.5)
         design = design_object.make_design_object(self.doc, base=src)
         # a design has no target angles: RhoMax 0 takes the current fold angles
-        obj = to.make_thick_panels(self.doc, design, thickness=2.0, rho_max=0)
+        obj = to.make_thick_panels(self.doc, design, thickness=2.0, rho_max=0, hinge_gap=0.0)
         self.assertTrue(obj.isValid(), obj.State)
         self.assertEqual(obj.NumSolids, 16)
         want = thick_panels(design_object.surface_from_design(design), 1.0).total_volume
@@ -207,7 +227,7 @@ class TestThickPanelsObject(_DocCase):
 
     def test_bad_parameters_raise_clear_errors(self):
         src = self.surface(0.5)
-        obj = to.make_thick_panels(self.doc, src, thickness=2.0, rho_max=120)
+        obj = to.make_thick_panels(self.doc, src, thickness=2.0, rho_max=120, hinge_gap=0.0)
         # values the property itself refuses: put back at once, one line, no recompute
         for prop, value, message in (("Thickness", 0.0, "Thickness must be > 0 mm"),
                                      ("RhoMax", 200.0, "RhoMax must be in [0°, 180°)")):
@@ -240,9 +260,9 @@ class TestThickPanelsObject(_DocCase):
         n = len(self.doc.Objects)
         box = self.doc.addObject("Part::Box", "Box")
         with self.assertRaises(freecad_origami.InvalidSurfaceError):
-            to.make_thick_panels(self.doc, box, thickness=1.0)
+            to.make_thick_panels(self.doc, box, thickness=1.0, hinge_gap=0.0)
         with self.assertRaises(freecad_origami.OrigamiError):
-            to.make_thick_panels(self.doc, src, thickness=1.0, rho_max=0)
+            to.make_thick_panels(self.doc, src, thickness=1.0, rho_max=0, hinge_gap=0.0)
         self.assertEqual(len(self.doc.Objects), n + 1)
 
     def test_save_close_reopen(self):

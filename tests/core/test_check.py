@@ -237,3 +237,26 @@ def test_flat_key_frame_without_flat_foldability_takes_the_motion_target():
     mv = [i for i, a in enumerate(d["edges_assignment"]) if a in "MV"]
     assert all(ang[i] != 0 for i in mv)
     assert any(abs(abs(ang[i]) - 180) > 1 for i in mv)      # some target from the motion
+
+
+def test_check_step_finds_touching_panels_and_passes_a_hinge_gap(tmp_path):
+    """Issue 11 item 9: with hinge gap 0 the thick panels touch along every hinge (FreeCAD's
+    shape check: SelfIntersect on the compound); `check` reads the STEP file and says so, and
+    the default gap (5 % of the thickness) gives a clean file."""
+    pytest.importorskip("cadquery", reason="cadquery (optional) is not installed")
+    from freecad_origami.core.recipes import design_example
+    from freecad_origami.fabrication.thick import thick_panels
+    from freecad_origami.io.step import write_step
+    from freecad_origami.io.check import check
+    d = design_example("miura-folded")
+    s = d.surface
+    touching, apart = tmp_path / "touching.step", tmp_path / "apart.step"
+    write_step(thick_panels(s, 0.05, rho_max=170, hinge_gap=0.0), touching)
+    write_step(thick_panels(s, 0.05, rho_max=170, hinge_gap=None), apart)
+    bad = check(touching)
+    assert bad.format == "STEP" and not bad.ok
+    n_hinges = len(s.foldlines)
+    assert bad.codes().get("step-touch", 0) >= min(20, n_hinges), bad.text()
+    good = check(apart)
+    assert good.ok, good.text()
+    assert any("solid(s), bounding box" in n for n in good.notes)

@@ -133,6 +133,9 @@ def test_demo_writes_outputs(tmp_path):
             bb = cq.importers.importStep(str(out / "fabrication" / "miura-thick.step")).val() \
                 .BoundingBox()
             assert 50.0 < max(bb.xlen, bb.ylen, bb.zlen) <= 200.0 + 1e-6
+            # valid, closed panels, no two touching (the hinge gap)
+            rep = check(out / "fabrication" / "miura-thick.step")
+            assert rep.ok, rep.text(3)
 
 
 # ------------------------------------------------------------------ design / analyze / fold / export

@@ -163,6 +163,15 @@ def mutate_fold(data, rng):
 
 
 def mutate_svg(data, rng):
+    limit = sys.getrecursionlimit()
+    sys.setrecursionlimit(10_000)          # ElementTree serialises recursively
+    try:
+        return _mutate_svg(data, rng)
+    finally:
+        sys.setrecursionlimit(limit)
+
+
+def _mutate_svg(data, rng):
     root = ET.fromstring(data)
     els = list(root.iter())
     for _ in range(rng.randint(1, 3)):
@@ -196,12 +205,7 @@ def mutate_svg(data, rng):
                     el.set(a, v.replace(t, rng.choice(["1e308", "-1e308", "nan", "0", t + "0"]), 1))
                     break
         els = list(root.iter())
-    limit = sys.getrecursionlimit()
-    sys.setrecursionlimit(10_000)          # ElementTree serialises recursively
-    try:
-        return ET.tostring(root)
-    finally:
-        sys.setrecursionlimit(limit)
+    return ET.tostring(root)
 
 
 def mutate_obj(data, rng):
@@ -242,7 +246,7 @@ def mutate(name, data, rng):
 
 
 # ---------------------------------------------------------------------- checks
-def same_surface(a, b, obj=False):
+def same_surface(a, b, obj=False, geometry_only=False):
     """None when Surfaces ``a`` and ``b`` agree, else what differs. ``obj``: ``b`` went
     through OBJ, whose ``#e`` lines write an unknown angle as 0 — read back as unknown on
     folds (M, V, U) and as 0 on the others (B, F, C, J): OBJ cannot tell 0° from unknown,
@@ -253,6 +257,8 @@ def same_surface(a, b, obj=False):
         return f"vertices differ by {np.abs(a.vertices - b.vertices).max():.3g}"
     if any(not np.array_equal(p, q) for p, q in zip(a.panels, b.panels)):
         return "panels differ"
+    if geometry_only:
+        return None
     if not np.array_equal(a.assignment, b.assignment):
         return "assignment differs"
     fa, fb = a.fold_angle, b.fold_angle
@@ -274,18 +280,29 @@ def check_case(path, tmp):
             s = io.read(path)
     except OrigamiError:
         return "error"
+    # The writers give every edge the letter and angle its geometry means (a folded state) or
+    # its target (a flat pattern), so the first write may correct what the input said; the
+    # vertices and panels must survive it, and from then on the round trip is exact.
     for ext in (".fold", ".obj"):
         out = os.path.join(tmp, "roundtrip" + ext)
-        try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                io.write(s, out)
-                back = io.read(out)
-        except OrigamiError as exc:
-            raise AssertionError(f"read it, but the {ext} round trip failed: {exc}") from None
-        diff = same_surface(s, back, obj=ext == ".obj")
+
+        def trip(surface, what):
+            try:
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore")
+                    io.write(surface, out)
+                    return io.read(out)
+            except OrigamiError as exc:
+                raise AssertionError(f"read it, but the {what} {ext} round trip failed: "
+                                     f"{exc}") from None
+        once = trip(s, "first")
+        diff = same_surface(s, once, obj=ext == ".obj", geometry_only=True)
         if diff:
             raise AssertionError(f"{ext} round trip changed the surface: {diff}")
+        twice = trip(once, "second")
+        diff = same_surface(once, twice, obj=ext == ".obj")
+        if diff:
+            raise AssertionError(f"{ext} round trip is not stable after one write: {diff}")
     return "valid"
 
 
