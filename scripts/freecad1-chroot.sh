@@ -113,12 +113,18 @@ run() {
     local shared=""
     [ -d "$HERE/../shared" ] && shared="$(cd "$HERE/../shared" && pwd -P)"
     local here_real; here_real="$(cd "$HERE" && pwd -P)"
+    # where the checkout inside looks for it (../shared of its physical path: shared/ may be a
+    # symbolic link to a folder elsewhere)
+    local shared_at; shared_at="$(dirname "$here_real")/shared"
     # the checkout (and the shared/ beside it) at the same absolute paths inside
     in_ns "$(declare -f mount_basics); DIR='$DIR'; set -e; mount_basics
         for d in '$here_real' '$shared'; do
             [ -n \"\$d\" ] || continue
             mkdir -p \"$DIR\$d\"; mount --bind \"\$d\" \"$DIR\$d\"
         done
+        if [ -n '$shared' ] && [ '$shared_at' != '$shared' ]; then
+            mkdir -p \"$DIR$shared_at\"; mount --bind '$shared' \"$DIR$shared_at\"
+        fi
         cd /
         exec chroot '$DIR' /usr/bin/env -i PATH=/usr/sbin:/usr/bin:/sbin:/bin HOME=/root \
             LANG=C.UTF-8 CI=\"\${CI:-}\" \
