@@ -60,6 +60,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import FileFormatError, InvalidSurfaceError, OrigamiError
+from . import fold as fold_io
+from .atomic import check_input_file
 
 __all__ = ["check", "CheckReport", "Problem", "OS_MERGE_UNITS", "FOLD_KEYS"]
 
@@ -188,16 +190,10 @@ def check(source, *, angle_tol_degrees=1e-3, kawasaki_tol_degrees=0.01, planarit
         raise FileFormatError(f"check expects a file path, a FOLD dict or a Surface, got "
                               f"{type(source).__name__}") from None
     ext = os.path.splitext(path)[1].lower()
+    # the readers' own guards: a regular file of sane size (a FIFO or /dev/zero would hang)
+    check_input_file(path)
     if ext == ".fold":
-        try:
-            with open(path, "rb") as fh:
-                raw = fh.read()
-        except OSError as exc:
-            raise FileFormatError(f"{path}: cannot read: {exc.strerror or exc}") from None
-        try:
-            data = json.loads(raw.decode("utf-8"))
-        except (UnicodeDecodeError, ValueError) as exc:
-            raise FileFormatError(f"{path}: not a JSON file: {exc}") from None
+        data, _ = fold_io._load(path)     # JSON, encoding and nesting errors named once
         return _check_fold_data(data, path, opts)
     if ext == ".obj":
         return _check_obj(path, opts)

@@ -260,3 +260,19 @@ def test_check_step_finds_touching_panels_and_passes_a_hinge_gap(tmp_path):
     good = check(apart)
     assert good.ok, good.text()
     assert any("solid(s), bounding box" in n for n in good.notes)
+
+
+def test_check_refuses_special_files_and_deep_nesting_like_the_readers(tmp_path):
+    """`check` read FOLD files itself: a FIFO made it wait for ever and a 100,000-deep array
+    escaped as a RecursionError traceback. It now goes through the readers' guards."""
+    fifo = tmp_path / "pipe.fold"
+    os.mkfifo(fifo)
+    deep = tmp_path / "deep.fold"
+    deep.write_text("[" * 100_000)
+    for path, words in ((fifo, "regular file"), (deep, "nested too deeply")):
+        with pytest.raises(FileFormatError, match=words):
+            check(path)
+    p = subprocess.run([sys.executable, "-m", "freecad_origami", "check", str(deep)],
+                       capture_output=True, text=True, timeout=60)
+    assert p.returncode == 2 and "Traceback" not in p.stderr
+    assert [ln for ln in p.stderr.splitlines() if ln.startswith("error:")]
