@@ -401,3 +401,10 @@ JUMP_SLACK = 0.25
 #: while a motion near flat-folded layers (box.fold) grows only 1.21× from frame 1 to 2 and
 #: still 2.4× from the middle to the end, so the stricter proportionality is not asked early
 JUMP_STALL = 0.05
+
+# ---- FIT IN FREECAD (fitapp)
+#: fit to a face (app/fit_object.py): the face's triangle mesh (``face.tessellate``) is made
+#: with a chord tolerance of this fraction of the face's bounding-box diagonal when the
+#: object's Tolerance is 0 — a mesh that far from the exact face adds at most this much to
+#: the distances the fit reports, 20 × below issue #17's 2 % acceptance
+FIT_TESSELLATION_REL = 1e-3

@@ -15,4 +15,4 @@ def __getattr__(name):
         from . import api
         return getattr(api, name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-_API += ("analyze", "export", "export_kit")
+_API += ("analyze", "export", "export_kit", "fit_to_face")

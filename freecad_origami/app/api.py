@@ -307,3 +307,41 @@ def export(obj, path, profile="plain", frames=None, fit=None, scale=None, **opti
                 "thick": bool(is_thick_object(obj))}
     raise FileFormatError(f"{p}: unknown export extension {ext or '(none)'!r} "
                           f"(.dxf, .svg, .fold, .obj, .step)")
+
+
+# ------------------------------------------------------------------------ fit to a face
+def fit_to_face(design, face, doc=None, tolerance=None, max_seconds=None, **kw):
+    """An ``OrigamiFit`` (``app.fit_object``): the solved ``OrigamiDesign`` ``design`` fitted
+    to a face of the model, keeping the design's constraints (the drag solver's closeness,
+    Tachi Eq. 13–16). ``face``: ``(object, "FaceN")``, or an object whose shape has exactly
+    one face. The fit links both and re-fits when either changes; ``MaxDistance``,
+    ``RMSDistance``, ``Residual`` and ``Status`` report how it went. ``tolerance``: the chord
+    tolerance of the face's mesh (None/0: automatic); keywords ``name``, ``label``.
+    Errors are :class:`~freecad_origami.errors.OrigamiError`; nothing is added on failure."""
+    from .fit_object import make_fit_object
+    from ..errors import InvalidSurfaceError
+    if isinstance(face, (tuple, list)) and len(face) == 2:
+        target, sub = face
+        if isinstance(sub, (tuple, list)):
+            if len(sub) != 1:
+                raise InvalidSurfaceError(f"fit to face: name one face of "
+                                          f"'{getattr(target, 'Label', target)}', got {sub!r}")
+            sub = sub[0]
+    else:
+        target, sub = face, None
+        shape = getattr(target, "Shape", None)
+        if shape is None:
+            raise InvalidSurfaceError(f"fit to face: {getattr(target, 'Label', target)!r} is "
+                                      f"not an object with a shape (give (object, 'FaceN'))")
+        if len(shape.Faces) != 1:
+            raise InvalidSurfaceError(f"fit to face: '{target.Label}' has {len(shape.Faces)} "
+                                      f"faces: give (object, 'FaceN')")
+        sub = "Face1"
+    obj = make_fit_object(_doc(doc, design), design, target, str(sub), tolerance=tolerance,
+                          max_seconds=max_seconds, **kw)
+    if FreeCAD.GuiUp and getattr(design, "ViewObject", None) is not None:
+        design.ViewObject.Visibility = False  # the fit is shown instead of its design
+    return obj
+
+
+__all__ += ["fit_to_face"]

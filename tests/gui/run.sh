@@ -119,7 +119,7 @@ fi
 if [ "$RAN" -le 0 ]; then STATUS=1; REASONS+=("no test ran"); fi
 if [ "$FAILED" -gt 0 ]; then STATUS=1; fi
 if ! grep -Eq '^OK( \(.*\))?$' "$LOG"; then STATUS=1; REASONS+=("no unittest OK line"); fi
-for png in miura.png window.png shaky_snub.png drag_window.png pattern_properties.png; do
+for png in miura.png window.png shaky_snub.png drag_window.png pattern_properties.png fit_design.png; do
     if [ ! -s "$SHOTS/$png" ] && [ -z "${ORIGAMI_GUI_TESTS:-}" ]; then
         STATUS=1; REASONS+=("$png missing")
     fi

@@ -53,7 +53,7 @@ class FoldStateCommand(_Command):
     tooltip = ("Add a fold state of the selected Origami surface or design: its rigid "
                "folding motion is simulated once, the FoldAngle property picks the state")
 
-    SOURCES = ("OrigamiSurface", "OrigamiDesign")
+    SOURCES = ("OrigamiSurface", "OrigamiDesign", "OrigamiFit")
 
     def IsActive(self):
         return bool(base.selected_with_type(self.SOURCES))

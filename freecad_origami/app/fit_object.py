@@ -1,0 +1,339 @@
+"""The ``OrigamiFit`` document object: an ``OrigamiDesign`` fitted to a face of the model.
+
+The fit links the design (``Design``, PropertyLink) and one face of another object
+(``Target``, PropertyLinkSub, e.g. ``(cylinder, ["Face1"])``). Its recompute turns the face into
+a triangle mesh (``face.tessellate``) and runs :func:`freecad_origami.core.fitting.fit_to_target`
+on the design's state: the drag solver's closeness pulls the vertices onto the face while the
+design's constraints (Tachi, Eq. 10/11 with the design's switches: developability,
+flat-foldability, planarity) stay satisfied. Because both links are dependencies, moving or
+resizing the face (its Placement, a Radius) or changing the design re-fits on the next
+recompute. The fit always starts from the design's own state, so the result depends on the
+design and the face only, never on an earlier fit.
+
+Why a separate object and not a target link on the design: the design stays what it was
+(solved, draggable, the base of other objects), one design can be fitted to several faces,
+and deleting the fit gives the design back untouched.
+
+The fit carries the surface properties of every origami object (``Vertices``, ``PanelSizes``,
+``PanelIndices``, ``EdgeVertices``, ``Assignment``, read-only results here), so thick panels,
+crease patterns and fold states take it as their ``Source`` like a design
+(:func:`~freecad_origami.app.topology.surface_of` asks the proxy's :meth:`OrigamiFit.surface`).
+The fitted vertices are in the design's coordinates; the fit's ``Placement`` follows the
+design's (the face is brought into those coordinates before fitting).
+
+Properties
+----------
+Group "Fit" (inputs)
+    ``Design``, ``Target``; ``Tolerance`` (length: the tessellation's chord tolerance;
+    0 = automatic, :data:`~freecad_origami.tolerances.FIT_TESSELLATION_REL` of the face's
+    size); ``MaxSeconds`` (time limit of one fit).
+Group "Result" (read-only)
+    ``MaxDistance``, ``RMSDistance`` (vertex distances to the face's mesh), ``TargetSize``
+    (bounding-box diagonal of the face), ``RelativeMaxDistance`` (MaxDistance / TargetSize),
+    ``Residual`` (largest constraint residual of the fitted state, dimensionless),
+    ``Iterations``, ``FitTime`` (seconds), ``Triangles`` (of the face's mesh), ``Status``.
+Group "Surface" (read-only)
+    the fitted surface, and ``Weights`` (the fitted fold-rate weights W).
+
+A fit that fails (an empty or wrong link, a design that is not solved, the solver giving up)
+prints one line ``Origami: …`` in the report view, keeps the last good fitted shape and says
+so in ``Status``. This module imports FreeCAD (and Part lazily) but nothing from the GUI.
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+import FreeCAD
+
+from .. import tolerances as tol
+from ..errors import InvalidSurfaceError, OrigamiError
+from .feature import Feature, Prop, output_prop, vec, READ_ONLY, STATUS_MAX
+from .topology import SourceView, read_surface, topology_values
+
+SCHEMA_VERSION = 1
+TYPE = "OrigamiFit"
+#: default time limit of one fit (seconds; issue #17 asks for a fit in at most 10 s)
+MAX_SECONDS = 10.0
+
+_SURFACE = "Surface"
+_PROPERTIES = (
+    Prop("App::PropertyLink", "Design", "Fit", "The OrigamiDesign that is fitted"),
+    Prop("App::PropertyLinkSub", "Target", "Fit",
+         "The face the design is fitted to (an object and one of its faces, e.g. Face1)"),
+    Prop("App::PropertyLength", "Tolerance", "Fit",
+         "Chord tolerance of the face's triangle mesh (0: automatic, a small fraction of "
+         "the face's size)", default=0.0),
+    Prop("App::PropertyFloat", "MaxSeconds", "Fit", "Time limit of one fit in seconds",
+         default=MAX_SECONDS),
+    Prop("App::PropertyBool", "RigidFoldable", "Fit",
+         "For a quadrilateral mesh also keep developability and flat-foldability at every "
+         "interior vertex (then the fitted mesh folds rigidly, Tachi §5); the design's own "
+         "constraints are always kept", default=True),
+    output_prop("App::PropertyLength", "MaxDistance", "Result",
+                "Largest distance of a fitted vertex to the face"),
+    output_prop("App::PropertyLength", "RMSDistance", "Result",
+                "Root mean square distance of the fitted vertices to the face"),
+    output_prop("App::PropertyLength", "TargetSize", "Result",
+                "Size of the face (bounding-box diagonal of its mesh)"),
+    output_prop("App::PropertyFloat", "RelativeMaxDistance", "Result",
+                "MaxDistance / TargetSize"),
+    output_prop("App::PropertyPrecision", "Residual", "Result",
+                "Largest constraint residual of the fitted state (dimensionless)"),
+    output_prop("App::PropertyInteger", "Iterations", "Result", "Iterations of the fit"),
+    output_prop("App::PropertyInteger", "Triangles", "Result",
+                "Triangles of the face's mesh the fit measured against"),
+    output_prop("App::PropertyFloat", "FitTime", "Result", "Duration of the last fit in seconds"),
+    Prop("App::PropertyString", "Status", "Result", "Outcome of the last fit", READ_ONLY,
+         output=True, default="not fitted"),
+    output_prop("App::PropertyVectorList", "Vertices", _SURFACE,
+                "Fitted vertex coordinates (in the design's coordinates)"),
+    output_prop("App::PropertyIntegerList", "PanelSizes", _SURFACE,
+                "Number of vertices of each panel"),
+    output_prop("App::PropertyIntegerList", "PanelIndices", _SURFACE,
+                "Vertex indices of all panels, concatenated, counter-clockwise"),
+    output_prop("App::PropertyIntegerList", "EdgeVertices", _SURFACE,
+                "Edges as flattened vertex pairs (u < v), aligned with Assignment"),
+    output_prop("App::PropertyString", "Assignment", _SURFACE,
+                "One FOLD letter per edge of EdgeVertices"),
+    output_prop("App::PropertyFloatList", "Weights", _SURFACE,
+                "Fitted foldline weights W (fold rate / length), one per foldline"),
+)
+
+
+class OrigamiFit(Feature):
+    """Proxy of a design fitted to a face (see the module docstring). Stateless; the module
+    path and class name are stored in .FCStd files."""
+
+    Type = TYPE
+    SCHEMA_VERSION = SCHEMA_VERSION
+    PROPERTIES = _PROPERTIES
+    Error = InvalidSurfaceError
+
+    CHECKS = {
+        "MaxSeconds": lambda o: None if o.MaxSeconds > 0 else "MaxSeconds must be > 0",
+        "Tolerance": lambda o: (None if float(o.Tolerance.Value) >= 0
+                                else "Tolerance must be >= 0 (0: automatic)"),
+    }
+
+    def surface(self, obj):
+        """The fitted Surface (:func:`~freecad_origami.app.topology.surface_of` asks)."""
+        if not len(obj.Vertices):
+            raise InvalidSurfaceError(f"{self.where(obj)}: not fitted yet (Status: "
+                                      f"{obj.Status})")
+        return read_surface(SourceView(obj), self.where(obj))
+
+    def _compute(self, obj):
+        return compute(obj)
+
+    def _write(self, obj, out):
+        shape = out.pop("Shape")
+        placement = out.pop("Placement")
+        for k, v in out.items():
+            setattr(obj, k, v)
+        obj.Placement = placement
+        obj.Shape = shape  # last: the view provider redraws on Shape
+
+    def _failed(self, obj, exc):
+        self.__dict__["last_error"] = exc  # make_fit_object raises it, not a generic one
+        kept = ("; the last good fit is kept" if len(obj.Vertices)
+                else "; nothing fitted yet")
+        try:
+            obj.Status = f"fit failed: {exc}{kept}"[:STATUS_MAX]
+        except Exception:  # a read-only document: the report view has the message
+            pass
+
+
+migrate = OrigamiFit.migrate
+is_fit_object = OrigamiFit.is_instance
+set_view_provider_factory = OrigamiFit.set_view_provider_factory
+_where = OrigamiFit.where
+
+
+# ---------------------------------------------------------------- the target face
+def _placement_matrix(placement):
+    """(4, 4) numpy matrix of a ``FreeCAD.Placement``."""
+    m = placement.toMatrix()
+    return np.array([[m.A11, m.A12, m.A13, m.A14], [m.A21, m.A22, m.A23, m.A24],
+                     [m.A31, m.A32, m.A33, m.A34], [0.0, 0.0, 0.0, 1.0]], dtype=float)
+
+
+def target_face(obj):
+    """The linked face (a ``Part.Face`` in global coordinates) and its name for messages."""
+    link = obj.Target
+    if not link or link[0] is None:
+        raise InvalidSurfaceError(f"{_where(obj)}: Target is empty (link a face: an object "
+                                  f"and one of its faces, e.g. Face1)")
+    src, subs = link[0], [s for s in (link[1] or []) if s]
+    if len(subs) != 1:
+        raise InvalidSurfaceError(
+            f"{_where(obj)}: Target must name exactly one face of '{src.Label}', it names "
+            f"{len(subs)} ({', '.join(subs) or 'none'})")
+    return face_of(src, subs[0], f"{_where(obj)}: Target")
+
+
+def face_of(src, sub, where):
+    """The face ``sub`` ("FaceN") of ``src`` in global coordinates, with a clear error."""
+    name = f"'{getattr(src, 'Label', src)}' {sub}"
+    if not str(sub).startswith("Face"):
+        raise InvalidSurfaceError(f"{where}: {name} is not a face")
+    shape = getattr(src, "Shape", None)
+    if shape is None or shape.isNull():
+        raise InvalidSurfaceError(f"{where}: '{getattr(src, 'Label', src)}' has no shape")
+    try:
+        face = src.getSubObject(sub)        # global coordinates (containers included)
+    except Exception:
+        face = None
+    if face is None or getattr(face, "ShapeType", None) != "Face":
+        try:
+            face = shape.getElement(sub)
+        except Exception:
+            raise InvalidSurfaceError(f"{where}: '{src.Label}' has no {sub} (it has "
+                                      f"{len(shape.Faces)} faces)") from None
+    return face
+
+
+def face_mesh(face, tolerance=0.0):
+    """``(vertices (n, 3), triangles (m, 3))`` of ``face.tessellate`` (global coordinates);
+    ``tolerance`` 0: :data:`~freecad_origami.tolerances.FIT_TESSELLATION_REL` of the face's
+    bounding-box diagonal."""
+    size = float(face.BoundBox.DiagonalLength)
+    if not size > 0:
+        raise InvalidSurfaceError("the target face has zero size")
+    t = float(tolerance) if tolerance and tolerance > 0 else tol.FIT_TESSELLATION_REL * size
+    points, triangles = face.tessellate(t)
+    V = np.array([(p.x, p.y, p.z) for p in points], dtype=float).reshape(-1, 3)
+    T = np.array(triangles, dtype=np.int64).reshape(-1, 3)
+    if not len(T):
+        raise InvalidSurfaceError("the target face gives no triangles (tessellate)")
+    return V, T
+
+
+def target_in(obj, design):
+    """The linked face as a :class:`~freecad_origami.core.targets.MeshTarget` in the
+    design's coordinates."""
+    from ..core.targets import MeshTarget
+    face = target_face(obj)
+    try:
+        V, T = face_mesh(face, float(obj.Tolerance.Value))
+    except InvalidSurfaceError as exc:
+        raise InvalidSurfaceError(f"{_where(obj)}: Target: {exc}") from None
+    M = np.linalg.inv(_placement_matrix(design.Placement))
+    V = V @ M[:3, :3].T + M[:3, 3]
+    return MeshTarget(V, T)
+
+
+# ------------------------------------------------------------------------ the fit
+def design_state(obj):
+    """The linked design's state, checked to be solved."""
+    from . import design_object as do
+    design = obj.Design
+    if design is None:
+        raise InvalidSurfaceError(f"{_where(obj)}: Design is empty (link an Origami design)")
+    if not do.is_design_object(design):
+        raise InvalidSurfaceError(f"{_where(obj)}: Design '{design.Label}' is not an Origami "
+                                  f"design")
+    state = do.design_state_from_object(design)
+    residual = float(state.max_residual())
+    if not len(design.Weights) or not residual <= tol.RESIDUAL_REL:
+        raise InvalidSurfaceError(
+            f"{_where(obj)}: design '{design.Label}' is not solved (residual {residual:.2e}, "
+            f"Status: {design.Status}); solve it first")
+    if obj.RigidFoldable and _quad_mesh(state.surface):
+        keep = do.design_state_from_object(design, developable=True, flat_foldable=True)
+        if float(keep.max_residual()) <= tol.RESIDUAL_REL:
+            return design, keep
+        FreeCAD.Console.PrintWarning(
+            f"Origami: {_where(obj)}: design '{design.Label}' is not developable and "
+            f"flat-foldable (residual {float(keep.max_residual()):.2e}): fitted with its own "
+            f"constraints only\n")
+    return design, state
+
+
+def _quad_mesh(surface):
+    """Every panel a quadrilateral and every interior vertex of degree 4 (Tachi §5: with
+    developability and flat-foldability such a folded mesh is rigid-foldable)."""
+    fans = surface.vertex_fans
+    return (len(surface.interior_vertices) > 0 and all(len(p) == 4 for p in surface.panels)
+            and all(len(fans[v]) == 4 for v in surface.interior_vertices))
+
+
+def compute(obj):
+    """Everything ``execute`` writes (the fit is run here; nothing is written)."""
+    from ..core.fitting import fit_to_target
+    from .surface_object import surface_to_shape
+    design, state = design_state(obj)
+    target = target_in(obj, design)
+    if not obj.MaxSeconds > 0:
+        raise InvalidSurfaceError(f"{_where(obj)}: MaxSeconds must be > 0")
+    t0 = time.perf_counter()
+    try:
+        res = fit_to_target(state, target, max_seconds=float(obj.MaxSeconds))
+    except OrigamiError as exc:
+        raise type(exc)(f"{_where(obj)}: {exc}") from None
+    dt = time.perf_counter() - t0
+    if not float(res.residual) <= tol.RESIDUAL_REL or not np.isfinite(res.max_distance):
+        raise OrigamiError(f"{_where(obj)}: the fit broke the design's constraints "
+                           f"(residual {res.residual:.2e}): {res.message}")
+    surface = res.surface
+    size = float(res.target_size)
+    rel = float(res.max_distance) / size if size > 0 else float("nan")
+    # a fit that keeps the constraints but stops short of the target is shown, and says so
+    head = "fitted" if res.success else "fitted, not within the target tolerance"
+    if not res.success:
+        FreeCAD.Console.PrintWarning(f"Origami: {_where(obj)}: {res.message}\n")
+    status = (f"{head}: max distance {res.max_distance:.3g} mm ({100 * rel:.2g} % of the face), "
+              f"RMS {res.rms_distance:.3g} mm, residual {res.residual:.2e}, "
+              f"{res.iterations} iterations, {dt:.2f} s")
+    out = {"Vertices": [vec(p) for p in surface.vertices],
+           "Weights": [float(w) for w in np.asarray(res.state.W).ravel()],
+           "MaxDistance": float(res.max_distance), "RMSDistance": float(res.rms_distance),
+           "TargetSize": size, "RelativeMaxDistance": rel, "Residual": float(res.residual),
+           "Iterations": int(res.iterations), "Triangles": int(len(target.triangles)),
+           "FitTime": float(dt), "Status": status[:STATUS_MAX],
+           "Shape": surface_to_shape(surface), "Placement": design.Placement}
+    out.update(topology_values(surface))
+    return out
+
+
+# ------------------------------------------------------------------------ creation
+def _check_links(obj):
+    """The cheap checks of a new fit, before its first (expensive) recompute."""
+    design_state(obj)
+    target_face(obj)
+
+
+def make_fit_object(doc, design, target, sub=None, name="Fit", label=None, tolerance=None,
+                    max_seconds=None):
+    """Add an ``OrigamiFit`` of ``design`` to the face ``sub`` of ``target``, fit it and
+    return it. The links are checked first (a clear error, nothing added); a fit that
+    fails removes the object again and raises."""
+    from . import design_object as do
+    where = "fit to face"
+    if not do.is_design_object(design):
+        raise InvalidSurfaceError(f"{where}: '{getattr(design, 'Label', design)}' is not an "
+                                  f"Origami design")
+    face_of(target, sub, where)
+    if max_seconds is not None and not float(max_seconds) > 0:
+        raise InvalidSurfaceError(f"{where}: max_seconds must be > 0, got {max_seconds!r}")
+    if tolerance is not None and not float(tolerance) >= 0:
+        raise InvalidSurfaceError(f"{where}: tolerance must be >= 0, got {tolerance!r}")
+    proxy = None
+    try:
+        with OrigamiFit.new_object(doc, name, check=_check_links) as obj:
+            proxy = obj.Proxy
+            obj.Label = label or f"{design.Label} fitted to {target.Label}"
+            obj.Design = design
+            obj.Target = (target, [sub])
+            if tolerance is not None:
+                obj.Tolerance = float(tolerance)
+            if max_seconds is not None:
+                obj.MaxSeconds = float(max_seconds)
+    except InvalidSurfaceError:
+        exc = getattr(proxy, "__dict__", {}).get("last_error")
+        if exc is None:
+            raise
+        raise exc.with_traceback(None) from None
+    FreeCAD.Console.PrintMessage(f"Origami: {obj.Label}: {obj.Status}\n")
+    return obj

@@ -1,0 +1,245 @@
+"""Tier 2: the ``OrigamiFit`` object (a design fitted to a Part face) inside FreeCAD without a
+GUI: the fit reports its distances and residual, follows the face when it moves or changes
+size, feeds thick panels / crease pattern / fold state, and fails cleanly.
+
+The distances are checked against the exact cylinder (distance to its axis minus the radius),
+not the mesh the fit used; the fitted form's flexibility by the bar-and-joint rigidity matrix
+(``core/rigidity.py``) and a folding simulation, not by the fitting code.
+
+Run with ``ORIGAMI_APP_TESTS=test_fit_app tests/app/run.sh``.
+"""
+import os
+import tempfile
+import unittest
+
+try:
+    import FreeCAD
+except ImportError:  # collected by pytest outside FreeCAD: these tests need freecadcmd
+    import pytest
+    pytest.skip("runs inside FreeCAD (tests/app/run.sh)", allow_module_level=True)
+
+import numpy as np
+
+from freecad_origami import app as origami_app
+from freecad_origami.app import api
+from freecad_origami.app import fit_object as fo
+from freecad_origami.app.topology import surface_of
+from freecad_origami.errors import OrigamiError
+
+
+def _X(obj):
+    return np.array([(v.x, v.y, v.z) for v in obj.Vertices], float)
+
+
+def _global(obj, X):
+    """``X`` (the object's own coordinates) in the document's coordinates."""
+    m = obj.Placement.toMatrix()
+    M = np.array([[m.A11, m.A12, m.A13, m.A14], [m.A21, m.A22, m.A23, m.A24],
+                  [m.A31, m.A32, m.A33, m.A34]], float)
+    return X @ M[:, :3].T + M[:, 3]
+
+
+def cylinder_distances(cyl, P):
+    """|distance to the axis − radius| of the points ``P`` (global): the exact face."""
+    base = np.array(tuple(cyl.Placement.Base), float)
+    axis = np.array(tuple(cyl.Placement.Rotation.multVec(FreeCAD.Vector(0, 0, 1))), float)
+    d = P - base
+    radial = d - np.outer(d @ axis, axis)
+    return np.abs(np.linalg.norm(radial, axis=1) - float(cyl.Radius.Value))
+
+
+def add_cylinder_under(doc, design, radius_factor=1.0, angle=90.0, name="Cylinder"):
+    """A Part cylinder patch (its curved face is Face1) whose axis runs along y below the
+    design, its top line touching the design's middle: a Miura bends onto it."""
+    bb = design.Shape.BoundBox
+    R = radius_factor * bb.DiagonalLength
+    cyl = doc.addObject("Part::Cylinder", name)
+    cyl.Radius = R
+    cyl.Height = 2.0 * bb.YLength
+    cyl.Angle = angle
+    # the cylinder's own z axis along +y, its angular range centred on +z
+    rot = FreeCAD.Rotation(FreeCAD.Vector(1, 0, 0), -90).multiply(
+        FreeCAD.Rotation(FreeCAD.Vector(0, 0, 1), -90 - angle / 2))
+    cyl.Placement = FreeCAD.Placement(
+        FreeCAD.Vector(bb.Center.x, bb.YMin - 0.5 * bb.YLength, bb.Center.z - R), rot)
+    doc.recompute()
+    return cyl
+
+
+class FitCase(unittest.TestCase):
+    def setUp(self):
+        self.doc = FreeCAD.newDocument("FitTest")
+        self.pattern = api.make_pattern(self.doc, "miura", rows=4, columns=4, fold=0.4)
+        self.design = api.make_design(self.doc, self.pattern)
+        self.assertTrue(self.design.Status.startswith("solved"), self.design.Status)
+        self.cyl = add_cylinder_under(self.doc, self.design)
+
+    def tearDown(self):
+        FreeCAD.closeDocument(self.doc.Name)
+
+    def assertOnCylinder(self, fit, cyl=None):
+        cyl = cyl or self.cyl
+        self.assertTrue(fit.isValid(), fit.Status)
+        self.assertTrue(fit.Status.startswith("fitted"), fit.Status)
+        d = cylinder_distances(cyl, _global(fit, _X(fit)))
+        size = float(fit.TargetSize.Value)
+        self.assertGreater(size, 0)
+        # issue #17's acceptance: within 2 % of the patch size, constraints to 1e-10
+        self.assertLessEqual(d.max(), 0.02 * size)
+        self.assertLessEqual(fit.Residual, 1e-10)
+        # the reported distance is the measured one (up to the mesh's chord error)
+        self.assertAlmostEqual(float(fit.MaxDistance.Value), d.max(),
+                               delta=2e-3 * size + 1e-9)
+        self.assertLessEqual(float(fit.RMSDistance.Value), float(fit.MaxDistance.Value))
+        return d
+
+
+class TestFitObject(FitCase):
+    def test_fit_to_a_cylinder_face(self):
+        before = _X(self.design)
+        d0 = cylinder_distances(self.cyl, _global(self.design, before))
+        fit = api.fit_to_face(self.design, (self.cyl, "Face1"))
+        self.assertTrue(fo.is_fit_object(fit))
+        self.assertEqual(fit.Design, self.design)
+        self.assertEqual(fit.Target[0], self.cyl)
+        self.assertEqual(list(fit.Target[1]), ["Face1"])
+        d = self.assertOnCylinder(fit)
+        # the fit moved the design onto the face: much closer than the design itself
+        self.assertGreater(d0.max(), 3 * max(d.max(), 1e-6))
+        # the design itself is untouched
+        np.testing.assert_array_equal(_X(self.design), before)
+        # the same topology, the design's panel count
+        s = surface_of(fit)
+        self.assertEqual((s.n_vertices, s.n_panels), (25, 16))
+        self.assertEqual(len(fit.Weights), len(s.foldlines))
+        self.assertEqual(len(fit.Shape.Faces), 16)
+        # independent check: the fitted form still folds (bar-and-joint rigidity matrix) ...
+        from freecad_origami.core.rigidity import first_order_analysis
+        self.assertGreaterEqual(first_order_analysis(s).first_order_modes, 1)
+        # ... and a folding simulation moves it with rigid panels
+        from freecad_origami.core.folding import panel_distance_error, simulate_folding
+        sim = simulate_folding(s, frames=5)
+        self.assertGreaterEqual(sim.n_frames, 2)
+        moved = np.abs(np.asarray(sim.frames[-1]) - s.vertices).max()
+        self.assertGreater(moved, 1e-3 * s.scale)
+        self.assertLess(panel_distance_error(s, np.asarray(sim.frames[-1])), 1e-8)
+
+    def test_moving_or_resizing_the_face_refits(self):
+        fit = api.fit_to_face(self.design, (self.cyl, "Face1"))
+        X1 = _X(fit)
+        self.cyl.Radius = 0.7 * float(self.cyl.Radius.Value)   # a tighter cylinder
+        self.doc.recompute()
+        d = self.assertOnCylinder(fit)
+        X2 = _X(fit)
+        self.assertGreater(np.abs(X2 - X1).max(), 10 * max(d.max(), 1e-6))
+        # on the old (larger) cylinder the new fit is no longer within its distance
+        shift = FreeCAD.Vector(0, 0, 3.0)
+        self.cyl.Placement = FreeCAD.Placement(self.cyl.Placement.Base + shift,
+                                               self.cyl.Placement.Rotation)
+        self.doc.recompute()
+        self.assertOnCylinder(fit)
+        X3 = _X(fit)
+        self.assertGreater((X3 - X2)[:, 2].mean(), 2.0)       # followed the face up
+        self.assertLess((X3 - X2)[:, 2].mean(), 4.0)
+
+    def test_changing_the_design_refits(self):
+        fit = api.fit_to_face(self.design, (self.cyl, "Face1"))
+        self.design.Placement = FreeCAD.Placement(FreeCAD.Vector(0, 0, 1.5),
+                                                  FreeCAD.Rotation())
+        self.doc.recompute()
+        self.assertOnCylinder(fit)
+        self.assertEqual(fit.Placement, self.design.Placement)
+
+    def test_dependants_take_the_fit(self):
+        fit = api.fit_to_face(self.design, (self.cyl, "Face1"))
+        thick = api.make_thick_panels(fit, thickness=0.5)
+        cp = api.make_crease_pattern(fit)
+        state = api.make_fold_state(fit)
+        self.doc.recompute()
+        for o in (thick, cp, state):
+            self.assertTrue(o.isValid(), o.Label)
+        # every panel a solid (a panel that is not convex is cut into convex pieces)
+        self.assertGreaterEqual(len(thick.Shape.Solids), 16)
+        fb, tb = fit.Shape.BoundBox, thick.Shape.BoundBox
+        for a, b in ((fb.XMin, tb.XMin), (fb.YMin, tb.YMin), (fb.XMax, tb.XMax),
+                     (fb.YMax, tb.YMax)):
+            self.assertAlmostEqual(a, b, delta=1.0)       # 0.5 mm panels on the fitted form
+        np.testing.assert_allclose(_X(state), _X(fit), atol=1e-6 * surface_of(fit).scale)
+        self.assertGreater(state.Frames, 1)
+        zspan = thick.Shape.BoundBox.ZLength
+        self.cyl.Radius = 0.6 * float(self.cyl.Radius.Value)
+        self.doc.recompute()
+        for o in (fit, thick, cp, state):
+            self.assertTrue(o.isValid(), o.Label)
+        self.assertGreater(thick.Shape.BoundBox.ZLength, zspan)  # bent more
+        # the fold state folds the new fit (at its FoldAngle): panels congruent to the fit's
+        from freecad_origami.app.fold_state_object import surface_hash
+        from freecad_origami.core.folding import panel_distance_error
+        s = surface_of(fit)
+        self.assertEqual(state.SourceHash, surface_hash(s))
+        self.assertLess(panel_distance_error(s, _X(state)), 1e-8)
+
+    def test_lazy_api_name(self):
+        self.assertIs(origami_app.fit_to_face, api.fit_to_face)
+
+    def test_save_and_restore(self):
+        fit = api.fit_to_face(self.design, (self.cyl, "Face1"))
+        name, X = fit.Name, _X(fit)
+        path = os.path.join(tempfile.mkdtemp(prefix="origami-fit-"), "fit.FCStd")
+        self.doc.saveAs(path)
+        FreeCAD.closeDocument(self.doc.Name)
+        self.doc = FreeCAD.openDocument(path)
+        fit = self.doc.getObject(name)
+        self.assertTrue(fo.is_fit_object(fit))
+        np.testing.assert_array_equal(_X(fit), X)
+        self.cyl = self.doc.getObject("Cylinder")
+        self.cyl.Radius = 0.8 * float(self.cyl.Radius.Value)
+        self.doc.recompute()
+        self.assertOnCylinder(fit)
+
+
+class TestFitErrors(FitCase):
+    def test_bad_links_add_nothing(self):
+        n = len(self.doc.Objects)
+        with self.assertRaisesRegex(OrigamiError, "Edge1 is not a face"):
+            api.fit_to_face(self.design, (self.cyl, "Edge1"))
+        with self.assertRaisesRegex(OrigamiError, "has no Face9"):
+            api.fit_to_face(self.design, (self.cyl, "Face9"))
+        with self.assertRaisesRegex(OrigamiError, "has 5 faces"):
+            api.fit_to_face(self.design, self.cyl)
+        with self.assertRaisesRegex(OrigamiError, "is not an Origami design"):
+            api.fit_to_face(self.pattern, (self.cyl, "Face1"))
+        unsolved = api.make_design(self.doc, self.pattern, solve=False)
+        n = len(self.doc.Objects)
+        with self.assertRaisesRegex(OrigamiError, "is not solved"):
+            api.fit_to_face(unsolved, (self.cyl, "Face1"))
+        with self.assertRaisesRegex(OrigamiError, "max_seconds must be > 0"):
+            api.fit_to_face(self.design, (self.cyl, "Face1"), max_seconds=0)
+        self.assertEqual(len(self.doc.Objects), n)
+
+    def test_a_failed_refit_keeps_the_last_good_fit(self):
+        fit = api.fit_to_face(self.design, (self.cyl, "Face1"))
+        X, nfaces = _X(fit), len(fit.Shape.Faces)
+        fit.Target = (self.cyl, ["Edge1"])
+        self.doc.recompute()
+        self.assertFalse(fit.isValid())
+        self.assertTrue(fit.Status.startswith("fit failed:"), fit.Status)
+        self.assertIn("Edge1 is not a face", fit.Status)
+        self.assertIn("last good fit is kept", fit.Status)
+        np.testing.assert_array_equal(_X(fit), X)
+        self.assertEqual(len(fit.Shape.Faces), nfaces)
+        # the face back: fitted again
+        fit.Target = (self.cyl, ["Face1"])
+        self.doc.recompute()
+        self.assertOnCylinder(fit)
+
+    def test_bad_property_values_are_refused(self):
+        fit = api.fit_to_face(self.design, (self.cyl, "Face1"))
+        fit.MaxSeconds = -1.0
+        self.assertEqual(fit.MaxSeconds, fo.MAX_SECONDS)
+        fit.Tolerance = -1.0
+        self.assertEqual(float(fit.Tolerance.Value), 0.0)
+
+
+if __name__ == "__main__":
+    unittest.main()
