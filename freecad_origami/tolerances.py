@@ -401,3 +401,39 @@ JUMP_SLACK = 0.25
 #: while a motion near flat-folded layers (box.fold) grows only 1.21× from frame 1 to 2 and
 #: still 2.4× from the middle to the end, so the stricter proportionality is not asked early
 JUMP_STALL = 0.05
+
+# ---- FITTING (fitcore)
+# Fitting a design to a target surface (core/fitting.py, core/targets.py, io/target.py).
+
+#: a target triangle whose doubled area is below this times the target's size² is a sliver
+#: of the tessellation (a seam or a pole) and is dropped; its normal means nothing
+TARGET_SLIVER_REL = 1e-14
+#: STEP/BREP targets: the tessellation's chord error relative to the face's bounding-box
+#: diagonal, and its angular deflection (radians); 1e-4 of the face is 20× below the 0.2 %
+#: the acceptance's fits are asked to reach at the finest
+TARGET_TESSELLATION_REL = 1e-4
+TARGET_TESSELLATION_ANGLE = 0.05
+#: saddle closest points: Newton iterations on the two foot-point equations (quadratic
+#: convergence from the point's own (x, y); 3–4 are enough near the patch) and the step,
+#: relative to the patch size, below which it stops
+SADDLE_NEWTON_ITERATIONS = 30
+SADDLE_FOOT_REL = 1e-13
+#: fit: stop when the largest vertex distance is this fraction of the target's size (the
+#: acceptance of issue #17 asks for 2 %; the fit goes on to 0.1 % when the design can)
+FIT_DISTANCE_REL = 1e-3
+#: fit: wall-clock budget (s) and most drag steps (the acceptance asks for ≤ 10 s)
+FIT_MAX_SECONDS = 10.0
+FIT_MAX_ITERATIONS = 400
+#: fit: the largest vertex motion asked for in one drag step, in mean edge lengths (the
+#: Newton corrector of the drag step converges in 2–4 iterations up to about this)
+FIT_MAX_STEP_REL = 0.2
+#: fit: accepted steps without the RMS distance improving by FIT_STALL_REL (relative)
+#: before the fit stops; the rigid alignment stops when its RMS improves by less than
+#: FIT_STALL_REL × the target's size, or after FIT_ALIGN_ITERATIONS
+FIT_PATIENCE = 5
+FIT_STALL_REL = 1e-4
+FIT_ALIGN_ITERATIONS = 50
+#: fit: a rejected step halves the step fraction, an accepted one multiplies it by
+#: FIT_GROW (up to 1); below FIT_MIN_FRACTION the fit gives up
+FIT_GROW = 1.5
+FIT_MIN_FRACTION = 1.0 / 64

@@ -1,0 +1,344 @@
+"""Fit a design to a target surface while keeping its constraints (issue #17, paper Eq. 13–16).
+
+The drag step of the paper moves a design along its constraint set: a requested vertex
+motion ΔX₀ is projected on the tangent space of the hard constraints, Δ = (I − C⁺C) Δ₀
+(Eq. 16), and Newton–Raphson brings the state back onto the constraints. Fitting repeats
+that step with the requested motion ΔX₀ = (closest point on the target − x) for every
+vertex (or only its component along the target's normal): each step is the least-squares
+best motion towards the target among the motions the constraints allow, i.e. a
+Gauss–Newton step of min Σ_v |x_v − Q(x_v)|² on the constraint set. So whatever holds for
+the design — Eq. 11 (a first-order mode, the reciprocal figure), planarity, developability
+and flat-foldability (a quadrivalent mesh that is finitely rigid-foldable, paper §5) —
+holds to the solver's tolerance for every state the fit passes through.
+
+The loop (:func:`fit_to_target`):
+
+1. an optional rigid alignment (iterated closest points with the best rotation and
+   translation, which leave every rigid-motion-invariant constraint exactly as it was);
+2. constrained drag steps towards the closest points, the displacement capped at a
+   fraction of the mean edge per step (the Newton corrector's basin); a rejected step halves
+   the step fraction, an accepted one lets it grow back;
+3. stop when the largest distance is below ``tol`` × the target's size, when the RMS
+   distance has stopped improving for a few steps, or at ``max_seconds``.
+
+The best state seen (smallest largest distance) is returned with its distances (max, RMS),
+the constraint residual and the history.
+
+A :class:`~freecad_origami.core.surface.Surface` given directly is set up by
+:func:`fitting_state`: a folded quadrivalent mesh keeps Eq. 11, panel planarity,
+developability and flat-foldability at every interior vertex (paper §5: such a mesh with a
+3D state is finitely rigid-foldable); other surfaces keep their recipe's constraints
+(:func:`~freecad_origami.core.recipes.recipe_options`). A flat state (Eq. 10 with the
+vertices kept in the plane) cannot leave its plane: fold it first.
+"""
+from __future__ import annotations
+
+import dataclasses
+import time
+
+import numpy as np
+import scipy.sparse as sp
+
+from .. import tolerances as TOL
+from ..errors import SolverError
+from ..results import Result
+from .constraints import DesignError
+from .design import DesignState
+from .solver import drag_step, initial_solution
+from .surface import Surface
+from .targets import check_target
+
+__all__ = ["FitResult", "fit_to_target", "fitting_state", "target_distances"]
+
+
+@dataclasses.dataclass(kw_only=True)
+class FitResult(Result):
+    """Result of :func:`fit_to_target` (a :class:`~freecad_origami.results.Result`).
+
+    ``surface`` (the fitted surface, in its folded state), ``state`` (its
+    :class:`~freecad_origami.core.design.DesignState`), ``max_distance`` and
+    ``rms_distance`` (of the vertices to the target), ``target_size`` (the target's
+    bounding-box diagonal), ``relative_max_distance`` (= max / size), ``residual`` (max
+    |hard constraint row|, dimensionless), ``iterations`` (drag steps tried), ``accepted``
+    (steps accepted), ``constraints`` (the names of the constraints kept), ``points``
+    (``"vertices"`` or ``"panels"``: whose distances), ``reached_tol`` (the largest distance
+    reached the asked fraction of the size),
+    ``initial_max_distance`` / ``initial_rms_distance`` (before fitting, after the rigid
+    alignment when asked), ``aligned`` (the rigid alignment was applied), ``stopped_because``,
+    ``time`` (s), ``history`` (list of (step, max, rms) after each accepted step)."""
+    surface: object = None
+    state: object = None
+    max_distance: float = float("nan")
+    rms_distance: float = float("nan")
+    target_size: float = float("nan")
+    residual: float = float("nan")
+    iterations: int = 0
+    accepted: int = 0
+    constraints: list = dataclasses.field(default_factory=list)
+    initial_max_distance: float = float("nan")
+    initial_rms_distance: float = float("nan")
+    points: str = "vertices"
+    reached_tol: bool = False
+    aligned: bool = False
+    normal_only: bool = False
+    stopped_because: str = ""
+    time: float = 0.0
+    history: list = dataclasses.field(default_factory=list)
+
+    _json_exclude = ("surface", "state", "history")
+
+    @property
+    def relative_max_distance(self):
+        return self.max_distance / self.target_size
+
+    @property
+    def relative_rms_distance(self):
+        return self.rms_distance / self.target_size
+
+    def _json_extra(self):
+        return {"relative_max_distance": self.relative_max_distance,
+                "relative_rms_distance": self.relative_rms_distance}
+
+
+def target_distances(target, X):
+    """(max, RMS) distance of the points X (k, 3) to ``target``."""
+    X = np.asarray(X, dtype=float).reshape(-1, 3)
+    Q, _ = target.closest_points(X)
+    d = np.linalg.norm(Q - X, axis=1)
+    return float(d.max()), float(np.sqrt(np.mean(d * d)))
+
+
+class _FitPoints:
+    """The points that are pulled onto the target: the vertices, or the panels' centroids
+    (``"panels"``: the mid-surface of a corrugated sheet — a folded Miura's vertices lie
+    alternately on two layers, its panel centroids half-way between them).
+
+    ``points(X)`` (k, 3); ``request(X, d)`` the vertex motion (V, 3) asked for when the points
+    should move by d (k, 3): for centroids, each vertex moves by the mean of its panels' d
+    (the transpose of the averaging, normalised per vertex)."""
+
+    def __init__(self, surface, which):
+        self.which = which
+        V = surface.n_vertices
+        if which == "vertices":
+            self.A = None
+            return
+        rows, cols, vals = [], [], []
+        for i, p in enumerate(surface.panels):
+            rows.extend([i] * len(p))
+            cols.extend(int(v) for v in p)
+            vals.extend([1.0 / len(p)] * len(p))
+        self.A = sp.csr_matrix((vals, (rows, cols)), shape=(len(surface.panels), V))
+        deg = np.asarray((self.A != 0).sum(axis=0)).ravel().astype(float)
+        self.Bt = sp.diags(1.0 / np.maximum(deg, 1.0)) @ (self.A != 0).astype(float).T
+
+    def points(self, X):
+        return X if self.A is None else self.A @ X
+
+    def request(self, d):
+        return d if self.A is None else self.Bt @ d
+
+
+def _is_quad_mesh(surface):
+    fans = surface.vertex_fans
+    interior = surface.interior_vertices
+    return (len(interior) > 0 and all(len(p) == 4 for p in surface.panels)
+            and all(len(fans[v]) == 4 for v in interior))
+
+
+def fitting_state(surface, **solve_kw):
+    """A solved :class:`DesignState` of ``surface`` with the constraints a fit keeps.
+
+    A folded quadrivalent mesh (every panel a quadrilateral, every interior vertex of degree
+    4): Eq. 11 + planarity + developability + flat-foldability at every interior vertex (paper
+    §5). Any other surface: its recipe's constraints. Raises
+    :class:`~freecad_origami.errors.DesignError` for a flat surface and
+    :class:`~freecad_origami.errors.SolverError` when the constraints cannot be met near it."""
+    from .recipes import recipe_options
+    if surface.is_flat:
+        raise DesignError(f"{surface.name or 'the surface'} is flat: a flat state cannot bend "
+                          f"onto a target; fold it first (e.g. the pattern's fold parameter "
+                          f"or `fold FILE --to DEG`)")
+    if _is_quad_mesh(surface):
+        opts = {"developable": "all", "flat_foldable": "all", "planarity": True}
+    else:
+        opts = recipe_options(surface)
+    state = DesignState(surface, **opts)
+    res = initial_solution(state, **solve_kw)
+    if not res.success:
+        raise SolverError(f"fitting {surface.name or 'the surface'}: its constraints "
+                          f"({', '.join(state.constraint_dict())}) cannot be met near it: "
+                          f"{res.message}")
+    return res.state
+
+
+def _as_state(design_or_state):
+    if isinstance(design_or_state, DesignState):
+        state = design_or_state
+    elif isinstance(design_or_state, Surface):
+        return fitting_state(design_or_state)
+    elif isinstance(getattr(design_or_state, "state", None), DesignState):
+        state = design_or_state.state                 # a recipes.Design or a FitResult
+    else:
+        raise DesignError(f"fit_to_target needs a Design, a DesignState or a Surface, not "
+                          f"{type(design_or_state).__name__}")
+    if state.options.get("flat") or state.options.get("keep_flat"):
+        raise DesignError("the design is a flat state (Eq. 10, vertices kept in the pattern's "
+                          "plane): it cannot bend onto a target; fold it first and fit the "
+                          "folded surface")
+    if not state.max_residual() <= TOL.RESIDUAL_REL:
+        res = initial_solution(state)
+        if not res.success:
+            raise SolverError(f"the design does not satisfy its constraints "
+                              f"(max residual {state.max_residual():.3g}) and could not be "
+                              f"solved: {res.message}")
+        state = res.state
+    return state
+
+
+def _kabsch(P, Q):
+    """Rotation R and translation t minimising Σ |R p + t − q|² (proper rotation)."""
+    cp, cq = P.mean(axis=0), Q.mean(axis=0)
+    H = (P - cp).T @ (Q - cq)
+    U, _, Vt = np.linalg.svd(H)
+    dfix = np.sign(np.linalg.det(Vt.T @ U.T)) or 1.0
+    R = Vt.T @ np.diag([1.0, 1.0, dfix]) @ U.T
+    return R, cq - R @ cp
+
+
+def _rigid_align(state, target, fp, iterations=TOL.FIT_ALIGN_ITERATIONS):
+    """The state moved rigidly by iterated closest points (of the fit points ``fp``), or
+    ``state`` when that does not help or would break a constraint that is not rigid-motion
+    invariant."""
+    X = state.X.copy()
+    rms0 = target_distances(target, fp.points(X))[1]
+    rms_prev = rms0
+    for _ in range(iterations):
+        P = fp.points(X)
+        Q, _ = target.closest_points(P)
+        R, t = _kabsch(P, Q)
+        X = X @ R.T + t
+        rms = target_distances(target, fp.points(X))[1]
+        if rms_prev - rms <= TOL.FIT_STALL_REL * target.size:
+            break
+        rms_prev = rms
+    if not target_distances(target, fp.points(X))[1] < rms0:
+        return state, False
+    moved = state.with_X(X)
+    if not moved.max_residual() <= TOL.RESIDUAL_REL:
+        return state, False
+    return moved, True
+
+
+def fit_to_target(design_or_state, target, *, max_seconds=TOL.FIT_MAX_SECONDS,
+                  tol=TOL.FIT_DISTANCE_REL, max_iterations=TOL.FIT_MAX_ITERATIONS,
+                  points="auto", normal_only=False, align=True,
+                  max_step_rel=TOL.FIT_MAX_STEP_REL, patience=TOL.FIT_PATIENCE,
+                  callback=None):
+    """Pull a design onto ``target`` with constrained drag steps; returns a :class:`FitResult`.
+
+    ``design_or_state``: a :class:`~freecad_origami.core.recipes.Design`, a
+    :class:`~freecad_origami.core.design.DesignState` (a folded one: a flat state cannot bend)
+    or a folded :class:`~freecad_origami.core.surface.Surface` (set up by
+    :func:`fitting_state`). ``target``: anything with ``closest_points(P) -> (Q, N)`` and
+    ``size`` (:mod:`freecad_origami.core.targets`).
+
+    ``points``: what lies on the target — ``"vertices"``, ``"panels"`` (the panel centroids:
+    the mid-surface of a corrugated sheet, which keeps its fold; pulling a folded Miura's
+    two layers of vertices onto one surface would unfold it) or ``"auto"`` (panels for a
+    quadrivalent mesh, else vertices). The distances reported are those of these points.
+    ``tol``: stop when the largest distance is ≤ ``tol`` × ``target.size``.
+    ``max_seconds``: wall-clock budget (the best state so far is returned).
+    ``normal_only``: request only the normal component of (closest point − point) (the
+    points may slide along the target). ``align``: start with a rigid alignment.
+    ``max_step_rel``: the largest vertex motion requested per step, in mean edges.
+    ``patience``: accepted steps without a better RMS distance before stopping.
+    ``callback(step, state, max, rms)``: called after each accepted step.
+
+    ``success`` means: the constraints hold (max residual ≤ ``tolerances.RESIDUAL_REL``)
+    and the largest distance reached ``tol`` × size; otherwise ``message`` says how far it got.
+    """
+    t0 = time.perf_counter()
+    target = check_target(target)
+    size = float(target.size)
+    state = _as_state(design_or_state)
+    if points == "auto":
+        points = "panels" if _is_quad_mesh(state.surface) else "vertices"
+    if points not in ("vertices", "panels"):
+        raise DesignError(f"points must be 'auto', 'vertices' or 'panels', not {points!r}")
+    fp = _FitPoints(state.surface, points)
+    aligned = False
+    if align:
+        state, aligned = _rigid_align(state, target, fp)
+    mx, rms = target_distances(target, fp.points(state.X))
+    initial = (mx, rms)
+    best = (mx, rms, state)
+    history = [(0, mx, rms)]
+    frac = 1.0
+    cap = float(max_step_rel) * state.ref_length
+    it = accepted = since_better = 0
+    best_rms = rms
+    stopped = ""
+    last_reject = ""
+    while True:
+        if mx <= tol * size:
+            stopped = f"the largest distance reached {tol:g} of the target's size"
+            break
+        if it >= max_iterations:
+            stopped = f"{max_iterations} steps"
+            break
+        if time.perf_counter() - t0 > max_seconds:
+            stopped = f"the time budget of {max_seconds:g} s"
+            break
+        if since_better >= patience:
+            stopped = f"the RMS distance stopped improving ({patience} steps)"
+            break
+        if frac < TOL.FIT_MIN_FRACTION:
+            stopped = f"no step towards the target was accepted ({last_reject})"
+            break
+        it += 1
+        P = fp.points(state.X)
+        Q, N = target.closest_points(P)
+        d = Q - P
+        if normal_only:
+            d = np.einsum("ij,ij->i", d, N)[:, None] * N
+        d = fp.request(d)
+        longest = float(np.linalg.norm(d, axis=1).max())
+        scale = frac * min(1.0, cap / longest) if longest > 0 else 0.0
+        step = drag_step(state, d * scale)
+        if not step.success:
+            frac *= 0.5
+            last_reject = step.message
+            continue
+        frac = min(1.0, frac * TOL.FIT_GROW)
+        state = step.state
+        accepted += 1
+        mx, rms = target_distances(target, fp.points(state.X))
+        history.append((it, mx, rms))
+        if callback is not None:
+            callback(it, state, mx, rms)
+        if mx < best[0]:
+            best = (mx, rms, state)
+        if rms < best_rms * (1.0 - TOL.FIT_STALL_REL):
+            best_rms = rms
+            since_better = 0
+        else:
+            since_better += 1
+    mx, rms, state = best
+    residual = state.max_residual()
+    reached = mx <= tol * size
+    ok = bool(residual <= TOL.RESIDUAL_REL and state.margin_ok())
+    warnings = []
+    if not ok:
+        warnings.append(f"the constraints do not hold: max residual {residual:.3g}")
+    message = (f"fitted {points} in {accepted} steps ({it} tried): max distance {mx:.4g} "
+               f"({mx / size:.3%} of the target's size {size:.4g}), RMS {rms:.4g}, "
+               f"constraint residual {residual:.2e}; stopped: {stopped}")
+    return FitResult(success=ok, message=message, warnings=warnings,
+                     surface=state.current_surface(), state=state, max_distance=mx,
+                     rms_distance=rms, target_size=size, residual=residual, iterations=it,
+                     accepted=accepted, constraints=list(state.constraint_dict()),
+                     points=points, reached_tol=bool(reached),
+                     initial_max_distance=initial[0], initial_rms_distance=initial[1],
+                     aligned=aligned, normal_only=bool(normal_only), stopped_because=stopped,
+                     time=time.perf_counter() - t0, history=history)

@@ -1,0 +1,99 @@
+"""Read a fitting target (a CAD face) from a STEP or BREP file, headless.
+
+:func:`read_target` tessellates the file's faces with cadquery / OCP (the optional ``step``
+extra; never used inside FreeCAD, where the workbench tessellates a Part face itself) into one
+:class:`~freecad_origami.core.targets.MeshTarget`. The chord error asked of the tessellation
+is ``tolerances.TARGET_TESSELLATION_REL`` × the face's bounding-box diagonal (OpenCASCADE
+keeps it only roughly: on a saddle patch the triangles deviate from the exact surface by
+4e-4 of its size), far below the distances a fit is asked to reach.
+"""
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+from .. import tolerances as tol
+from ..errors import FileFormatError, OrigamiError
+
+__all__ = ["read_target", "TARGET_EXTENSIONS"]
+
+#: extensions :func:`read_target` understands
+TARGET_EXTENSIONS = (".step", ".stp", ".brep", ".brp")
+
+
+def _cadquery():
+    try:
+        import cadquery as cq
+    except ImportError as exc:
+        raise OrigamiError("reading a STEP/BREP target needs the optional package cadquery "
+                           "(pip install cadquery, the 'step' extra); inside FreeCAD select "
+                           "the face instead") from exc
+    return cq
+
+
+def _faces(path, ext):
+    cq = _cadquery()
+    try:
+        if ext in (".step", ".stp"):
+            shapes = cq.importers.importStep(str(path)).vals()
+        else:
+            shapes = cq.importers.importBrep(str(path)).vals()
+    except Exception as exc:           # OCP raises its own types for unreadable files
+        raise FileFormatError(f"{path}: cannot read {ext[1:].upper()}: "
+                              f"{str(exc).strip() or type(exc).__name__}") from None
+    faces = []
+    for s in shapes:
+        if hasattr(s, "Faces"):
+            faces.extend(s.Faces())
+    return faces
+
+
+def read_target(path, face=None):
+    """A :class:`~freecad_origami.core.targets.MeshTarget` from the faces of a STEP/BREP file.
+
+    ``face``: None (all faces, in the file's order, together) or the index N (0-based) of one
+    face. A file that cannot be read, holds no face or has no face N raises one
+    :class:`~freecad_origami.errors.FileFormatError` naming the problem."""
+    from ..core.targets import MeshTarget
+    p = os.fspath(path)
+    ext = os.path.splitext(p)[1].lower()
+    if ext not in TARGET_EXTENSIONS:
+        raise FileFormatError(f"{p}: a target must be a STEP or BREP file "
+                              f"({', '.join(TARGET_EXTENSIONS)}), not {ext or '(no extension)'!r}")
+    if not os.path.isfile(p):
+        raise FileFormatError(f"{p}: no such file")
+    faces = _faces(p, ext)
+    if not faces:
+        raise FileFormatError(f"{p}: the file holds no face to fit to")
+    if face is not None:
+        if isinstance(face, bool) or not isinstance(face, (int, np.integer)):
+            raise FileFormatError(f"{p}: the face index must be an integer, got {face!r}")
+        if not 0 <= int(face) < len(faces):
+            raise FileFormatError(f"{p}: face {int(face)} asked for, the file has "
+                                  f"{len(faces)} face{'s' if len(faces) != 1 else ''} "
+                                  f"(0..{len(faces) - 1})")
+        faces = [faces[int(face)]]
+    verts, tris, n = [], [], 0
+    for f in faces:
+        bb = f.BoundingBox()
+        diag = float(np.linalg.norm([bb.xlen, bb.ylen, bb.zlen]))
+        if not diag > 0:
+            continue
+        try:
+            vs, ts = f.tessellate(tol.TARGET_TESSELLATION_REL * diag,
+                                  tol.TARGET_TESSELLATION_ANGLE)
+        except Exception as exc:
+            raise FileFormatError(f"{p}: a face could not be tessellated: {exc}") from None
+        if not ts:
+            continue
+        verts.append(np.array([[v.x, v.y, v.z] for v in vs], dtype=float))
+        tris.append(np.asarray(ts, dtype=np.int64) + n)
+        n += len(vs)
+    if not tris:
+        raise FileFormatError(f"{p}: the file's faces have no area to fit to")
+    name = os.path.basename(p) + ("" if face is None else f" face {int(face)}")
+    try:
+        return MeshTarget(np.concatenate(verts), np.concatenate(tris), name=name)
+    except OrigamiError as exc:
+        raise FileFormatError(f"{p}: {exc}") from None
