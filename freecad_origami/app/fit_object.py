@@ -25,7 +25,7 @@ Properties
 ----------
 Group "Fit" (inputs)
     ``Design``, ``Target``; ``Tolerance`` (length: the tessellation's chord tolerance;
-    0 = automatic, :data:`~freecad_origami.tolerances.FIT_TESSELLATION_REL` of the face's
+    0 = automatic, :data:`~freecad_origami.tolerances.TARGET_TESSELLATION_REL` of the face's
     size); ``MaxSeconds`` (time limit of one fit).
 Group "Result" (read-only)
     ``MaxDistance``, ``RMSDistance`` (vertex distances to the face's mesh), ``TargetSize``
@@ -54,8 +54,8 @@ from .topology import SourceView, read_surface, topology_values
 
 SCHEMA_VERSION = 1
 TYPE = "OrigamiFit"
-#: default time limit of one fit (seconds; issue #17 asks for a fit in at most 10 s)
-MAX_SECONDS = 10.0
+#: default time limit of one fit (seconds), the fit's own default
+MAX_SECONDS = tol.FIT_MAX_SECONDS
 
 _SURFACE = "Surface"
 _PROPERTIES = (
@@ -196,12 +196,12 @@ def face_of(src, sub, where):
 
 def face_mesh(face, tolerance=0.0):
     """``(vertices (n, 3), triangles (m, 3))`` of ``face.tessellate`` (global coordinates);
-    ``tolerance`` 0: :data:`~freecad_origami.tolerances.FIT_TESSELLATION_REL` of the face's
+    ``tolerance`` 0: :data:`~freecad_origami.tolerances.TARGET_TESSELLATION_REL` of the face's
     bounding-box diagonal."""
     size = float(face.BoundBox.DiagonalLength)
     if not size > 0:
         raise InvalidSurfaceError("the target face has zero size")
-    t = float(tolerance) if tolerance and tolerance > 0 else tol.FIT_TESSELLATION_REL * size
+    t = float(tolerance) if tolerance and tolerance > 0 else tol.TARGET_TESSELLATION_REL * size
     points, triangles = face.tessellate(t)
     V = np.array([(p.x, p.y, p.z) for p in points], dtype=float).reshape(-1, 3)
     T = np.array(triangles, dtype=np.int64).reshape(-1, 3)
