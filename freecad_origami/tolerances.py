@@ -437,3 +437,11 @@ FIT_ALIGN_ITERATIONS = 50
 #: FIT_GROW (up to 1); below FIT_MIN_FRACTION the fit gives up
 FIT_GROW = 1.5
 FIT_MIN_FRACTION = 1.0 / 64
+
+# ---- FIT IN FREECAD (fitapp)
+#: app/fit_object.py: the fitted state is corrected onto its constraints to this (max
+#: residual, dimensionless) before it is stored: at the drag step's RESIDUAL_REL (1e-10) the
+#: folding simulation of a fold state made from the fit fails on its first step (its
+#: corrector aims at STRICT_RESIDUAL of the size; measured on a 4 × 4 Miura fitted to a
+#: cylinder), at 1e-13 it follows the whole motion
+FIT_POLISH_RESIDUAL = 1e-13

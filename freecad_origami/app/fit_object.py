@@ -26,9 +26,15 @@ Properties
 Group "Fit" (inputs)
     ``Design``, ``Target``; ``Tolerance`` (length: the tessellation's chord tolerance;
     0 = automatic, :data:`~freecad_origami.tolerances.TARGET_TESSELLATION_REL` of the face's
-    size); ``MaxSeconds`` (time limit of one fit).
+    size); ``MaxSeconds`` (time limit of one fit); ``Points`` (what is pulled onto the face:
+    ``panels`` — the panel centroids, the mid-surface of a corrugated sheet such as a folded
+    Miura-ori, whose two layers of vertices cannot both lie on one surface —, ``vertices``,
+    or ``auto``: panels for a quadrilateral mesh); ``RigidFoldable`` (for a quadrilateral
+    mesh also keep developability and flat-foldability, so that the fitted mesh still folds
+    rigidly, Tachi §5).
 Group "Result" (read-only)
-    ``MaxDistance``, ``RMSDistance`` (vertex distances to the face's mesh), ``TargetSize``
+    ``MaxDistance``, ``RMSDistance`` (distances of the fitted points to the face's mesh),
+    ``FittedPoints`` (``panels`` or ``vertices``: whose distances), ``TargetSize``
     (bounding-box diagonal of the face), ``RelativeMaxDistance`` (MaxDistance / TargetSize),
     ``Residual`` (largest constraint residual of the fitted state, dimensionless),
     ``Iterations``, ``FitTime`` (seconds), ``Triangles`` (of the face's mesh), ``Status``.
@@ -49,6 +55,7 @@ import FreeCAD
 
 from .. import tolerances as tol
 from ..errors import InvalidSurfaceError, OrigamiError
+from ..core.fitting import _is_quad_mesh
 from .feature import Feature, Prop, output_prop, vec, READ_ONLY, STATUS_MAX
 from .topology import SourceView, read_surface, topology_values
 
@@ -67,14 +74,22 @@ _PROPERTIES = (
          "the face's size)", default=0.0),
     Prop("App::PropertyFloat", "MaxSeconds", "Fit", "Time limit of one fit in seconds",
          default=MAX_SECONDS),
+    Prop("App::PropertyEnumeration", "Points", "Fit",
+         "What is pulled onto the face: the panel centroids (the mid-surface of a corrugated "
+         "sheet such as a folded Miura-ori, which keeps its fold), the vertices, or auto "
+         "(panels for a quadrilateral mesh)", items=("auto", "panels", "vertices"),
+         default="auto"),
     Prop("App::PropertyBool", "RigidFoldable", "Fit",
          "For a quadrilateral mesh also keep developability and flat-foldability at every "
          "interior vertex (then the fitted mesh folds rigidly, Tachi §5); the design's own "
          "constraints are always kept", default=True),
     output_prop("App::PropertyLength", "MaxDistance", "Result",
-                "Largest distance of a fitted vertex to the face"),
+                "Largest distance of a fitted point (see FittedPoints) to the face"),
     output_prop("App::PropertyLength", "RMSDistance", "Result",
-                "Root mean square distance of the fitted vertices to the face"),
+                "Root mean square distance of the fitted points to the face"),
+    output_prop("App::PropertyString", "FittedPoints", "Result",
+                "The points whose distances are reported: panels (their centroids) or "
+                "vertices"),
     output_prop("App::PropertyLength", "TargetSize", "Result",
                 "Size of the face (bounding-box diagonal of its mesh)"),
     output_prop("App::PropertyFloat", "RelativeMaxDistance", "Result",
@@ -240,7 +255,7 @@ def design_state(obj):
         raise InvalidSurfaceError(
             f"{_where(obj)}: design '{design.Label}' is not solved (residual {residual:.2e}, "
             f"Status: {design.Status}); solve it first")
-    if obj.RigidFoldable and _quad_mesh(state.surface):
+    if obj.RigidFoldable and _is_quad_mesh(state.surface):
         keep = do.design_state_from_object(design, developable=True, flat_foldable=True)
         if float(keep.max_residual()) <= tol.RESIDUAL_REL:
             return design, keep
@@ -251,12 +266,18 @@ def design_state(obj):
     return design, state
 
 
-def _quad_mesh(surface):
-    """Every panel a quadrilateral and every interior vertex of degree 4 (Tachi §5: with
-    developability and flat-foldability such a folded mesh is rigid-foldable)."""
-    fans = surface.vertex_fans
-    return (len(surface.interior_vertices) > 0 and all(len(p) == 4 for p in surface.panels)
-            and all(len(fans[v]) == 4 for v in surface.interior_vertices))
+def _polished(state):
+    """``state`` corrected onto its constraints to :data:`~freecad_origami.tolerances.
+    FIT_POLISH_RESIDUAL` by a drag step that asks for no motion (Newton only): the folding
+    simulation of a fold state made from the fit needs its panels exact to about 1e-12 of
+    their size, which a fit stopped at the drag step's 1e-10 does not give. The vertices move
+    by about the residual (1e-10 of the size), far below the distances reported. A polish
+    that fails keeps ``state``."""
+    from ..core.solver import drag_step
+    if float(state.max_residual()) <= tol.FIT_POLISH_RESIDUAL:
+        return state
+    step = drag_step(state, np.zeros_like(state.X), tol_residual=tol.FIT_POLISH_RESIDUAL)
+    return step.state if step.success else state
 
 
 def compute(obj):
@@ -269,27 +290,33 @@ def compute(obj):
         raise InvalidSurfaceError(f"{_where(obj)}: MaxSeconds must be > 0")
     t0 = time.perf_counter()
     try:
-        res = fit_to_target(state, target, max_seconds=float(obj.MaxSeconds))
+        res = fit_to_target(state, target, max_seconds=float(obj.MaxSeconds),
+                            points=str(obj.Points))
     except OrigamiError as exc:
         raise type(exc)(f"{_where(obj)}: {exc}") from None
-    dt = time.perf_counter() - t0
     if not float(res.residual) <= tol.RESIDUAL_REL or not np.isfinite(res.max_distance):
         raise OrigamiError(f"{_where(obj)}: the fit broke the design's constraints "
                            f"(residual {res.residual:.2e}): {res.message}")
-    surface = res.surface
+    fitted = _polished(res.state)
+    dt = time.perf_counter() - t0
+    surface = fitted.current_surface()
     size = float(res.target_size)
     rel = float(res.max_distance) / size if size > 0 else float("nan")
     # a fit that keeps the constraints but stops short of the target is shown, and says so
-    head = "fitted" if res.success else "fitted, not within the target tolerance"
+    head = "fitted" if res.success else f"fitted, stopped at {res.stopped_because}"
     if not res.success:
         FreeCAD.Console.PrintWarning(f"Origami: {_where(obj)}: {res.message}\n")
-    status = (f"{head}: max distance {res.max_distance:.3g} mm ({100 * rel:.2g} % of the face), "
-              f"RMS {res.rms_distance:.3g} mm, residual {res.residual:.2e}, "
+    which = str(getattr(res, "points", "vertices"))
+    residual = float(fitted.max_residual())
+    status = (f"{head}: max distance {res.max_distance:.3g} mm ({100 * rel:.2g} % of the face) "
+              f"of the {'panel centroids' if which == 'panels' else 'vertices'}, "
+              f"RMS {res.rms_distance:.3g} mm, residual {residual:.2e}, "
               f"{res.iterations} iterations, {dt:.2f} s")
     out = {"Vertices": [vec(p) for p in surface.vertices],
-           "Weights": [float(w) for w in np.asarray(res.state.W).ravel()],
+           "Weights": [float(w) for w in np.asarray(fitted.W).ravel()],
            "MaxDistance": float(res.max_distance), "RMSDistance": float(res.rms_distance),
-           "TargetSize": size, "RelativeMaxDistance": rel, "Residual": float(res.residual),
+           "FittedPoints": which,
+           "TargetSize": size, "RelativeMaxDistance": rel, "Residual": residual,
            "Iterations": int(res.iterations), "Triangles": int(len(target.triangles)),
            "FitTime": float(dt), "Status": status[:STATUS_MAX],
            "Shape": surface_to_shape(surface), "Placement": design.Placement}

@@ -39,6 +39,15 @@ def _global(obj, X):
     return X @ M[:, :3].T + M[:, 3]
 
 
+def fitted_points(fit):
+    """The points the fit pulls onto the face: the panel centroids (vertex means) or the
+    vertices, as ``fit.FittedPoints`` says."""
+    X = _X(fit)
+    if fit.FittedPoints != "panels":
+        return X
+    return np.array([X[p].mean(axis=0) for p in surface_of(fit).panels])
+
+
 def cylinder_distances(cyl, P):
     """|distance to the axis − radius| of the points ``P`` (global): the exact face."""
     base = np.array(tuple(cyl.Placement.Base), float)
@@ -81,7 +90,9 @@ class FitCase(unittest.TestCase):
         cyl = cyl or self.cyl
         self.assertTrue(fit.isValid(), fit.Status)
         self.assertTrue(fit.Status.startswith("fitted"), fit.Status)
-        d = cylinder_distances(cyl, _global(fit, _X(fit)))
+        # a folded Miura-ori is fitted by its mid-surface: the panel centroids
+        self.assertEqual(fit.FittedPoints, "panels")
+        d = cylinder_distances(cyl, _global(fit, fitted_points(fit)))
         size = float(fit.TargetSize.Value)
         self.assertGreater(size, 0)
         # issue #17's acceptance: within 2 % of the patch size, constraints to 1e-10
@@ -97,7 +108,8 @@ class FitCase(unittest.TestCase):
 class TestFitObject(FitCase):
     def test_fit_to_a_cylinder_face(self):
         before = _X(self.design)
-        d0 = cylinder_distances(self.cyl, _global(self.design, before))
+        centroids = np.array([before[p].mean(axis=0) for p in surface_of(self.design).panels])
+        d0 = cylinder_distances(self.cyl, _global(self.design, centroids))
         fit = api.fit_to_face(self.design, (self.cyl, "Face1"))
         self.assertTrue(fo.is_fit_object(fit))
         self.assertEqual(fit.Design, self.design)
@@ -105,7 +117,10 @@ class TestFitObject(FitCase):
         self.assertEqual(list(fit.Target[1]), ["Face1"])
         d = self.assertOnCylinder(fit)
         # the fit moved the design onto the face: much closer than the design itself
-        self.assertGreater(d0.max(), 3 * max(d.max(), 1e-6))
+        self.assertGreater(d0.max(), 10 * max(d.max(), 1e-6))
+        # the vertices stay on both sides of the face (the fold is kept, not flattened)
+        dv = cylinder_distances(self.cyl, _global(fit, _X(fit)))
+        self.assertGreater(dv.max(), 0.2 * float(self.pattern.Shape.BoundBox.ZLength))
         # the design itself is untouched
         np.testing.assert_array_equal(_X(self.design), before)
         # the same topology, the design's panel count
