@@ -92,7 +92,7 @@ _PROPERTIES = (
                 "vertices"),
     output_prop("App::PropertyLength", "TargetSize", "Result",
                 "Size of the face (bounding-box diagonal of its mesh)"),
-    output_prop("App::PropertyFloat", "RelativeMaxDistance", "Result",
+    output_prop("App::PropertyPrecision", "RelativeMaxDistance", "Result",
                 "MaxDistance / TargetSize"),
     output_prop("App::PropertyPrecision", "Residual", "Result",
                 "Largest constraint residual of the fitted state (dimensionless)"),

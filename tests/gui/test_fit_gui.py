@@ -3,9 +3,10 @@
 A solved Miura-ori design lies on top of a Part cylinder patch. Real clicks (xdotool) select
 the design in the 3D view and, with Ctrl, the cylinder's curved face; a click on the Origami
 toolbar's "Fit design to face" button runs the command. The test then reads from the
-document: one ``OrigamiFit`` linking the design and ``Cylinder`` ``Face1``, its vertices on
-the exact cylinder within 2 % of the face's size, residual ≤ 1e-10, one undo step, the
-design hidden, the fit selected (its results in the property editor). Screenshot:
+document: one ``OrigamiFit`` linking the design and ``Cylinder`` ``Face1``, its fitted points
+(the panel centroids of the folded Miura) on the exact cylinder within 2 % of the face's
+size, residual ≤ 1e-10, one undo step, the design hidden, the fit selected (its results in
+the property editor). Screenshot:
 ``fit_design.png`` (the fitted design on its face, the fit's properties beside it).
 """
 import os
@@ -18,6 +19,7 @@ import FreeCAD
 import FreeCADGui
 
 from test_gui import _settle, image_stats
+from test_pattern_gui import _widen_docks
 from test_workflow_gui import (XDOTOOL, _click_widget, _open_workbench_window, _property_rows,
                                _pump, _screen_of_point, _shot, _show_model_panel, _until,
                                _widgets, _xdo)
@@ -26,7 +28,8 @@ from test_workflow_gui import (XDOTOOL, _click_widget, _open_workbench_window, _
 _APP = os.path.join(os.path.dirname(os.path.abspath(__file__)), os.pardir, "app")
 if _APP not in sys.path:
     sys.path.insert(0, _APP)
-from test_fit_app import _X, _global, add_cylinder_under, cylinder_distances  # noqa: E402
+from test_fit_app import (_X, _global, add_cylinder_under, cylinder_distances,  # noqa: E402
+                          fitted_points)
 
 COMMAND = "Origami_FitToFace"
 
@@ -65,9 +68,9 @@ class TestFitGui(unittest.TestCase):
         mw = _open_workbench_window(20)
         cls.doc = FreeCAD.newDocument("OrigamiFitGui")
         FreeCAD.setActiveDocument(cls.doc.Name)
-        cls.pattern = api.make_pattern(cls.doc, "miura", rows=4, columns=4, fold=0.4)
+        cls.pattern = api.make_pattern(cls.doc, "miura", rows=6, columns=6, fold=0.4)
         cls.design = api.make_design(cls.doc, cls.pattern)
-        cls.cyl = add_cylinder_under(cls.doc, cls.design)
+        cls.cyl = add_cylinder_under(cls.doc, cls.design, radius_factor=0.7, angle=100.0)
         cls.pattern.ViewObject.Visibility = False
         cls.view = FreeCADGui.getDocument(cls.doc.Name).ActiveView
         cls.view.viewIsometric()
@@ -105,7 +108,7 @@ class TestFitGui(unittest.TestCase):
         s = surface_of(self.design)
         c = s.panel_centroids[int(np.argmin(np.linalg.norm(
             s.panel_centroids - s.vertices.mean(axis=0), axis=1)))]
-        (x, y), _ = self._pick_point(c, self.design.Name, "Face")
+        (x, y), _ = self._pick_point(c, self.design.Name, "")  # a panel or a crease
         _click_at(x, y)
         self.assertEqual([o.Name for o in FreeCADGui.Selection.getSelection()],
                          [self.design.Name])
@@ -133,7 +136,7 @@ class TestFitGui(unittest.TestCase):
         self.assertEqual(fit.Design, self.design)
         self.assertEqual((fit.Target[0], list(fit.Target[1])), (self.cyl, ["Face1"]))
         # on the exact cylinder (not the mesh the fit used), constraints kept
-        d = cylinder_distances(self.cyl, _global(fit, _X(fit)))
+        d = cylinder_distances(self.cyl, _global(fit, fitted_points(fit)))
         self.assertLessEqual(d.max(), 0.02 * float(fit.TargetSize.Value))
         self.assertLessEqual(fit.Residual, 1e-10)
         self.assertTrue(fit.Status.startswith("fitted"), fit.Status)
@@ -154,9 +157,14 @@ class TestFitGui(unittest.TestCase):
         if fit is None:
             self.skipTest("test_1 made no fit")
         FreeCADGui.Selection.clearSelection()
+        # selected for the property editor, without the 3D view's selection colour over
+        # the creases in the picture
+        fit.ViewObject.Selectable = False
         FreeCADGui.Selection.addSelection(fit)
         _show_model_panel()
-        self.cyl.ViewObject.Transparency = 40
+        _widen_docks(420)
+        self.cyl.ViewObject.ShapeColor = (0.72, 0.78, 0.86)
+        self.cyl.ViewObject.Transparency = 55   # the panels below the mid-surface show
         self.view.viewIsometric()
         self.view.fitAll()
         _pump(20)
@@ -166,6 +174,7 @@ class TestFitGui(unittest.TestCase):
         self.assertTrue(rows["Status"].startswith("fitted"), rows["Status"])
         self.assertIn("mm", rows["MaxDistance"])
         path = _shot("fit_design.png")
+        fit.ViewObject.Selectable = True
         w, h, ncol, std, red, blue = image_stats(path)
         self.assertGreater(ncol, 50)
         self.assertGreater(red, 100, "mountain folds not visible")
