@@ -21,6 +21,7 @@ except ImportError:  # collected by pytest outside FreeCAD: these tests need fre
 import numpy as np
 
 from freecad_origami import app as origami_app
+from freecad_origami import tolerances as tol
 from freecad_origami.app import api
 from freecad_origami.app import fit_object as fo
 from freecad_origami.app.topology import surface_of
@@ -130,7 +131,12 @@ class TestFitObject(FitCase):
         self.assertEqual(len(fit.Shape.Faces), 16)
         # independent check: the fitted form still folds (bar-and-joint rigidity matrix) ...
         from freecad_origami.core.rigidity import first_order_analysis
-        self.assertGreaterEqual(first_order_analysis(s).first_order_modes, 1)
+        modes = first_order_analysis(s).first_order_modes
+        print(f"fitted: {modes} first-order flex(es), residual {fit.Residual:.2e}, "
+              f"max distance {fit.MaxDistance}, {fit.Iterations} steps")
+        self.assertGreaterEqual(modes, 1)
+        # stored corrected onto the constraints to the polish's residual
+        self.assertLessEqual(fit.Residual, tol.FIT_POLISH_RESIDUAL)
         # ... and a folding simulation moves it with rigid panels
         from freecad_origami.core.folding import panel_distance_error, simulate_folding
         sim = simulate_folding(s, frames=5)
