@@ -5,7 +5,9 @@ Commands
 info FILE [--json] [--frame K]             topology of a FOLD, OBJ or SVG file
 convert IN OUT [--frame K]                 FOLD/OBJ/SVG in, FOLD/OBJ out
 design (--example NAME | --from FILE) --out OUT.fold [--reciprocal R.obj] [--tensegrity T.json]
-                                           a first-order flexible form (paper §3)
+       [--target FACE.step [--target-face N]]
+                                           a first-order flexible form (paper §3), optionally
+                                           fitted to a CAD face
 analyze FILE [--json] [--snap] [--max-seconds S]  modes, self-stresses, classification
 fold FILE --to DEG --frames N [--out OUT.fold] [--gif M.gif]   rigid folding: file_frames, GIF
 pattern KIND [--PARAM VALUE …] --out F.fold    a parametric pattern; pattern --list: the kinds
@@ -74,6 +76,8 @@ def _cmd_design(args):
         options["developable"] = None if args.developable == "none" else "all"
     if args.flat_foldable:
         options["flat_foldable"] = None if args.flat_foldable == "none" else "all"
+    if args.target is not None or args.target_face is not None:
+        return _design_fitted(args, options)
     if args.example:
         if options:
             from .core.generators import make_example
@@ -93,6 +97,45 @@ def _cmd_design(args):
         print(f"designed {summary['name']}: Eq. 11/10 residual {summary['equilibrium_residual']:.2e}, "
               f"{summary['first_order_modes']} first-order mode(s), "
               f"{summary['iterations']} iterations in {summary['seconds']:.2f} s -> {args.out}")
+    return 0
+
+
+def _design_fitted(args, options):
+    """``design … --target FACE.step``: fit the (folded) design to a CAD face (issue #17)."""
+    from . import io
+    from .core import recipes
+    from .core.fitting import design_for_fitting, fit_to_target, fitted_design
+    from .io.design_files import write_design
+    from .io.target import read_target
+    if args.target is None:
+        raise OrigamiError("--target-face needs --target FACE.step")
+    if options:
+        raise OrigamiError("--target keeps the design's own constraints (a folded "
+                           "quadrivalent mesh: Eq. 11, planarity, developability, "
+                           "flat-foldability); --flat/--developable/--flat-foldable do not "
+                           "apply")
+    target = read_target(args.target, face=args.target_face)     # bad target: nothing done
+    if args.example:
+        design = recipes.design_example(args.example)
+    else:
+        src = io.read(args.source, frame=args.frame, snap=args.snap)
+        design = design_for_fitting(src)
+    fit = fit_to_target(design, target)
+    if not fit.success:
+        raise SolverError(f"fitting to {args.target}: {fit.message}")
+    summary = write_design(fitted_design(design, fit), args.out, reciprocal=args.reciprocal,
+                           tensegrity=args.tensegrity, fit=fit)
+    summary["out"] = args.out
+    if args.json:
+        _dump(summary)
+    else:
+        for w in fit.warnings:
+            print(f"warning: {w}", file=sys.stderr)
+        print(f"fitted {summary['name']} to {target.name} ({fit.points}): max distance "
+              f"{fit.max_distance:.4g} ({fit.relative_max_distance:.3%} of the target's size "
+              f"{fit.target_size:.4g}), RMS {fit.rms_distance:.4g}, constraint residual "
+              f"{fit.residual:.2e}, {summary['first_order_modes']} first-order mode(s), "
+              f"{fit.accepted} drag steps in {fit.time:.2f} s -> {args.out}")
     return 0
 
 
@@ -504,6 +547,11 @@ def build_parser():
     s.add_argument("--flat-foldable", dest="flat_foldable", choices=["all", "none"], default=None)
     s.add_argument("--reciprocal", help="write the reciprocal figure as OBJ line segments")
     s.add_argument("--tensegrity", help="write the cable/strut members and forces (.json or .csv)")
+    s.add_argument("--target", default=None,
+                   help="fit the folded design to the face(s) of a STEP or BREP file, keeping "
+                        "its constraints (prints the distances and the residual)")
+    s.add_argument("--target-face", dest="target_face", type=int, default=None, metavar="N",
+                   help="with --target: only face N (0-based) of the file")
     s.add_argument("--json", action="store_true")
     s.set_defaults(func=_cmd_design)
 

@@ -408,6 +408,12 @@ JUMP_STALL = 0.05
 #: a target triangle whose doubled area is below this times the target's size² is a sliver
 #: of the tessellation (a seam or a pole) and is dropped; its normal means nothing
 TARGET_SLIVER_REL = 1e-14
+#: mesh targets: most sample points of the closest-point search tree (the spacing doubles
+#: until they fit), and their spacing, at most this fraction of the target's size (a search
+#: near the surface then visits a few dozen samples per point: 13 ms for 100 points on a
+#: 1,300-triangle saddle whose ruled tessellation has slivers across the whole patch)
+TARGET_MAX_SAMPLES = 400_000
+TARGET_SAMPLE_SPACING_REL = 0.01
 #: STEP/BREP targets: the tessellation's chord error relative to the face's bounding-box
 #: diagonal, and its angular deflection (radians); 1e-4 of the face is 20× below the 0.2 %
 #: the acceptance's fits are asked to reach at the finest
@@ -419,8 +425,9 @@ TARGET_TESSELLATION_ANGLE = 0.05
 SADDLE_NEWTON_ITERATIONS = 30
 SADDLE_FOOT_REL = 1e-13
 #: fit: stop when the largest vertex distance is this fraction of the target's size (the
-#: acceptance of issue #17 asks for 2 %; the fit goes on to 0.1 % when the design can)
-FIT_DISTANCE_REL = 1e-3
+#: acceptance of issue #17 asks for 2 %; the fit goes on to a tenth of that: beyond, a
+#: 10 × 10 Miura on a saddle creeps, 0.27 % after 12 steps, 0.09 % after 400)
+FIT_DISTANCE_REL = 2e-3
 #: fit: wall-clock budget (s) and most drag steps (the acceptance asks for ≤ 10 s)
 FIT_MAX_SECONDS = 10.0
 FIT_MAX_ITERATIONS = 400
@@ -437,3 +444,9 @@ FIT_ALIGN_ITERATIONS = 50
 #: FIT_GROW (up to 1); below FIT_MIN_FRACTION the fit gives up
 FIT_GROW = 1.5
 FIT_MIN_FRACTION = 1.0 / 64
+#: fit: the fitted state's constraints are polished to this (dimensionless; round-off is
+#: ~5e-15 on a 10 × 10 Miura): the folding simulation checks its motion at 1e-12 of the size
+FIT_POLISH_RESIDUAL = 1e-13
+#: fit: count the first-order modes (a dense SVD of ∂Eq. 11/∂W) up to this many vertices,
+#: as the design recipes do
+FIT_MODES_MAX_VERTICES = 3000

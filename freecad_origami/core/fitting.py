@@ -44,11 +44,13 @@ from ..errors import SolverError
 from ..results import Result
 from .constraints import DesignError
 from .design import DesignState
-from .solver import drag_step, initial_solution
+from .recipes import Design, recipe_options
+from .solver import drag_step, initial_solution, weight_modes
 from .surface import Surface
 from .targets import check_target
 
-__all__ = ["FitResult", "fit_to_target", "fitting_state", "target_distances"]
+__all__ = ["FitResult", "fit_to_target", "fitting_state", "fitting_options",
+           "design_for_fitting", "fitted_design", "target_distances"]
 
 
 @dataclasses.dataclass(kw_only=True)
@@ -65,7 +67,7 @@ class FitResult(Result):
     reached the asked fraction of the size),
     ``initial_max_distance`` / ``initial_rms_distance`` (before fitting, after the rigid
     alignment when asked), ``aligned`` (the rigid alignment was applied), ``stopped_because``,
-    ``time`` (s), ``history`` (list of (step, max, rms) after each accepted step)."""
+    ``time`` (CPU s), ``history`` (list of (step, max, rms) after each accepted step)."""
     surface: object = None
     state: object = None
     max_distance: float = float("nan")
@@ -140,10 +142,40 @@ class _FitPoints:
 
 
 def _is_quad_mesh(surface):
+    """Every panel a quadrilateral and every interior vertex of degree 4."""
     fans = surface.vertex_fans
     interior = surface.interior_vertices
     return (len(interior) > 0 and all(len(p) == 4 for p in surface.panels)
             and all(len(fans[v]) == 4 for v in interior))
+
+
+def fitting_options(surface):
+    """The DesignState options a fit of ``surface`` keeps (see :func:`fitting_state`)."""
+    if _is_quad_mesh(surface):
+        return {"developable": "all", "flat_foldable": "all", "planarity": True}
+    return recipe_options(surface)
+
+
+def design_for_fitting(surface, *, name=None, **solve_kw):
+    """A :class:`~freecad_origami.core.recipes.Design` of the folded ``surface`` with the
+    constraints a fit keeps (:func:`fitting_state`), solved by the initial solution."""
+    label = name or surface.name or "the surface"
+    if surface.is_flat:
+        raise DesignError(f"{label} is flat: a flat state cannot bend onto a target; fold it "
+                          f"first (e.g. the pattern's fold parameter or `fold FILE --to DEG`)")
+    opts = fitting_options(surface)
+    state = DesignState(surface, **opts)
+    res = initial_solution(state, **solve_kw)
+    if not res.success:
+        raise SolverError(f"fitting {label}: its constraints "
+                          f"({', '.join(state.constraint_dict())}) cannot be met near it: "
+                          f"{res.message}")
+    d = Design(name=name or surface.name or "design", source=surface, state=res.state,
+               result=res, options=opts)
+    if surface.n_vertices <= TOL.FIT_MODES_MAX_VERTICES:
+        k, _, _, gap = weight_modes(res.state)
+        d.first_order_modes, d.mode_gap = int(k), float(gap)
+    return d
 
 
 def fitting_state(surface, **solve_kw):
@@ -154,29 +186,25 @@ def fitting_state(surface, **solve_kw):
     §5). Any other surface: its recipe's constraints. Raises
     :class:`~freecad_origami.errors.DesignError` for a flat surface and
     :class:`~freecad_origami.errors.SolverError` when the constraints cannot be met near it."""
-    from .recipes import recipe_options
-    if surface.is_flat:
-        raise DesignError(f"{surface.name or 'the surface'} is flat: a flat state cannot bend "
-                          f"onto a target; fold it first (e.g. the pattern's fold parameter "
-                          f"or `fold FILE --to DEG`)")
-    if _is_quad_mesh(surface):
-        opts = {"developable": "all", "flat_foldable": "all", "planarity": True}
-    else:
-        opts = recipe_options(surface)
-    state = DesignState(surface, **opts)
-    res = initial_solution(state, **solve_kw)
-    if not res.success:
-        raise SolverError(f"fitting {surface.name or 'the surface'}: its constraints "
-                          f"({', '.join(state.constraint_dict())}) cannot be met near it: "
-                          f"{res.message}")
-    return res.state
+    return design_for_fitting(surface, **solve_kw).state
+
+
+def fitted_design(design, fit):
+    """The :class:`~freecad_origami.core.recipes.Design` ``design`` moved to the fitted state
+    of ``fit`` (a :class:`FitResult`); its options record the fit's distances."""
+    out = Design(name=design.name, source=design.source, state=fit.state,
+                 result=design.result, options=dict(design.options))
+    if fit.state.n_vertices <= TOL.FIT_MODES_MAX_VERTICES:
+        k, _, _, gap = weight_modes(fit.state)
+        out.first_order_modes, out.mode_gap = int(k), float(gap)
+    return out
 
 
 def _as_state(design_or_state):
     if isinstance(design_or_state, DesignState):
         state = design_or_state
     elif isinstance(design_or_state, Surface):
-        return fitting_state(design_or_state)
+        state = fitting_state(design_or_state)
     elif isinstance(getattr(design_or_state, "state", None), DesignState):
         state = design_or_state.state                 # a recipes.Design or a FitResult
     else:
@@ -230,6 +258,16 @@ def _rigid_align(state, target, fp, iterations=TOL.FIT_ALIGN_ITERATIONS):
     return moved, True
 
 
+def _polish(state):
+    """``state`` with its constraints met to round-off (one more Newton correction, no motion):
+    the drag steps stop at ``RESIDUAL_REL``, and an independent folding simulation, which
+    keeps the panels congruent to ~1e-12 of the model's size, needs the mechanism exact to
+    better than that. The state itself when the correction does not converge."""
+    step = drag_step(state, np.zeros((state.n_vertices, 3)),
+                     tol_residual=TOL.FIT_POLISH_RESIDUAL, reuse=False)
+    return step.state if step.success else state
+
+
 def fit_to_target(design_or_state, target, *, max_seconds=TOL.FIT_MAX_SECONDS,
                   tol=TOL.FIT_DISTANCE_REL, max_iterations=TOL.FIT_MAX_ITERATIONS,
                   points="auto", normal_only=False, align=True,
@@ -248,7 +286,8 @@ def fit_to_target(design_or_state, target, *, max_seconds=TOL.FIT_MAX_SECONDS,
     two layers of vertices onto one surface would unfold it) or ``"auto"`` (panels for a
     quadrivalent mesh, else vertices). The distances reported are those of these points.
     ``tol``: stop when the largest distance is ≤ ``tol`` × ``target.size``.
-    ``max_seconds``: wall-clock budget (the best state so far is returned).
+    ``max_seconds``: budget in CPU seconds of this process (the best state so far is
+    returned; CPU time, so that a loaded machine gives the same fit).
     ``normal_only``: request only the normal component of (closest point − point) (the
     points may slide along the target). ``align``: start with a rigid alignment.
     ``max_step_rel``: the largest vertex motion requested per step, in mean edges.
@@ -258,7 +297,7 @@ def fit_to_target(design_or_state, target, *, max_seconds=TOL.FIT_MAX_SECONDS,
     ``success`` means: the constraints hold (max residual ≤ ``tolerances.RESIDUAL_REL``)
     and the largest distance reached ``tol`` × size; otherwise ``message`` says how far it got.
     """
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     target = check_target(target)
     size = float(target.size)
     state = _as_state(design_or_state)
@@ -287,7 +326,7 @@ def fit_to_target(design_or_state, target, *, max_seconds=TOL.FIT_MAX_SECONDS,
         if it >= max_iterations:
             stopped = f"{max_iterations} steps"
             break
-        if time.perf_counter() - t0 > max_seconds:
+        if time.process_time() - t0 > max_seconds:
             stopped = f"the time budget of {max_seconds:g} s"
             break
         if since_better >= patience:
@@ -325,12 +364,17 @@ def fit_to_target(design_or_state, target, *, max_seconds=TOL.FIT_MAX_SECONDS,
         else:
             since_better += 1
     mx, rms, state = best
+    state = _polish(state)
+    mx, rms = target_distances(target, fp.points(state.X))
     residual = state.max_residual()
     reached = mx <= tol * size
     ok = bool(residual <= TOL.RESIDUAL_REL and state.margin_ok())
     warnings = []
     if not ok:
         warnings.append(f"the constraints do not hold: max residual {residual:.3g}")
+    if not reached:
+        warnings.append(f"the largest distance {mx:.4g} is {mx / size:.2%} of the target's "
+                        f"size, above the {tol:.2%} asked for ({stopped})")
     message = (f"fitted {points} in {accepted} steps ({it} tried): max distance {mx:.4g} "
                f"({mx / size:.3%} of the target's size {size:.4g}), RMS {rms:.4g}, "
                f"constraint residual {residual:.2e}; stopped: {stopped}")
@@ -341,4 +385,4 @@ def fit_to_target(design_or_state, target, *, max_seconds=TOL.FIT_MAX_SECONDS,
                      points=points, reached_tol=bool(reached),
                      initial_max_distance=initial[0], initial_rms_distance=initial[1],
                      aligned=aligned, normal_only=bool(normal_only), stopped_because=stopped,
-                     time=time.perf_counter() - t0, history=history)
+                     time=time.process_time() - t0, history=history)

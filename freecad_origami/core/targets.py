@@ -93,9 +93,9 @@ class MeshTarget:
 
     Normals are the area-weighted vertex normals interpolated over each triangle (so they
     turn smoothly across the tessellation), oriented like the triangles' winding.
-    ``closest_points`` is exact on the triangles: candidates come from a k-d tree of the
-    triangle centroids, searched out to (best distance so far + the largest centroid-to-corner
-    radius), which cannot miss a closer triangle."""
+    ``closest_points`` is exact on the triangles: candidates come from a k-d tree of sample
+    points on the triangles (:meth:`_build_samples`), searched out to the best distance so
+    far + the samples' spacing, which cannot miss a closer triangle."""
 
     def __init__(self, vertices, triangles, name=""):
         V = np.asarray(vertices, dtype=float)
@@ -135,10 +135,37 @@ class MeshTarget:
         self.vertex_normals = _unit(vn)
         self.face_normals = _unit(fn)
         self._A, self._B, self._C = V[T[:, 0]], V[T[:, 1]], V[T[:, 2]]
-        centroids = (self._A + self._B + self._C) / 3.0
-        self._radius = float(np.max(np.linalg.norm(
-            np.stack([self._A, self._B, self._C]) - centroids[None], axis=2)))
-        self._tree = cKDTree(centroids)
+        self._build_samples()
+
+    def _build_samples(self):
+        """A k-d tree of sample points on the triangles, every point of a triangle within
+        ``self._spacing`` of one of its samples: a triangle whose longest edge is L gets the
+        barycentric grid of level n = ⌈L / spacing⌉ (spacing: the median longest edge, at most
+        1 % of the size, so a tessellation's long slivers are subdivided instead of widening
+        every search)."""
+        A, B, C = self._A, self._B, self._C
+        longest = np.max(np.stack([np.linalg.norm(B - A, axis=1), np.linalg.norm(C - B, axis=1),
+                                   np.linalg.norm(A - C, axis=1)]), axis=0)
+        spacing = min(float(np.median(longest)), self.size * tol.TARGET_SAMPLE_SPACING_REL)
+        levels = np.maximum(1, np.ceil(longest / spacing).astype(np.int64))
+        while int(((levels + 1) * (levels + 2) // 2).sum()) > tol.TARGET_MAX_SAMPLES:
+            spacing *= 2.0
+            levels = np.maximum(1, np.ceil(longest / spacing).astype(np.int64))
+        pts, owner = [], []
+        for n in np.unique(levels):
+            idx = np.flatnonzero(levels == n)
+            i, j = np.meshgrid(np.arange(n + 1), np.arange(n + 1), indexing="ij")
+            keep = (i + j) <= n
+            u, v = i[keep] / n, j[keep] / n                      # weights of B and C
+            P = (A[idx, None, :] * (1 - u - v)[None, :, None] + B[idx, None, :] * u[None, :, None]
+                 + C[idx, None, :] * v[None, :, None])
+            pts.append(P.reshape(-1, 3))
+            owner.append(np.repeat(idx, len(u)))
+        self._samples = np.concatenate(pts)
+        self._owner = np.concatenate(owner)
+        # any point of a triangle is within (its longest edge / level) ≤ spacing of a sample
+        self._spacing = float((longest / levels).max())
+        self._tree = cKDTree(self._samples)
 
     @property
     def n_triangles(self):
@@ -155,16 +182,19 @@ class MeshTarget:
         k = len(P)
         if k == 0:
             return np.zeros((0, 3)), np.zeros((0, 3))
-        nn = min(8, self.n_triangles)
+        nn = min(8, len(self._samples))
         _, first = self._tree.query(P, k=nn)
-        first = np.asarray(first).reshape(k, nn)
+        first = self._owner[np.asarray(first).reshape(k, nn)]
         pi = np.repeat(np.arange(k), nn)
-        Q0, _ = _closest_on_triangles(P[pi], self._A[first.ravel()], self._B[first.ravel()],
-                                      self._C[first.ravel()])
+        ti = first.ravel()
+        Q0, _ = _closest_on_triangles(P[pi], self._A[ti], self._B[ti], self._C[ti])
         d0 = np.linalg.norm(Q0 - P[pi], axis=1).reshape(k, nn).min(axis=1)
-        cand = self._tree.query_ball_point(P, d0 + self._radius)
-        pi = np.concatenate([np.full(len(c), i) for i, c in enumerate(cand)]).astype(np.int64)
-        ti = np.concatenate([np.asarray(c, dtype=np.int64) for c in cand])
+        # a closer triangle has a sample within d0 + spacing: gather them all
+        near = self._tree.query_ball_point(P, d0 + self._spacing)
+        pi = np.concatenate([np.full(len(c), i) for i, c in enumerate(near)]).astype(np.int64)
+        ti = self._owner[np.concatenate([np.asarray(c, dtype=np.int64) for c in near])]
+        pair = np.unique(pi * self.n_triangles + ti)
+        pi, ti = pair // self.n_triangles, pair % self.n_triangles
         Q, bary = _closest_on_triangles(P[pi], self._A[ti], self._B[ti], self._C[ti])
         d = np.linalg.norm(Q - P[pi], axis=1)
         order = np.lexsort((d, pi))                 # by point, then distance

@@ -15,14 +15,17 @@ from . import fold as fold_io
 from .atomic import atomic_write_text
 
 
-def write_design(design, path, *, reciprocal=None, tensegrity=None):
+def write_design(design, path, *, reciprocal=None, tensegrity=None, fit=None):
     """Write ``design`` as FOLD to ``path``; optionally the reciprocal figure as OBJ lines and
     the tensegrity reading (``.csv`` or JSON). Returns the design's summary (with the
-    reciprocal figure's relative closure error)."""
+    reciprocal figure's relative closure error, and ``fit``: the distances of a
+    :class:`~freecad_origami.core.fitting.FitResult` when one is given)."""
     from ..core.reciprocal import reciprocal_figure
     fig = reciprocal_figure(design.state)
     summary = design.summary()
     summary["reciprocal_closure_error"] = fig.relative_closure_error
+    if fit is not None:
+        summary["fit"] = fit.to_dict()
     extra = design_fold_extra(design)
     extra["file_origami:design"] = summary
     data = fold_io.write_fold(design.surface, None, extra=extra)

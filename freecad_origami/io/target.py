@@ -9,7 +9,9 @@ keeps it only roughly: on a saddle patch the triangles deviate from the exact su
 """
 from __future__ import annotations
 
+import contextlib
 import os
+import sys
 
 import numpy as np
 
@@ -32,13 +34,33 @@ def _cadquery():
     return cq
 
 
+@contextlib.contextmanager
+def _quiet_kernel():
+    """OpenCASCADE's STEP reader prints its parse errors on the process's own stdout; the
+    command line reports one ``error:`` line instead, so hide the kernel's output."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    saved = [os.dup(1), os.dup(2)]
+    null = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(null, 1)
+        os.dup2(null, 2)
+        yield
+    finally:
+        os.dup2(saved[0], 1)
+        os.dup2(saved[1], 2)
+        for fd in saved + [null]:
+            os.close(fd)
+
+
 def _faces(path, ext):
     cq = _cadquery()
     try:
-        if ext in (".step", ".stp"):
-            shapes = cq.importers.importStep(str(path)).vals()
-        else:
-            shapes = cq.importers.importBrep(str(path)).vals()
+        with _quiet_kernel():
+            if ext in (".step", ".stp"):
+                shapes = cq.importers.importStep(str(path)).vals()
+            else:
+                shapes = cq.importers.importBrep(str(path)).vals()
     except Exception as exc:           # OCP raises its own types for unreadable files
         raise FileFormatError(f"{path}: cannot read {ext[1:].upper()}: "
                               f"{str(exc).strip() or type(exc).__name__}") from None

@@ -75,3 +75,169 @@ def test_fit_small_miura_to_a_cylinder_keeps_the_constraints():
                                  "flat-foldability"]
     d = r.to_dict()
     assert d["max_distance"] == r.max_distance and "surface" not in d
+
+
+# ------------------------------------------------------------------ acceptance (issue #17)
+# A 10 × 10 Miura (a = b = 1, γ = 60°, fold 0.5: 9.6 × 8.3, diagonal 12.7) fitted to STEP
+# faces made with cadquery: a cylinder patch of radius = the pattern's width (9.6, bent
+# across its straight creases, ±33° of arc) and the saddle z = k·x·y, k = 1/diagonal, over a
+# square of side 1.1 × the width (corners ±2.2 above and below the centre). Rigidly placed
+# as well as possible, the flat Miura is off both by more than 2 % of their size.
+def _cq():
+    return pytest.importorskip("cadquery", reason="cadquery (optional) is not installed")
+
+
+def _acceptance_miura():
+    s = _miura(10, 10)
+    lo, hi = s.vertices.min(0), s.vertices.max(0)
+    return s, lo, hi, (lo + hi) / 2
+
+
+def _cylinder_face(path):
+    cq = _cq()
+    s, lo, hi, c = _acceptance_miura()
+    R = float(hi[0] - lo[0])
+    span = np.degrees((hi[0] - lo[0]) / R) * 1.15
+    margin = 0.5
+    H = float(hi[1] - lo[1]) + 2 * margin
+    face = [f for f in cq.Solid.makeCylinder(R, H, cq.Vector(0, 0, 0), cq.Vector(0, 0, 1),
+                                             span).Faces() if f.geomType() == "CYLINDER"][0]
+    # centre the arc on +y, turn the axis z onto −y (+y → +z), move it over the pattern
+    face = face.rotate(cq.Vector(0, 0, 0), cq.Vector(0, 0, 1), 90 - span / 2)
+    face = face.rotate(cq.Vector(0, 0, 0), cq.Vector(1, 0, 0), 90)
+    face = face.translate(cq.Vector(c[0], hi[1] + margin, c[2] - R))
+    cq.exporters.export(cq.Workplane().add(face), str(path))
+    exact = CylinderTarget(R, axis=(0, 1, 0), center=(c[0], 0, c[2] - R),
+                           height=(lo[1] - margin, hi[1] + margin),
+                           angles=(-90 - span / 2, -90 + span / 2))
+    return s, exact
+
+
+def _saddle_face(path):
+    cq = _cq()
+    s, lo, hi, c = _acceptance_miura()
+    k = 1.0 / float(np.linalg.norm((hi - lo)[:2]))
+    h = 0.55 * float(hi[0] - lo[0])
+    P = lambda x, y: cq.Vector(c[0] + x, c[1] + y, c[2] + k * x * y)
+    # the doubly ruled surface between two skew edges is exactly the hyperbolic paraboloid
+    face = cq.Face.makeRuledSurface(cq.Edge.makeLine(P(-h, -h), P(h, -h)),
+                                    cq.Edge.makeLine(P(-h, h), P(h, h)))
+    cq.exporters.export(cq.Workplane().add(face), str(path))
+    return s, SaddleTarget(k, half=h, center=c)
+
+
+@pytest.fixture(scope="module", params=["cylinder", "saddle"])
+def acceptance_fit(request, tmp_path_factory):
+    from freecad_origami.io.target import read_target
+    path = tmp_path_factory.mktemp("fit") / f"{request.param}.step"
+    s, exact = (_cylinder_face if request.param == "cylinder" else _saddle_face)(path)
+    mesh = read_target(path)
+    return request.param, s, exact, mesh, fit_to_target(s, mesh)
+
+
+def test_acceptance_the_step_face_is_the_analytic_patch(acceptance_fit):
+    kind, s, exact, mesh, r = acceptance_fit
+    assert exact.distances(mesh.vertices).max() <= 1e-9 * exact.size
+    assert abs(mesh.size - exact.size) <= 0.02 * exact.size, (mesh.size, exact.size)
+    # the fit had work to do: the rigidly aligned Miura is farther than 2 %
+    assert r.aligned and r.initial_max_distance > 0.02 * r.target_size, r.initial_max_distance
+
+
+def test_acceptance_distance_within_2_percent(acceptance_fit):
+    kind, s, exact, mesh, r = acceptance_fit
+    assert r.points == "panels" and r.target_size == mesh.size
+    # measured independently of the tessellation and of the fit's own numbers: the fitted
+    # surface's panel centroids against the exact surface
+    d = exact.distances(r.surface.panel_centroids)
+    assert d.max() <= 0.02 * exact.size, (kind, d.max() / exact.size)
+    assert abs(d.max() - r.max_distance) <= 1e-3 * exact.size
+    # the vertices: the Miura keeps its fold, its two layers lie either side of the face
+    assert exact.distances(r.surface.vertices).max() <= 0.03 * exact.size
+    print(f"{kind}: max {d.max() / exact.size:.3%}, rms "
+          f"{np.sqrt(np.mean(d ** 2)) / exact.size:.3%} of {exact.size:.3f}, residual "
+          f"{r.residual:.1e}, {r.accepted} steps, {r.time:.2f} CPU s")
+
+
+def test_acceptance_constraints_hold(acceptance_fit):
+    kind, s, exact, mesh, r = acceptance_fit
+    assert r.success, r.message
+    assert r.state.max_residual() <= 1e-10
+    # the geometry itself, from the surface (not the constraint code): planar quads,
+    # developable and flat-foldable (Kawasaki) interior vertices
+    f = r.surface
+    iv = f.interior_vertices
+    assert f.planarity_error.max() <= 1e-10 * f.scale
+    assert np.abs(f.angle_defects[iv]).max() <= 1e-10
+    assert np.nanmax(f.kawasaki_error()[iv]) <= 1e-10
+    # it is a different shape from the start, and still folded (not flattened onto the face)
+    rho = np.degrees(np.abs(f.fold_angles[f.foldlines]))
+    assert rho.min() > 20.0, rho.min()
+
+
+def test_acceptance_still_rigid_foldable_by_the_independent_oracle(acceptance_fit):
+    import itertools
+    import warnings
+
+    from freecad_origami.core.folding import simulate_folding
+    from freecad_origami.core.rigidity import first_order_analysis
+    kind, s, exact, mesh, r = acceptance_fit
+    f = r.surface
+    report = first_order_analysis(f)
+    assert report.first_order_modes >= 1, report.summary()
+    assert report.gap_ratio > 1e4, report.summary()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = simulate_folding(f, frames=4)
+    assert len(res.frames) == 5, res.message
+    start = np.abs(f.fold_angles[f.foldlines]).max()
+    reached = max(np.abs(np.radians(a)).max() for a in res.fold_angles)
+    assert reached >= start + np.radians(30.0), (np.degrees(start), np.degrees(reached))
+    # the panels stay congruent along the motion
+    X0 = f.vertices
+    worst = 0.0
+    for p in f.panels:
+        pairs = np.array(list(itertools.combinations(p, 2)))
+        d0 = np.linalg.norm(X0[pairs[:, 0]] - X0[pairs[:, 1]], axis=1)
+        for X in res.frames:
+            d = np.linalg.norm(X[pairs[:, 0]] - X[pairs[:, 1]], axis=1)
+            worst = max(worst, float(np.abs(d - d0).max() / d0.max()))
+    assert worst <= 1e-9
+
+
+def test_an_unreachable_target_is_reported_not_claimed():
+    """A sphere of radius 0.3 cannot hold the 16 panel centroids of a 4 × 4 Miura of unit
+    panels (its scale is kept; folding it almost flat packs them within a few per cent): the
+    fit says how far it got, and that distance is the true one; the constraints still hold."""
+    from freecad_origami.core.targets import _grid_triangles
+    s = _miura(4, 4)
+    c = s.vertices.mean(axis=0)
+    th, ph = np.meshgrid(np.linspace(0, np.pi, 13), np.linspace(0, 2 * np.pi, 25),
+                         indexing="ij")
+    unit = np.stack([np.sin(th) * np.cos(ph), np.sin(th) * np.sin(ph), np.cos(th)], -1)
+    tg = MeshTarget(0.3 * unit.reshape(-1, 3) + c, _grid_triangles(12, 24))
+    r = fit_to_target(s, tg, max_seconds=5)
+    assert not r.reached_tol
+    assert r.relative_max_distance > 0.02
+    assert any("above the" in w for w in r.warnings)
+    d = np.abs(np.linalg.norm(r.surface.panel_centroids - c, axis=1) - 0.3)
+    # the exact sphere against its facets: they differ by the chord error (≤ 0.003)
+    assert abs(d.max() - r.max_distance) <= 0.003
+    assert r.success and r.state.max_residual() <= 1e-10
+
+
+def test_normal_only_and_vertices_points():
+    s = _miura(4, 4)
+    lo, hi = s.vertices.min(0), s.vertices.max(0)
+    c = (lo + hi) / 2
+    tg = SaddleTarget(0.1, half=0.6 * float(hi[0] - lo[0]), center=c)
+    r = fit_to_target(s, tg, normal_only=True)
+    assert r.normal_only and r.state.max_residual() <= 1e-10
+    assert r.max_distance < r.initial_max_distance
+    # vertices on the face: a folded Miura's two layers pulled onto one surface unfold it
+    rv = fit_to_target(s, tg, points="vertices", max_seconds=5)
+    fv = rv.surface
+    assert rv.points == "vertices"
+    assert (np.abs(fv.fold_angles[fv.foldlines]).max()
+            < np.abs(r.surface.fold_angles[r.surface.foldlines]).max())
+    with pytest.raises(DesignError, match="points"):
+        fit_to_target(s, tg, points="edges")
