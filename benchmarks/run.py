@@ -86,6 +86,7 @@ PLAN = {
     "thick_panels": (["miura-folded", "sphere"], [], False),
     "dxf_export": (["miura-folded", "miura-flat"], ["BoxPleatPyramid",
                                                     "BoxPleatTessellation"], False),
+    "fit": ([], ["miura-folded@121"], False),
 }
 QUICK_PLAN = {
     "initial_solution": ([], ["miura-folded@100", "snub"], True),
@@ -95,6 +96,7 @@ QUICK_PLAN = {
     "folding_step": ([], ["miura-folded@100"], False),
     "thick_panels": ([], ["miura-folded@100"], False),
     "dxf_export": ([], ["miura-folded@100"], False),
+    "fit": ([], ["miura-folded@121"], False),
 }
 
 #: per-worker time limits of the full run (seconds); larger sizes of a (measure, family) are
@@ -107,7 +109,8 @@ SIZE_CAPS = {"thick_panels": 2500}
 
 #: vertex counts of the fixed loads (for records of runs that failed before building them)
 KNOWN_VERTICES = {"snub": 60, "BoxPleatPyramid": 2704, "BoxPleatTessellation": 5776,
-                  "sphere@100": 92, "miura-flat@100": 100, "miura-folded@100": 100}
+                  "sphere@100": 92, "miura-flat@100": 100, "miura-folded@100": 100,
+                  "miura-folded@121": 121}
 
 #: targets reported in the table (never asserted)
 TARGETS = {
@@ -503,6 +506,50 @@ class DxfExport(Measure):
         return ctx.get("result", {})
 
 
+class Fit(Measure):
+    """Issue #17's fit to a target face: the folded 10 × 10 Miura (miura-folded@121) fitted,
+    keeping Eq. 11 + planarity + developability + flat-foldability, to the cylinder patch of
+    radius = its width and to the saddle z = x·y / diagonal (core.targets.cylinder_over,
+    saddle_over; their triangulated patches, as a CAD face's tessellation gives them). The
+    time is both fits' CPU seconds (the fit's own budget is CPU time); ``info`` has, per
+    target, the distances relative to the target's size, the residual, the steps, and the
+    independent check: bar-and-joint first-order flexes of the fitted surface."""
+    dense_ok = False
+
+    def setup(self, surface, load, impl):
+        from freecad_origami.core.fitting import design_for_fitting
+        from freecad_origami.core.targets import cylinder_over, saddle_over
+        targets = {"cylinder": cylinder_over(surface).mesh(),
+                   "saddle": saddle_over(surface).mesh()}
+        return {"surface": surface, "load": load, "targets": targets,
+                "design": design_for_fitting(surface)}
+
+    def run(self, ctx):
+        from freecad_origami.core.fitting import fit_to_target
+        total = 0.0
+        fits = {}
+        for name, target in ctx["targets"].items():
+            t = time.process_time()
+            fits[name] = fit_to_target(ctx["design"], target)
+            total += time.process_time() - t
+        ctx.setdefault("fits", fits)          # info: the first (untraced) run's fits
+        return total
+
+    def info(self, ctx):
+        from freecad_origami.core.rigidity import first_order_analysis
+        out = {}
+        for name, r in ctx.get("fits", {}).items():
+            rep = first_order_analysis(r.surface)
+            out[name] = {"max_distance_rel": r.relative_max_distance,
+                         "rms_distance_rel": r.relative_rms_distance,
+                         "initial_max_distance_rel": r.initial_max_distance / r.target_size,
+                         "target_size": r.target_size, "residual": r.residual,
+                         "steps": r.accepted, "cpu_seconds": r.time,
+                         "bar_joint_flexes": int(rep.first_order_modes),
+                         "success": bool(r.success)}
+        return out
+
+
 MEASURES = {
     "initial_solution": InitialSolution(),
     "drag_first": DragFirst(),
@@ -513,6 +560,7 @@ MEASURES = {
     "folding_step": FoldingStep(),
     "thick_panels": ThickPanels(),
     "dxf_export": DxfExport(),
+    "fit": Fit(),
 }
 
 

@@ -21,7 +21,8 @@ from scipy.spatial import cKDTree
 from .. import tolerances as tol
 from ..errors import InvalidSurfaceError
 
-__all__ = ["MeshTarget", "CylinderTarget", "SaddleTarget", "check_target"]
+__all__ = ["MeshTarget", "CylinderTarget", "SaddleTarget", "check_target", "cylinder_over",
+           "saddle_over"]
 
 
 def check_target(target):
@@ -335,6 +336,43 @@ class SaddleTarget:
                            np.linspace(-self.half, self.half, n + 1), indexing="ij")
         return MeshTarget(self.point(u, v).reshape(-1, 3), _grid_triangles(n, n),
                           name="saddle")
+
+
+def _box(surface):
+    X = np.asarray(getattr(surface, "vertices", surface), dtype=float).reshape(-1, 3)
+    lo, hi = X.min(axis=0), X.max(axis=0)
+    return lo, hi, (lo + hi) / 2
+
+
+def cylinder_over(surface, radius=None):
+    """The cylinder patch a sheet lying along the x-y plane bends onto across x: axis along y
+    through (centre x, ·, centre z − radius), so the patch's crest touches the box's centre;
+    ``radius`` default: the box's x width; the patch spans 1.15 × that width of arc and the
+    box's y extent + 5 % at each end."""
+    lo, hi, c = _box(surface)
+    width = float(hi[0] - lo[0])
+    R = width if radius is None else float(radius)
+    span = np.degrees(width / R) * TARGET_PATCH_OVERLAP
+    margin = TARGET_PATCH_MARGIN * float(hi[1] - lo[1])
+    # axis y: the frame's e1 is x and e2 = y × x = −z, so the crest (+z) is at −90°
+    return CylinderTarget(R, axis=(0.0, 1.0, 0.0), center=(c[0], 0.0, c[2] - R),
+                          height=(lo[1] - margin, hi[1] + margin),
+                          angles=(-90.0 - span / 2, -90.0 + span / 2))
+
+
+def saddle_over(surface, curvature=None):
+    """The hyperbolic paraboloid z − z_c = k (x − x_c)(y − y_c) over a sheet's box (centre c),
+    on a square of half side 0.55 × the box's x width; ``curvature`` k default: 1 / the box's
+    x-y diagonal."""
+    lo, hi, c = _box(surface)
+    k = 1.0 / float(np.linalg.norm((hi - lo)[:2])) if curvature is None else float(curvature)
+    return SaddleTarget(k, half=TARGET_PATCH_OVERLAP / 2 * float(hi[0] - lo[0]), center=c)
+
+
+#: the patches of :func:`cylinder_over` and :func:`saddle_over` overlap the sheet's box by
+#: this factor across x (the bent sheet stays inside), and by this fraction of y at each end
+TARGET_PATCH_OVERLAP = 1.1
+TARGET_PATCH_MARGIN = 0.05
 
 
 def _grid_triangles(n, m):

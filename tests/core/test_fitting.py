@@ -5,7 +5,7 @@ import pytest
 from freecad_origami.core.fitting import FitResult, fit_to_target, fitting_state
 from freecad_origami.core.patterns import make_pattern
 from freecad_origami.core.targets import (CylinderTarget, MeshTarget, SaddleTarget,
-                                          _closest_on_triangles)
+                                          _closest_on_triangles, cylinder_over, saddle_over)
 from freecad_origami.errors import DesignError, InvalidSurfaceError
 
 
@@ -80,50 +80,44 @@ def test_fit_small_miura_to_a_cylinder_keeps_the_constraints():
 # ------------------------------------------------------------------ acceptance (issue #17)
 # A 10 × 10 Miura (a = b = 1, γ = 60°, fold 0.5: 9.6 × 8.3, diagonal 12.7) fitted to STEP
 # faces made with cadquery: a cylinder patch of radius = the pattern's width (9.6, bent
-# across its straight creases, ±33° of arc) and the saddle z = k·x·y, k = 1/diagonal, over a
+# across its straight creases, ±32° of arc) and the saddle z = k·x·y, k = 1/diagonal, over a
 # square of side 1.1 × the width (corners ±2.2 above and below the centre). Rigidly placed
-# as well as possible, the flat Miura is off both by more than 2 % of their size.
+# as well as possible, the unbent Miura is off both by more than 2 % of their size.
 def _cq():
     return pytest.importorskip("cadquery", reason="cadquery (optional) is not installed")
 
 
-def _acceptance_miura():
-    s = _miura(10, 10)
-    lo, hi = s.vertices.min(0), s.vertices.max(0)
-    return s, lo, hi, (lo + hi) / 2
-
-
 def _cylinder_face(path):
+    """The STEP face of ``cylinder_over`` the acceptance Miura, built with cadquery."""
     cq = _cq()
-    s, lo, hi, c = _acceptance_miura()
-    R = float(hi[0] - lo[0])
-    span = np.degrees((hi[0] - lo[0]) / R) * 1.15
-    margin = 0.5
-    H = float(hi[1] - lo[1]) + 2 * margin
+    s = _miura(10, 10)
+    exact = cylinder_over(s)
+    R = exact.radius
+    span = exact.angles[1] - exact.angles[0]
+    H = exact.height[1] - exact.height[0]
     face = [f for f in cq.Solid.makeCylinder(R, H, cq.Vector(0, 0, 0), cq.Vector(0, 0, 1),
                                              span).Faces() if f.geomType() == "CYLINDER"][0]
     # centre the arc on +y, turn the axis z onto −y (+y → +z), move it over the pattern
     face = face.rotate(cq.Vector(0, 0, 0), cq.Vector(0, 0, 1), 90 - span / 2)
     face = face.rotate(cq.Vector(0, 0, 0), cq.Vector(1, 0, 0), 90)
-    face = face.translate(cq.Vector(c[0], hi[1] + margin, c[2] - R))
+    c = exact.center
+    face = face.translate(cq.Vector(c[0], exact.height[1], c[2]))
     cq.exporters.export(cq.Workplane().add(face), str(path))
-    exact = CylinderTarget(R, axis=(0, 1, 0), center=(c[0], 0, c[2] - R),
-                           height=(lo[1] - margin, hi[1] + margin),
-                           angles=(-90 - span / 2, -90 + span / 2))
     return s, exact
 
 
 def _saddle_face(path):
+    """The STEP face of ``saddle_over`` the acceptance Miura, built with cadquery."""
     cq = _cq()
-    s, lo, hi, c = _acceptance_miura()
-    k = 1.0 / float(np.linalg.norm((hi - lo)[:2]))
-    h = 0.55 * float(hi[0] - lo[0])
+    s = _miura(10, 10)
+    exact = saddle_over(s)
+    k, h, c = exact.k, exact.half, exact.center
     P = lambda x, y: cq.Vector(c[0] + x, c[1] + y, c[2] + k * x * y)
     # the doubly ruled surface between two skew edges is exactly the hyperbolic paraboloid
     face = cq.Face.makeRuledSurface(cq.Edge.makeLine(P(-h, -h), P(h, -h)),
                                     cq.Edge.makeLine(P(-h, h), P(h, h)))
     cq.exporters.export(cq.Workplane().add(face), str(path))
-    return s, SaddleTarget(k, half=h, center=c)
+    return s, exact
 
 
 @pytest.fixture(scope="module", params=["cylinder", "saddle"])
@@ -241,3 +235,91 @@ def test_normal_only_and_vertices_points():
             < np.abs(r.surface.fold_angles[r.surface.foldlines]).max())
     with pytest.raises(DesignError, match="points"):
         fit_to_target(s, tg, points="edges")
+
+
+# ------------------------------------------------------------------ command line
+@pytest.fixture(scope="module")
+def cli_files(tmp_path_factory):
+    _cq()
+    import cadquery as cq
+
+    from freecad_origami import io
+    d = tmp_path_factory.mktemp("fitcli")
+    s, _ = _saddle_face(d / "saddle.step")
+    io.write(s, str(d / "miura.fold"))
+    io.write(make_pattern("miura", rows=4, columns=4), str(d / "flat.fold"))
+    cq.exporters.export(cq.Workplane().add(cq.Edge.makeLine(cq.Vector(0, 0, 0),
+                                                            cq.Vector(1, 1, 0))),
+                        str(d / "edge.step"))
+    cq.exporters.export(cq.Workplane().add(cq.Solid.makeBox(1, 1, 1)), str(d / "box.step"))
+    (d / "junk.step").write_text("this is not a STEP file\n")
+    return d
+
+
+def test_cli_design_target_prints_distances_and_writes_the_fit(cli_files, capsys):
+    import json
+
+    from freecad_origami.cli import main
+    out = cli_files / "fitted.fold"
+    rc = main(["design", "--from", str(cli_files / "miura.fold"), "--target",
+               str(cli_files / "saddle.step"), "--out", str(out)])
+    text = capsys.readouterr().out
+    assert rc == 0, text
+    assert "max distance" in text and "RMS" in text and "constraint residual" in text
+    fit = json.loads(out.read_text())["file_origami:design"]["fit"]
+    assert fit["relative_max_distance"] <= 0.02 and fit["residual"] <= 1e-10
+    assert fit["constraints"][:4] == ["equilibrium", "planarity", "developability",
+                                      "flat-foldability"]
+    # the file holds the fitted surface: its centroids are on the exact saddle
+    from freecad_origami import io
+    _, exact = _saddle_face(cli_files / "again.step")
+    f = io.read(str(out))
+    assert exact.distances(f.panel_centroids).max() <= 0.02 * exact.size
+
+
+@pytest.mark.parametrize("args,expect", [
+    (["--target", "edge.step"], "holds no face"),
+    (["--target", "box.step", "--target-face", "6"], "face 6 asked for, the file has 6 faces"),
+    (["--target", "box.step", "--target-face", "-1"], "face -1 asked for"),
+    (["--target", "nothere.step"], "no such file"),
+    (["--target", "miura.fold"], "must be a STEP or BREP file"),
+    (["--target-face", "0"], "--target-face needs --target"),
+    (["--target", "saddle.step", "--flat"], "do not apply"),
+])
+def test_cli_bad_target_one_error_line_nothing_written(cli_files, capsys, args, expect):
+    from freecad_origami.cli import main
+    out = cli_files / "never.fold"
+    argv = ["design", "--from", str(cli_files / "miura.fold"), "--out", str(out)]
+    argv += [str(cli_files / a) if a.endswith((".step", ".fold")) else a for a in args]
+    rc = main(argv)
+    cap = capsys.readouterr()
+    assert rc == 2
+    lines = cap.err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: ") and expect in lines[0], cap.err
+    assert "Traceback" not in cap.err and cap.out == ""
+    assert not out.exists()
+
+
+def test_cli_flat_design_is_refused(cli_files, capsys):
+    from freecad_origami.cli import main
+    out = cli_files / "never.fold"
+    rc = main(["design", "--from", str(cli_files / "flat.fold"), "--target",
+               str(cli_files / "saddle.step"), "--out", str(out)])
+    err = capsys.readouterr().err
+    assert rc == 2 and err.startswith("error: ") and "flat" in err and not out.exists()
+
+
+def test_cli_unreadable_step_one_line_even_from_the_kernel(cli_files):
+    """OpenCASCADE prints its parse errors on the process's stdout: the command shows only
+    its own error line (checked in a subprocess, where that output would appear)."""
+    import subprocess
+    import sys
+    out = cli_files / "never.fold"
+    p = subprocess.run([sys.executable, "-m", "freecad_origami", "design", "--from",
+                        str(cli_files / "miura.fold"), "--target", str(cli_files / "junk.step"),
+                        "--out", str(out)], capture_output=True, text=True, timeout=300)
+    assert p.returncode == 2
+    assert p.stdout == "", p.stdout
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: ") and "cannot read STEP" in lines[0]
+    assert not out.exists()
