@@ -169,33 +169,23 @@ def test_acceptance_constraints_hold(acceptance_fit):
 
 
 def test_acceptance_still_rigid_foldable_by_the_independent_oracle(acceptance_fit):
-    import itertools
     import warnings
 
     from freecad_origami.core.folding import simulate_folding
     from freecad_origami.core.rigidity import first_order_analysis
+    from test_patterns import _congruence_error      # the pattern claims' own measure
     kind, s, exact, mesh, r = acceptance_fit
     f = r.surface
     report = first_order_analysis(f)
-    assert report.first_order_modes >= 1, report.summary()
-    assert report.gap_ratio > 1e4, report.summary()
+    assert report.first_order_modes >= 1 and report.gap_ratio > 1e4, report.summary()
+    # the flex is a motion: the fitted surface folds on, 30° and more, panels congruent
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         res = simulate_folding(f, frames=4)
-    assert len(res.frames) == 5, res.message
-    start = np.abs(f.fold_angles[f.foldlines]).max()
-    reached = max(np.abs(np.radians(a)).max() for a in res.fold_angles)
-    assert reached >= start + np.radians(30.0), (np.degrees(start), np.degrees(reached))
-    # the panels stay congruent along the motion
-    X0 = f.vertices
-    worst = 0.0
-    for p in f.panels:
-        pairs = np.array(list(itertools.combinations(p, 2)))
-        d0 = np.linalg.norm(X0[pairs[:, 0]] - X0[pairs[:, 1]], axis=1)
-        for X in res.frames:
-            d = np.linalg.norm(X[pairs[:, 0]] - X[pairs[:, 1]], axis=1)
-            worst = max(worst, float(np.abs(d - d0).max() / d0.max()))
-    assert worst <= 1e-9
+    peak = [float(np.abs(np.radians(a)).max()) for a in res.fold_angles]
+    assert len(res.frames) == 5 and peak[-1] >= peak[0] + np.radians(30.0), \
+        (res.message, np.degrees(peak))
+    assert _congruence_error(f, res.frames) <= 1e-9
 
 
 def test_an_unreachable_target_is_reported_not_claimed():
