@@ -120,12 +120,21 @@ def _saddle_face(path):
     return s, exact
 
 
-@pytest.fixture(scope="module", params=["cylinder", "saddle"])
+@pytest.fixture(scope="module", params=["cylinder/step", "saddle/step", "cylinder/mesh",
+                                        "saddle/mesh"])
 def acceptance_fit(request, tmp_path_factory):
-    from freecad_origami.io.target import read_target
-    path = tmp_path_factory.mktemp("fit") / f"{request.param}.step"
-    s, exact = (_cylinder_face if request.param == "cylinder" else _saddle_face)(path)
-    mesh = read_target(path)
+    """The fit to the STEP face (cadquery), or — where cadquery is missing, e.g. with
+    Debian's Python — to the exact patch's own triangulation."""
+    kind, source = request.param.split("/")
+    if source == "step":
+        from freecad_origami.io.target import read_target
+        path = tmp_path_factory.mktemp("fit") / f"{kind}.step"
+        s, exact = (_cylinder_face if kind == "cylinder" else _saddle_face)(path)
+        mesh = read_target(path)
+    else:
+        s = _miura(10, 10)
+        exact = cylinder_over(s) if kind == "cylinder" else saddle_over(s)
+        mesh = exact.mesh()
     return request.param, s, exact, mesh, fit_to_target(s, mesh)
 
 
