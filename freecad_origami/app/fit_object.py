@@ -26,10 +26,10 @@ Properties
 Group "Fit" (inputs)
     ``Design``, ``Target``; ``Tolerance`` (length: the tessellation's chord tolerance;
     0 = automatic, :data:`~freecad_origami.tolerances.TARGET_TESSELLATION_REL` of the face's
-    size); ``MaxSeconds`` (time limit of one fit); ``Points`` (what is pulled onto the face:
-    ``panels`` — the panel centroids, the mid-surface of a corrugated sheet such as a folded
-    Miura-ori, whose two layers of vertices cannot both lie on one surface —, ``vertices``,
-    or ``auto``: panels for a quadrilateral mesh); ``RigidFoldable`` (for a quadrilateral
+    size); ``MaxSeconds`` (CPU time limit of one fit); ``Points`` (what is pulled onto the
+    face: ``panels`` — the panel centroids, the mid-surface of a corrugated sheet such as a
+    folded Miura-ori, whose two layers of vertices cannot both lie on one surface —,
+    ``vertices``, or ``auto``: panels for a quadrilateral mesh); ``RigidFoldable`` (for a quadrilateral
     mesh also keep developability and flat-foldability, so that the fitted mesh still folds
     rigidly, Tachi §5).
 Group "Result" (read-only)
@@ -61,7 +61,7 @@ from .topology import SourceView, read_surface, topology_values
 
 SCHEMA_VERSION = 1
 TYPE = "OrigamiFit"
-#: default time limit of one fit (seconds), the fit's own default
+#: default time limit of one fit (CPU seconds), the fit's own default
 MAX_SECONDS = tol.FIT_MAX_SECONDS
 
 _SURFACE = "Surface"
@@ -72,7 +72,7 @@ _PROPERTIES = (
     Prop("App::PropertyLength", "Tolerance", "Fit",
          "Chord tolerance of the face's triangle mesh (0: automatic, a small fraction of "
          "the face's size)", default=0.0),
-    Prop("App::PropertyFloat", "MaxSeconds", "Fit", "Time limit of one fit in seconds",
+    Prop("App::PropertyFloat", "MaxSeconds", "Fit", "Time limit of one fit (CPU seconds)",
          default=MAX_SECONDS),
     Prop("App::PropertyEnumeration", "Points", "Fit",
          "What is pulled onto the face: the panel centroids (the mid-surface of a corrugated "
@@ -99,7 +99,8 @@ _PROPERTIES = (
     output_prop("App::PropertyInteger", "Iterations", "Result", "Iterations of the fit"),
     output_prop("App::PropertyInteger", "Triangles", "Result",
                 "Triangles of the face's mesh the fit measured against"),
-    output_prop("App::PropertyFloat", "FitTime", "Result", "Duration of the last fit in seconds"),
+    output_prop("App::PropertyFloat", "FitTime", "Result",
+                "Duration of the last fit in seconds (wall clock)"),
     Prop("App::PropertyString", "Status", "Result", "Outcome of the last fit", READ_ONLY,
          output=True, default="not fitted"),
     output_prop("App::PropertyVectorList", "Vertices", _SURFACE,
@@ -266,20 +267,6 @@ def design_state(obj):
     return design, state
 
 
-def _polished(state):
-    """``state`` corrected onto its constraints to :data:`~freecad_origami.tolerances.
-    FIT_POLISH_RESIDUAL` by a drag step that asks for no motion (Newton only): the folding
-    simulation of a fold state made from the fit needs its panels exact to about 1e-12 of
-    their size, which a fit stopped at the drag step's 1e-10 does not give. The vertices move
-    by about the residual (1e-10 of the size), far below the distances reported. A polish
-    that fails keeps ``state``."""
-    from ..core.solver import drag_step
-    if float(state.max_residual()) <= tol.FIT_POLISH_RESIDUAL:
-        return state
-    step = drag_step(state, np.zeros_like(state.X), tol_residual=tol.FIT_POLISH_RESIDUAL)
-    return step.state if step.success else state
-
-
 def compute(obj):
     """Everything ``execute`` writes (the fit is run here; nothing is written)."""
     from ..core.fitting import fit_to_target
@@ -297,7 +284,7 @@ def compute(obj):
     if not float(res.residual) <= tol.RESIDUAL_REL or not np.isfinite(res.max_distance):
         raise OrigamiError(f"{_where(obj)}: the fit broke the design's constraints "
                            f"(residual {res.residual:.2e}): {res.message}")
-    fitted = _polished(res.state)
+    fitted = res.state         # polished by the fit to FIT_POLISH_RESIDUAL
     dt = time.perf_counter() - t0
     surface = fitted.current_surface()
     size = float(res.target_size)

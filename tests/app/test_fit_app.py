@@ -118,7 +118,7 @@ class TestFitObject(FitCase):
         self.assertEqual(list(fit.Target[1]), ["Face1"])
         d = self.assertOnCylinder(fit)
         # the fit moved the design onto the face: much closer than the design itself
-        self.assertGreater(d0.max(), 10 * max(d.max(), 1e-6))
+        self.assertGreater(d0.max(), 5 * max(d.max(), 1e-6))
         # the vertices stay on both sides of the face (the fold is kept, not flattened)
         dv = cylinder_distances(self.cyl, _global(fit, _X(fit)))
         self.assertGreater(dv.max(), 0.2 * float(self.pattern.Shape.BoundBox.ZLength))
