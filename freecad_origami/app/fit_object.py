@@ -197,17 +197,16 @@ def face_of(src, sub, where):
     shape = getattr(src, "Shape", None)
     if shape is None or shape.isNull():
         raise InvalidSurfaceError(f"{where}: '{getattr(src, 'Label', src)}' has no shape")
-    try:
-        face = src.getSubObject(sub)        # global coordinates (containers included)
-    except Exception:
-        face = None
-    if face is None or getattr(face, "ShapeType", None) != "Face":
+    for get in (src.getSubObject, shape.getElement):  # global coordinates first
         try:
-            face = shape.getElement(sub)
+            face = get(sub)
+            # 1.0 gives a null shape for a face that does not exist (ShapeType then raises)
+            if face is not None and not face.isNull() and face.ShapeType == "Face":
+                return face
         except Exception:
-            raise InvalidSurfaceError(f"{where}: '{src.Label}' has no {sub} (it has "
-                                      f"{len(shape.Faces)} faces)") from None
-    return face
+            pass
+    raise InvalidSurfaceError(f"{where}: '{src.Label}' has no {sub} (it has "
+                              f"{len(shape.Faces)} faces)")
 
 
 def face_mesh(face, tolerance=0.0):
