@@ -238,6 +238,15 @@ class TestFitErrors(FitCase):
             api.fit_to_face(self.design, (self.cyl, "Face1"), max_seconds=0)
         self.assertEqual(len(self.doc.Objects), n)
 
+    def test_a_flat_design_cannot_bend_onto_the_face(self):
+        flat = api.make_pattern(self.doc, "miura", rows=2, columns=2, fold=0.0)
+        design = api.make_design(self.doc, flat)
+        self.assertTrue(design.Status.startswith("solved"), design.Status)
+        n = len(self.doc.Objects)
+        with self.assertRaisesRegex(OrigamiError, "flat"):
+            api.fit_to_face(design, (self.cyl, "Face1"))
+        self.assertEqual(len(self.doc.Objects), n)
+
     def test_a_failed_refit_keeps_the_last_good_fit(self):
         fit = api.fit_to_face(self.design, (self.cyl, "Face1"))
         X, nfaces = _X(fit), len(fit.Shape.Faces)
