@@ -9,6 +9,7 @@ console, tests)::
     state = api.make_fold_state(surface_or_design, fold_angle=-120)
     report = api.analyze(design)                        # modes and classification
     api.export(cp, "pattern.dxf", profile="laser", fit=300)   # also .svg, .fold, .obj, .step
+    fit = api.fit_to_face(design, (cylinder, "Face1"))  # OrigamiFit: follows the face
 
 Every function taking ``doc`` accepts ``doc=None`` (the source object's document, else the
 active one, else a new one). Errors are :class:`~freecad_origami.errors.OrigamiError`.
