@@ -115,7 +115,7 @@ class _FitPoints:
     (``"panels"``: the mid-surface of a corrugated sheet — a folded Miura's vertices lie
     alternately on two layers, its panel centroids half-way between them).
 
-    ``points(X)`` (k, 3); ``request(X, d)`` the vertex motion (V, 3) asked for when the points
+    ``points(X)`` (k, 3); ``request(d)`` the vertex motion (V, 3) asked for when the points
     should move by d (k, 3): for centroids, each vertex moves by the mean of its panels' d
     (the transpose of the averaging, normalised per vertex)."""
 
@@ -240,19 +240,22 @@ def _rigid_align(state, target, fp, iterations=TOL.FIT_ALIGN_ITERATIONS):
     invariant."""
     X = state.X.copy()
     rms0 = target_distances(target, fp.points(X))[1]
-    rms_prev = rms0
+    best, best_rms = None, rms0
     for _ in range(iterations):
         P = fp.points(X)
         Q, _ = target.closest_points(P)
         R, t = _kabsch(P, Q)
         X = X @ R.T + t
         rms = target_distances(target, fp.points(X))[1]
-        if rms_prev - rms <= TOL.FIT_STALL_REL * target.size:
-            break
-        rms_prev = rms
-    if not target_distances(target, fp.points(X))[1] < rms0:
+        if rms < best_rms:
+            gain = best_rms - rms
+            best, best_rms = X.copy(), rms
+            if gain > TOL.FIT_STALL_REL * target.size:
+                continue
+        break
+    if best is None:
         return state, False
-    moved = state.with_X(X)
+    moved = state.with_X(best)
     if not moved.max_residual() <= TOL.RESIDUAL_REL:
         return state, False
     return moved, True
