@@ -301,6 +301,12 @@ def fit_to_target(design_or_state, target, *, max_seconds=TOL.FIT_MAX_SECONDS,
     and the largest distance reached ``tol`` × size; otherwise ``message`` says how far it got.
     """
     t0 = time.process_time()
+    for label, value in (("tol", tol), ("max_seconds", max_seconds),
+                         ("max_step_rel", max_step_rel)):
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)) \
+                or not (np.isfinite(value) and value > 0):
+            raise DesignError(f"fit_to_target: {label} must be a positive number, got "
+                              f"{value!r}")
     target = check_target(target)
     size = float(target.size)
     state = _as_state(design_or_state)

@@ -53,6 +53,9 @@ def test_bad_targets_are_named():
         fit_to_target(make_pattern("miura", fold=0.5), object())
     with pytest.raises(DesignError, match="flat"):
         fit_to_target(make_pattern("miura"), CylinderTarget(10.0))
+    for kw in ({"tol": 0.0}, {"max_seconds": -1}, {"max_step_rel": float("nan")}):
+        with pytest.raises(DesignError, match=next(iter(kw))):
+            fit_to_target(make_pattern("miura", fold=0.5), CylinderTarget(10.0), **kw)
 
 
 def _miura(rows=10, columns=10, fold=0.5):
