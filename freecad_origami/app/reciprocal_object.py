@@ -53,7 +53,6 @@ class OrigamiReciprocalFigure(Feature):
 migrate = OrigamiReciprocalFigure.migrate
 is_reciprocal_object = OrigamiReciprocalFigure.is_instance
 set_view_provider_factory = OrigamiReciprocalFigure.set_view_provider_factory
-_where = OrigamiReciprocalFigure.where
 
 
 def figure_of(design):

@@ -274,7 +274,91 @@ def polyhedron_from_halfspaces(normals, offsets, name="", rel_tol=COINCIDENT_REL
         ph = Polyhedron(V[used], [remap[f] for f in faces], name)
     if ph.volume <= tol ** 3:
         raise OrigamiError(f"{name}: the half-spaces bound a flat or empty solid")
+    problems = ph.check()
+    if problems:
+        # planes a fraction of a degree apart (a bevel close to 90° beside the top and bottom
+        # planes, tiny edges) can still give faces that disagree along an edge: build the
+        # same region by clipping, which closes the shell by construction
+        lo, hi = P.min(axis=0), P.max(axis=0)
+        pad = float(np.linalg.norm(hi - lo)) + scale
+        clipped = clip_halfspaces(N, c, lo - pad, hi + pad, tol, name=name)
+        if clipped.check():
+            raise OrigamiError(f"{name}: its half-spaces give no closed solid ({problems[0]})")
+        ph = clipped
     return ph
+
+
+#: the faces of the starting box of :func:`clip_halfspaces`, outward counter-clockwise,
+#: corner k = (x, y, z) bits of k
+_BOX_FACES = ((0, 2, 3, 1), (4, 5, 7, 6), (0, 1, 5, 4), (2, 6, 7, 3), (0, 4, 6, 2),
+              (1, 3, 7, 5))
+
+
+def clip_halfspaces(normals, offsets, lo, hi, tol, name=""):
+    """The convex polyhedron {x : normals · x ≤ offsets} (unit normals) inside the box
+    [lo, hi], by cutting the box with one plane after the other.
+
+    Which side of a plane a vertex is on is decided once per vertex (beyond ``tol``: cut
+    away; else kept), each cut edge gets one new point shared by its two faces, and the new
+    face on the plane is the loop of the edges left without a partner: the shell is closed
+    and its faces agree along every edge by construction, whatever the angles between the
+    planes. Slower than the plane-triple enumeration of :func:`polyhedron_from_halfspaces`
+    (Python loops), which uses it only when its own faces do not close. Raises
+    :class:`OrigamiError` when the region is empty or reaches the box (unbounded)."""
+    N = np.asarray(normals, dtype=float)
+    c = np.asarray(offsets, dtype=float)
+    lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
+    X = [np.where([k & 1, k & 2, k & 4], hi, lo) for k in range(8)]
+    faces = [(-1, list(f)) for f in _BOX_FACES]
+    for p in range(len(N)):
+        V = np.asarray(X)
+        dist = V @ N[p] - c[p]
+        live = np.unique(np.concatenate([f for _, f in faces]))
+        if not np.any(dist[live] > tol):
+            continue
+        if not np.any(dist[live] <= tol):
+            raise OrigamiError(f"{name}: the half-spaces bound no solid (empty)")
+        out = dist > tol
+        cut = {}
+        kept = []
+        for pid, ring in faces:
+            r = []
+            for a, b in zip(ring, ring[1:] + ring[:1]):
+                if not out[a]:
+                    r.append(a)
+                if out[a] != out[b] and min(abs(dist[a]), abs(dist[b])) > tol:
+                    key = (min(a, b), max(a, b))
+                    if key not in cut:
+                        X.append(V[a] + dist[a] / (dist[a] - dist[b]) * (V[b] - V[a]))
+                        cut[key] = len(X) - 1
+                    r.append(cut[key])
+            if len(r) >= 3:
+                kept.append((pid, r))
+        directed = {(r[i - 1], r[i]) for _, r in kept for i in range(len(r))}
+        nxt = {}
+        for a, b in directed:
+            if (b, a) not in directed:
+                if b in nxt:
+                    raise OrigamiError(f"{name}: cutting by plane {p} leaves a branched rim")
+                nxt[b] = a
+        if nxt:
+            ring = [next(iter(nxt))]
+            while nxt[ring[-1]] != ring[0]:
+                ring.append(nxt[ring[-1]])
+                if len(ring) > len(nxt):
+                    break
+            if len(ring) != len(nxt):
+                raise OrigamiError(f"{name}: cutting by plane {p} leaves a rim of more than "
+                                   f"one loop")
+            kept.append((p, ring))
+        faces = kept
+    if any(pid < 0 for pid, _ in faces):
+        raise OrigamiError(f"{name}: the half-spaces bound no solid (unbounded)")
+    V = np.asarray(X)
+    used = np.unique(np.concatenate([f for _, f in faces]))
+    remap = -np.ones(len(V), dtype=np.int64)
+    remap[used] = np.arange(len(used))
+    return Polyhedron(V[used], [remap[np.asarray(f)] for _, f in faces], name)
 
 
 def _weld(P, tol, labels=False):

@@ -188,6 +188,8 @@ class ThickPanels:
 #: of neighbouring panels touch along the hinge and a STEP compound of the panels is one
 #: self-intersecting shape to CAD checkers (FreeCAD's shape check reports SelfIntersect)
 DEFAULT_GAP_REL = 0.05
+#: an error names at most this many panels that cannot be made (then how many more)
+MAX_NAMED_PANELS = 5
 
 
 def thick_panels(surface, thickness, *, method="tapered", rho_max=None, frames=None,
@@ -250,6 +252,7 @@ def thick_panels(surface, thickness, *, method="tapered", rho_max=None, frames=N
         return 0.5 * kerf + (0.5 * hinge_gap if fl_pos[he[h]] >= 0 else 0.0)
 
     panel_solids = []
+    failed = []
     for f, p in enumerate(surface.panels):
         n, c = normals[f], cents[f]
         hs_all = np.arange(off[f], off[f + 1])
@@ -294,11 +297,15 @@ def thick_panels(surface, thickness, *, method="tapered", rho_max=None, frames=N
                 sols.append(polyhedron_from_halfspaces(np.asarray(Nl), np.asarray(cl),
                                                        name=name, scale=surface.scale))
             except OrigamiError as exc:
-                raise OrigamiError(
-                    f"panel {f}: no material left (thickness {t[f]:.6g}, largest inset "
-                    f"{inset[hs].max():.6g}, kerf {kerf}, hinge gap {hinge_gap}): {exc}"
-                ) from None
+                failed.append(f"panel {f}: no material left (thickness {t[f]:.6g}, largest "
+                              f"inset {inset[hs].max():.6g}, kerf {kerf}, hinge gap "
+                              f"{hinge_gap}): {exc}")
+                break
         panel_solids.append(sols)
+    if failed:          # every panel that cannot be made, named in one error
+        more = len(failed) - MAX_NAMED_PANELS
+        raise OrigamiError("; ".join(failed[:MAX_NAMED_PANELS])
+                           + (f"; and {more} more panel(s)" if more > 0 else ""))
     return ThickPanels(surface=surface, panel_solids=panel_solids, method=method,
                        thickness_top=top, thickness_bottom=bot, rho_max=rho, bevel=bevel,
                        inset=inset, params=dict(thickness=thickness, hinge_gap=hinge_gap,

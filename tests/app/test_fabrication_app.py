@@ -317,6 +317,34 @@ class TestThickPanelsObject(_DocCase):
         self.assertLess(_rel(back.Volume, obj.Volume.Value), 1e-6)
         self.assertNotIn("cadquery", sys.modules)
 
+    def test_box_pleat_pyramid_part_at_179_degrees_exports_closed_solids(self):
+        """#14: the 23 panels of BoxPleatPyramid around six whose thick solids at RhoMax
+        179° were open (tests/box_pleat_part.py): FreeCAD's STEP writer (no vertex merging)
+        refused the first of them ("its faces do not form a closed shell"); now every
+        solid is written, and read back by Part.read: 23 solids, each valid with closed
+        shells and a positive volume, their sum the object's."""
+        sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+        from box_pleat_part import box_pleat_part
+        from freecad_origami.app import api
+        got = box_pleat_part()
+        self.assertIsNotNone(got, "the shared data (BoxPleatPyramid.fold) is missing")
+        part, _ = got
+        src = so.make_surface_object(self.doc, part, name="BoxPleatPart")
+        obj = api.make_thick_panels(src, thickness=0.3, rho_max=179.0)
+        self.doc.recompute()
+        self.assertTrue(obj.isValid())
+        path = os.path.join(self.tmp, "box-pleat.step")
+        res = api.export(obj, path)
+        self.assertTrue(os.path.exists(res["path"]))
+        back = Part.read(path)
+        self.assertEqual(len(back.Solids), 23)
+        bad = [k for k, S in enumerate(back.Solids)
+               if not (S.isValid() and S.Shells and all(sh.isClosed() for sh in S.Shells)
+                       and S.Volume > 0)]
+        self.assertEqual(bad, [])
+        self.assertLess(_rel(sum(S.Volume for S in back.Solids), obj.Volume.Value), 1e-6)
+        self.assertNotIn("cadquery", sys.modules)
+
 
 class TestCreasePatternObject(_DocCase):
     def test_unfold_mode_is_isometric_and_beside_the_source(self):

@@ -478,3 +478,58 @@ def test_solid_beside_a_bevel_of_89_5_degrees_is_closed():
     P = polyhedron_from_halfspaces(N, c, name="panel 65", scale=3.921568553755676)
     assert P.check() == []
     assert P.volume > 0
+
+
+# ------------------------------------------------ #14: BoxPleatPyramid at ρ_max 179°
+def _open_edges(P):
+    """Directed edges of a polyhedron's faces without the opposite edge in another face, and
+    faces off their plane by more than 1e-9 of the solid's size (counted here, not by
+    Polyhedron.check)."""
+    X = P.vertices
+    directed = [(int(a), int(b)) for f in P.faces for a, b in zip(f, np.roll(f, -1))]
+    lonely = len(directed) - sum((b, a) in set(directed) for a, b in directed)
+    size = float(np.linalg.norm(np.ptp(X, axis=0)))
+    warped = 0
+    for f in P.faces:
+        Q = X[f] - X[f].mean(axis=0)
+        warped += int(np.linalg.svd(Q, compute_uv=False)[-1] > 1e-9 * size)
+    return lonely + warped + (len(set(directed)) != len(directed))
+
+
+def test_box_pleat_pyramid_at_179_degrees_every_step_solid_is_closed(tmp_path):
+    """#14: ``export BoxPleatPyramid.fold --fit 200 --thickness 0.3 --rho-max 179 --step``
+    built 40 open panel solids (bevels of 89.5° beside 0.3 mm slabs: planes half a degree
+    apart, edges of 1e-7 mm), whose plane-triple faces did not agree along an edge (the
+    STEP writer's vertex merge hid it; FreeCAD's writer refused them, see the app tier).
+    Here the 23 panels around six of those 40 (tests/box_pleat_part.py), through the CLI:
+    every solid closed (counted here), and the STEP file read back with cadquery
+    (OpenCASCADE): every solid valid, its shells closed, its volume positive."""
+    cq = pytest.importorskip("cadquery")
+    import sys
+    from pathlib import Path
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+    from box_pleat_part import box_pleat_part
+    from freecad_origami import io
+    from freecad_origami.cli import main
+    got = box_pleat_part()
+    if got is None:
+        pytest.skip("shared data missing")
+    part, centre = got
+    src = tmp_path / "part.fold"
+    io.write(part, src)
+    out = tmp_path / "panels.step"
+    assert main(["export", str(src), "--step", str(out), "--thickness", "0.3",
+                 "--rho-max", "179"]) == 0
+    tp = thick_panels(io.read(src), 0.3, rho_max=179.0, hinge_gap=None)
+    # the six panels are those of the file: bevelled at 89.5° on their creases
+    for f in centre:
+        assert np.degrees(tp.bevel[part.panel_offsets[f]:part.panel_offsets[f + 1]]).max() \
+            == pytest.approx(89.5)
+    assert [k for k, P in enumerate(tp.solids) if _open_edges(P)] == []
+    solids = cq.importers.importStep(str(out)).solids().vals()
+    assert len(solids) == len(tp.solids) == part.n_panels == 23
+    bad = [k for k, S in enumerate(solids)
+           if not (S.isValid() and S.Shells() and all(sh.Closed() for sh in S.Shells())
+                   and S.Volume() > 0)]
+    assert bad == []
+    assert sum(S.Volume() for S in solids) == pytest.approx(tp.total_volume, rel=1e-6)
