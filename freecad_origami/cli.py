@@ -262,15 +262,23 @@ def _cmd_export(args):
 
 def _export_kit(surface, args, k=1.0):
     """``export --kit DIR``: a laser-cut kit (fabrication.kit) written by io.kit."""
+    from .errors import FoldRangeError
     from .fabrication.kit import get_material, make_kit
     from .io.kit import write_kit
     # without --fit/--scale: a folding sheet's largest part fills the sheet; stiff panels keep
     # the model's millimetres
     fit = args.fit is None and args.scale is None and \
         get_material(args.material, args.materials).crease != "separate"
-    kit = make_kit(surface, args.material, args.sheet, fit_sheet=fit,
-                   net=True if args.net else None, tabs=True,
-                   materials_file=args.materials)
+    try:
+        kit = make_kit(surface, args.material, args.sheet, fit_sheet=fit,
+                       net=True if args.net else None, tabs=True, rho=args.rho_max,
+                       materials_file=args.materials)
+    except FoldRangeError as exc:
+        if args.rho_max is not None or exc.max_fold_degrees is None:
+            raise
+        raise FoldRangeError(f"export --kit: {exc} -- --rho-max DEG below "
+                             f"{exc.max_fold_degrees:g} makes every crease for that fold",
+                             max_fold_degrees=exc.max_fold_degrees) from None
     kit.scale *= k          # mm per model unit of the file read
     out = write_kit(kit, args.kit)
     out["warnings"] = list(kit.warnings)
@@ -559,7 +567,8 @@ def build_parser():
                         "(bottom); default: both sides (tapered) or, per panel, away from "
                         "its folds (offset)")
     s.add_argument("--rho-max", dest="rho_max", type=float, default=None,
-                   help="largest fold angle (degrees) the panels must allow")
+                   help="largest fold angle (degrees) the panels must allow (with --kit: "
+                        "the fold every crease of the kit is made for)")
     s.add_argument("--hinge-gap", dest="hinge_gap", type=float, default=None,
                    help="clear gap at each crease, mm (default 5 %% of the thickness)")
     s.add_argument("--json", action="store_true")

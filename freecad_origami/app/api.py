@@ -202,7 +202,9 @@ def export_kit(obj, directory, material="cardstock", sheet=(600.0, 400.0), **kw)
     ``OrigamiDesign``, a fold state) or a Surface into ``directory`` (front/back DXF+SVG per
     sheet, cut list, overview: :func:`freecad_origami.io.kit.write_kit`). Keywords go to
     :func:`freecad_origami.fabrication.kit.make_kit` (scale, fit_sheet, net, tabs, rho,
-    materials_file). Returns the :class:`~freecad_origami.fabrication.kit.Kit`."""
+    materials_file). Returns the :class:`~freecad_origami.fabrication.kit.Kit`, with what
+    was written: ``kit.files`` (the names written) and ``kit.removed`` (the sheet files of
+    an earlier, bigger kit in ``directory`` removed with it, as ``write_kit`` reports)."""
     from ..core.surface import Surface
     from ..fabrication.kit import make_kit
     from ..io.kit import write_kit
@@ -212,7 +214,9 @@ def export_kit(obj, directory, material="cardstock", sheet=(600.0, 400.0), **kw)
         from .topology import surface_of
         surface = surface_of(obj)
     kit = make_kit(surface, material, sheet, **kw)
-    write_kit(kit, directory)
+    written = write_kit(kit, directory)
+    kit.files = list(written["files"])
+    kit.removed = list(written["removed"])
     return kit
 
 

@@ -9,6 +9,7 @@ DXF opened by ezdxf with the sheet's size in its header, and nothing written (or
 when the sheet is too small. Screenshot: ``kit_dialog.png``.
 """
 import json
+import math
 import os
 import shutil
 import sys
@@ -26,14 +27,16 @@ except ImportError:  # collected by pytest outside FreeCAD: not this tier
     raise
 
 from test_gui import _settle
-from test_workflow_gui import (XDOTOOL, _click_widget, _open_workbench_window, _pump,
-                               _shot, _widgets, _xdo)
+from test_workflow_gui import (XDOTOOL, _click_widget, _global, _open_workbench_window,
+                               _pump, _shot, _widgets, _xdo)
 from test_fabrication_gui import _miura_object, _select
+from freecad_origami.gui.commands.base import fit_view
 
 
 #: the dialog's remembered values (reset after each class, so runs do not depend on order)
 KIT_PARAMS = (("String", "LastKitDir"), ("String", "KitMaterial"), ("Float", "KitSheetWidth"),
-              ("Float", "KitSheetHeight"), ("Bool", "KitNet"), ("Bool", "KitFit"))
+              ("Float", "KitSheetHeight"), ("Bool", "KitNet"), ("Bool", "KitFit"),
+              ("Float", "KitFoldLimit"), ("Float", "KitScale"), ("String", "KitMaterialsFile"))
 
 
 def _forget_kit_params():
@@ -41,6 +44,16 @@ def _forget_kit_params():
     g = FreeCAD.ParamGet(PARAMS)
     for kind, name in KIT_PARAMS:
         getattr(g, "Rem" + kind)(name)
+
+
+def _click_check(box):
+    """A real click on a check box's indicator (its stretched row may be wider than its
+    text, where a click does nothing)."""
+    x, y = _global(box, 8, box.height() / 2)
+    _xdo("mousemove", "--sync", x, y)
+    _pump(3)
+    _xdo("click", 1)
+    _pump(5)
 
 
 def _snapshot(folder):
@@ -174,6 +187,50 @@ class TestKitCommandStubbed(_KitCase):
         self.assertEqual(self._run(cancel), [])
         self.assertFalse(os.path.exists(out2))
 
+    def test_1b_materials_file_fold_limit_and_scale_reach_the_kit(self):
+        """The options the CLI has beside the dialog's first ones: a materials file (its
+        material appears in the list), the fold limit (``--rho-max``) and a scale instead
+        of filling the sheet (``--scale``); remembered for the next dialog."""
+        from freecad_origami.gui.commands.base import PARAMS
+        _, _, QtWidgets = _widgets()
+        src = _miura_object(self.doc)
+        _select(src)
+        mats = os.path.join(self.tmp, "my-materials.json")
+        with open(mats, "w") as fh:
+            json.dump({"materials": {"thin-acrylic": {"base": "acrylic", "thickness": 2.0}}},
+                      fh)
+        out = os.path.join(self.tmp, "kit")
+        seen = {}
+
+        def fill(dlg):
+            edit = dlg.findChild(QtWidgets.QLineEdit, "MaterialsFile")
+            edit.setText(mats)
+            edit.editingFinished.emit()
+            combo = dlg.findChild(QtWidgets.QComboBox, "Material")
+            names = [combo.itemData(i) for i in range(combo.count())]
+            seen["names"] = names
+            combo.setCurrentIndex(names.index("thin-acrylic"))
+            seen["info"] = dlg.findChild(QtWidgets.QLabel, "MaterialInfo").text()
+            dlg.findChild(QtWidgets.QDoubleSpinBox, "FoldLimit").setValue(150.0)
+            dlg.findChild(QtWidgets.QCheckBox, "FitSheet").setChecked(False)
+            seen["scale_enabled"] = dlg.findChild(QtWidgets.QDoubleSpinBox, "Scale").isEnabled()
+            dlg.findChild(QtWidgets.QDoubleSpinBox, "Scale").setValue(3.0)
+            dlg.findChild(QtWidgets.QLineEdit, "Folder").setText(out)
+            return 1
+        said = self._run(fill)
+        self.assertIn("thin-acrylic", seen["names"])
+        self.assertIn("thickness 2 mm", seen["info"])
+        self.assertTrue(seen["scale_enabled"])
+        self.assertEqual([k for k, _ in said], ["information"], said)
+        data = self._check_kit_folder(out, "thin-acrylic", (600.0, 400.0))
+        self.assertAlmostEqual(data["summary"]["scale"], 3.0)
+        # the offset rule at 150° for 2 mm, plus the 0.2 mm clearance (acrylic's)
+        gaps = [g for p in data["parts"] for g in p["gaps_mm"]]
+        self.assertAlmostEqual(max(gaps), 0.2 + 2.0 * math.tan(math.radians(75.0)), places=9)
+        g = FreeCAD.ParamGet(PARAMS)
+        self.assertEqual((g.GetFloat("KitFoldLimit"), g.GetFloat("KitScale"),
+                          g.GetString("KitMaterialsFile")), (150.0, 3.0, mats))
+
     def test_2_no_selection_is_one_message(self):
         from freecad_origami.gui import fabrication_commands as fc
         FreeCADGui.Selection.clearSelection()
@@ -198,6 +255,8 @@ class TestKitDialogRealInput(_KitCase):
         cls.doc = FreeCAD.newDocument("OrigamiKitGuiX")
         FreeCAD.setActiveDocument(cls.doc.Name)
         cls.src = _miura_object(cls.doc)
+        _pump(5)
+        fit_view(cls.doc, isometric=True)         # the whole surface in the screenshots
         _xdo("windowactivate", "--sync", int(mw.winId()))
         _pump(10)
 
@@ -215,10 +274,13 @@ class TestKitDialogRealInput(_KitCase):
         _xdo("type", "--delay", 20, text)
         _pump(5)
 
-    def _run_with_input(self, material, width, height, folder, net=False, shot=None):
+    def _run_with_input(self, material, width, height, folder, net=False, shot=None,
+                        rho=None, scale=None):
         """Origami_ExportKit with the real dialog: choose ``material`` with the keyboard in
-        the open list, type the sheet size and the folder, tick Net, click OK; then click OK
-        on the message box that follows. Returns (dialog values seen, [(class, text)])."""
+        the open list, type the sheet size and the folder, tick Net, type the fold limit
+        ``rho`` (0: each crease's own), untick Fit and type ``scale`` when given, click OK;
+        then click OK on the message box that follows. Returns (dialog values seen,
+        [(class, text)])."""
         QtCore, _, QtWidgets = _widgets()
         seen, boxes, state = {}, [], {"busy": False, "dialog": False}
 
@@ -237,12 +299,22 @@ class TestKitDialogRealInput(_KitCase):
                             str(height))
             net_box = dlg.findChild(QtWidgets.QCheckBox, "Net")
             if net_box.isChecked() != net:
-                _click_widget(net_box)
+                _click_check(net_box)
+            if rho is not None:
+                self._type_into(dlg.findChild(QtWidgets.QDoubleSpinBox, "FoldLimit"), str(rho))
+            fit_box = dlg.findChild(QtWidgets.QCheckBox, "FitSheet")
+            if fit_box.isChecked() != (scale is None):
+                _click_check(fit_box)
+            if scale is not None:
+                self._type_into(dlg.findChild(QtWidgets.QDoubleSpinBox, "Scale"), str(scale))
             self._type_into(dlg.findChild(QtWidgets.QLineEdit, "Folder"), folder)
             seen.update(material=combo.currentData(), net=net_box.isChecked(),
                         width=dlg.findChild(QtWidgets.QDoubleSpinBox, "SheetWidth").value(),
                         height=dlg.findChild(QtWidgets.QDoubleSpinBox, "SheetHeight").value(),
                         folder=dlg.findChild(QtWidgets.QLineEdit, "Folder").text(),
+                        rho=dlg.findChild(QtWidgets.QDoubleSpinBox, "FoldLimit").value(),
+                        fit=fit_box.isChecked(),
+                        scale=dlg.findChild(QtWidgets.QDoubleSpinBox, "Scale").value(),
                         info=dlg.findChild(QtWidgets.QLabel, "MaterialInfo").text())
             if shot:
                 _shot(shot)
@@ -329,6 +401,41 @@ class TestKitDialogRealInput(_KitCase):
         self.assertEqual(len(boxes), 1, boxes)
         self.assertIn("leaves no room", boxes[0][1])
         self.assertEqual(_snapshot(folder), before)
+
+    def test_5_fold_limit_typed_makes_an_acrylic_kit_of_a_flat_folding_design(self):
+        """The Miura's creases fold to 180° (its targets): 3 mm acrylic is refused with one
+        message naming the fold and the dialog's Fold limit, nothing written; the same
+        dialog with 150 typed into Fold limit and 3 into Scale writes the kit, every hinge
+        gap one of the offset rule's for 150° (computed here from the rule)."""
+        import math
+        from freecad_origami.fabrication.kit import get_material
+        _, _, QtWidgets = _widgets()
+        out = os.path.join(self.tmp, "acrylic")
+        seen, boxes = self._run_with_input("acrylic", 600, 400, out, rho=0, scale=3)
+        self.assertEqual((seen["material"], seen["rho"], seen["fit"], seen["scale"]),
+                         ("acrylic", 0.0, False, 3.0))
+        self.assertEqual(len(boxes), 1, boxes)
+        icon, text = boxes[0]
+        self.assertEqual(icon, QtWidgets.QMessageBox.Warning)
+        self.assertIn("cannot fold to 180°", text)
+        self.assertIn("set the Fold limit below 180°", text)
+        self.assertNotIn("Traceback", text)
+        self.assertFalse(os.path.exists(out))
+        seen, boxes = self._run_with_input("acrylic", 600, 400, out, rho=150, scale=3,
+                                           shot="kit_dialog_fold_limit.png")
+        self.assertEqual((seen["rho"], seen["fit"], seen["scale"]), (150.0, False, 3.0))
+        self.assertEqual(len(boxes), 1, boxes)
+        self.assertEqual(boxes[0][0], QtWidgets.QMessageBox.Information)
+        data = self._check_kit_folder(out, "acrylic", (600.0, 400.0))
+        self.assertAlmostEqual(data["summary"]["scale"], 3.0)
+        m = get_material("acrylic")
+        t, c = m.thickness, m.hinge_clearance
+        allowed = [0.0, c, c + t * math.tan(math.radians(75.0)),
+                   c + t * math.tan(math.radians(60.0))]
+        gaps = [g for p in data["parts"] for g in p["gaps_mm"]]
+        self.assertEqual(len(data["parts"]), 16)
+        self.assertTrue(all(min(abs(g - a) for a in allowed) < 1e-9 for g in gaps), gaps)
+        self.assertAlmostEqual(max(gaps), allowed[2], places=9)
 
 
 if __name__ == "__main__":

@@ -157,23 +157,46 @@ KIT_DEFAULT_MATERIAL = "cardstock"
 KIT_DEFAULT_SHEET = (600.0, 400.0)
 #: the smallest sheet side the dialog offers (mm); smaller sheets are refused by the kit
 KIT_MIN_SHEET = 1.0
+#: the scales (mm per model unit) the dialog offers when the kit does not fill the sheet
+KIT_MIN_SCALE, KIT_MAX_SCALE = 0.0001, 10000.0
 
 
 def export_kit_object(obj, directory, material=KIT_DEFAULT_MATERIAL, sheet=KIT_DEFAULT_SHEET,
-                      net=False, fit_sheet=True):
+                      net=False, fit_sheet=True, rho=None, scale=1.0, materials_file=None):
     """Write the laser-cut kit of ``obj`` (a surface, design or fold state) into
     ``directory`` through :func:`freecad_origami.app.api.export_kit`; returns the
-    :class:`~freecad_origami.fabrication.kit.Kit`. ``net`` True: always a net; False: one
+    :class:`~freecad_origami.fabrication.kit.Kit` (with ``removed``: the sheet files of an
+    earlier kit there that this one replaced). ``net`` True: always a net; False: one
     piece when the surface develops, else a net. ``fit_sheet``: the largest part fills the
-    sheet, else one model millimetre is one millimetre. Every file or none is written."""
+    sheet, else ``scale`` mm per model unit. ``rho`` (degrees, None or 0: each crease's own
+    fold): the fold every crease is made for. ``materials_file``: a JSON file of materials
+    beside the presets. Every file or none is written; a fold the material cannot reach
+    is one :class:`~freecad_origami.errors.FoldRangeError` saying which fold limit to set."""
     from ...app import api
     if obj is None or not _is_surface_like(obj):
         raise OrigamiError("select an origami surface, design or fold state to make a kit of")
     directory = os.fspath(directory or "").strip()
     if not directory:
         raise OrigamiError("choose the folder the kit is written to")
-    return api.export_kit(obj, directory, material=material, sheet=tuple(sheet),
-                          net=True if net else None, fit_sheet=bool(fit_sheet))
+    rho = float(rho) if rho else None
+    if rho is not None and not (math.isfinite(rho) and 0 < rho <= 180):
+        raise OrigamiError(f"fold limit {rho:g}°: must be in (0, 180] degrees")
+    scale = float(scale)
+    if not fit_sheet and not (math.isfinite(scale) and scale > 0):
+        raise OrigamiError(f"scale {scale:g} mm per model unit: must be > 0")
+    try:
+        return api.export_kit(obj, directory, material=material, sheet=tuple(sheet),
+                              net=True if net else None, fit_sheet=bool(fit_sheet),
+                              scale=1.0 if fit_sheet else scale, rho=rho,
+                              materials_file=materials_file or None)
+    except FoldRangeError as exc:
+        limit = exc.max_fold_degrees
+        if limit is not None:
+            hint = (f"set the Fold limit below {limit:g}° (every crease is then made for "
+                    f"that fold), or choose a material that folds further")
+        else:
+            hint = "set a lower Fold limit, or make the panels larger (Scale)"
+        raise FoldRangeError(f"{exc} — {hint}", max_fold_degrees=limit) from None
 
 
 def kit_message(kit, directory):
@@ -187,34 +210,39 @@ def kit_message(kit, directory):
             f"score {s['score_length_mm'] / 1000:.2f} m, about {s['cut_time_s'] / 60:.1f} min "
             f"of laser time\nscale {s['scale']:.4g} mm per model unit"
             f"{'; two passes per sheet (front, then flipped)' if s['double_sided'] else ''}")
+    removed = list(getattr(kit, "removed", None) or [])
+    if removed:
+        text += (f"\nremoved {len(removed)} sheet file(s) of the earlier kit there: "
+                 f"{', '.join(removed)}")
     return text + "".join(f"\nnote: {w}" for w in kit.warnings)
 
 
 class KitDialog:
-    """The options of a kit: material (the presets and the user's materials file, with
-    thickness), sheet width × height in mm, net on/off, fit to the sheet, output folder.
-    ``QtWidgets`` is the module the widgets come from (tests pass their own)."""
+    """The options of a kit, the same as ``export --kit``'s: material (the presets and a
+    materials file's, with thickness), the materials file, sheet width × height in mm, the
+    fold limit ρ (``--rho-max``; 0: each crease's own fold), net on/off, fit to the sheet
+    or a scale in mm per model unit (``--scale``), output folder. ``QtWidgets`` is the
+    module the widgets come from (tests pass their own)."""
 
     def __init__(self, QtWidgets, parent=None, folder="", material=KIT_DEFAULT_MATERIAL,
-                 sheet=KIT_DEFAULT_SHEET, net=False, fit_sheet=True):
-        from ...fabrication.kit import load_materials
+                 sheet=KIT_DEFAULT_SHEET, net=False, fit_sheet=True, rho=0.0, scale=1.0,
+                 materials_file=""):
         from ...fabrication.kit.kit import MAX_SHEET
         self.QtWidgets = W = QtWidgets
         self.dialog = d = W.QDialog(parent)
         d.setObjectName("OrigamiKitDialog")
         d.setWindowTitle("Export laser-cut kit")
         form = W.QFormLayout(d)
-        self.materials = load_materials()
         self.material = W.QComboBox(d)
         self.material.setObjectName("Material")
-        for m in self.materials.values():
-            self.material.addItem(f"{m.name}, {m.thickness:g} mm", m.name)
-        names = list(self.materials)
-        self.material.setCurrentIndex(names.index(material) if material in names else 0)
         form.addRow("Material", self.material)
         self.about = W.QLabel(d)
         self.about.setObjectName("MaterialInfo")
+        self.about.setWordWrap(True)
         form.addRow("", self.about)
+        self.materials_file, browse_m = self._path_row(
+            form, "Materials file", "MaterialsFile", materials_file or "", self._browse_materials)
+        self.materials_file.setPlaceholderText("none: the presets")
         self.width, self.height = W.QDoubleSpinBox(d), W.QDoubleSpinBox(d)
         for box, name, v in ((self.width, "SheetWidth", sheet[0]),
                              (self.height, "SheetHeight", sheet[1])):
@@ -225,41 +253,97 @@ class KitDialog:
             box.setValue(float(v))
         form.addRow("Sheet width", self.width)
         form.addRow("Sheet height", self.height)
+        self.rho = W.QDoubleSpinBox(d)
+        self.rho.setObjectName("FoldLimit")
+        self.rho.setRange(0.0, 180.0)
+        self.rho.setDecimals(1)
+        self.rho.setSuffix(" °")
+        self.rho.setSpecialValueText("each crease's own fold")
+        self.rho.setToolTip("The fold every crease is made for (perforation, hinge gaps); "
+                            "a stiff material that cannot fold a crease as far as the design "
+                            "does needs a limit here")
+        self.rho.setValue(float(rho or 0.0))
+        form.addRow("Fold limit", self.rho)
         self.net = W.QCheckBox("Always a net (else one piece when the surface unfolds flat)", d)
         self.net.setObjectName("Net")
         self.net.setChecked(bool(net))
         form.addRow("", self.net)
-        self.fit = W.QCheckBox("Scale the largest part to fill the sheet (else 1 model mm = "
-                               "1 mm)", d)
+        self.fit = W.QCheckBox("Scale the largest part to fill the sheet (else the scale "
+                               "below)", d)
         self.fit.setObjectName("FitSheet")
         self.fit.setChecked(bool(fit_sheet))
         form.addRow("", self.fit)
-        row = W.QHBoxLayout()
-        self.folder = W.QLineEdit(d)
-        self.folder.setObjectName("Folder")
-        self.folder.setText(folder)
-        browse = W.QPushButton("Browse…", d)
-        browse.setObjectName("Browse")
-        browse.clicked.connect(self._browse)
-        row.addWidget(self.folder)
-        row.addWidget(browse)
-        form.addRow("Output folder", row)
+        self.scale = W.QDoubleSpinBox(d)
+        self.scale.setObjectName("Scale")
+        self.scale.setRange(KIT_MIN_SCALE, KIT_MAX_SCALE)
+        self.scale.setDecimals(4)
+        self.scale.setSuffix(" mm per model unit")
+        self.scale.setValue(float(scale or 1.0))
+        form.addRow("Scale", self.scale)
+        self.folder, _ = self._path_row(form, "Output folder", "Folder", folder, self._browse)
         buttons = W.QDialogButtonBox(W.QDialogButtonBox.Ok | W.QDialogButtonBox.Cancel, d)
         buttons.setObjectName("Buttons")
         buttons.accepted.connect(d.accept)
         buttons.rejected.connect(d.reject)
         form.addRow(buttons)
+        self.materials = {}
+        self._load_materials(material)
         self.material.currentIndexChanged.connect(self._show_material)
+        self.materials_file.editingFinished.connect(self._reload_materials)
+        self.fit.toggled.connect(self.scale.setDisabled)
+        self.scale.setDisabled(self.fit.isChecked())
+        self._show_material()
+
+    def _path_row(self, form, label, name, text, browse_fn):
+        W = self.QtWidgets
+        row = W.QHBoxLayout()
+        edit = W.QLineEdit(self.dialog)
+        edit.setObjectName(name)
+        edit.setText(text)
+        browse = W.QPushButton("Browse…", self.dialog)
+        browse.setObjectName("Browse" if name == "Folder" else "Browse" + name)
+        browse.clicked.connect(browse_fn)
+        row.addWidget(edit)
+        row.addWidget(browse)
+        form.addRow(label, row)
+        return edit, browse
+
+    def _load_materials(self, keep=None):
+        """Fill the material list from the presets and the materials file; a file that
+        cannot be read leaves the presets and says why (OK then refuses it)."""
+        from ...fabrication.kit import load_materials
+        keep = keep or self.material.currentData()
+        path = self.materials_file.text().strip() or None
+        self.materials_error = ""
+        try:
+            self.materials = load_materials(path) if path else load_materials()
+        except OrigamiError as exc:
+            from ...fabrication.kit.materials import PRESETS
+            self.materials_error = str(exc)
+            self.materials = dict(PRESETS)
+        self.material.blockSignals(True)
+        self.material.clear()
+        for m in self.materials.values():
+            self.material.addItem(f"{m.name}, {m.thickness:g} mm", m.name)
+        names = list(self.materials)
+        self.material.setCurrentIndex(names.index(keep) if keep in names else 0)
+        self.material.blockSignals(False)
+
+    def _reload_materials(self):
+        self._load_materials()
         self._show_material()
 
     def _show_material(self, *_):
+        if self.materials_error:
+            self.about.setText(f"materials file: {self.materials_error}")
+            return
         m = self.materials[self.material.currentData()]
         how = ("two passes: front, then flipped" if m.double_sided and m.crease != "separate"
                else "one pass")
         crease = {"separate": "separate panels, " + (m.hinge or "hinged"),
                   "perforate": "perforated creases", "score": "scored creases"}[m.crease]
         self.about.setText(f"{m.label}\nthickness {m.thickness:g} mm, kerf {m.kerf:g} mm, "
-                           f"{crease}; {how}")
+                           f"{crease}, folds at most {m.max_fold:g}°; {how}")
 
     def _browse(self):
         path = self.QtWidgets.QFileDialog.getExistingDirectory(
@@ -267,12 +351,22 @@ class KitDialog:
         if path:
             self.folder.setText(path)
 
+    def _browse_materials(self):
+        path, _ = self.QtWidgets.QFileDialog.getOpenFileName(
+            self.dialog, "Materials file", self.materials_file.text() or
+            os.path.expanduser("~"), "JSON materials (*.json);;All files (*)")
+        if path:
+            self.materials_file.setText(path)
+            self._reload_materials()
+
     def values(self):
         """The options as :func:`export_kit_object` keywords plus ``directory``."""
         return {"directory": self.folder.text().strip(),
                 "material": self.material.currentData(),
                 "sheet": (float(self.width.value()), float(self.height.value())),
-                "net": bool(self.net.isChecked()), "fit_sheet": bool(self.fit.isChecked())}
+                "net": bool(self.net.isChecked()), "fit_sheet": bool(self.fit.isChecked()),
+                "rho": float(self.rho.value()) or None, "scale": float(self.scale.value()),
+                "materials_file": self.materials_file.text().strip() or None}
 
     def ask(self):
         """Show the dialog (modal); its :meth:`values`, or None on Cancel."""
@@ -284,16 +378,29 @@ class KitDialog:
 def _kit_options_from_environment():
     """The kit options without dialogs (``ORIGAMI_NO_DIALOGS``, macros' tests):
     ORIGAMI_KIT_DIR, ORIGAMI_KIT_MATERIAL, ORIGAMI_KIT_SHEET (``600x400``), ORIGAMI_KIT_NET
-    (1 = always a net), ORIGAMI_KIT_FIT (0 = 1 model mm per mm); None without a folder."""
+    (1 = always a net), ORIGAMI_KIT_FIT (0 = ORIGAMI_KIT_SCALE mm per model unit, default
+    1), ORIGAMI_KIT_RHO (the fold limit, degrees), ORIGAMI_KIT_MATERIALS (a materials
+    file); None without a folder."""
     from ...fabrication.kit import parse_sheet
     folder = os.environ.get("ORIGAMI_KIT_DIR")
     if not folder:
         return None
+    env = os.environ.get
+
+    def number(name, default):
+        text = env(name) or default
+        try:
+            return float(text)
+        except ValueError:
+            raise OrigamiError(f"{name}={text!r}: not a number") from None
     return {"directory": folder,
-            "material": os.environ.get("ORIGAMI_KIT_MATERIAL", KIT_DEFAULT_MATERIAL),
-            "sheet": parse_sheet(os.environ.get("ORIGAMI_KIT_SHEET", "600x400")),
-            "net": os.environ.get("ORIGAMI_KIT_NET", "0") == "1",
-            "fit_sheet": os.environ.get("ORIGAMI_KIT_FIT", "1") != "0"}
+            "material": env("ORIGAMI_KIT_MATERIAL", KIT_DEFAULT_MATERIAL),
+            "sheet": parse_sheet(env("ORIGAMI_KIT_SHEET", "600x400")),
+            "net": env("ORIGAMI_KIT_NET", "0") == "1",
+            "fit_sheet": env("ORIGAMI_KIT_FIT", "1") != "0",
+            "rho": number("ORIGAMI_KIT_RHO", "0") or None,
+            "scale": number("ORIGAMI_KIT_SCALE", "1"),
+            "materials_file": env("ORIGAMI_KIT_MATERIALS") or None}
 
 
 # ---------------------------------------------------------------------- fold
@@ -416,7 +523,10 @@ class ExportKitCommand(_Command):
                 material=params.GetString("KitMaterial", KIT_DEFAULT_MATERIAL),
                 sheet=(params.GetFloat("KitSheetWidth", KIT_DEFAULT_SHEET[0]),
                        params.GetFloat("KitSheetHeight", KIT_DEFAULT_SHEET[1])),
-                net=params.GetBool("KitNet", False), fit_sheet=params.GetBool("KitFit", True))
+                net=params.GetBool("KitNet", False), fit_sheet=params.GetBool("KitFit", True),
+                rho=params.GetFloat("KitFoldLimit", 0.0),
+                scale=params.GetFloat("KitScale", 1.0),
+                materials_file=params.GetString("KitMaterialsFile", ""))
             opts = dlg.ask()
             if opts is None:
                 return
@@ -426,6 +536,9 @@ class ExportKitCommand(_Command):
             params.SetFloat("KitSheetHeight", opts["sheet"][1])
             params.SetBool("KitNet", opts["net"])
             params.SetBool("KitFit", opts["fit_sheet"])
+            params.SetFloat("KitFoldLimit", opts["rho"] or 0.0)
+            params.SetFloat("KitScale", opts["scale"])
+            params.SetString("KitMaterialsFile", opts["materials_file"] or "")
         directory = opts.pop("directory")
         kit = export_kit_object(obj, directory, **opts)
         text = kit_message(kit, directory)
