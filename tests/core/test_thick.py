@@ -533,3 +533,17 @@ def test_box_pleat_pyramid_at_179_degrees_every_step_solid_is_closed(tmp_path):
                    and S.Volume() > 0)]
     assert bad == []
     assert sum(S.Volume() for S in solids) == pytest.approx(tp.total_volume, rel=1e-6)
+
+
+def test_every_panel_that_cannot_be_made_is_named():
+    """A kerf wider than the panels: one error naming the first MAX_NAMED_PANELS panels
+    with their reason and how many more (it stopped at the first before)."""
+    from freecad_origami.fabrication.thick import MAX_NAMED_PANELS
+    X, P = miura_vertices(3, 3)
+    s = Surface(X, P, name="miura")
+    with pytest.raises(OrigamiError) as exc:
+        thick_panels(s, 0.05, kerf=5.0)
+    text = str(exc.value)
+    assert [f"panel {f}: no material left" in text for f in range(9)] == \
+        [True] * MAX_NAMED_PANELS + [False] * (9 - MAX_NAMED_PANELS)
+    assert text.endswith(f"and {9 - MAX_NAMED_PANELS} more panel(s)")
