@@ -56,6 +56,15 @@ def _click_check(box):
     _pump(5)
 
 
+def _pick_material(dlg, QtWidgets, material, seen):
+    """Choose ``material`` in the dialog's list (set, not typed); ``seen`` gets the names
+    offered and the material's description."""
+    combo = dlg.findChild(QtWidgets.QComboBox, "Material")
+    seen["names"] = names = [combo.itemData(i) for i in range(combo.count())]
+    combo.setCurrentIndex(names.index(material))
+    seen["info"] = dlg.findChild(QtWidgets.QLabel, "MaterialInfo").text()
+
+
 def _snapshot(folder):
     return {f: open(os.path.join(folder, f), "rb").read() for f in sorted(os.listdir(folder))}
 
@@ -155,11 +164,7 @@ class TestKitCommandStubbed(_KitCase):
         seen = {}
 
         def fill(dlg):
-            combo = dlg.findChild(QtWidgets.QComboBox, "Material")
-            names = [combo.itemData(i) for i in range(combo.count())]
-            seen["names"] = names
-            combo.setCurrentIndex(names.index("polypropylene"))
-            seen["info"] = dlg.findChild(QtWidgets.QLabel, "MaterialInfo").text()
+            _pick_material(dlg, QtWidgets, "polypropylene", seen)
             dlg.findChild(QtWidgets.QDoubleSpinBox, "SheetWidth").setValue(250.0)
             dlg.findChild(QtWidgets.QDoubleSpinBox, "SheetHeight").setValue(180.0)
             dlg.findChild(QtWidgets.QCheckBox, "Net").setChecked(True)
@@ -206,11 +211,7 @@ class TestKitCommandStubbed(_KitCase):
             edit = dlg.findChild(QtWidgets.QLineEdit, "MaterialsFile")
             edit.setText(mats)
             edit.editingFinished.emit()
-            combo = dlg.findChild(QtWidgets.QComboBox, "Material")
-            names = [combo.itemData(i) for i in range(combo.count())]
-            seen["names"] = names
-            combo.setCurrentIndex(names.index("thin-acrylic"))
-            seen["info"] = dlg.findChild(QtWidgets.QLabel, "MaterialInfo").text()
+            _pick_material(dlg, QtWidgets, "thin-acrylic", seen)
             dlg.findChild(QtWidgets.QDoubleSpinBox, "FoldLimit").setValue(150.0)
             dlg.findChild(QtWidgets.QCheckBox, "FitSheet").setChecked(False)
             seen["scale_enabled"] = dlg.findChild(QtWidgets.QDoubleSpinBox, "Scale").isEnabled()
