@@ -292,6 +292,9 @@ def _kit_text(res):
              f"({s['material']}, scale {s['scale']:.6g} mm per model unit), material used "
              f"{100 * s['utilisation']:.0f} %, cut {s['cut_length_mm'] / 1000:.2f} m, score "
              f"{s['score_length_mm'] / 1000:.2f} m, about {s['cut_time_s'] / 60:.1f} min"]
+    if res.get("removed"):
+        lines.append(f"removed {len(res['removed'])} sheet file(s) of the earlier kit there: "
+                     f"{', '.join(res['removed'])}")
     lines += [f"warning: {w}" for w in res.get("warnings", [])]
     return "\n".join(lines)
 

@@ -53,3 +53,19 @@ def test_rho_max_sets_the_fold_every_crease_of_the_kit_is_made_for(miura_fold, t
     gaps2 = [g for p in json.loads((out2 / "kit.json").read_text())["parts"]
              for g in p["gaps_mm"]]
     assert max(gaps2) == pytest.approx(c + t * math.tan(math.radians(60)), abs=1e-9)
+
+
+def test_a_smaller_kit_prints_the_earlier_sheet_files_it_removed(miura_fold, tmp_path, capsys):
+    out = tmp_path / "kit"
+    args = ["export", str(miura_fold), "--kit", str(out), "--material", "plywood",
+            "--rho-max", "150", "--scale", "40"]
+    assert main(args + ["--sheet", "150x150"]) == 0
+    n = json.loads((out / "kit.json").read_text())["summary"]["sheets"]
+    assert n >= 2
+    capsys.readouterr()
+    assert main(args + ["--sheet", "600x400"]) == 0
+    gone = [f"sheet-{i}-front.{e}" for i in range(2, n + 1) for e in ("dxf", "svg")]
+    printed = capsys.readouterr().out
+    assert f"removed {len(gone)} sheet file(s) of the earlier kit there: " \
+           f"{', '.join(sorted(gone))}" in printed
+    assert not any((out / g).exists() for g in gone)
