@@ -5,6 +5,12 @@ counter-clockwise seen from outside, i.e. outward orientation by the right-hand 
 It is what the fabrication layer produces (thick panels, hinge pieces) and what the
 writers consume (STEP through cadquery or FreeCAD's Part, OBJ).
 
+A convex solid given by half-spaces (:func:`polyhedron_from_halfspaces`) gets its vertices
+from plane triples; where planes meet at a fraction of a degree (a bevel close to 90° from
+the panel normal beside the slab's faces) those faces may not agree along an edge, and the
+solid is built again by :func:`clip_halfspaces` (a box cut by one plane after the other),
+whose shell is closed by construction.
+
 Clearance between two convex polyhedra (:func:`convex_clearance`) is a separating-axis
 test over the face normals of both and the cross products of their edge directions:
 

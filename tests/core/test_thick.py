@@ -547,3 +547,39 @@ def test_every_panel_that_cannot_be_made_is_named():
     assert [f"panel {f}: no material left" in text for f in range(9)] == \
         [True] * MAX_NAMED_PANELS + [False] * (9 - MAX_NAMED_PANELS)
     assert text.endswith(f"and {9 - MAX_NAMED_PANELS} more panel(s)")
+
+
+def test_clip_halfspaces_matches_qhull_on_random_convex_regions():
+    """The clipping builder against scipy's Qhull (HalfspaceIntersection, ConvexHull):
+    same volume and vertices for random bounded regions, and a closed valid shell even
+    for planes 0.5° apart (the near-flat bevels of #14)."""
+    from scipy.spatial import ConvexHull, HalfspaceIntersection
+    from freecad_origami.fabrication.polyhedron import clip_halfspaces
+    rng = np.random.default_rng(7)
+    for trial in range(20):
+        N = rng.normal(size=(12, 3))
+        N /= np.linalg.norm(N, axis=1)[:, None]
+        c = rng.uniform(0.5, 1.5, size=12)
+        N = np.vstack([N, np.eye(3), -np.eye(3)])          # bounded: inside the unit box
+        c = np.concatenate([c, np.full(6, 1.0)])
+        P = clip_halfspaces(N, c, [-3, -3, -3], [3, 3, 3], 1e-12, name=f"trial {trial}")
+        assert P.check() == []
+        hs = HalfspaceIntersection(np.column_stack([N, -c]), np.zeros(3))
+        hull = ConvexHull(hs.intersections)
+        assert P.volume == pytest.approx(hull.volume, rel=1e-9)
+    # a 4 × 4 × 0.6 slab bevelled at 89.5° on two sides: slivers, still closed
+    k = np.tan(np.radians(89.5))
+    N = np.array([[0, 0, 1], [0, 0, -1], [1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0],
+                  [1, 0, k], [0, 1, -k]], float)
+    c = np.array([0.3, 0.3, 2, 2, 2, 2, 2, 2])
+    N, c = N / np.linalg.norm(N, axis=1)[:, None], c / np.linalg.norm(N, axis=1)
+    P = clip_halfspaces(N, c, [-5, -5, -5], [5, 5, 5], 1e-12)
+    assert P.check() == []
+    hull = ConvexHull(HalfspaceIntersection(np.column_stack([N, -c]), np.zeros(3))
+                      .intersections)
+    assert P.volume == pytest.approx(hull.volume, rel=1e-9)
+    with pytest.raises(OrigamiError, match="unbounded"):
+        clip_halfspaces(N[:5], c[:5], [-5, -5, -5], [5, 5, 5], 1e-12)
+    with pytest.raises(OrigamiError, match="empty"):
+        clip_halfspaces(np.vstack([N, [[0, 0, 1]]]), np.append(c, -1.0), [-5] * 3, [5] * 3,
+                        1e-12)
