@@ -280,18 +280,28 @@ def polyhedron_from_halfspaces(normals, offsets, name="", rel_tol=COINCIDENT_REL
         ph = Polyhedron(V[used], [remap[f] for f in faces], name)
     if ph.volume <= tol ** 3:
         raise OrigamiError(f"{name}: the half-spaces bound a flat or empty solid")
-    problems = ph.check()
-    if problems:
+    if not _edges_pair_up(ph.faces):
         # planes a fraction of a degree apart (a bevel close to 90° beside the top and bottom
         # planes, tiny edges) can still give faces that disagree along an edge: build the
         # same region by clipping, which closes the shell by construction
         lo, hi = P.min(axis=0), P.max(axis=0)
         pad = float(np.linalg.norm(hi - lo)) + scale
         clipped = clip_halfspaces(N, c, lo - pad, hi + pad, tol, name=name)
-        if clipped.check():
+        problems = clipped.check()
+        if problems:
             raise OrigamiError(f"{name}: its half-spaces give no closed solid ({problems[0]})")
         ph = clipped
     return ph
+
+
+def _edges_pair_up(faces):
+    """True when every directed edge of the faces is used once and its reverse once (a
+    closed, consistently oriented shell; what the plane-triple faces can miss)."""
+    a = np.concatenate(faces)
+    b = np.concatenate([np.roll(f, -1) for f in faces])
+    n = int(max(a.max(), b.max())) + 1
+    fwd, rev = a * n + b, b * n + a
+    return len(np.unique(fwd)) == len(fwd) and bool(np.isin(rev, fwd).all())
 
 
 #: the faces of the starting box of :func:`clip_halfspaces`, outward counter-clockwise,
