@@ -232,6 +232,38 @@ class TestKitCommandStubbed(_KitCase):
         self.assertEqual((g.GetFloat("KitFoldLimit"), g.GetFloat("KitScale"),
                           g.GetString("KitMaterialsFile")), (150.0, 3.0, mats))
 
+    def test_1c_options_from_the_environment_without_dialogs(self):
+        """ORIGAMI_NO_DIALOGS (macros, tests): the kit options come from ORIGAMI_KIT_*; a
+        fold limit and a scale reach the kit like the dialog's; a fold limit that is not a
+        number writes nothing."""
+        src = _miura_object(self.doc)
+        _select(src)
+        out = os.path.join(self.tmp, "env-kit")
+        env = {"ORIGAMI_NO_DIALOGS": "1", "ORIGAMI_KIT_DIR": out,
+               "ORIGAMI_KIT_MATERIAL": "acrylic", "ORIGAMI_KIT_RHO": "150",
+               "ORIGAMI_KIT_FIT": "0", "ORIGAMI_KIT_SCALE": "3"}
+        old = {k: os.environ.get(k) for k in env}
+        os.environ.update(env)
+        try:
+            FreeCADGui.runCommand("Origami_ExportKit")
+            _settle()
+            data = self._check_kit_folder(out, "acrylic", (600.0, 400.0))
+            self.assertAlmostEqual(data["summary"]["scale"], 3.0)
+            gaps = [g for p in data["parts"] for g in p["gaps_mm"]]
+            self.assertAlmostEqual(max(gaps), 0.2 + 3.0 * math.tan(math.radians(75.0)),
+                                   places=9)
+            bad = os.path.join(self.tmp, "env-bad")
+            os.environ.update(ORIGAMI_KIT_DIR=bad, ORIGAMI_KIT_RHO="lots")
+            FreeCADGui.runCommand("Origami_ExportKit")
+            _settle()
+            self.assertFalse(os.path.exists(bad))
+        finally:
+            for k, v in old.items():
+                if v is None:
+                    os.environ.pop(k, None)
+                else:
+                    os.environ[k] = v
+
     def test_2_no_selection_is_one_message(self):
         from freecad_origami.gui import fabrication_commands as fc
         FreeCADGui.Selection.clearSelection()
