@@ -440,7 +440,6 @@ class TestKitDialogRealInput(_KitCase):
         message naming the fold and the dialog's Fold limit, nothing written; the same
         dialog with 150 typed into Fold limit and 3 into Scale writes the kit, every hinge
         gap one of the offset rule's for 150° (computed here from the rule)."""
-        import math
         from freecad_origami.fabrication.kit import get_material
         _, _, QtWidgets = _widgets()
         out = os.path.join(self.tmp, "acrylic")

@@ -240,7 +240,7 @@ class KitDialog:
         self.about.setObjectName("MaterialInfo")
         self.about.setWordWrap(True)
         form.addRow("", self.about)
-        self.materials_file, browse_m = self._path_row(
+        self.materials_file, _ = self._path_row(
             form, "Materials file", "MaterialsFile", materials_file or "", self._browse_materials)
         self.materials_file.setPlaceholderText("none: the presets")
         self.width, self.height = W.QDoubleSpinBox(d), W.QDoubleSpinBox(d)
