@@ -478,3 +478,108 @@ def test_solid_beside_a_bevel_of_89_5_degrees_is_closed():
     P = polyhedron_from_halfspaces(N, c, name="panel 65", scale=3.921568553755676)
     assert P.check() == []
     assert P.volume > 0
+
+
+# ------------------------------------------------ #14: BoxPleatPyramid at ρ_max 179°
+def _open_edges(P):
+    """Directed edges of a polyhedron's faces without the opposite edge in another face, and
+    faces off their plane by more than 1e-9 of the solid's size (counted here, not by
+    Polyhedron.check)."""
+    X = P.vertices
+    directed = [(int(a), int(b)) for f in P.faces for a, b in zip(f, np.roll(f, -1))]
+    lonely = len(directed) - sum((b, a) in set(directed) for a, b in directed)
+    size = float(np.linalg.norm(np.ptp(X, axis=0)))
+    warped = 0
+    for f in P.faces:
+        Q = X[f] - X[f].mean(axis=0)
+        warped += int(np.linalg.svd(Q, compute_uv=False)[-1] > 1e-9 * size)
+    return lonely + warped + (len(set(directed)) != len(directed))
+
+
+def test_box_pleat_pyramid_at_179_degrees_every_step_solid_is_closed(tmp_path):
+    """#14: ``export BoxPleatPyramid.fold --fit 200 --thickness 0.3 --rho-max 179 --step``
+    built 40 open panel solids (bevels of 89.5° beside 0.3 mm slabs: planes half a degree
+    apart, edges of 1e-7 mm), whose plane-triple faces did not agree along an edge (the
+    STEP writer's vertex merge hid it; FreeCAD's writer refused them, see the app tier).
+    Here the 23 panels around six of those 40 (tests/box_pleat_part.py), through the CLI:
+    every solid closed (counted here), and the STEP file read back with cadquery
+    (OpenCASCADE): every solid valid, its shells closed, its volume positive."""
+    cq = pytest.importorskip("cadquery")
+    import sys
+    from pathlib import Path
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+    from box_pleat_part import box_pleat_part
+    from freecad_origami import io
+    from freecad_origami.cli import main
+    got = box_pleat_part()
+    if got is None:
+        pytest.skip("shared data missing")
+    part, centre = got
+    src = tmp_path / "part.fold"
+    io.write(part, src)
+    out = tmp_path / "panels.step"
+    assert main(["export", str(src), "--step", str(out), "--thickness", "0.3",
+                 "--rho-max", "179"]) == 0
+    tp = thick_panels(io.read(src), 0.3, rho_max=179.0, hinge_gap=None)
+    # the six panels are those of the file: bevelled at 89.5° on their creases
+    for f in centre:
+        assert np.degrees(tp.bevel[part.panel_offsets[f]:part.panel_offsets[f + 1]]).max() \
+            == pytest.approx(89.5)
+    assert [k for k, P in enumerate(tp.solids) if _open_edges(P)] == []
+    solids = cq.importers.importStep(str(out)).solids().vals()
+    assert len(solids) == len(tp.solids) == part.n_panels == 23
+    bad = [k for k, S in enumerate(solids)
+           if not (S.isValid() and S.Shells() and all(sh.Closed() for sh in S.Shells())
+                   and S.Volume() > 0)]
+    assert bad == []
+    assert sum(S.Volume() for S in solids) == pytest.approx(tp.total_volume, rel=1e-6)
+
+
+def test_every_panel_that_cannot_be_made_is_named():
+    """A kerf wider than the panels: one error naming the first MAX_NAMED_PANELS panels
+    with their reason and how many more (it stopped at the first before)."""
+    from freecad_origami.fabrication.thick import MAX_NAMED_PANELS
+    X, P = miura_vertices(3, 3)
+    s = Surface(X, P, name="miura")
+    with pytest.raises(OrigamiError) as exc:
+        thick_panels(s, 0.05, kerf=5.0)
+    text = str(exc.value)
+    assert [f"panel {f}: no material left" in text for f in range(9)] == \
+        [True] * MAX_NAMED_PANELS + [False] * (9 - MAX_NAMED_PANELS)
+    assert text.endswith(f"and {9 - MAX_NAMED_PANELS} more panel(s)")
+
+
+def test_clip_halfspaces_matches_qhull_on_random_convex_regions():
+    """The clipping builder against scipy's Qhull (HalfspaceIntersection, ConvexHull):
+    same volume and vertices for random bounded regions, and a closed valid shell even
+    for planes 0.5° apart (the near-flat bevels of #14)."""
+    from scipy.spatial import ConvexHull, HalfspaceIntersection
+    from freecad_origami.fabrication.polyhedron import clip_halfspaces
+    rng = np.random.default_rng(7)
+    for trial in range(20):
+        N = rng.normal(size=(12, 3))
+        N /= np.linalg.norm(N, axis=1)[:, None]
+        c = rng.uniform(0.5, 1.5, size=12)
+        N = np.vstack([N, np.eye(3), -np.eye(3)])          # bounded: inside the unit box
+        c = np.concatenate([c, np.full(6, 1.0)])
+        P = clip_halfspaces(N, c, [-3, -3, -3], [3, 3, 3], 1e-12, name=f"trial {trial}")
+        assert P.check() == []
+        hs = HalfspaceIntersection(np.column_stack([N, -c]), np.zeros(3))
+        hull = ConvexHull(hs.intersections)
+        assert P.volume == pytest.approx(hull.volume, rel=1e-9)
+    # a 4 × 4 × 0.6 slab bevelled at 89.5° on two sides: slivers, still closed
+    k = np.tan(np.radians(89.5))
+    N = np.array([[0, 0, 1], [0, 0, -1], [1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0],
+                  [1, 0, k], [0, 1, -k]], float)
+    c = np.array([0.3, 0.3, 2, 2, 2, 2, 2, 2])
+    N, c = N / np.linalg.norm(N, axis=1)[:, None], c / np.linalg.norm(N, axis=1)
+    P = clip_halfspaces(N, c, [-5, -5, -5], [5, 5, 5], 1e-12)
+    assert P.check() == []
+    hull = ConvexHull(HalfspaceIntersection(np.column_stack([N, -c]), np.zeros(3))
+                      .intersections)
+    assert P.volume == pytest.approx(hull.volume, rel=1e-9)
+    with pytest.raises(OrigamiError, match="unbounded"):
+        clip_halfspaces(N[:5], c[:5], [-5, -5, -5], [5, 5, 5], 1e-12)
+    with pytest.raises(OrigamiError, match="empty"):
+        clip_halfspaces(np.vstack([N, [[0, 0, 1]]]), np.append(c, -1.0), [-5] * 3, [5] * 3,
+                        1e-12)
