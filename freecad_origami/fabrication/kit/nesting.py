@@ -1,12 +1,12 @@
-"""Polygons on sheets: plane geometry for the kit and a shelf nesting of its parts.
+"""Polygons on sheets: plane geometry for the kit and a true-shape nesting of its parts.
 
-:func:`nest` places parts (closed outlines, in mm) on sheets of a given size: each part is
-turned so its convex hull's smallest-area bounding box is axis-aligned (lying: wider than
-high, or standing when only that fits), then parts go, tallest first, into shelves —
-rows across the sheet's usable area, first fit over the sheets already open — and a new
-sheet is opened when none has room. Parts keep ``spacing`` between their bounding boxes,
-so they never overlap; the tests check that with an independent polygon test
-(:func:`freecad_origami.fabrication.nets.find_overlaps`).
+:func:`nest` places parts (closed outlines, in mm) on sheets of a given size by their
+outlines, not their boxes: the sheet and each turned part are rasters of small cells, the
+part's cells covering its outline grown by half the spacing, and a part goes at the lowest,
+then leftmost, place where its cells meet no filled cell (bottom-left fill, all places of a
+rotation at once by one correlation of the two rasters). A concave part's notch and the
+room beside a triangle are used by the next parts. The tests check non-overlap with an
+independent polygon test (:func:`freecad_origami.fabrication.nets.find_overlaps`).
 """
 from __future__ import annotations
 
@@ -176,26 +176,110 @@ class Placement:
     offset: np.ndarray
 
 
+#: rotations tried for each part: quarter turns of its smallest-box angle and of its own
+#: orientation (a net's or panel's sides often lie along the sheet already)
+QUARTER_TURNS = 4
+
+
+def _rotations(a0):
+    out = []
+    for base in (a0, 0.0):
+        for k in range(QUARTER_TURNS):
+            a = (base + 0.5 * math.pi * k) % (2 * math.pi)
+            if all(abs(math.remainder(a - b, 2 * math.pi)) > tol.KIT_FIT_ABS for b in out):
+                out.append(a)
+    return out
+
+#: raster cells (mm) of the true-shape nesting: at least this, and at least the sheet's
+#: longer side over MAX_CELLS (a bounded grid for large sheets)
+CELL_MM = 0.5
+MAX_CELLS = 800
+
+
+def _mask(Q, d, r):
+    """Cells (r mm) whose square may meet the polygon ``Q`` grown by ``d``: every cell whose
+    centre is inside Q or within d + r·√2/2 of its sides (a cell's points are within r·√2/2
+    of its centre, so the grown polygon lies in the union of the marked cells). The grid's
+    corner is ``Q.min − d − r``; returns (mask[ix, iy], corner)."""
+    lo = Q.min(axis=0) - d - r
+    n = np.ceil((np.ptp(Q, axis=0) + 2 * d + 2 * r) / r).astype(int) + 1
+    x = lo[0] + (np.arange(n[0]) + 0.5) * r
+    y = lo[1] + (np.arange(n[1]) + 0.5) * r
+    X, Y = np.meshgrid(x, y, indexing="ij")
+    reach2 = (d + r * math.sqrt(0.5)) ** 2
+    near = np.zeros(X.shape, bool)
+    odd = np.zeros(X.shape, bool)
+    for i in range(len(Q)):
+        (x1, y1), (x2, y2) = Q[i], Q[(i + 1) % len(Q)]
+        ex, ey = x2 - x1, y2 - y1
+        L2 = ex * ex + ey * ey
+        t = np.clip(((X - x1) * ex + (Y - y1) * ey) / L2, 0.0, 1.0) if L2 > 0 else 0.0
+        near |= (X - x1 - t * ex) ** 2 + (Y - y1 - t * ey) ** 2 <= reach2
+        if y1 != y2:
+            crosses = (y1 > Y) != (y2 > Y)
+            xc = x1 + (Y - y1) * (ex / ey)
+            odd ^= crosses & (X < xc)
+    return near | odd, lo
+
+
+def _collisions(occ, M):
+    """For every shift (i, j) with M inside ``occ``: True where M meets a filled cell."""
+    from scipy.signal import fftconvolve
+    c = fftconvolve(occ.astype(float), M[::-1, ::-1].astype(float), mode="valid")
+    return c > 0.5
+
+
+@dataclass
+class _Option:
+    angle: float
+    Q: np.ndarray           # the part turned, not moved
+    mask: np.ndarray
+    corner: np.ndarray      # the mask's corner in the part's turned coordinates
+    room: tuple             # the largest cell index (i, j) that keeps Q inside the sheet
+
+
 def nest(outlines, width, height, *, margin=5.0, spacing=2.0, names=None):
-    """Place closed outlines (each a (k, 2) array, mm) on sheets ``width`` × ``height``.
+    """Place closed outlines (each a (k, 2) array, mm) on sheets ``width`` × ``height``:
+    true-shape, bottom-left fill on a raster.
+
+    Each part (largest area first) is tried in up to 8 rotations (quarter turns of its
+    smallest-box angle and of its own orientation) and goes where its outline is lowest, then leftmost, on the first
+    sheet with room; a new sheet is opened when none has. Sheets and parts are rasters of
+    :func:`_mask` cells (the part grown by ``spacing``/2), so two placed parts have disjoint
+    cell sets and their outlines keep at least ``spacing`` apart; parts stay inside the
+    ``margin``. The tests check that with an independent polygon test.
 
     Returns ``(placements, n_sheets)``. Raises :class:`OrigamiError` naming the part when
-    one does not fit an empty sheet in any orientation."""
+    one does not fit an empty sheet in any rotation."""
     Wu, Hu = width - 2 * margin, height - 2 * margin
     if not (Wu > 0 and Hu > 0):
         raise OrigamiError(f"sheet {width:g} × {height:g} mm leaves no room inside its "
                            f"{margin:g} mm border")
     names = names or [str(i) for i in range(len(outlines))]
-    cand = []
+    r = max(CELL_MM, max(Wu, Hu) / MAX_CELLS)
+    d = 0.5 * spacing
+    # the sheet's grid: its corner at (margin − d − r) on both axes, as far past the far side
+    grid0 = np.array([margin - d - r, margin - d - r])
+    G = (int(math.ceil((Wu + 2 * d + 2 * r) / r)) + 2,
+         int(math.ceil((Hu + 2 * d + 2 * r) / r)) + 2)
+    opts_of = []
     for i, P in enumerate(outlines):
+        P = np.asarray(P, float)
         a0 = min_area_angle(P)
         opts = []
-        for a in (a0, a0 + 0.5 * math.pi):
+        for a in _rotations(a0):
             Q = transform(P, a, (0.0, 0.0))
-            lo = Q.min(axis=0)
             w, h = np.ptp(Q, axis=0)
-            if w <= Wu + tol.KIT_FIT_ABS and h <= Hu + tol.KIT_FIT_ABS:
-                opts.append((a, float(w), float(h), lo))
+            if w > Wu + tol.KIT_FIT_ABS or h > Hu + tol.KIT_FIT_ABS:
+                continue
+            M, corner = _mask(Q, d, r)
+            # cell (i, j) puts the mask's corner on grid0 + (i, j)·r: Q moves by
+            # grid0 + (i, j)·r − corner, and Q.min lands at margin + (i, j)·r
+            room = (int(math.floor((Wu - w) / r + tol.KIT_FIT_ABS)),
+                    int(math.floor((Hu - h) / r + tol.KIT_FIT_ABS)))
+            if M.shape[0] > G[0] or M.shape[1] > G[1]:
+                continue
+            opts.append(_Option(a, Q, M, corner, room))
         if not opts:
             Q = transform(P, a0, (0.0, 0.0))
             w, h = sorted(np.ptp(Q, axis=0))[::-1]
@@ -203,37 +287,33 @@ def nest(outlines, width, height, *, margin=5.0, spacing=2.0, names=None):
                 f"part {names[i]} ({w:.1f} × {h:.1f} mm) does not fit on the {width:g} × "
                 f"{height:g} mm sheet (usable {Wu:g} × {Hu:g} inside the border): give a "
                 f"larger --sheet or a smaller --fit/--scale")
-        # lying (flat, wide) first
-        opts.sort(key=lambda o: o[2])
-        cand.append(opts)
-    order = sorted(range(len(outlines)), key=lambda i: -cand[i][0][2])
-    sheets = []          # per sheet: list of shelves [y, height, x]
+        opts_of.append(opts)
+    order = sorted(range(len(outlines)), key=lambda i: -abs(polygon_area(outlines[i])))
+    sheets = []
     out = [None] * len(outlines)
     for i in order:
-        done = False
-        for s, shelves in enumerate(sheets):
-            for shelf in shelves:
-                for a, w, h, lo in cand[i]:
-                    if h <= shelf[1] + tol.KIT_FIT_ABS and shelf[2] + w <= Wu + tol.KIT_FIT_ABS:
-                        off = np.array([margin + shelf[2], margin + shelf[0]]) - lo
-                        out[i] = Placement(s, a, off)
-                        shelf[2] += w + spacing
-                        done = True
-                        break
-                if done:
-                    break
-            if not done:
-                top = shelves[-1][0] + shelves[-1][1] + spacing if shelves else 0.0
-                for a, w, h, lo in cand[i]:
-                    if top + h <= Hu + tol.KIT_FIT_ABS:
-                        shelves.append([top, h, w + spacing])
-                        out[i] = Placement(s, a, np.array([margin, margin + top]) - lo)
-                        done = True
-                        break
-            if done:
-                break
-        if not done:
-            a, w, h, lo = cand[i][0]
-            sheets.append([[0.0, h, w + spacing]])
-            out[i] = Placement(len(sheets) - 1, a, np.array([margin, margin]) - lo)
+        for s in list(range(len(sheets))) + [None]:
+            if s is None:
+                sheets.append(np.zeros(G, bool))
+                s = len(sheets) - 1
+            occ = sheets[s]
+            best = None
+            for o in opts_of[i]:
+                free = ~_collisions(occ, o.mask)[:o.room[0] + 1, :o.room[1] + 1]
+                ij = np.argwhere(free)
+                if not len(ij):
+                    continue
+                # bottom-left: the lowest place, then the leftmost (Q.min lands at
+                # margin + (i, j)·r, so cells compare across rotations)
+                k = int(np.lexsort((ij[:, 0], ij[:, 1]))[0])
+                key = (int(ij[k, 1]), int(ij[k, 0]))
+                if best is None or key < best[0]:
+                    best = (key, o, ij[k])
+            if best is None:
+                continue
+            _key, o, (ci, cj) = best
+            occ[ci:ci + o.mask.shape[0], cj:cj + o.mask.shape[1]] |= o.mask
+            off = grid0 + np.array([ci, cj]) * r - o.corner
+            out[i] = Placement(s, o.angle, off)
+            break
     return out, len(sheets)
