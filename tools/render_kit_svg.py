@@ -2,8 +2,8 @@
 
     python tools/render_kit_svg.py out/kit/sheet-1-front.svg docs/images/kit_front.png
 
-Reads exactly what the kit writer emits — ``<path d="M … Z">``, ``<line>``, ``<circle>``,
-``<text>`` in groups carrying the stroke/fill colour, under one ``scale()`` group — so the
+Reads exactly what the kit writer emits — ``<path d="M … Z">`` (cut outlines), ``<path d="M …
+M …">`` (engraved label strokes), ``<line>``, ``<circle>``, ``<text>`` in groups carrying the stroke/fill colour, under one ``scale()`` group — so the
 picture shows the file's own coordinates, not a recomputation. (ImageMagick here has no SVG
 renderer.)
 """
@@ -61,13 +61,16 @@ def render(svg, png, dpi=150):
         def Y(v):
             return float(v) * u + o[1]
         if tag == "path":
-            pts = [(X(p.split(",")[0]), Y(p.split(",")[1]))
-                   for p in re.findall(r"[-\d.eE+]+,[-\d.eE+]+", el.get("d"))]
-            xs, ys = zip(*(pts + pts[:1]))
-            if style.get("fill", "none") not in ("none", ""):
-                ax.fill(xs, ys, color=style["fill"], lw=0)
-            if style.get("stroke", "none") != "none":
-                ax.plot(xs, ys, color=colour, lw=0.6)
+            # subpaths: "M … Z" closed (cut outlines), "M … M …" open (engraved strokes)
+            for sub in el.get("d").split("M")[1:]:
+                pts = [(X(p.split(",")[0]), Y(p.split(",")[1]))
+                       for p in re.findall(r"[-\d.eE+]+,[-\d.eE+]+", sub)]
+                closed = "Z" in sub
+                xs, ys = zip(*(pts + pts[:1] if closed else pts))
+                if closed and style.get("fill", "none") not in ("none", ""):
+                    ax.fill(xs, ys, color=style["fill"], lw=0)
+                if style.get("stroke", "none") != "none":
+                    ax.plot(xs, ys, color=colour, lw=0.6 if closed else 0.3)
         elif tag == "line":
             ax.plot([X(el.get("x1")), X(el.get("x2"))], [Y(el.get("y1")), Y(el.get("y2"))],
                     color=colour, lw=0.6)

@@ -4,7 +4,9 @@ Files (``N`` = sheet number from 1):
 
 ``sheet-N-front.dxf`` / ``.svg``
     The first pass, seen from the front: cut outlines (kerf-compensated closed polylines)
-    and registration holes on CUT, valley scores/perforations on SCORE, labels on ENGRAVE.
+    and registration holes on CUT, valley scores/perforations on SCORE, labels on ENGRAVE
+    as single-stroke paths (:mod:`freecad_origami.fabrication.kit.stroke_font`): open
+    LWPOLYLINEs in the DXF, one ``<path>`` per label in the SVG.
 ``sheet-N-back.dxf`` / ``.svg`` (double-sided materials)
     The second pass after flipping the sheet left to right: mountain scores on SCORE,
     mirrored (x → W − x); the registration holes, already cut, on ALIGN (a tool layer to
@@ -15,7 +17,12 @@ Files (``N`` = sheet number from 1):
     One A4 landscape page: every sheet in miniature, the part count, cut, score and engrave
     lengths, the estimated cut time and the material utilisation.
 ``kit.json``
-    The same summary as data, with the list of files.
+    The same summary as data, with the list of files and every label as text.
+
+Label text as metadata: a laser engraves paths, so the files carry no TEXT entities; a
+consumer that wants the words reads them from ``kit.json`` (``labels``: text, part, panel,
+neighbour, sheet, position, height, angle), from each label's ``<title>`` in the SVG, or
+from the XDATA (application ``FREECAD_ORIGAMI``, one string) of each stroke in the DXF.
 
 Writing a kit into a folder that holds an earlier one (its ``kit.json``) removes the sheet
 files that kit listed and the new one does not write (an earlier kit of more sheets), in the
@@ -39,6 +46,7 @@ import numpy as np
 from .atomic import atomic_write_text, remove_on_commit, transaction
 from .dxf import save_dxf
 from ..errors import FileFormatError
+from ..fabrication.kit.stroke_font import CAP_RATIO, CHAR_WIDTH, text_strokes  # noqa: F401
 from ..results import jsonable
 
 __all__ = ["write_kit", "sheet_entities", "kit_files", "earlier_sheet_files"]
@@ -48,17 +56,17 @@ MARK_HEIGHT = 3.0
 #: SVG user unit of the sheets in mm (fine units: readers that merge points closer than a few
 #: user units, as Origami Simulator does, keep 0.1 mm perforation bridges apart)
 USER_UNIT = 0.01
-#: a label's text height in the files relative to the label box height (cap height)
-CAP_RATIO = 0.7
+#: DXF application id of the XDATA that names each engraved stroke's text
+XDATA_APP = "FREECAD_ORIGAMI"
 
 
 def sheet_entities(kit, sheet, side):
     """What a pass draws, in that pass's coordinates: dict with ``loops`` [(layer, (k, 2))],
-    ``lines`` [(layer, (2, 2))], ``circles`` [(layer, x, y, r)], ``texts`` [(layer, text,
-    (x, y), height, angle)]."""
+    ``lines`` [(layer, (2, 2))], ``circles`` [(layer, x, y, r)], ``strokes`` [(layer, text,
+    [(k, 2) polylines])] (one entry per label or mark)."""
     S = kit.sheets[sheet]
     W, H = S.width, S.height
-    out = {"loops": [], "lines": [], "circles": [], "texts": []}
+    out = {"loops": [], "lines": [], "circles": [], "strokes": []}
     parts = [kit.parts[i] for i in S.parts]
     n = len(kit.sheets)
     if side == "front":
@@ -69,8 +77,7 @@ def sheet_entities(kit, sheet, side):
                 if c.side == "front":
                     out["lines"] += [("SCORE", q) for q in c.pieces]
             for lab in p.labels:
-                out["texts"].append(("ENGRAVE", lab.text, lab.position, lab.height,
-                                     lab.angle))
+                out["strokes"].append(("ENGRAVE", lab.text, lab.strokes()))
         out["circles"] += [("CUT", x, y, r) for x, y, r in S.holes]
         mark = f"FRONT {sheet + 1}/{n} {kit.name} ({kit.material.name})"
     else:
@@ -83,7 +90,9 @@ def sheet_entities(kit, sheet, side):
     from ..fabrication.kit.kit import BORDER, BORDER_SINGLE
     b = BORDER if kit.double_sided else BORDER_SINGLE
     h = min(MARK_HEIGHT, 0.6 * b)
-    out["texts"].append(("ENGRAVE", mark, np.array([W / 2, b / 2]), h, 0.0))
+    h = min(h, (W - 2 * b) / (CHAR_WIDTH * max(len(mark), 1)))   # the line fits the border
+    out["strokes"].append(("ENGRAVE", mark, text_strokes(mark, np.array([W / 2, b / 2]), h,
+                                                          0.0)))
     return out
 
 
@@ -117,13 +126,13 @@ def _write_dxf(kit, sheet, side, path):
     for layer, x, y, r in ent["circles"]:
         msp.add_circle((float(x), float(y)), float(r),
                        dxfattribs={"layer": layer, "color": int(layers[layer][0])})
-    for layer, text, pos, h, ang in ent["texts"]:
-        p = (float(pos[0]), float(pos[1]))
-        # centred on pos: halign 1 (centre) and valign 2 (middle) place the text at align_point
-        msp.add_text(text, dxfattribs={"layer": layer, "color": int(layers[layer][0]),
-                                       "height": float(CAP_RATIO * h), "rotation": float(ang),
-                                       "halign": 1, "valign": 2, "insert": p,
-                                       "align_point": p})
+    doc.appids.new(XDATA_APP)
+    for layer, text, strokes in ent["strokes"]:
+        for line in strokes:
+            e = msp.add_lwpolyline([(float(x), float(y)) for x, y in line], format="xy",
+                                   close=False,
+                                   dxfattribs={"layer": layer, "color": int(layers[layer][0])})
+            e.set_xdata(XDATA_APP, [(1000, text)])
     save_dxf(doc, msp, path, (0.0, 0.0), (float(S.width), float(S.height)))
 
 
@@ -147,11 +156,10 @@ def _svg_sheet(kit, sheet, side):
                              f'y2="{_n(H - b[1])}"/>')
     for layer, x, y, r in ent["circles"]:
         groups[layer].append(f'<circle cx="{_n(x)}" cy="{_n(H - y)}" r="{_n(r)}"/>')
-    for layer, text, pos, h, ang in ent["texts"]:
-        x, y = float(pos[0]), H - float(pos[1])
-        groups[layer].append(
-            f'<text x="{_n(x)}" y="{_n(y)}" font-size="{_n(h)}" '
-            f'transform="rotate({_n(-ang)} {_n(x)} {_n(y)})">{escape(text)}</text>')
+    for layer, text, strokes in ent["strokes"]:
+        if strokes:
+            d = " ".join("M " + " L ".join(pt(p) for p in line) for line in strokes)
+            groups[layer].append(f'<path d="{d}"><title>{escape(text)}</title></path>')
     out = ['<?xml version="1.0" encoding="UTF-8"?>',
            f'<svg xmlns="http://www.w3.org/2000/svg" version="1.1" width="{_n(W)}mm" '
            f'height="{_n(H)}mm" viewBox="0 0 {_n(W / USER_UNIT)} {_n(H / USER_UNIT)}">',
@@ -161,11 +169,7 @@ def _svg_sheet(kit, sheet, side):
         if not items:
             continue
         colour = layers[name][1]
-        if name == "ENGRAVE":
-            style = (f'fill="{colour}" stroke="none" font-family="monospace" '
-                     f'text-anchor="middle" dominant-baseline="central"')
-        else:
-            style = f'fill="none" stroke="{colour}" stroke-width="0.1"'
+        style = f'fill="none" stroke="{colour}" stroke-width="0.1"'
         out.append(f'  <g id="{name}" {style}>')
         out += ["    " + it for it in items]
         out.append("  </g>")
@@ -278,9 +282,15 @@ def write_kit(kit, directory):
     summary = kit.summary()
     data = {"summary": summary, "warnings": list(kit.warnings), "files": names,
             "material": kit.material.to_dict(),
+            "labels": [{"text": lab.text, "part": p.name, "panel": lab.panel,
+                        "neighbour": lab.neighbour, "sheet": p.sheet + 1,
+                        "position_mm": lab.position, "height_mm": lab.height,
+                        "angle_deg": lab.angle} for p in kit.parts for lab in p.labels],
             "parts": [{"name": p.name, "sheet": p.sheet + 1, "panels": p.panels,
                        "hinge_face": p.hinge_face, "gaps_mm": p.gaps,
-                       "labels": len(p.labels), "missed_labels": p.missed_labels}
+                       "labels": len(p.labels), "missed_labels": p.missed_labels,
+                       "split_hinges": [{"panels": list(h.panels), "join": h.join,
+                                         "tab_panel": h.tab_panel} for h in p.split_hinges]}
                       for p in kit.parts]}
     with transaction():
         for s in kit.sheets:

@@ -47,12 +47,16 @@ def read_dxf(path):
     from ezdxf import recover
     doc, auditor = recover.readfile(str(path))
     assert not auditor.has_errors, [e.message for e in auditor.errors][:3]
-    out = {"loops": [], "lines": [], "circles": [], "texts": []}
+    out = {"loops": [], "lines": [], "circles": [], "texts": [], "strokes": []}
     for e in doc.modelspace():
         t = e.dxftype()
         if t == "LWPOLYLINE":
-            assert e.closed
-            out["loops"].append((e.dxf.layer, np.array([(p[0], p[1]) for p in e.get_points("xy")])))
+            P = np.array([(p[0], p[1]) for p in e.get_points("xy")])
+            if e.closed:
+                out["loops"].append((e.dxf.layer, P))
+            else:                        # an engraved stroke, its label's text in XDATA
+                text = [v for code, v in e.get_xdata("FREECAD_ORIGAMI") if code == 1000]
+                out["strokes"].append((e.dxf.layer, text[0], P))
         elif t == "LINE":
             out["lines"].append((e.dxf.layer, np.array([(e.dxf.start.x, e.dxf.start.y),
                                                         (e.dxf.end.x, e.dxf.end.y)])))
@@ -230,8 +234,20 @@ def test_snub_kit_part_by_part(snub_cli):
     W, H = kit.sheet_size
     cut_loops = [L for layer, L in front["loops"] if layer == "CUT"]
     assert len(cut_loops) == sum(len(p.cut_loops) for p in kit.parts)
-    texts = [t for t in front["texts"] if t[0] == "ENGRAVE"]
-    assert len(texts) == sum(len(p.labels) for p in kit.parts) + 1     # + the FRONT mark
+    # labels are engraved paths, not TEXT entities: every stroke of the file is a stroke
+    # of a label (or of the FRONT mark in the border), on ENGRAVE
+    assert front["texts"] == [] and back["texts"] == []
+    strokes = front["strokes"]
+    assert {layer for layer, _t, _S in strokes} == {"ENGRAVE"}
+    file_strokes = {}
+    for _layer, text, S in strokes:
+        file_strokes.setdefault(text, []).append(S)
+    mark = [t for t in file_strokes if t.startswith("FRONT 1/1")]
+    assert len(mark) == 1
+    for S in file_strokes[mark[0]]:                 # the mark stays in the bottom border
+        assert S[:, 1].min() >= 0 and S[:, 1].max() <= 8 and S[:, 0].min() >= 8 - 1e-9
+    n_label_strokes = sum(len(lab.strokes()) for p in kit.parts for lab in p.labels)
+    assert len(strokes) - len(file_strokes[mark[0]]) == n_label_strokes > 0
     for p in kit.parts:
         assert not p.missed_labels
         for f in p.panels:
@@ -244,9 +260,13 @@ def test_snub_kit_part_by_part(snub_cli):
             assert {lab.neighbour for lab in mine if lab.kind == "side"} == nb
             for lab in mine:
                 assert all(inside(q, P) for q in lab.box), (f, lab.text)
-                # the file's text sits at the label's point, inside a cut outline
-                assert any(np.allclose(t[2], lab.position, atol=1e-9) and t[1] == lab.text
-                           for t in texts)
+                # its strokes are in the file under its text, every point inside its panel
+                mine_s = lab.strokes()
+                assert mine_s
+                for S in mine_s:
+                    assert any(len(T) == len(S) and np.allclose(T, S, atol=1e-9)
+                               for T in file_strokes[lab.text])
+                    assert all(inside(q, P) for q in S), (f, lab.text)
                 assert any(inside(lab.position, L) for L in cut_loops)
     # valleys on the front, mountains on the back; perforation lengths from the material
     fr = {seg_key(S) for layer, S in front["lines"] if layer == "SCORE"}

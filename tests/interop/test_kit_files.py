@@ -62,8 +62,24 @@ def test_dxf_and_svg_of_a_pass_agree(kit_dir, side):
     # scores are blue (valley colour) in the SVG: Origami Simulator's palette reads them as V
     assert {letter for *_x, letter, _op in segs} == {"V"}
     if side == "front":
-        assert others.count("path") == len(doc.modelspace().query("LWPOLYLINE"))
+        # cut outlines: one closed path per closed LWPOLYLINE; labels: one path per label
+        # (its strokes as subpaths, its text as <title>), the strokes open LWPOLYLINEs whose
+        # XDATA names the same texts
+        ns = {"s": "http://www.w3.org/2000/svg"}
+        polys = doc.modelspace().query("LWPOLYLINE")
+        cut = root.findall(".//s:g[@id='CUT']/s:path", ns)
+        assert len(cut) == sum(1 for e in polys if e.closed) == others.count("path") - len(
+            root.findall(".//s:g[@id='ENGRAVE']/s:path", ns))
+        svg_texts = sorted(p.find("s:title", ns).text
+                           for p in root.findall(".//s:g[@id='ENGRAVE']/s:path", ns))
+        dxf_texts = {e.get_xdata("FREECAD_ORIGAMI")[0][1] for e in polys if not e.closed}
+        assert set(svg_texts) == dxf_texts and len(svg_texts) > 100
+        assert all(e.dxf.layer == "ENGRAVE" for e in polys if not e.closed)
+        n_sub = sum(p.get("d").count("M") for p in
+                    root.findall(".//s:g[@id='ENGRAVE']/s:path", ns))
+        assert n_sub == sum(1 for e in polys if not e.closed)
         assert others.count("circle") == 3
+        assert not doc.modelspace().query("TEXT")
 
 
 def test_svg_reader_of_the_package_reads_the_passes(kit_dir):

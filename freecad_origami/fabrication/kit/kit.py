@@ -34,7 +34,7 @@ from ...results import Result
 from ... import tolerances as tol
 from .labels import panel_labels
 from .materials import Material, get_material
-from .nesting import (nest, offset_edges, perimeter, polygon_area, transform)
+from .nesting import (fits_sheet, nest, offset_edges, perimeter, polygon_area, transform)
 from .perforation import crease_pieces
 
 __all__ = ["Kit", "KitPart", "KitSheet", "Crease", "make_kit", "parse_sheet",
@@ -105,6 +105,8 @@ class KitPart:
     #: for separate panels: the gap (mm) of each side of the panel, in corner order
     gaps: list = field(default_factory=list)
     missed_labels: list = field(default_factory=list)
+    #: hinges cut to split an island too large for the sheet (:class:`.split.SplitHinge`)
+    split_hinges: list = field(default_factory=list)
 
     @property
     def area(self):
@@ -176,8 +178,8 @@ class Kit(Result):
 
     @property
     def engrave_length(self):
-        """Estimated engraving path (mm): about 4 text heights of stroke per character."""
-        return float(sum(4.0 * lab.height * len(lab.text) for p in self.parts
+        """Engraving path (mm): the labels' strokes (:mod:`.stroke_font`)."""
+        return float(sum(lab.stroke_length for p in self.parts
                          for lab in p.labels)) * self.n_copies
 
     @property
@@ -230,8 +232,12 @@ def _side_neighbours(surface, f, adj):
     return out
 
 
-def _flat_parts(surface, use_net, tabs):
-    """(drawing, panel polygons, panel→part, outline→part, segment→part, n_parts, mode)."""
+def _flat_parts(surface, use_net, tabs, fits=None, room=None):
+    """(drawing, panel polygons, panel→part, outline→part, segment→part, n_parts, mode,
+    split hinges). With ``fits`` (a model-unit outline → fits the sheet), a developable
+    piece too large for the sheet becomes a net (unless ``use_net`` is False) and a net's
+    islands too large are split along hinges (:mod:`.split`; ``room`` the usable sheet's
+    long and short sides in model units)."""
     from ..unfold import NotDevelopableError, unfold
     if use_net is None or not use_net:
         try:
@@ -242,10 +248,11 @@ def _flat_parts(surface, use_net, tabs):
             cp = None
         if cp is not None:
             dr = cp.drawing()
-            polys = [cp.points2d[p] for p in cp.panels]
-            return (dr, polys, np.zeros(surface.n_panels, int),
-                    np.zeros(len(dr.outlines), int), np.zeros(len(dr.segments), int), 1,
-                    "unfold")
+            if fits is None or use_net is False or fits(dr.outlines[0]):
+                polys = [cp.points2d[p] for p in cp.panels]
+                return (dr, polys, np.zeros(surface.n_panels, int),
+                        np.zeros(len(dr.outlines), int), np.zeros(len(dr.segments), int), 1,
+                        "unfold", [])
     from ..nets import net
     n = net(surface, tabs=tabs)
     if n.overlaps:
@@ -254,9 +261,30 @@ def _flat_parts(surface, use_net, tabs):
     dr = n.drawing()
     S = len(n.segments)
     seg_part = np.full(len(dr.segments), -1, int)
+    if fits is not None and not all(fits(L) for L in n.outlines if polygon_area(L) > 0):
+        from .split import split_islands
+        sp = split_islands(surface, n, fits, room)
+        seg_part[:S] = sp.segment_piece
+        dr = _with_tabs(dr, sp)
+        return (dr, list(n.polygons), np.asarray(sp.panel_piece, int),
+                np.asarray(sp.outline_piece, int), np.concatenate(
+                    [seg_part, np.full(len(dr.segments) - len(seg_part), -1, int)]),
+                sp.n_pieces, "net", sp.hinges)
     seg_part[:S] = n.panel_island[n.segment_panel]
     return (dr, list(n.polygons), np.asarray(n.panel_island, int),
-            np.asarray(n.outline_island, int), seg_part, n.n_islands, "net")
+            np.asarray(n.outline_island, int), seg_part, n.n_islands, "net", [])
+
+
+def _with_tabs(dr, sp):
+    """The drawing with the split's outlines (its cut hinges' tab outlines added as T)."""
+    from ..unfold import LineDrawing
+    extra = [[T[a], T[b]] for T in sp.tabs for a, b in ((1, 2), (2, 3), (3, 0))]
+    segs = np.concatenate([dr.segments, np.asarray(extra, float).reshape(-1, 2, 2)])
+    kinds = np.concatenate([dr.kinds, np.full(len(extra), "T", dtype="<U1")])
+    ang = np.concatenate([dr.fold_angle, np.full(len(extra), np.nan)])
+    on = np.concatenate([dr.on_outline, np.ones(len(extra), bool)])
+    return LineDrawing(segs, kinds, ang, outlines=[L.copy() for L in sp.outlines],
+                       on_outline=on)
 
 
 def _fold_of(kind, angle, rho):
@@ -267,8 +295,17 @@ def _fold_of(kind, angle, rho):
     return DEFAULT_RHO
 
 
-def _sheet_parts(surface, m, k, use_net, tabs, rho):
-    dr, polys, p_part, o_part, s_part, n_parts, mode = _flat_parts(surface, use_net, tabs)
+def _sheet_parts(surface, m, k, use_net, tabs, rho, usable=None):
+    fits = room = None
+    if usable is not None:
+        def fits(L):
+            Q = np.asarray(L, float) * k
+            if m.kerf > 0:
+                Q = offset_edges(Q, -0.5 * m.kerf)
+            return fits_sheet(Q, *usable)
+        room = (max(usable) / k, min(usable) / k)
+    dr, polys, p_part, o_part, s_part, n_parts, mode, hinges = _flat_parts(
+        surface, use_net, tabs, fits, room)
     adj = _neighbours(surface)
     parts = []
     for i in range(n_parts):
@@ -284,8 +321,10 @@ def _sheet_parts(surface, m, k, use_net, tabs, rho):
                                   _fold_of(kind, dr.fold_angle[s], rho),
                                   "back" if (kind == "M" and m.double_sided) else "front",
                                   []))
+        mine = [h for h in hinges if h.panels[0] in panels or h.panels[1] in panels]
         parts.append(KitPart(i, f"{'I' if mode == 'net' else 'S'}{i}", panels, loops, [],
-                             creases, [], {f: polys[f] * k for f in panels}))
+                             creases, [], {f: polys[f] * k for f in panels},
+                             split_hinges=mine))
     return parts, mode, adj
 
 
@@ -436,10 +475,10 @@ def make_kit(surface, material="cardstock", sheet=(600.0, 400.0), *, scale=1.0,
         raise OrigamiError(f"sheet {W:g} × {H:g} mm leaves no room inside its {border:g} mm "
                            f"border")
 
-    def build(k):
+    def build(k, usable=(Wu, Hu)):
         if m.crease == "separate":
             return _panel_parts(surface, m, k, rho, frames)
-        return _sheet_parts(surface, m, k, net, tabs, rho)
+        return _sheet_parts(surface, m, k, net, tabs, rho, usable)
 
     if fit_sheet:
         if m.crease == "separate":      # the panels without gaps (which do not scale)
@@ -447,7 +486,7 @@ def make_kit(surface, material="cardstock", sheet=(600.0, 400.0), *, scale=1.0,
             parts = [KitPart(f, "", [f], [P], [], [], [], {})
                      for f, P in enumerate(panel_frames(surface))]
         else:
-            parts = build(1.0)[0]
+            parts = build(1.0, None)[0]
         room_l, room_s = max(Wu, Hu), min(Wu, Hu)
         over = max(max(L / room_l, s / room_s) for L, s in _part_size(parts, 0.0))
         scale = 1.0 / over
@@ -464,6 +503,14 @@ def make_kit(surface, material="cardstock", sheet=(600.0, 400.0), *, scale=1.0,
     else:
         parts, mode, adj = build(float(scale))
     warnings = []
+    cut = [h for p in parts for h in p.split_hinges]
+    if cut:
+        uniq = {h.edge: h for h in cut}.values()
+        n_tab = sum(1 for h in uniq if h.join == "tab")
+        warnings.append(f"the net is larger than the {W:g} × {H:g} mm sheet: split along "
+                        f"{len(uniq)} hinge(s) into {len(parts)} part(s); {n_tab} of them get a "
+                        f"glue tab, {len(uniq) - n_tab} are to be taped (labels name the panel "
+                        f"that joins each side)")
     # kerf: the laser's path runs kerf/2 outside the material
     for p in parts:
         p.cut_loops = [_clean(offset_edges(L, -0.5 * m.kerf)) if m.kerf > 0 else L.copy()

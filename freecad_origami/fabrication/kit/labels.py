@@ -2,8 +2,8 @@
 a hinge or a cut to glue, the id of the panel that joins it there.
 
 A label is a line of text of height h centred at a point and turned by an angle; its box is
-taken as ``CHAR_WIDTH · h`` per character by h (a conservative width for the monospaced
-and CAD fonts laser software uses). The panel label is centred on the panel's centroid (or
+``CHAR_WIDTH · h`` per character by h, and it is engraved as the single-stroke paths of
+:mod:`.stroke_font` (:meth:`Label.strokes`), which lie inside that box. The panel label is centred on the panel's centroid (or
 the middle of its widest horizontal chord when the centroid falls outside); a side label
 reads along its side, its foot towards it, at ``pad`` inside. Each label starts at the
 material's label height and shrinks (×0.8 per try) until its box lies inside the panel,
@@ -18,11 +18,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from .nesting import point_in_polygon, polygon_area, polygon_inside, transform
+from .stroke_font import CHAR_WIDTH, stroke_length, text_strokes
 
 __all__ = ["Label", "label_box", "panel_labels", "CHAR_WIDTH", "MIN_HEIGHT"]
 
-#: width of one character in text heights (box estimate)
-CHAR_WIDTH = 0.75
 #: smallest label height written (mm); below it a laser engraving is unreadable
 MIN_HEIGHT = 0.7
 #: each retry shrinks the label by this factor
@@ -47,6 +46,14 @@ class Label:
     neighbour: int = -1
     part: int = -1
     box: np.ndarray = None
+
+    def strokes(self):
+        """The engraved polylines ((k, 2) arrays, mm, sheet coordinates), inside ``box``."""
+        return text_strokes(self.text, self.position, self.height, self.angle)
+
+    @property
+    def stroke_length(self):
+        return stroke_length(self.text, self.height)
 
 
 def _upright(angle):

@@ -59,8 +59,9 @@ MATERIALS_ENV = "ORIGAMI_MATERIALS"
 
 #: default laser layers: name -> (AutoCAD colour index, SVG colour). CUT goes through the
 #: sheet; SCORE is a score or a perforation (its own power/speed setting); ENGRAVE the
-#: labels; ALIGN the registration marks on the back pass (a tool layer: not cut)
-LAYER_COLOURS = {"CUT": (1, "#ff0000"), "SCORE": (5, "#0000ff"), "ENGRAVE": (3, "#00a000"),
+#: labels (grey: a colour no crease-pattern reader takes for a fold or a cut, so the engraved
+#: strokes are not read as creases); ALIGN the registration marks on the back pass (not cut)
+LAYER_COLOURS = {"CUT": (1, "#ff0000"), "SCORE": (5, "#0000ff"), "ENGRAVE": (8, "#808080"),
                  "ALIGN": (6, "#ff00ff")}
 
 _CREASE_MODES = ("score", "perforate", "separate")

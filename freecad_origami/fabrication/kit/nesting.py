@@ -19,7 +19,7 @@ from ... import tolerances as tol
 from ...errors import OrigamiError
 
 __all__ = ["polygon_area", "point_in_polygon", "polygon_inside", "transform", "offset_edges",
-           "convex_hull", "min_area_angle", "nest", "Placement", "perimeter"]
+           "convex_hull", "min_area_angle", "nest", "Placement", "perimeter", "fits_sheet"]
 
 
 #: a mitred corner reaching further than this many moves is bevelled (a narrow notch is
@@ -227,6 +227,17 @@ def _collisions(occ, M):
     from scipy.signal import fftconvolve
     c = fftconvolve(occ.astype(float), M[::-1, ::-1].astype(float), mode="valid")
     return c > 0.5
+
+
+def fits_sheet(P, Wu, Hu):
+    """True if the outline ``P`` fits a usable area ``Wu`` × ``Hu`` in one of the rotations
+    :func:`nest` tries."""
+    P = np.asarray(P, float)
+    for a in _rotations(min_area_angle(P)):
+        w, h = np.ptp(transform(P, a, (0.0, 0.0)), axis=0)
+        if w <= Wu + tol.KIT_FIT_ABS and h <= Hu + tol.KIT_FIT_ABS:
+            return True
+    return False
 
 
 @dataclass
