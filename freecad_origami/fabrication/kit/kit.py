@@ -491,8 +491,9 @@ def make_kit(surface, material="cardstock", sheet=(600.0, 400.0), *, scale=1.0,
         over = max(max(L / room_l, s / room_s) for L, s in _part_size(parts, 0.0))
         scale = 1.0 / over
         # refine with the kerf (and, for separate panels, the fixed hinge gaps) at that size
+        # (unsplit: the scale is chosen so the largest part fits whole)
         for _ in range(FIT_ITERATIONS):
-            parts, mode, adj = build(scale)
+            parts, mode, adj = build(scale, None)
             over = max(max(L / room_l, s / room_s) for L, s in _part_size(parts, m.kerf))
             if 1.0 - FIT_SLACK <= over <= 1.0:
                 break
@@ -502,6 +503,28 @@ def make_kit(surface, material="cardstock", sheet=(600.0, 400.0), *, scale=1.0,
             parts, mode, adj = build(scale)
     else:
         parts, mode, adj = build(float(scale))
+
+    def nested(parts):
+        # kerf: the laser's path runs kerf/2 outside the material
+        for p in parts:
+            p.cut_loops = [_clean(offset_edges(L, -0.5 * m.kerf)) if m.kerf > 0 else L.copy()
+                           for L in p.loops]
+        # nesting on the cut loops (the kerf included), with the material's spacing
+        return nest([p.cut_loops[0] for p in parts], W, H, margin=border, spacing=m.spacing,
+                    names=[p.name for p in parts])
+    places, n_sheets = nested(parts)
+    if any(p.split_hinges for p in parts):
+        # pieces just under a sheet each fill one sheet badly: also split to half and
+        # quarter sheets (two or four pieces a sheet) and keep the fewest sheets
+        sp = m.spacing
+        for target in (((Wu - sp) / 2, Hu), ((Wu - sp) / 2, (Hu - sp) / 2)):
+            try:
+                alt = build(float(scale), target)
+            except OrigamiError:            # a panel larger than that target
+                continue
+            alt_places, alt_n = nested(alt[0])
+            if alt_n < n_sheets:
+                (parts, mode, adj), places, n_sheets = alt, alt_places, alt_n
     warnings = []
     cut = [h for p in parts for h in p.split_hinges]
     if cut:
@@ -511,13 +534,6 @@ def make_kit(surface, material="cardstock", sheet=(600.0, 400.0), *, scale=1.0,
                         f"{len(uniq)} hinge(s) into {len(parts)} part(s); {n_tab} of them get a "
                         f"glue tab, {len(uniq) - n_tab} are to be taped (labels name the panel "
                         f"that joins each side)")
-    # kerf: the laser's path runs kerf/2 outside the material
-    for p in parts:
-        p.cut_loops = [_clean(offset_edges(L, -0.5 * m.kerf)) if m.kerf > 0 else L.copy()
-                       for L in p.loops]
-    # nesting on the cut loops (the kerf included), with the material's spacing
-    places, n_sheets = nest([p.cut_loops[0] for p in parts], W, H, margin=border,
-                            spacing=m.spacing, names=[p.name for p in parts])
     sheets = [KitSheet(i, W, H, []) for i in range(n_sheets)]
     for p, pl in zip(parts, places):
         def move(P, pl=pl):

@@ -205,28 +205,58 @@ def _mask(Q, d, r):
     n = np.ceil((np.ptp(Q, axis=0) + 2 * d + 2 * r) / r).astype(int) + 1
     x = lo[0] + (np.arange(n[0]) + 0.5) * r
     y = lo[1] + (np.arange(n[1]) + 0.5) * r
-    X, Y = np.meshgrid(x, y, indexing="ij")
-    reach2 = (d + r * math.sqrt(0.5)) ** 2
-    near = np.zeros(X.shape, bool)
-    odd = np.zeros(X.shape, bool)
+    reach = d + r * math.sqrt(0.5)
+    near = np.zeros((n[0], n[1]), bool)
+    odd = np.zeros((n[0], n[1]), bool)
     for i in range(len(Q)):
         (x1, y1), (x2, y2) = Q[i], Q[(i + 1) % len(Q)]
-        ex, ey = x2 - x1, y2 - y1
-        L2 = ex * ex + ey * ey
-        t = np.clip(((X - x1) * ex + (Y - y1) * ey) / L2, 0.0, 1.0) if L2 > 0 else 0.0
-        near |= (X - x1 - t * ex) ** 2 + (Y - y1 - t * ey) ** 2 <= reach2
-        if y1 != y2:
-            crosses = (y1 > Y) != (y2 > Y)
-            xc = x1 + (Y - y1) * (ex / ey)
-            odd ^= crosses & (X < xc)
+        # cells within reach of the side: only those of its box grown by the reach
+        i0 = np.searchsorted(x, min(x1, x2) - reach)
+        i1 = np.searchsorted(x, max(x1, x2) + reach, side="right")
+        j0 = np.searchsorted(y, min(y1, y2) - reach)
+        j1 = np.searchsorted(y, max(y1, y2) + reach, side="right")
+        if i1 > i0 and j1 > j0:
+            X, Y = np.meshgrid(x[i0:i1], y[j0:j1], indexing="ij")
+            ex, ey = x2 - x1, y2 - y1
+            L2 = ex * ex + ey * ey
+            t = np.clip(((X - x1) * ex + (Y - y1) * ey) / L2, 0.0, 1.0) if L2 > 0 else 0.0
+            near[i0:i1, j0:j1] |= (X - x1 - t * ex) ** 2 + (Y - y1 - t * ey) ** 2 <= reach ** 2
+        # even-odd: the rows the side crosses flip left of the crossing
+        rows = np.flatnonzero((y1 > y) != (y2 > y))
+        if len(rows):
+            xc = x1 + (y[rows] - y1) * ((x2 - x1) / (y2 - y1))
+            odd[:, rows] ^= x[:, None] < xc[None, :]
     return near | odd, lo
 
 
-def _collisions(occ, M):
-    """For every shift (i, j) with M inside ``occ``: True where M meets a filled cell."""
-    from scipy.signal import fftconvolve
-    c = fftconvolve(occ.astype(float), M[::-1, ::-1].astype(float), mode="valid")
-    return c > 0.5
+class _Sheet:
+    """A sheet's raster: filled cells, their count and the cached Fourier transform of the
+    filled cells (padded to ``shape``) that :meth:`free` correlates each part's mask with."""
+
+    def __init__(self, G, shape):
+        self.occ = np.zeros(G, bool)
+        self.shape = shape
+        self.filled = 0
+        self._fft = None
+
+    def free(self, M, room):
+        """Cells (i, j) ≤ room where the mask M put there meets no filled cell."""
+        if self.filled == 0:
+            return np.ones((room[0] + 1, room[1] + 1), bool)
+        if self.filled + int(M.sum()) > self.occ.size:
+            return np.zeros((room[0] + 1, room[1] + 1), bool)
+        from scipy import fft
+        if self._fft is None:
+            self._fft = fft.rfft2(self.occ.astype(float), self.shape)
+        C = fft.irfft2(self._fft * fft.rfft2(M[::-1, ::-1].astype(float), self.shape),
+                       self.shape)
+        a, b = M.shape
+        return C[a - 1:a + room[0], b - 1:b + room[1]] < 0.5
+
+    def fill(self, M, i, j):
+        self.occ[i:i + M.shape[0], j:j + M.shape[1]] |= M
+        self.filled = int(self.occ.sum())
+        self._fft = None
 
 
 def fits_sheet(P, Wu, Hu):
@@ -300,18 +330,19 @@ def nest(outlines, width, height, *, margin=5.0, spacing=2.0, names=None):
                 f"larger --sheet or a smaller --fit/--scale")
         opts_of.append(opts)
     order = sorted(range(len(outlines)), key=lambda i: -abs(polygon_area(outlines[i])))
+    from scipy.fft import next_fast_len
+    big = [max(o.mask.shape[k] for opts in opts_of for o in opts) for k in (0, 1)]
+    shape = tuple(next_fast_len(G[k] + big[k] - 1, real=True) for k in (0, 1))
     sheets = []
     out = [None] * len(outlines)
     for i in order:
         for s in list(range(len(sheets))) + [None]:
             if s is None:
-                sheets.append(np.zeros(G, bool))
+                sheets.append(_Sheet(G, shape))
                 s = len(sheets) - 1
-            occ = sheets[s]
             best = None
             for o in opts_of[i]:
-                free = ~_collisions(occ, o.mask)[:o.room[0] + 1, :o.room[1] + 1]
-                ij = np.argwhere(free)
+                ij = np.argwhere(sheets[s].free(o.mask, o.room))
                 if not len(ij):
                     continue
                 # bottom-left: the lowest place, then the leftmost (Q.min lands at
@@ -323,7 +354,7 @@ def nest(outlines, width, height, *, margin=5.0, spacing=2.0, names=None):
             if best is None:
                 continue
             _key, o, (ci, cj) = best
-            occ[ci:ci + o.mask.shape[0], cj:cj + o.mask.shape[1]] |= o.mask
+            sheets[s].fill(o.mask, ci, cj)
             off = grid0 + np.array([ci, cj]) * r - o.corner
             out[i] = Placement(s, o.angle, off)
             break
