@@ -412,6 +412,35 @@ class Net:
 
 
 # --------------------------------------------------------------------------- net
+def outline_loops(surface, members, placed, inner, extra_corners):
+    """The closed outline loops (material on the left) of the panels ``members`` placed at
+    ``placed[f]``: the panel sides whose half-edge ``h`` is not ``inner(h)`` (joined to
+    another member), in order around the piece, with ``extra_corners(h)`` (a tab's top
+    corners) after the start corner of side h."""
+    off = surface.panel_offsets
+    he_twin, he_panel, nxt = surface.halfedge_twin, surface.halfedge_panel, surface.halfedge_next
+    loops, visited = [], set()
+    for f0 in members:
+        for i0 in range(len(surface.panels[f0])):
+            start = int(off[f0] + i0)
+            if start in visited or inner(start):
+                continue
+            loop, h = [], start
+            while True:
+                visited.add(h)
+                f = int(he_panel[h])
+                loop.append(placed[f][h - int(off[f])])
+                loop += list(extra_corners(h))
+                h2 = int(nxt[h])
+                while inner(h2):
+                    h2 = int(nxt[int(he_twin[h2])])
+                h = h2
+                if h == start or h in visited:
+                    break
+            loops.append(np.asarray(loop, float))
+    return loops
+
+
 def _tree(surface, root, method):
     A = surface.dual_adjacency
     if method == "bfs":
@@ -674,33 +703,17 @@ def net(surface, *, tabs=False, tab_width=None, tab_angle=45.0, root=0, tree="bf
     def is_joined_he(h):
         return int(he_twin[h]) >= 0 and int(he_edge[h]) in joined
 
-    nxt = surface.halfedge_next
+    def tab_corners(h):
+        if h in tab_of_he:
+            T = tab_list[tab_of_he[h]].polygon
+            return [T[2], T[3]]
+        return []
+
     outlines, outline_island = [], []
     for I, members in enumerate(islands):
-        visited = set()
-        for f0 in members:
-            for i0 in range(len(surface.panels[f0])):
-                start = int(off[f0] + i0)
-                if start in visited or is_joined_he(start):
-                    continue
-                loop = []
-                h = start
-                while True:
-                    visited.add(h)
-                    f = int(he_panel[h])
-                    loop.append(placed[f][h - int(off[f])])
-                    if h in tab_of_he:
-                        T = tab_list[tab_of_he[h]].polygon
-                        loop.append(T[2])
-                        loop.append(T[3])
-                    h2 = int(nxt[h])
-                    while is_joined_he(h2):
-                        h2 = int(nxt[int(he_twin[h2])])
-                    h = h2
-                    if h == start or h in visited:
-                        break
-                outlines.append(np.asarray(loop, float))
-                outline_island.append(I)
+        for loop in outline_loops(surface, members, placed, is_joined_he, tab_corners):
+            outlines.append(loop)
+            outline_island.append(I)
     outline_island = np.asarray(outline_island, dtype=np.int64)
 
     # ---------------------------------------------------------------- layout

@@ -22,7 +22,7 @@ import numpy as np
 
 from ...errors import OrigamiError
 from .. import polygon
-from ..nets import TAB_CLEARANCE, TOUCH_REL, polygons_overlap
+from ..nets import TAB_CLEARANCE, TOUCH_REL, outline_loops, polygons_overlap
 
 __all__ = ["SplitHinge", "Split", "split_islands", "TAB_RATIO", "TAB_ANGLE"]
 
@@ -72,7 +72,7 @@ def split_islands(surface, n, fits, room):
     F = surface.n_panels
     off = surface.panel_offsets
     he_edge, he_twin = surface.halfedge_edge, surface.halfedge_twin
-    he_panel, nxt = surface.halfedge_panel, surface.halfedge_next
+    he_panel = surface.halfedge_panel
     placed = n.polygons
     joined = {int(n.parent_edge[f]) for f in range(F) if n.parent[f] >= 0}
     joined |= {int(e) for e in n.rejoined}
@@ -90,29 +90,13 @@ def split_islands(surface, n, fits, room):
         def inner(h):
             return int(he_twin[h]) >= 0 and int(he_edge[h]) in joined and \
                 int(he_panel[int(he_twin[h])]) in mem
-        loops, visited = [], set()
-        for f0 in members:
-            for i0 in range(len(surface.panels[f0])):
-                start = int(off[f0] + i0)
-                if start in visited or inner(start):
-                    continue
-                loop, h = [], start
-                while True:
-                    visited.add(h)
-                    f = int(he_panel[h])
-                    loop.append(placed[f][h - int(off[f])])
-                    T = tab_at.get(h)
-                    if T is None:
-                        T = new_tabs.get(h)
-                    if T is not None:
-                        loop += [T[2], T[3]]
-                    h2 = int(nxt[h])
-                    while inner(h2):
-                        h2 = int(nxt[int(he_twin[h2])])
-                    h = h2
-                    if h == start or h in visited:
-                        break
-                loops.append(np.asarray(loop, float))
+
+        def tab_corners(h):
+            T = tab_at.get(h)
+            if T is None:
+                T = new_tabs.get(h)
+            return [] if T is None else [T[2], T[3]]
+        loops = outline_loops(surface, members, placed, inner, tab_corners)
         loops.sort(key=lambda L: -polygon.signed_area(L))
         return loops
 
