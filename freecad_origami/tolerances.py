@@ -208,11 +208,13 @@ SNAP_ACCEPT_FACTOR = 1e3
 SNAP_FLAT_REL = 1e-12
 #: the bar-and-joint cross-check (core/rigidity.py; independent of the hinge kinematics, so
 #: its decisions are its own): rigid-body motions kept above BJ_TRIVIAL_REL × max(s₀, 1); the
-#: shift-invert shift −BJ_SHIFT × the Gershgorin bound; small singular values searched up to
+#: shift-invert shift −BJ_SHIFT × the Gershgorin bound (1e-8 until issue 16: 1e-11 separates
+#: the null space from the next singular values far better, 10,000-vertex Miura 33 shift-invert
+#: solves instead of 74 for the same values); small singular values searched up to
 #: at least BJ_SEARCH_FLOOR × σ_max; the stress-energy test's zero BJ_STRESS_REL and its BFGS
 #: gradient tolerance BJ_BFGS_GTOL
 BJ_TRIVIAL_REL = 1e-10
-BJ_SHIFT = 1e-8
+BJ_SHIFT = 1e-11
 BJ_SEARCH_FLOOR = 1e-6
 BJ_STRESS_REL = 1e-8
 BJ_BFGS_GTOL = 1e-14
@@ -401,3 +403,15 @@ JUMP_SLACK = 0.25
 #: while a motion near flat-folded layers (box.fold) grows only 1.21× from frame 1 to 2 and
 #: still 2.4× from the middle to the end, so the stricter proportionality is not asked early
 JUMP_STALL = 0.05
+
+# ---- RIGIDITY SPEED (perf)
+#: relative accuracy of the largest singular value of the rigidity matrix in its sparse
+#: analysis: it only scales the rank cut (RANK_REL × σ_max), so 0.1 % moves the cut by 0.1 %
+#: against gaps of 1e6 and more; a full-precision Lanczos run took 90 of the 100 s of the
+#: 10,000-vertex Miura
+BJ_SMAX_TOL = 1e-3
+#: ARPACK's relative tolerance in the cross-check's shift-invert search (core/rigidity.py): the
+#: null vectors converge far below it (they are amplified 1/|σ| times more than the rest) and
+#: the singular values come from the Rayleigh–Ritz step, not from ARPACK; its default, machine
+#: precision, spent hundreds of solves on clusters of equal singular values
+BJ_LANCZOS_TOL = 1e-6

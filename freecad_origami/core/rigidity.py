@@ -44,7 +44,7 @@ import scipy.sparse as sp
 from .. import tolerances as tol
 from ..errors import OrigamiError
 from ..results import Result, jsonable
-from .sparse_spd import small_singular
+from .sparse_spd import ND_MIN, SPDFactor, nested_dissection
 
 __all__ = [
     "bar_joint_framework", "rigidity_matrix", "trivial_motions", "analyse_framework",
@@ -54,6 +54,15 @@ __all__ = [
 
 #: frameworks with at most this many columns (3 × joints) use a dense SVD
 DENSE_MAX_COLUMNS = 900
+#: the sparse search starts with (trivial motions + this many) singular pairs and doubles the
+#: number until one lies past the cut: most surfaces have few flexes, and each pair asked for
+#: costs shift-invert solves (10,000-vertex Miura: 33 solves for 10 pairs, 48 for 18)
+SPARSE_EXTRA = 4
+#: leaf size (joints) of the joint-graph nested dissection (:func:`_joint_ordering`)
+JOINT_LEAF = 32
+#: from this many columns on the sparse factor is ordered by :func:`_joint_ordering`; below,
+#: SPDFactor's own choice (SuperLU's minimum degree is as good there)
+JOINT_ORDERING_MIN = ND_MIN
 
 
 # ------------------------------------------------------------------------ framework
@@ -85,27 +94,32 @@ def bar_joint_framework(surface, apex_fraction=0.5, brace="apex"):
                            "(use 'apex', 'diagonals' or 'none')")
     X = np.asarray(surface.vertices, dtype=float)
     n0 = len(X)
-    bars = [np.asarray(surface.edges, dtype=np.int64)]
-    apexes = []
+    bars = [np.asarray(surface.edges, dtype=np.int64).reshape(-1, 2)]
+    apexes = np.zeros((0, 3))
     if brace != "none":
         h = float(apex_fraction) * float(surface.scale)
-        normals = surface.panel_normals
-        centroids = surface.panel_centroids
-        for f, p in enumerate(surface.panels):
-            k = len(p)
-            if k < 4:
-                continue
+        panels = surface.panels
+        sizes = np.fromiter((len(p) for p in panels), dtype=np.int64, count=len(panels))
+        braced = np.flatnonzero(sizes >= 4)
+        # apex joint of braced panel f: n0 + (its place among the braced panels)
+        apex_of = np.full(len(panels), -1, dtype=np.int64)
+        apex_of[braced] = n0 + np.arange(len(braced))
+        for k in np.unique(sizes[braced]):      # one vectorised block per panel size
+            fs = braced[sizes[braced] == k]
+            V = np.array([panels[f] for f in fs], dtype=np.int64).reshape(len(fs), k)
             iu, ju = np.triu_indices(k, 2)
             keep = ~((iu == 0) & (ju == k - 1))  # (0, k-1) is a panel edge
-            bars.append(np.column_stack([p[iu[keep]], p[ju[keep]]]))
+            bars.append(np.stack([V[:, iu[keep]], V[:, ju[keep]]], axis=-1).reshape(-1, 2))
             if brace == "apex":
-                a = n0 + len(apexes)
-                apexes.append(centroids[f] + h * normals[f])
-                bars.append(np.column_stack([np.asarray(p), np.full(k, a)]))
+                bars.append(np.stack([V, np.repeat(apex_of[fs][:, None], k, axis=1)],
+                                     axis=-1).reshape(-1, 2))
+        if brace == "apex" and len(braced):
+            apexes = (np.asarray(surface.panel_centroids)[braced]
+                      + h * np.asarray(surface.panel_normals)[braced])
     B = np.vstack(bars)
     B = np.sort(B, axis=1)
     B = np.unique(B, axis=0)
-    points = np.vstack([X] + ([np.asarray(apexes)] if apexes else []))
+    points = np.vstack([X, apexes])
     return points, B, n0
 
 
@@ -253,23 +267,81 @@ def _dense(R, cut_rel, want_stresses):
     return rank, null, s_all, cut, stresses
 
 
-def _small_right_singular(A, k0, s_stop):
-    """Right singular pairs of the sparse A for all singular values below ``s_stop``
-    (:func:`~freecad_origami.core.sparse_spd.small_singular`, σ = −BJ_SHIFT × the
-    Gershgorin bound of AᵀA). Returns (s ascending, V with matching columns)."""
-    M = A.T @ A
-    scale = float(abs(M).sum(axis=1).max()) or 1.0
-    return small_singular(A, k0=k0, s_stop=s_stop, sigma=-tol.BJ_SHIFT * scale, AtA=M)
+def _joint_ordering(n_joints, bars):
+    """Fill-reducing order of the 3n columns of RᵀR: nested dissection of the joint graph (the
+    bars), each joint's three columns kept together. On the 10,000-vertex Miura (19,801
+    joints) it takes about a sixth of the time of the same dissection of the 59,403-column
+    pattern, which is what the cross-check spent most of its time on."""
+    B = np.asarray(bars, dtype=np.int64).reshape(-1, 2)
+    G = sp.coo_matrix((np.ones(2 * len(B)), (np.r_[B[:, 0], B[:, 1]], np.r_[B[:, 1], B[:, 0]])),
+                      shape=(n_joints, n_joints)).tocsr()
+    pj = nested_dissection(G, leaf=JOINT_LEAF)
+    return (3 * pj[:, None] + np.arange(3)).ravel()
 
 
-def _sparse(R, cut_rel, want_stresses, k_hint):
-    from scipy.sparse.linalg import eigsh
+def _largest_singular(M):
+    """Largest singular value of R from its Gram matrix M = RᵀR. It only scales the rank cut,
+    so a Lanczos estimate to :data:`~freecad_origami.tolerances.BJ_SMAX_TOL` is enough (the
+    full-precision one took 90 s of the 100 s the 10,000-vertex Miura took); the Gershgorin bound if ARPACK
+    does not converge."""
+    from scipy.sparse.linalg import ArpackNoConvergence, eigsh
+    v0 = np.random.default_rng(0).standard_normal(M.shape[0])
+    try:
+        lmax = float(eigsh(M, k=1, which="LA", tol=tol.BJ_SMAX_TOL, v0=v0,
+                           return_eigenvectors=False)[0])
+    except ArpackNoConvergence:  # pragma: no cover - not met on the test models
+        lmax = float(abs(M).sum(axis=1).max())
+    return np.sqrt(max(lmax, 0.0))
+
+
+def _small_right_singular(A, k0, s_stop, perm=None):
+    """Right singular pairs of the sparse A for all singular values below ``s_stop``.
+    Returns (s ascending, V with matching columns).
+
+    The cross-check's own search (not the kinematics' one, so that its rank decisions stay
+    its own): shift-invert Lanczos (ARPACK ``eigsh``) on M = AᵀA with the shift
+    σ = −BJ_SHIFT × the Gershgorin bound of M (one :class:`~.sparse_spd.SPDFactor` of M − σI,
+    ``perm`` its ordering) for k eigenvectors, then a Rayleigh–Ritz step — the SVD of A·Q on
+    their span Q — that gives the small singular values of A directly (to ~eps·s_max, where
+    square roots of M's eigenvalues would resolve ~sqrt(eps)·s_max). k starts at
+    max(k0, 8) and doubles until the largest refined value exceeds ``s_stop`` (every smaller
+    one is then inside the subspace).
+
+    ARPACK is asked for :data:`~freecad_origami.tolerances.BJ_LANCZOS_TOL` only: the null
+    vectors, amplified 1/|σ| times more than any other direction, converge long before, and the
+    Rayleigh–Ritz step computes the values themselves; at full precision ARPACK spent hundreds
+    of solves on the clusters of equal singular values of symmetric surfaces (the 2,562-vertex
+    sphere: 216 solves for k = 18 against 52 for k = 10 at the loose tolerance, the same
+    null space to 1e-15 and the same first kept value). The start vector is seeded, so one
+    framework gives one result."""
+    from scipy.sparse.linalg import LinearOperator, eigsh
+    M = sp.csc_matrix(A.T @ A)
+    n = M.shape[0]
+    sigma = -tol.BJ_SHIFT * (float(abs(M).sum(axis=1).max()) or 1.0)
+    F = SPDFactor(M - sigma * sp.identity(n, format="csc"), perm=perm)
+    op = LinearOperator(M.shape, matvec=F.solve, matmat=F.solve, dtype=float)
+    v0 = np.random.default_rng(0).standard_normal(n)
+    k = min(max(k0, 8), n - 1)
+    while True:
+        _, vecs = eigsh(M, k=k, sigma=sigma, which="LM", OPinv=op, v0=v0,
+                        tol=tol.BJ_LANCZOS_TOL)
+        Q, _ = np.linalg.qr(vecs)
+        AQ = A @ Q
+        _, sv, Wt = np.linalg.svd(AQ, full_matrices=AQ.shape[0] < AQ.shape[1])
+        sv = np.concatenate([sv, np.zeros(Q.shape[1] - len(sv))])
+        order = np.argsort(sv)
+        sv, V = sv[order], Q @ Wt.T[:, order]
+        if sv[-1] > s_stop or k >= n - 1:
+            return sv, V
+        k = min(2 * k, n - 1)
+
+
+def _sparse(R, cut_rel, want_stresses, k_hint, perm=None):
     m, N = R.shape
-    lmax = float(eigsh((R.T @ R).tocsr(), k=1, which="LA", return_eigenvectors=False)[0])
-    smax = np.sqrt(max(lmax, 0.0))
+    smax = _largest_singular((R.T @ R).tocsr())
     cut = cut_rel * smax
     s_stop = max(100.0 * cut, tol.BJ_SEARCH_FLOOR * smax)
-    s_small, V = _small_right_singular(R, k_hint, s_stop)
+    s_small, V = _small_right_singular(R, k_hint, s_stop, perm)
     nullity = int((s_small <= cut).sum())
     if nullity == len(s_small):  # pragma: no cover - eigsh did not reach past the cut
         raise OrigamiError("sparse rigidity analysis: could not resolve the null space")
@@ -318,7 +390,8 @@ def analyse_framework(points, bars, n_original=None, *, rank_tol=None, method="a
     elif method == "dense":
         rank, null, s_all, cut, S = _dense(R, cut_rel, True if stresses is None else stresses)
     else:
-        rank, null, s_all, cut, S = _sparse(R, cut_rel, bool(stresses), t + 12)
+        perm = _joint_ordering(n, B) if N >= JOINT_ORDERING_MIN else None
+        rank, null, s_all, cut, S = _sparse(R, cut_rel, bool(stresses), t + SPARSE_EXTRA, perm)
     nullity = N - rank
     n_modes = nullity - t
     if n_modes < 0:  # pragma: no cover - numerical inconsistency

@@ -240,6 +240,51 @@ def test_sparse_path_agrees_with_dense():
     assert r.stress_test_second_order(s).verdict == "second-order flexible"
 
 
+def _principal_cos(A, B):
+    """Cosines of the principal angles between the row spaces of A and B (flattened)."""
+    qa, _ = np.linalg.qr(A.reshape(len(A), -1).T)
+    qb, _ = np.linalg.qr(B.reshape(len(B), -1).T)
+    return np.linalg.svd(qa.T @ qb, compute_uv=False)
+
+
+@pytest.mark.parametrize("joint_ordering", [False, True])
+def test_sparse_and_dense_agree_on_flex_counts_of_several_models(monkeypatch, joint_ordering):
+    """The sparse path (shift-invert Lanczos at a loose ARPACK tolerance + Rayleigh–Ritz, with
+    or without the joint-graph ordering) finds the same rank, flex count and flex space as the
+    dense SVD, on models with 0, 1, several and many first-order flexes, triangulated and
+    quad ones, flat and folded, and on a symmetric sphere (clusters of equal singular
+    values)."""
+    import sys
+    from pathlib import Path
+    bench = str(Path(__file__).resolve().parents[2] / "benchmarks")
+    sys.path.insert(0, bench)
+    try:
+        import loads                 # the benchmark's geodesic sphere
+    finally:
+        sys.path.remove(bench)
+    monkeypatch.setattr(r, "JOINT_ORDERING_MIN", 0 if joint_ordering else 10 ** 9)
+    models = [(g.snub_dodecahedron(), "apex", 0), (g.miura(6, 5, H=0.4), "apex", 1),
+              (g.square_tube(), "apex", 1), (g.tube(n=6, levels=2), "apex", 6),
+              (g.quad_grid(3, 3, jitter=0.3, seed=1), "apex", 4),
+              (g.miura(3, 3, H=0.5), "diagonals", None), (_cube(), "none", 6),
+              (loads.make("sphere", 300), "apex", 0)]
+    seen = set()
+    for s, brace, expect in models:
+        d = r.first_order_analysis(s, method="dense", brace=brace)
+        sp_ = r.first_order_analysis(s, method="sparse", brace=brace)
+        assert sp_.method == "sparse"
+        assert (sp_.rank, sp_.first_order_modes, sp_.self_stresses) == \
+            (d.rank, d.first_order_modes, d.self_stresses), s.name
+        if expect is not None:
+            assert d.first_order_modes == expect, s.name
+        seen.add(d.first_order_modes)
+        if d.first_order_modes:
+            # the same flex space (modes orthogonal to the rigid motions, all joints)
+            assert _principal_cos(d.modes_full, sp_.modes_full).min() > 1 - 1e-8, s.name
+        assert sp_.gap_ratio > 1e6 and d.gap_ratio > 1e6
+    assert len(seen) >= 4            # 0, 1, 4, 6 and the diagonals-only Miura's count
+
+
 def test_auto_uses_sparse_for_large_frameworks():
     m = g.miura(16, 16, H=0.4)  # 289 + 256 joints = 1635 columns
     old = r.DENSE_MAX_COLUMNS
