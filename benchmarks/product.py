@@ -82,9 +82,24 @@ def product_analyze(a, repeats=2):
     return out
 
 
-def product_info(a, repeats=5):
+def _child_cpu():
+    import resource
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
+def product_info(a, repeats=7):
     """Start-up: ``python -m freecad_origami info`` on a small file (the snub dodecahedron
-    as FOLD, 60 vertices), default environment, median of 5."""
+    as FOLD, 60 vertices), default environment, median of 7, each run beside a bare
+    ``python -c "import numpy"`` (the floor: reading a surface needs numpy) so that the ratio
+    is measured in one run at one load; wall and CPU seconds (the CPU time of a child is what
+    the load does not inflate).
+
+    The modules' bytecode is cached in a private folder (``PYTHONPYCACHEPREFIX``) and a
+    first, untimed run writes it, as an installed package has it: an environment with
+    ``PYTHONDONTWRITEBYTECODE=1`` (this machine's sessions set it) would otherwise make
+    every run compile the package's sources, ≈ 40 ms more (``first_seconds`` is that run)."""
+    import shutil
     import tempfile
     import numpy as np
     from freecad_origami.core.generators import snub_dodecahedron
@@ -92,16 +107,30 @@ def product_info(a, repeats=5):
     d = tempfile.mkdtemp(prefix="origami-bench-")
     path = os.path.join(d, "snub.fold")
     write(snub_dodecahedron(), path)
-    cmd = [sys.executable, "-m", "freecad_origami", "info", path]
-    ts = []
+    env = _product_env("default")
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
+    env["PYTHONPYCACHEPREFIX"] = os.path.join(d, "pycache")
+    cmds = {"info": [sys.executable, "-m", "freecad_origami", "info", path],
+            "numpy": [sys.executable, "-c", "import numpy"]}
+    wall = {k: [] for k in cmds}
+    cpu = {k: [] for k in cmds}
     try:
+        first = round(_time_command(cmds["info"], env)[0], 3)
         for _ in range(repeats):
-            ts.append(round(_time_command(cmd, _product_env("default"))[0], 3))
+            for k, cmd in cmds.items():
+                c0 = _child_cpu()
+                wall[k].append(round(_time_command(cmd, env)[0], 3))
+                cpu[k].append(round(_child_cpu() - c0, 3))
     finally:
-        os.remove(path)
-        os.rmdir(d)
+        shutil.rmtree(d, ignore_errors=True)
+    med = {k: float(np.median(v)) for k, v in wall.items()}
+    cmed = {k: float(np.median(v)) for k, v in cpu.items()}
     return [{"measure": "cli_info", "load": "snub", "vertices": 60,
-             "seconds": float(np.median(ts)), "all_seconds": ts, "threads": "default",
-             "competitor": 0, "loadavg": list(os.getloadavg())}]
+             "seconds": med["info"], "all_seconds": wall["info"], "first_seconds": first,
+             "cpu_seconds": cmed["info"], "numpy_seconds": med["numpy"],
+             "numpy_cpu_seconds": cmed["numpy"],
+             "numpy_ratio": med["info"] / med["numpy"] if med["numpy"] else None,
+             "numpy_cpu_ratio": cmed["info"] / cmed["numpy"] if cmed["numpy"] else None,
+             "threads": "default", "competitor": 0, "loadavg": list(os.getloadavg())}]
 
 

@@ -113,6 +113,7 @@ KNOWN_VERTICES = {"snub": 60, "BoxPleatPyramid": 2704, "BoxPleatTessellation": 5
 TARGETS = {
     ("drag_step", 1000): ("seconds", 0.016),
     ("drag_step", 10000): ("seconds", 0.150),
+    ("rigidity", 10000): ("seconds", 5.0),
 }
 
 MIB = 1024.0 * 1024.0
@@ -415,11 +416,12 @@ class Rigidity(Measure):
 
     def run(self, ctx):
         from freecad_origami.core.rigidity import first_order_analysis
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         rep = first_order_analysis(ctx["surface"], method=ctx["method"], stresses=False)
         dt = time.perf_counter() - t
         ctx["result"] = {"first_order_modes": int(rep.first_order_modes),
-                         "method_used": rep.method}
+                         "method_used": rep.method, "gap_ratio": float(rep.gap_ratio),
+                         "cpu_seconds": round(time.process_time() - c, 3)}
         return dt
 
     def info(self, ctx):
@@ -656,7 +658,7 @@ def table(records, growth):
         inf = r.get("info") or {}
         if not note:
             keys = ("classification", "success", "successful", "refactorized", "steps",
-                    "first_order_modes", "method_used")
+                    "first_order_modes", "method_used", "cpu_seconds")
             note = ", ".join(f"{k}={inf[k]}" for k in keys if k in inf)
         if r.get("floor_ratio"):
             note += (f"; floor {1e3 * r['floor_seconds']:.2f} ms (one solve), "
@@ -667,6 +669,10 @@ def table(records, growth):
         if "competitor" in r:
             note += (f"; BLAS threads: {r['threads']}, busy competitor: "
                      f"{'yes' if r['competitor'] else 'no'}, runs {r.get('all_seconds')}")
+        if r.get("numpy_ratio"):
+            note += (f"; bare `import numpy` {r['numpy_seconds']:.3g} s, ratio "
+                     f"{r['numpy_ratio']:.2f} (CPU {r['cpu_seconds']:.3g} s against "
+                     f"{r['numpy_cpu_seconds']:.3g} s, ratio {r['numpy_cpu_ratio']:.2f})")
         for k in ("dense_note", "pinv_note"):
             if r.get(k):
                 note = (note + "; " if note else "") + r[k]

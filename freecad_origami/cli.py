@@ -472,7 +472,11 @@ def _validate_args(args):
             raise OrigamiError(f"{label} {out}: is a folder, not a file")
 
 
-def build_parser():
+def build_parser(pattern_parameters=True):
+    """The argument parser. ``pattern_parameters=False`` leaves out the ``pattern`` command's
+    parameter options (``--rows``, ``--angle``, …), which need the pattern catalogue
+    (:mod:`.core.patterns` and the examples, a sixth of the start-up of ``info``): ``main``
+    builds them only when the command line may be a ``pattern`` command."""
     p = _Parser(
         prog="freecad-origami",
         description="Design flexible origami with reciprocal figures (Tachi's method).")
@@ -589,7 +593,7 @@ def build_parser():
     s.add_argument("--shared", default=None,
                    help="the shared data folder (default: $ORIGAMI_SHARED or ../shared)")
     s.set_defaults(func=_cmd_demo)
-    _add_pattern_parser(sub)
+    _add_pattern_parser(sub, pattern_parameters)
     _add_render_parser(sub)
     return p
 
@@ -638,7 +642,7 @@ def _cmd_pattern(args):
     return 0
 
 
-def _add_pattern_parser(sub):
+def _add_pattern_parser(sub, parameters=True):
     s = sub.add_parser("pattern", help="build a parametric pattern (Miura, Kresling, …) as FOLD/OBJ")
     s.add_argument("kind", nargs="?", help="the pattern kind (`--list` prints them)")
     s.add_argument("--list", action="store_true", help="print the kinds, one a line")
@@ -646,7 +650,7 @@ def _add_pattern_parser(sub):
                    help="print the kind's parameters and what it can do")
     s.add_argument("--out", help="the pattern as .fold or .obj")
     s.add_argument("--json", action="store_true")
-    for name in _pattern_param_names():
+    for name in (_pattern_param_names() if parameters else ()):
         s.add_argument("--" + name.replace("_", "-"), dest="p_" + name, default=None,
                        metavar="VALUE", help=argparse.SUPPRESS)
     s.set_defaults(func=_cmd_pattern)
@@ -688,7 +692,8 @@ class _Unsuccessful(Exception):
 
 def main(argv=None):
     from .io.atomic import transaction
-    args = build_parser().parse_args(argv)
+    words = sys.argv[1:] if argv is None else list(argv)
+    args = build_parser(pattern_parameters="pattern" in words).parse_args(words)
     try:
         _validate_args(args)
         with warnings.catch_warnings():

@@ -29,7 +29,13 @@ a lower threshold than the ~3000 first planned);
 larger ones use the sparse eigensolver ``eigsh`` on RᵀR in shift-invert mode (σ slightly
 below 0), growing the number of requested eigenpairs until the cut is found, followed by
 a Rayleigh–Ritz step (SVD of R V) that recovers the small singular values of R directly
-instead of as square roots of tiny eigenvalues. The rank is cut where s < ``rank_tol``·s_max
+instead of as square roots of tiny eigenvalues (:func:`_small_right_singular`, this module's
+own search). What makes the sparse path fast (issue 16; 10,000-vertex Miura 100 s → 3–4 s
+on the loaded 2-core machine): σ_max, which only scales the cut, is a 0.1 % Lanczos
+estimate; ARPACK runs at a loose tolerance (the null vectors converge far below it, the
+values come from the Rayleigh–Ritz step); the factor of RᵀR − σI is ordered by nested
+dissection of the joint graph (three columns per joint) rather than of the 3n-column pattern;
+the framework is built per panel size with numpy, not per panel. The rank is cut where s < ``rank_tol``·s_max
 (default :data:`~freecad_origami.tolerances.RANK_REL`); the report gives the singular values
 around the cut and the gap ratio, so a claim is never only a count (docs/method.md §6, §14.3).
 """

@@ -27,10 +27,8 @@ Input files
 from __future__ import annotations
 
 import contextlib
-import glob
 import os
 import stat
-import tempfile
 import threading
 import time
 
@@ -60,6 +58,7 @@ def _stack():
 
 def _remove_stale(folder, base):
     """Remove ``.base.*.origami-tmp`` leftovers older than STALE_SECONDS."""
+    import glob                      # writing only: reading a file does not pay for it
     now = time.time()
     stem = os.path.join(glob.escape(folder), glob.escape("." + base + "."))
     # this module's temporaries, and the ``.NAME.xxxxxxxx.tmp`` of its earlier versions
@@ -88,6 +87,7 @@ def atomic_path(path):
     folder = _check_target(path)
     base = os.path.basename(path)
     _remove_stale(folder, base)
+    import tempfile                  # (with shutil, random, bz2, lzma): writing only
     try:
         fd, tmp = tempfile.mkstemp(dir=folder, prefix="." + base + ".", suffix=TMP_SUFFIX)
     except OSError as exc:

@@ -57,11 +57,10 @@ import warnings
 
 from ..errors import FileFormatError
 from .. import tolerances as tol
-from . import fold as fold_io
 from .atomic import check_input_file
 from .check_report import OS_MERGE_UNITS, FOLD_KEYS, Problem, CheckReport  # noqa: F401
-from .check_fold import _check_fold_data
-from .check_formats import _check_obj, _check_svg, _check_dxf, _check_step
+# the checks themselves (check_fold, check_formats) are imported by check(): ``io`` imports
+# this module, and reading a file (the ``info`` command) needs none of them
 
 __all__ = ["check", "CheckReport", "Problem", "OS_MERGE_UNITS", "FOLD_KEYS"]
 
@@ -76,10 +75,13 @@ def check(source, *, angle_tol_degrees=tol.CHECK_ANGLE_DEG, kawasaki_tol_degrees
     :class:`~freecad_origami.errors.FileFormatError` when the input cannot be read at all.
     """
     from ..core.surface import Surface
+    from . import fold as fold_io
+    from .check_fold import _check_fold_data
+    from .check_formats import _check_obj, _check_svg, _check_dxf, _check_step
     opts = dict(angle_tol=float(angle_tol_degrees), kaw_tol=float(kawasaki_tol_degrees),
                 plan_rel=float(planarity_rel))
     if isinstance(source, Surface):
-        from .fold import write_fold
+        from .fold_write import write_fold
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             data = write_fold(source)

@@ -23,7 +23,7 @@ def _is_num(x):
 
 
 def _check_fold_data(data, label, opts):
-    rep = CheckReport(label, "FOLD")
+    rep = CheckReport(path=label, format="FOLD")
     sink = _Sink()
     if not isinstance(data, dict):
         raise FileFormatError(f"{label}: a FOLD file is a JSON object, this one is a "

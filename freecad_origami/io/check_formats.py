@@ -29,7 +29,7 @@ def _check_obj(path, opts):
 def _check_obj_lines(path):
     """An OBJ of lines only (a reciprocal figure, a graph): vertices finite, every ``l``
     index in range."""
-    rep = CheckReport(path, "OBJ (lines)")
+    rep = CheckReport(path=path, format="OBJ (lines)")
     sink = _Sink()
     n_v, n_l = 0, 0
     with open(path, encoding="utf-8", errors="replace") as fh:
@@ -76,7 +76,7 @@ def _check_surface_geometry(s, label, fmt, opts, nulls_ok):
         fr["edges_foldAngle"] = ang
     sink = _Sink()
     _check_frame(fr, None, sink, opts, 1.2)
-    rep = CheckReport(label, fmt)
+    rep = CheckReport(path=label, format=fmt)
     # OBJ and SVG have no faces_edges / edges_faces; an OBJ's 0 angle reads as unknown
     rep.problems = [p for p in sink.problems if p.code not in ("topology", "topology-missing")
                     and not (nulls_ok and p.code == "angle-null")]
@@ -129,7 +129,7 @@ def _check_svg(path, opts):
         sink.add("outline-cut", "no boundary (black) line: the outline is drawn as cut "
                  "(green), which Origami Simulator reads as slits that split the sheet; draw "
                  "the outline black", kind="file")
-    rep = CheckReport(path, "SVG")
+    rep = CheckReport(path=path, format="SVG")
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
@@ -171,7 +171,7 @@ def _check_dxf(path):
         doc, auditor = recover.readfile(path)
     except (OSError, ezdxf.DXFStructureError) as exc:
         raise FileFormatError(f"{path}: not a readable DXF file: {exc}") from None
-    rep = CheckReport(path, "DXF")
+    rep = CheckReport(path=path, format="DXF")
     sink = _Sink()
     for err in auditor.errors[:20]:
         sink.add("dxf-audit", f"ezdxf audit: {err.message}")
@@ -232,7 +232,7 @@ def _check_step(path, touch_rel=tolerances.MERGE_REL):
         solids = cq.importers.importStep(str(path)).solids().vals()
     except Exception as exc:        # noqa: BLE001 - OCP raises plain exceptions
         raise FileFormatError(f"{path}: not a readable STEP file: {exc}") from None
-    rep = CheckReport(path, "STEP")
+    rep = CheckReport(path=path, format="STEP")
     sink = _Sink()
     if not solids:
         sink.add("step-empty", "the file holds no solid")

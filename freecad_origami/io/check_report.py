@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from ..results import Result
+
 
 #: Origami Simulator's importer merges vertices closer than this many SVG user units
 OS_MERGE_UNITS = 3.0
@@ -45,16 +47,19 @@ class Problem:
                 "kind": self.kind, "index": self.index, "message": self.message}
 
 
-@dataclass
-class CheckReport:
-    """What :func:`check` found. ``ok`` is True when ``problems`` is empty; ``notes`` are
-    facts about the file that are not problems (frame count, what was checked)."""
+@dataclass(kw_only=True)
+class CheckReport(Result):
+    """What :func:`check` found. ``ok`` (and the :class:`~freecad_origami.results.Result`'s
+    ``success``) is True when ``problems`` is empty; ``warnings`` are the problems of severity
+    'warning' (legal, suspicious); ``notes`` are facts about the file that are not problems
+    (frame count, what was checked); ``message`` is the first line of :meth:`text`. The JSON
+    (:meth:`to_dict`) is the ``check --json`` format, unchanged since before the Result
+    base."""
     path: str
     format: str
     problems: list = field(default_factory=list)
     notes: list = field(default_factory=list)
     frames: int = 1
-    warnings: list = field(default_factory=list)
 
     @property
     def ok(self):
@@ -64,7 +69,13 @@ class CheckReport:
         allp = self.problems + self.warnings
         self.problems = [p for p in allp if p.severity != "warning"]
         self.warnings = [p for p in allp if p.severity == "warning"]
+        self.success = self.ok
+        self.message = self._headline()
         return self
+
+    def _headline(self):
+        return (f"{self.path}: {self.format}, {self.frames} frame(s), "
+                f"{len(self.problems)} problem(s), {len(self.warnings)} warning(s)")
 
     def codes(self):
         """{code: count} of the problems."""
@@ -81,8 +92,7 @@ class CheckReport:
 
     def text(self, limit=20):
         """Human-readable lines: at most ``limit`` problems per code."""
-        lines = [f"{self.path}: {self.format}, {self.frames} frame(s), "
-                 f"{len(self.problems)} problem(s), {len(self.warnings)} warning(s)"]
+        lines = [self._headline()]
         shown, total = {}, {}
         for p in self.problems + self.warnings:
             key = (p.severity, p.code)

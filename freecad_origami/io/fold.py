@@ -555,8 +555,16 @@ def _rebuild_faces(X, dim, EV, where):
     return faces
 
 
-# the writing half lives in fold_write (re-exported: the public import paths stay)
-from .fold_write import (  # noqa: E402,F401  pyflakes: re-exports
-    FLAT_EDGE_RAD, flat_foldable_vertices, meaningful_edge_data, write_fold,
-    _derived_topology, _extra_keys, _motion_frame, _jsonable,
-    _dumps, write_fold_data)
+# the writing half lives in fold_write, re-exported here (the public import paths stay) on
+# first use: reading a file — the ``info`` command — does not import the writer
+_FROM_FOLD_WRITE = frozenset({
+    "FLAT_EDGE_RAD", "flat_foldable_vertices", "meaningful_edge_data", "write_fold",
+    "_derived_topology", "_extra_keys", "_motion_frame", "_jsonable", "_dumps",
+    "write_fold_data"})
+
+
+def __getattr__(name):
+    if name in _FROM_FOLD_WRITE:
+        from . import fold_write
+        return getattr(fold_write, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

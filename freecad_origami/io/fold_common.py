@@ -2,7 +2,6 @@
 key names, limits, the nesting guard and the digests that recognise an unchanged topology."""
 from __future__ import annotations
 
-import hashlib
 import math
 
 import numpy as np
@@ -70,6 +69,7 @@ def _is_num(x):
 
 
 def _digest(arrays):
+    import hashlib
     h = hashlib.sha1()
     for a in arrays:
         a = np.ascontiguousarray(a, dtype=np.int64)

@@ -276,3 +276,44 @@ def test_check_refuses_special_files_and_deep_nesting_like_the_readers(tmp_path)
                        capture_output=True, text=True, timeout=60)
     assert p.returncode == 2 and "Traceback" not in p.stderr
     assert [ln for ln in p.stderr.splitlines() if ln.startswith("error:")]
+
+
+def _old_check_json(rep):
+    """The ``check --json`` object as the CheckReport before the Result base wrote it (keys
+    and their order): the reference the report's JSON must keep."""
+    counts = {}
+    for p in rep.problems:
+        counts[p.code] = counts.get(p.code, 0) + 1
+    probs = [{"code": p.code, "severity": p.severity, "frame": p.frame, "kind": p.kind,
+              "index": p.index, "message": p.message} for p in rep.problems]
+    warns = [{"code": p.code, "severity": p.severity, "frame": p.frame, "kind": p.kind,
+              "index": p.index, "message": p.message} for p in rep.warnings]
+    return {"path": rep.path, "format": rep.format, "ok": not rep.problems,
+            "frames": rep.frames, "counts": counts, "problems": probs, "warnings": warns,
+            "notes": list(rep.notes)}
+
+
+def test_check_report_is_a_result_with_the_same_json(tmp_path):
+    """CheckReport derives from results.Result (success = ok, message = the headline) and
+    its JSON — to_dict(), jsonable() and ``check --json`` — is the one it always wrote."""
+    from freecad_origami.io.check import CheckReport
+    from freecad_origami.results import Result, jsonable
+    from freecad_origami.core import generators as g
+    clean = tmp_path / "miura.fold"
+    io.write(g.miura(3, 3, H=0.5), str(clean))
+    paths = [fx(n) for n in sorted(os.listdir(DATA))] + [str(clean)]
+    assert len(paths) >= 9
+    seen_ok = set()
+    for name in paths:
+        rep = check(name)
+        assert isinstance(rep, CheckReport) and isinstance(rep, Result)
+        assert rep.success is rep.ok and rep.message == rep.text().splitlines()[0]
+        want = json.dumps(_old_check_json(rep), indent=1)
+        assert json.dumps(rep.to_dict(), indent=1) == want, name
+        assert json.dumps(jsonable(rep), indent=1) == want, name
+        seen_ok.add(rep.ok)
+    assert seen_ok == {True, False}          # clean and failing reports both compared
+    p = subprocess.run([sys.executable, "-m", "freecad_origami", "check", fx("tube-design.fold"),
+                        "--json"], capture_output=True, text=True, timeout=120)
+    assert p.returncode == 1 and p.stdout == json.dumps(
+        _old_check_json(check(fx("tube-design.fold"))), indent=1) + "\n"

@@ -37,6 +37,46 @@ def test_info_imports_no_scipy_ezdxf_or_cadquery(tmp_path):
     assert p.stdout.split()[0] == "0" and p.stdout.strip().endswith("[]"), p.stdout
 
 
+#: what ``info`` on a FOLD file must not import (start-up time): the libraries of other
+#: commands, the thread controller, the checks, the writers, the pattern catalogue (the
+#: ``pattern`` command's options), the analysis, and the standard library's temporary files
+#: (writers only)
+NOT_FOR_INFO = ("scipy", "ezdxf", "cadquery", "OCP", "matplotlib", "PIL", "threadpoolctl",
+                "freecad_origami.threads", "freecad_origami.io.check_fold",
+                "freecad_origami.io.check_formats", "freecad_origami.io.fold_write",
+                "freecad_origami.core.patterns", "freecad_origami.core.examples",
+                "freecad_origami.core.analysis", "freecad_origami.core.sparse_spd",
+                "tempfile", "glob")
+
+
+def test_info_imports_only_what_reading_needs(tmp_path):
+    """`python -m freecad_origami info FILE` (a fresh interpreter, the real entry point) loads
+    none of NOT_FOR_INFO — and still prints the topology; the same interpreter can still
+    reach every lazily re-exported name (io.fold.write_fold, io.check) afterwards."""
+    from freecad_origami.io import write
+    path = tmp_path / "snub.fold"
+    write(g.snub_dodecahedron(), str(path))
+    code = ("import sys, io, contextlib, runpy, json\n"
+            f"sys.argv = ['freecad_origami', 'info', {str(path)!r}, '--json']\n"
+            "buf = io.StringIO()\n"
+            "with contextlib.redirect_stdout(buf):\n"
+            "    try:\n"
+            "        runpy.run_module('freecad_origami', run_name='__main__')\n"
+            "    except SystemExit as e:\n"
+            "        rc = e.code\n"
+            f"bad = sorted(m for m in sys.modules if any(m == n or m.startswith(n + '.') "
+            f"for n in {NOT_FOR_INFO!r}))\n"
+            "from freecad_origami.io import fold, check\n"
+            "ok = callable(fold.write_fold) and callable(check) and fold.FLAT_EDGE_RAD > 0\n"
+            "print(json.dumps([rc, json.loads(buf.getvalue())['vertices'], bad, ok]))\n")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       cwd=str(REPO), timeout=120)
+    assert p.returncode == 0, p.stderr
+    rc, vertices, bad, ok = json.loads(p.stdout)
+    assert rc == 0 and vertices == 60 and ok
+    assert bad == []
+
+
 def test_components_match_scipy():
     rng = np.random.default_rng(3)
     for _ in range(200):
