@@ -29,8 +29,7 @@ a lower threshold than the ~3000 first planned);
 larger ones use the sparse eigensolver ``eigsh`` on RᵀR in shift-invert mode (σ slightly
 below 0), growing the number of requested eigenpairs until the cut is found, followed by
 a Rayleigh–Ritz step (SVD of R V) that recovers the small singular values of R directly
-instead of as square roots of tiny eigenvalues (:func:`_small_right_singular`, this module's
-own search). What makes the sparse path fast (issue 16; 10,000-vertex Miura 100 s → 3–4 s
+instead of as square roots of tiny eigenvalues (:func:`_small_right_singular`). What makes the sparse path fast (issue 16; 10,000-vertex Miura 100 s → 3–4 s
 on the loaded 2-core machine): σ_max, which only scales the cut, is a 0.1 % Lanczos
 estimate; ARPACK runs at a loose tolerance (the null vectors converge far below it, the
 values come from the Rayleigh–Ritz step); the factor of RᵀR − σI is ordered by nested
@@ -50,7 +49,7 @@ import scipy.sparse as sp
 from .. import tolerances as tol
 from ..errors import OrigamiError
 from ..results import Result, jsonable
-from .sparse_spd import ND_MIN, SPDFactor, nested_dissection
+from .sparse_spd import ND_MIN, nested_dissection, small_singular
 
 __all__ = [
     "bar_joint_framework", "rigidity_matrix", "trivial_motions", "analyse_framework",
@@ -301,45 +300,21 @@ def _largest_singular(M):
 
 
 def _small_right_singular(A, k0, s_stop, perm=None):
-    """Right singular pairs of the sparse A for all singular values below ``s_stop``.
-    Returns (s ascending, V with matching columns).
-
-    The cross-check's own search (not the kinematics' one, so that its rank decisions stay
-    its own): shift-invert Lanczos (ARPACK ``eigsh``) on M = AᵀA with the shift
-    σ = −BJ_SHIFT × the Gershgorin bound of M (one :class:`~.sparse_spd.SPDFactor` of M − σI,
-    ``perm`` its ordering) for k eigenvectors, then a Rayleigh–Ritz step — the SVD of A·Q on
-    their span Q — that gives the small singular values of A directly (to ~eps·s_max, where
-    square roots of M's eigenvalues would resolve ~sqrt(eps)·s_max). k starts at
-    max(k0, 8) and doubles until the largest refined value exceeds ``s_stop`` (every smaller
-    one is then inside the subspace).
+    """Right singular pairs of the sparse A for all singular values below ``s_stop``
+    (:func:`~freecad_origami.core.sparse_spd.small_singular`: shift-invert Lanczos on AᵀA,
+    then the Rayleigh–Ritz SVD of A·Q; σ = −BJ_SHIFT × the Gershgorin bound of AᵀA, ``perm``
+    the ordering of its factor). Returns (s ascending, V with matching columns).
 
     ARPACK is asked for :data:`~freecad_origami.tolerances.BJ_LANCZOS_TOL` only: the null
-    vectors, amplified 1/|σ| times more than any other direction, converge long before, and the
-    Rayleigh–Ritz step computes the values themselves; at full precision ARPACK spent hundreds
-    of solves on the clusters of equal singular values of symmetric surfaces (the 2,562-vertex
-    sphere: 216 solves for k = 18 against 52 for k = 10 at the loose tolerance, the same
-    null space to 1e-15 and the same first kept value). The start vector is seeded, so one
-    framework gives one result."""
-    from scipy.sparse.linalg import LinearOperator, eigsh
-    M = sp.csc_matrix(A.T @ A)
-    n = M.shape[0]
-    sigma = -tol.BJ_SHIFT * (float(abs(M).sum(axis=1).max()) or 1.0)
-    F = SPDFactor(M - sigma * sp.identity(n, format="csc"), perm=perm)
-    op = LinearOperator(M.shape, matvec=F.solve, matmat=F.solve, dtype=float)
-    v0 = np.random.default_rng(0).standard_normal(n)
-    k = min(max(k0, 8), n - 1)
-    while True:
-        _, vecs = eigsh(M, k=k, sigma=sigma, which="LM", OPinv=op, v0=v0,
-                        tol=tol.BJ_LANCZOS_TOL)
-        Q, _ = np.linalg.qr(vecs)
-        AQ = A @ Q
-        _, sv, Wt = np.linalg.svd(AQ, full_matrices=AQ.shape[0] < AQ.shape[1])
-        sv = np.concatenate([sv, np.zeros(Q.shape[1] - len(sv))])
-        order = np.argsort(sv)
-        sv, V = sv[order], Q @ Wt.T[:, order]
-        if sv[-1] > s_stop or k >= n - 1:
-            return sv, V
-        k = min(2 * k, n - 1)
+    vectors, amplified 1/|σ| times more than any other direction, converge long before, and
+    the Rayleigh–Ritz step computes the values themselves; at full precision ARPACK spent
+    hundreds of solves on the clusters of equal singular values of symmetric surfaces (the
+    2,562-vertex sphere: 216 solves for k = 18 against 52 for k = 10 at the loose tolerance,
+    the same null space to rounding and the same first kept value)."""
+    M = A.T @ A
+    scale = float(abs(M).sum(axis=1).max()) or 1.0
+    return small_singular(A, k0=k0, s_stop=s_stop, sigma=-tol.BJ_SHIFT * scale, AtA=M,
+                          perm=perm, tol=tol.BJ_LANCZOS_TOL)
 
 
 def _sparse(R, cut_rel, want_stresses, k_hint, perm=None):

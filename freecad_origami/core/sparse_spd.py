@@ -273,7 +273,7 @@ def spd_solve_operator(A, **kw):
     return spla.LinearOperator(A.shape, matvec=f.solve, matmat=f.solve, dtype=float)
 
 
-def small_singular(A, *, k0, s_stop, sigma, k_max=None, AtA=None):
+def small_singular(A, *, k0, s_stop, sigma, k_max=None, AtA=None, perm=None, tol=0.0):
     """Every singular value of the sparse A below ``s_stop``, with right singular vectors.
 
     Shift-invert ``eigsh`` on the SPD AᵀA − σ I (``sigma`` slightly below 0; one
@@ -282,7 +282,9 @@ def small_singular(A, *, k0, s_stop, sigma, k_max=None, AtA=None):
     ~eps·s_max, where the square roots of AᵀA's eigenvalues would only resolve
     ~sqrt(eps)·s_max). k starts at max(k0, 8) and doubles until the largest refined value
     exceeds ``s_stop`` (so every smaller one is inside the subspace) or reaches the order of AᵀA.
-    ``AtA``: AᵀA when the caller has it already. Returns (s ascending, V with matching
+    ``AtA``: AᵀA when the caller has it already; ``perm``: the ordering of the factor
+    (:class:`SPDFactor`'s); ``tol``: ARPACK's relative tolerance (0: machine precision).
+    Returns (s ascending, V with matching
     columns), or None when more than ``k_max`` eigenvectors would be needed.
 
     ARPACK starts from a fixed pseudo-random vector (seed 0), not its own random one, so the
@@ -290,10 +292,10 @@ def small_singular(A, *, k0, s_stop, sigma, k_max=None, AtA=None):
     M = sp.csc_matrix(A.T @ A if AtA is None else AtA)
     n = M.shape[0]
     k = min(max(k0, 8), n - 1)
-    op = spd_solve_operator(M - sigma * sp.identity(n, format="csc"))
+    op = spd_solve_operator(M - sigma * sp.identity(n, format="csc"), perm=perm)
     v0 = np.random.default_rng(0).standard_normal(n)
     while True:
-        _, vecs = spla.eigsh(M, k=k, sigma=sigma, which="LM", OPinv=op, v0=v0)
+        _, vecs = spla.eigsh(M, k=k, sigma=sigma, which="LM", OPinv=op, v0=v0, tol=tol)
         Q, _ = np.linalg.qr(vecs)
         AQ = A @ Q
         _, sv, Wt = np.linalg.svd(AQ, full_matrices=AQ.shape[0] < AQ.shape[1])

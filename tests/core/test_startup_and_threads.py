@@ -19,24 +19,6 @@ from freecad_origami.core.surface import _components
 REPO = Path(__file__).resolve().parents[2]
 
 
-def test_info_imports_no_scipy_ezdxf_or_cadquery(tmp_path):
-    """`info` on a small file reads and validates it with numpy alone (start-up time)."""
-    from freecad_origami.io import write
-    path = tmp_path / "snub.fold"
-    write(g.snub_dodecahedron(), str(path))
-    code = ("import sys, io, contextlib\n"
-            "from freecad_origami.cli import main\n"
-            "with contextlib.redirect_stdout(io.StringIO()):\n"
-            f"    rc = main(['info', {str(path)!r}, '--json'])\n"
-            "heavy = sorted(m for m in sys.modules if m.split('.')[0] in "
-            "('scipy', 'ezdxf', 'cadquery', 'OCP'))\n"
-            "print(rc, heavy)\n")
-    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                       cwd=str(REPO), timeout=120)
-    assert p.returncode == 0, p.stderr
-    assert p.stdout.split()[0] == "0" and p.stdout.strip().endswith("[]"), p.stdout
-
-
 #: what ``info`` on a FOLD file must not import (start-up time): the libraries of other
 #: commands, the thread controller, the checks, the writers, the pattern catalogue (the
 #: ``pattern`` command's options), the analysis, and the standard library's temporary files
