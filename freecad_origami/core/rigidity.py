@@ -29,7 +29,12 @@ a lower threshold than the ~3000 first planned);
 larger ones use the sparse eigensolver ``eigsh`` on RᵀR in shift-invert mode (σ slightly
 below 0), growing the number of requested eigenpairs until the cut is found, followed by
 a Rayleigh–Ritz step (SVD of R V) that recovers the small singular values of R directly
-instead of as square roots of tiny eigenvalues. The rank is cut where s < ``rank_tol``·s_max
+instead of as square roots of tiny eigenvalues (:func:`_small_right_singular`). What makes the sparse path fast (issue 16; 10,000-vertex Miura 100 s → 3–4 s
+on the loaded 2-core machine): σ_max, which only scales the cut, is a 0.1 % Lanczos
+estimate; ARPACK runs at a loose tolerance (the null vectors converge far below it, the
+values come from the Rayleigh–Ritz step); the factor of RᵀR − σI is ordered by nested
+dissection of the joint graph (three columns per joint) rather than of the 3n-column pattern;
+the framework is built per panel size with numpy, not per panel. The rank is cut where s < ``rank_tol``·s_max
 (default :data:`~freecad_origami.tolerances.RANK_REL`); the report gives the singular values
 around the cut and the gap ratio, so a claim is never only a count (docs/method.md §6, §14.3).
 """
@@ -44,7 +49,7 @@ import scipy.sparse as sp
 from .. import tolerances as tol
 from ..errors import OrigamiError
 from ..results import Result, jsonable
-from .sparse_spd import small_singular
+from .sparse_spd import ND_MIN, nested_dissection, small_singular
 
 __all__ = [
     "bar_joint_framework", "rigidity_matrix", "trivial_motions", "analyse_framework",
@@ -54,6 +59,15 @@ __all__ = [
 
 #: frameworks with at most this many columns (3 × joints) use a dense SVD
 DENSE_MAX_COLUMNS = 900
+#: the sparse search starts with (trivial motions + this many) singular pairs and doubles the
+#: number until one lies past the cut: most surfaces have few flexes, and each pair asked for
+#: costs shift-invert solves (10,000-vertex Miura: 33 solves for 10 pairs, 48 for 18)
+SPARSE_EXTRA = 4
+#: leaf size (joints) of the joint-graph nested dissection (:func:`_joint_ordering`)
+JOINT_LEAF = 32
+#: from this many columns on the sparse factor is ordered by :func:`_joint_ordering`; below,
+#: SPDFactor's own choice (SuperLU's minimum degree is as good there)
+JOINT_ORDERING_MIN = ND_MIN
 
 
 # ------------------------------------------------------------------------ framework
@@ -85,27 +99,32 @@ def bar_joint_framework(surface, apex_fraction=0.5, brace="apex"):
                            "(use 'apex', 'diagonals' or 'none')")
     X = np.asarray(surface.vertices, dtype=float)
     n0 = len(X)
-    bars = [np.asarray(surface.edges, dtype=np.int64)]
-    apexes = []
+    bars = [np.asarray(surface.edges, dtype=np.int64).reshape(-1, 2)]
+    apexes = np.zeros((0, 3))
     if brace != "none":
         h = float(apex_fraction) * float(surface.scale)
-        normals = surface.panel_normals
-        centroids = surface.panel_centroids
-        for f, p in enumerate(surface.panels):
-            k = len(p)
-            if k < 4:
-                continue
+        panels = surface.panels
+        sizes = np.fromiter((len(p) for p in panels), dtype=np.int64, count=len(panels))
+        braced = np.flatnonzero(sizes >= 4)
+        # apex joint of braced panel f: n0 + (its place among the braced panels)
+        apex_of = np.full(len(panels), -1, dtype=np.int64)
+        apex_of[braced] = n0 + np.arange(len(braced))
+        for k in np.unique(sizes[braced]):      # one vectorised block per panel size
+            fs = braced[sizes[braced] == k]
+            V = np.array([panels[f] for f in fs], dtype=np.int64).reshape(len(fs), k)
             iu, ju = np.triu_indices(k, 2)
             keep = ~((iu == 0) & (ju == k - 1))  # (0, k-1) is a panel edge
-            bars.append(np.column_stack([p[iu[keep]], p[ju[keep]]]))
+            bars.append(np.stack([V[:, iu[keep]], V[:, ju[keep]]], axis=-1).reshape(-1, 2))
             if brace == "apex":
-                a = n0 + len(apexes)
-                apexes.append(centroids[f] + h * normals[f])
-                bars.append(np.column_stack([np.asarray(p), np.full(k, a)]))
+                bars.append(np.stack([V, np.repeat(apex_of[fs][:, None], k, axis=1)],
+                                     axis=-1).reshape(-1, 2))
+        if brace == "apex" and len(braced):
+            apexes = (np.asarray(surface.panel_centroids)[braced]
+                      + h * np.asarray(surface.panel_normals)[braced])
     B = np.vstack(bars)
     B = np.sort(B, axis=1)
     B = np.unique(B, axis=0)
-    points = np.vstack([X] + ([np.asarray(apexes)] if apexes else []))
+    points = np.vstack([X, apexes])
     return points, B, n0
 
 
@@ -253,23 +272,57 @@ def _dense(R, cut_rel, want_stresses):
     return rank, null, s_all, cut, stresses
 
 
-def _small_right_singular(A, k0, s_stop):
+def _joint_ordering(n_joints, bars):
+    """Fill-reducing order of the 3n columns of RᵀR: nested dissection of the joint graph (the
+    bars), each joint's three columns kept together. On the 10,000-vertex Miura (19,801
+    joints) it takes about a sixth of the time of the same dissection of the 59,403-column
+    pattern, which is what the cross-check spent most of its time on."""
+    B = np.asarray(bars, dtype=np.int64).reshape(-1, 2)
+    G = sp.coo_matrix((np.ones(2 * len(B)), (np.r_[B[:, 0], B[:, 1]], np.r_[B[:, 1], B[:, 0]])),
+                      shape=(n_joints, n_joints)).tocsr()
+    pj = nested_dissection(G, leaf=JOINT_LEAF)
+    return (3 * pj[:, None] + np.arange(3)).ravel()
+
+
+def _largest_singular(M):
+    """Largest singular value of R from its Gram matrix M = RᵀR. It only scales the rank cut,
+    so a Lanczos estimate to :data:`~freecad_origami.tolerances.BJ_SMAX_TOL` is enough (the
+    full-precision one took 90 s of the 100 s the 10,000-vertex Miura took); the Gershgorin bound if ARPACK
+    does not converge."""
+    from scipy.sparse.linalg import ArpackNoConvergence, eigsh
+    v0 = np.random.default_rng(0).standard_normal(M.shape[0])
+    try:
+        lmax = float(eigsh(M, k=1, which="LA", tol=tol.BJ_SMAX_TOL, v0=v0,
+                           return_eigenvectors=False)[0])
+    except ArpackNoConvergence:  # pragma: no cover - not met on the test models
+        lmax = float(abs(M).sum(axis=1).max())
+    return np.sqrt(max(lmax, 0.0))
+
+
+def _small_right_singular(A, k0, s_stop, perm=None):
     """Right singular pairs of the sparse A for all singular values below ``s_stop``
-    (:func:`~freecad_origami.core.sparse_spd.small_singular`, σ = −BJ_SHIFT × the
-    Gershgorin bound of AᵀA). Returns (s ascending, V with matching columns)."""
+    (:func:`~freecad_origami.core.sparse_spd.small_singular`: shift-invert Lanczos on AᵀA,
+    then the Rayleigh–Ritz SVD of A·Q; σ = −BJ_SHIFT × the Gershgorin bound of AᵀA, ``perm``
+    the ordering of its factor). Returns (s ascending, V with matching columns).
+
+    ARPACK is asked for :data:`~freecad_origami.tolerances.BJ_LANCZOS_TOL` only: the null
+    vectors, amplified 1/|σ| times more than any other direction, converge long before, and
+    the Rayleigh–Ritz step computes the values themselves; at full precision ARPACK spent
+    hundreds of solves on the clusters of equal singular values of symmetric surfaces (the
+    2,562-vertex sphere: 216 solves for k = 18 against 52 for k = 10 at the loose tolerance,
+    the same null space to rounding and the same first kept value)."""
     M = A.T @ A
     scale = float(abs(M).sum(axis=1).max()) or 1.0
-    return small_singular(A, k0=k0, s_stop=s_stop, sigma=-tol.BJ_SHIFT * scale, AtA=M)
+    return small_singular(A, k0=k0, s_stop=s_stop, sigma=-tol.BJ_SHIFT * scale, AtA=M,
+                          perm=perm, tol=tol.BJ_LANCZOS_TOL)
 
 
-def _sparse(R, cut_rel, want_stresses, k_hint):
-    from scipy.sparse.linalg import eigsh
+def _sparse(R, cut_rel, want_stresses, k_hint, perm=None):
     m, N = R.shape
-    lmax = float(eigsh((R.T @ R).tocsr(), k=1, which="LA", return_eigenvectors=False)[0])
-    smax = np.sqrt(max(lmax, 0.0))
+    smax = _largest_singular((R.T @ R).tocsr())
     cut = cut_rel * smax
     s_stop = max(100.0 * cut, tol.BJ_SEARCH_FLOOR * smax)
-    s_small, V = _small_right_singular(R, k_hint, s_stop)
+    s_small, V = _small_right_singular(R, k_hint, s_stop, perm)
     nullity = int((s_small <= cut).sum())
     if nullity == len(s_small):  # pragma: no cover - eigsh did not reach past the cut
         raise OrigamiError("sparse rigidity analysis: could not resolve the null space")
@@ -318,7 +371,8 @@ def analyse_framework(points, bars, n_original=None, *, rank_tol=None, method="a
     elif method == "dense":
         rank, null, s_all, cut, S = _dense(R, cut_rel, True if stresses is None else stresses)
     else:
-        rank, null, s_all, cut, S = _sparse(R, cut_rel, bool(stresses), t + 12)
+        perm = _joint_ordering(n, B) if N >= JOINT_ORDERING_MIN else None
+        rank, null, s_all, cut, S = _sparse(R, cut_rel, bool(stresses), t + SPARSE_EXTRA, perm)
     nullity = N - rank
     n_modes = nullity - t
     if n_modes < 0:  # pragma: no cover - numerical inconsistency
