@@ -22,6 +22,7 @@ import numpy as np
 
 from ..errors import InvalidSurfaceError
 from .examples import patterns as _quads
+from .examples import resch as _resch
 from .examples import tessellations as _tess
 
 __all__ = ["Param", "Claim", "PatternKind", "PATTERNS", "pattern_names", "pattern_kind",
@@ -177,9 +178,10 @@ def _generalized_miura(v):
     return _folded(flat, v["fold"], "generalized-miura")
 
 
-def _folded(surface, degrees, kind):
+def _folded(surface, degrees, kind, guide=None):
     """``surface`` (flat) folded rigidly until its driving crease reaches ``degrees`` (its
-    sign is the assignment's: the motion follows the letters); 0 leaves it flat."""
+    sign is the assignment's: the motion follows the letters); 0 leaves it flat. ``guide``:
+    fold rates per edge that choose the branch off flat (default: the letters' signs)."""
     if degrees == 0:
         return surface
     import warnings
@@ -187,7 +189,8 @@ def _folded(surface, degrees, kind):
     from .folding import simulate_folding
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        res = simulate_folding(surface, to_degrees=float(degrees), frames=1)
+        res = simulate_folding(surface, to_degrees=float(degrees), frames=1,
+                               branch="assignment" if guide is None else guide)
     reached = abs(float(res.fold_angles[-1][res.driver])) if res.fold_angles else 0.0
     if len(res.frames) < 2 or abs(reached - abs(degrees)) > _FOLD_MISS_DEGREES:
         raise InvalidSurfaceError(f"parameter fold: {kind} does not fold rigidly to {degrees:g}° "
@@ -225,6 +228,21 @@ def _square_twist(v):
 
 def _waterbomb(v):
     return _folded(_tess.waterbomb(v["columns"], v["rows"]), v["fold"], "waterbomb")
+
+
+def _resch_builder(v):
+    flat = _resch.resch_triangle(v["columns"], v["rows"], a=v["a"])
+    return _folded(flat, v["fold"], "resch-triangle", guide=_resch.fold_guide(flat))
+
+
+def _resch_claim(v):
+    flat = _resch.resch_triangle(v["columns"], v["rows"], a=v["a"])
+    n_boundary = len(np.unique(flat.edges[flat.is_boundary_edge]))
+    return Claim(False, True, False, dof=n_boundary - 3, note=(
+        "developable and Kawasaki at every vertex, but no interior vertex keeps Maekawa "
+        "(lattice points 5 M + 1 V, star centres 3 + 3), so it does not fold flat with "
+        "every crease at ±180°; triangulated, so boundary vertices − 3 DOF; the motion of one driving valley keeps "
+        "about 90 % of the letters (mountains at the sheet's edge fold the other way)"))
 
 
 _ROWS = Param("rows", "int", 4, "rows of panels", lo=1, hi=200)
@@ -318,6 +336,13 @@ PATTERNS = {k.name: k for k in [
                                     note="triangulated: many degrees of freedom; the rigid "
                                          "motion from flat keeps most, not all, letters "
                                          "near the jagged edge")),
+    PatternKind("resch-triangle", "Resch triangle tessellation", (
+        Param("rows", "int", 3, "stars per column", lo=1, hi=100),
+        Param("columns", "int", 3, "columns of stars", lo=1, hi=100),
+        Param("a", "float", 1.0, "side of a tile (a star's side is 2a)", **_POS),
+        Param("fold", "float", 60.0, "fold state: the driving valley's fold angle (degrees, "
+              "0 flat), reached by the rigid-folding simulation", **_FOLD_DEGREES)),
+        _resch_builder, _resch_claim),
 ]}
 
 
@@ -328,8 +353,8 @@ def pattern_names():
 
 def pattern_kind(name):
     try:
-        return PATTERNS[name]
-    except (KeyError, TypeError):
+        return PATTERNS[name] if name in PATTERNS else PATTERNS[name.replace("_", "-")]
+    except (KeyError, TypeError, AttributeError):
         raise InvalidSurfaceError(f"unknown pattern kind {name!r}; valid kinds: "
                                   f"{', '.join(PATTERNS)}") from None
 

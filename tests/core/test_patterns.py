@@ -25,7 +25,13 @@ OTHER = {
     "prismatic-tube": dict(cells=5, a=1.2, b=1.0, angle=55.0, fold=0.35),
     "square-twist": dict(side=1.2, twist=30.0, size=3.5),
     "waterbomb": dict(rows=2, columns=3, fold=40.0),
+    "resch-triangle": dict(rows=2, columns=4, a=1.5, fold=40.0),
 }
+
+#: why each kind claimed not flat-foldable is not: no flat crease pattern (a vertex's sector
+#: angles do not add up to 360°), or developable and Kawasaki but letters that break Maekawa
+NOT_FLAT_BECAUSE = {"eggbox": "not developable", "prismatic-tube": "not developable",
+                    "resch-triangle": "Maekawa"}
 
 
 def _cases():
@@ -36,7 +42,7 @@ def _cases():
 
 def test_every_kind_has_a_second_parameter_set():
     assert set(OTHER) == set(P.pattern_names())
-    assert len(P.pattern_names()) == 8
+    assert len(P.pattern_names()) == 9
 
 
 def _congruence_error(reference, frames):
@@ -94,6 +100,9 @@ def test_claim_flat_foldability(kind, params):
         assert defect <= 1e-9 and kawasaki <= 1e-9, (defect, kawasaki)
         if s.is_flat:                          # letters of a flat crease pattern: Maekawa
             assert _maekawa_ok(s, vs)
+    elif NOT_FLAT_BECAUSE[kind] == "Maekawa":  # a crease pattern, but its letters break it
+        assert defect <= 1e-9 and kawasaki <= 1e-9, (defect, kawasaki)
+        assert not _maekawa_ok(s, vs)
     else:
         assert defect > 1e-3                   # not developable: no flat crease pattern
 

@@ -111,3 +111,19 @@ def test_analyze_says_when_a_claim_disagrees(tmp_path, capsys):
     text = capsys.readouterr().out
     assert "classification: rigid" in text
     assert "claim check: DISAGREES with the verdict" in text
+
+
+def test_resch_triangle_from_the_command_line(tmp_path, capsys):
+    """The kind is reachable by either spelling; the FOLD file has the flat pattern's
+    topology (2 × 2 stars: 23 vertices, 30 triangles, 12 valleys) and its claim."""
+    assert "resch-triangle" in pattern_names()
+    out = tmp_path / "r.fold"
+    assert main(["pattern", "resch_triangle", "--rows", "2", "--columns", "2", "--fold", "0",
+                 "--out", str(out), "--json"]) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert info["vertices"] == 23 and info["claim"]["rigid_foldable"] is True
+    assert info["claim"]["dof"] == 14 - 3 and info["claim"]["flat_foldable"] is False
+    s = io.read(str(out))
+    assert s.n_vertices == 23 and s.n_panels == 30 and s.is_flat
+    assert list(s.assignment).count("V") == 12
+    assert pattern_info(s)["kind"] == "resch-triangle"

@@ -10,6 +10,7 @@ convention of :attr:`Surface.fold_angles` (valley +, mountain −).
   Miura and discretised curved folding (developable and flat-foldable by construction, paper
   §5, Fig. 8a), the eggbox, small test meshes.
 * :mod:`.tessellations` — the further pattern kinds of :mod:`freecad_origami.core.patterns`.
+* :mod:`.resch` — Ron Resch's triangle tessellation (flat), its tiles and stars.
 
 :data:`EXAMPLES` maps a name to a zero-argument callable; :func:`make_example` builds one.
 """

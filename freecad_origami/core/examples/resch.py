@@ -1,0 +1,128 @@
+"""Ron Resch's triangle tessellation (the flat crease pattern).
+
+The pattern lives on the triangular lattice of side ``a``: lattice point (i, j) is
+i·(a, 0) + j·(a/2, a·√3/2). Its triangles are of two classes:
+
+* **tiles** — the downward small triangles (i+1, j), (i+1, j+1), (i, j+1) with
+  i − j ≢ 0 (mod 3): they stay flat panels (in Resch's design they turn about their
+  centres as the sheet folds and close up into its top surface);
+* **stars** — every lattice point (i, j) with i − j ≡ 0 (mod 3) is the first corner of an upward
+  triangle (i, j), (i+2, j), (i, j+2) of side 2a (four small triangles: the three upward
+  ones at its corners and the downward one at its middle). Its three medians divide it into
+  six right triangles (angles 30°, 60°, 90°) about its centre O: the half medians from O to
+  the side midpoints (length a/√3) are mountain creases, the half medians from O to the
+  corners (length 2a/√3) valley creases, and its sides (the tiles' edges) mountains.
+
+Each lattice point is a corner of exactly one star and the midpoint of a side of exactly
+one other, so the stars and the tiles fill the plane (stars 2/3 of the area, tiles 1/3).
+Every interior vertex has degree 6: a star centre (six 60° sectors) or a lattice point
+(sectors 90°, 90°, 60°, 30°, 30°, 60° in turn; opposite sums 180°, so Kawasaki holds);
+Maekawa (|M − V| = 2) holds nowhere: a lattice point has five mountains and one valley, a
+centre three and three, so the sheet does not fold flat with every crease at ±180°.
+
+:func:`resch_triangle` builds ``columns`` × ``rows`` stars on a rectangular block (star
+(p, q) has its corner at lattice point (p − q', p + 2q'), q' = q − ⌊p/2⌋, so its corner
+lies at x = 1.5·a·p, y = (2q + p mod 2)·a·√3/2) and every tile with all three corners on
+those stars.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..surface import Surface
+from ._common import check_int, check_positive
+
+__all__ = ["resch_triangle", "resch_star_corners", "fold_guide"]
+
+
+def resch_star_corners(columns, rows):
+    """Lattice coordinates (i, j) of the corner of every star of the block, column-major."""
+    out = []
+    for p in range(columns):
+        for q in range(rows):
+            qq = q - p // 2
+            out.append((p - qq, p + 2 * qq))
+    return out
+
+
+def resch_triangle(columns=3, rows=3, a=1.0, name="resch-triangle"):
+    """The flat Resch triangle tessellation of ``columns`` × ``rows`` stars with tiles of
+    side ``a`` (see the module docstring). Vertices: the lattice points (in the order they
+    are first met), then the star centres. Letters as described there; ``fold_angle`` NaN
+    (flat pattern). ``metadata["star_centres"]`` lists the centre vertices,
+    ``metadata["tiles"]`` the tile panels' indices."""
+    columns = check_int("columns", columns, 1)
+    rows = check_int("rows", rows, 1)
+    a = check_positive("a", a)
+    corners = resch_star_corners(columns, rows)
+    index, keys = {}, []
+
+    def vid(i, j):
+        if (i, j) not in index:
+            index[i, j] = len(keys)
+            keys.append((i, j))
+        return index[i, j]
+
+    stars = []
+    for i, j in corners:
+        A, B, C = vid(i, j), vid(i + 2, j), vid(i, j + 2)
+        mAB, mBC, mCA = vid(i + 1, j), vid(i + 1, j + 1), vid(i, j + 1)
+        stars.append((A, mAB, B, mBC, C, mCA))
+    on_star = set(index)
+    tiles = []
+    seen = set()
+    for i, j in corners:                       # candidate tiles: around each star
+        for di in range(-2, 3):
+            for dj in range(-2, 3):
+                ti, tj = i + di, j + dj
+                if (ti - tj) % 3 == 0 or (ti, tj) in seen:
+                    continue
+                seen.add((ti, tj))
+                tri = [(ti + 1, tj), (ti + 1, tj + 1), (ti, tj + 1)]
+                if all(t in on_star for t in tri):
+                    tiles.append([index[t] for t in tri])
+    n_lattice = len(keys)
+    P = np.array(keys, dtype=float)
+    X2 = np.column_stack([a * (P[:, 0] + 0.5 * P[:, 1]), a * (math.sqrt(3) / 2) * P[:, 1]])
+    centres = []
+    panels, letters = [], {}
+    for ring in stars:
+        o = n_lattice + len(centres)
+        centres.append(X2[[ring[0], ring[2], ring[4]]].mean(axis=0))
+        for k in range(6):
+            u, v = ring[k], ring[(k + 1) % 6]
+            panels.append([u, v, o])
+            letters[frozenset((u, v))] = "M"                        # side of the star
+            letters[frozenset((o, u))] = "V" if k % 2 == 0 else "M"  # corner V, midpoint M
+    tile_panels = list(range(len(panels), len(panels) + len(tiles)))
+    panels += tiles
+    X = np.column_stack([np.vstack([X2, np.array(centres)]),
+                         np.zeros(n_lattice + len(centres))])
+    surf = Surface(X, panels, name=name)
+    marks = []
+    for e, (u, v) in enumerate(surf.edges):
+        marks.append("B" if surf.is_boundary_edge[e]
+                     else letters.get(frozenset((int(u), int(v))), "M"))
+    out = surf.with_edge_data(assignment=np.array(marks, dtype="<U1"))
+    out.metadata.update({"generator": "resch_triangle", "columns": columns, "rows": rows,
+                         "a": a, "star_centres": list(range(n_lattice, len(X))),
+                         "tiles": tile_panels})
+    return out
+
+
+def fold_guide(surface):
+    """Fold rates per edge that start the folding of :func:`resch_triangle`'s flat pattern on
+    a branch following its letters: valleys (the star's corner half medians) +1, the
+    mountain half medians to the side midpoints −½ and the star sides −√3/2, which closes
+    every lattice vertex to first order (its sides' rate s, its median's m and its valley's
+    v satisfy √3·s = m + v). Boundary edges 0."""
+    E = surface.edges
+    length = np.linalg.norm(surface.vertices[E[:, 0]] - surface.vertices[E[:, 1]], axis=1)
+    a = float(surface.metadata.get("a", 1.0))
+    arm = np.abs(length - a / math.sqrt(3)) < np.abs(length - a)
+    rates = np.where(surface.assignment == "V", 1.0,
+                     np.where(arm, -0.5, -math.sqrt(3) / 2))
+    rates[surface.is_boundary_edge] = 0.0
+    return rates
