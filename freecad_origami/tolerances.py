@@ -401,3 +401,18 @@ JUMP_SLACK = 0.25
 #: while a motion near flat-folded layers (box.fold) grows only 1.21× from frame 1 to 2 and
 #: still 2.4× from the middle to the end, so the stricter proportionality is not asked early
 JUMP_STALL = 0.05
+
+# ---- RESCH TRIANGLE (resch)
+# The folding of the Resch triangle tessellation (core/examples/resch.py fold_resch).
+
+#: the simulation leaves the flat state until its driver is folded this much (degrees); the
+#: continuation in the mean valley angle takes over from there
+RESCH_START_DEG = 1.0
+#: largest step of the mean valley angle (degrees), halved when the corrector fails, down to
+#: the smallest one before the motion is said to stop
+RESCH_STEP_DEG = 3.0
+RESCH_MIN_STEP_DEG = 0.05
+#: Newton iterations of one corrector step (it contracts quadratically: 2–3 are used)
+RESCH_NEWTON_ITERATIONS = 8
+#: a crease within this many degrees of ±180° is folded flat: the motion ends there
+RESCH_FLAT_FOLDED_DEG = 0.5

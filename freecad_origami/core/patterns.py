@@ -232,7 +232,7 @@ def _waterbomb(v):
 
 def _resch_builder(v):
     flat = _resch.resch_triangle(v["columns"], v["rows"], a=v["a"])
-    return _folded(flat, v["fold"], "resch-triangle", guide=_resch.fold_guide(flat))
+    return _resch.fold_resch(flat, v["fold"])
 
 
 def _resch_claim(v):
@@ -340,8 +340,9 @@ PATTERNS = {k.name: k for k in [
         Param("rows", "int", 3, "stars per column", lo=1, hi=100),
         Param("columns", "int", 3, "columns of stars", lo=1, hi=100),
         Param("a", "float", 1.0, "side of a tile (a star's side is 2a)", **_POS),
-        Param("fold", "float", 60.0, "fold state: the driving valley's fold angle (degrees, "
-              "0 flat), reached by the rigid-folding simulation", **_FOLD_DEGREES)),
+        Param("fold", "float", 60.0, "fold state: the mean fold angle of the valleys off the "
+              "sheet's edge (degrees, 0 flat), reached by a rigid folding of every star at once",
+              **_FOLD_DEGREES)),
         _resch_builder, _resch_claim),
 ]}
 

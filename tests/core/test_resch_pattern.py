@@ -158,14 +158,28 @@ def test_the_flex_count_can_fail():
     assert first_order_analysis(stiff).first_order_modes < base
 
 
-def test_fold_parameter_reaches_the_angle_and_keeps_the_panels():
-    flat = P.make_pattern("resch-triangle", rows=2, columns=3, fold=0)
-    folded = P.make_pattern("resch-triangle", rows=2, columns=3, fold=70.0)
+@pytest.mark.parametrize("columns,rows,fold", [(2, 3, 70.0), (3, 3, 120.0), (4, 2, 30.0)])
+def test_fold_parameter_folds_every_star(columns, rows, fold):
+    """``fold`` is the mean fold angle of the valleys with no end on the sheet's edge,
+    measured here on the folded surface; the panels stay congruent to the flat pattern's and
+    every star folds (each inner valley by at least a tenth of the mean)."""
+    flat = P.make_pattern("resch-triangle", rows=rows, columns=columns, fold=0)
+    folded = P.make_pattern("resch-triangle", rows=rows, columns=columns, fold=fold)
     assert folded.n_vertices == flat.n_vertices and not folded.is_flat
-    assert np.degrees(np.abs(folded.fold_angles[folded.foldlines])).max() == \
-        pytest.approx(70.0, abs=0.5)
+    on_edge = np.zeros(flat.n_vertices, bool)
+    on_edge[flat.edges[flat.is_boundary_edge].ravel()] = True
+    inner_v = (flat.assignment == "V") & ~on_edge[flat.edges].any(axis=1)
+    rho = np.degrees(folded.fold_angles[inner_v])
+    assert rho.mean() == pytest.approx(fold, abs=1e-6)
+    assert rho.min() >= 0.1 * fold
     assert _congruence_error(flat, [folded.vertices]) <= 1e-9
-    assert _agreement(flat, folded.vertices) >= 0.85
+    assert _agreement(flat, folded.vertices) >= 0.95
+    assert _agreement(flat, folded.vertices, inner=True) == 1.0
+
+
+def test_fold_beyond_the_motion_is_one_clear_error():
+    with pytest.raises(InvalidSurfaceError, match="fold.*folded flat"):
+        P.make_pattern("resch-triangle", fold=150.0)
 
 
 def test_kind_names_and_bad_parameters():

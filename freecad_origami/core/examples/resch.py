@@ -31,10 +31,15 @@ import math
 
 import numpy as np
 
+import scipy.sparse as sp
+
+from ... import tolerances as tol
+from ...errors import InvalidSurfaceError
+from ..sparse_spd import SPDFactor
 from ..surface import Surface
 from ._common import check_int, check_positive
 
-__all__ = ["resch_triangle", "resch_star_corners", "fold_guide"]
+__all__ = ["resch_triangle", "resch_star_corners", "fold_guide", "fold_resch"]
 
 
 def resch_star_corners(columns, rows):
@@ -126,3 +131,89 @@ def fold_guide(surface):
                      np.where(arm, -0.5, -math.sqrt(3) / 2))
     rates[surface.is_boundary_edge] = 0.0
     return rates
+
+
+def fold_resch(surface, degrees):
+    """The flat pattern ``surface`` of :func:`resch_triangle` folded rigidly until the mean
+    fold angle of its inner valleys (no end on the sheet's edge; all valleys if none) is
+    ``degrees``: every star folds at once, as in Resch's
+    design, where a motion driven by one crease (:func:`~freecad_origami.core.folding.
+    simulate_folding`) folds the stars near the driver first (the sheet has boundary
+    vertices − 3 degrees of freedom).
+
+    Off flat along the second-order branch closest to :func:`fold_guide`'s rates (the
+    simulation, to :data:`~freecad_origami.tolerances.RESCH_START_DEG` on its driver), then
+    a continuation
+    in the mean valley angle: secant predictor, minimum-norm Newton corrector on the
+    rigid-panel constraints (:class:`~freecad_origami.core.folding.RigidPanelModel`) and the
+    mean, to :data:`~freecad_origami.tolerances.STRICT_RESIDUAL` × scale. Raises
+    InvalidSurfaceError when a crease would pass ±180° or panels would cross first."""
+    import warnings
+
+    from ..folding import RigidPanelModel, panels_interpenetrate, simulate_folding
+    degrees = float(degrees)
+    if degrees == 0:
+        return surface
+    model = RigidPanelModel(surface)
+    valleys = np.flatnonzero(surface.assignment[model.foldlines] == "V")
+    on_edge = np.zeros(surface.n_vertices, bool)
+    on_edge[surface.edges[surface.is_boundary_edge].ravel()] = True
+    inner = valleys[~on_edge[model.hinges[valleys]].any(axis=1)]
+    if len(inner):      # the valleys ending on the sheet's edge swing freely: not driven
+        valleys = inner
+    free = model.free_cols
+    tol_abs = tol.STRICT_RESIDUAL * model.scale
+    # off flat: the simulation along the second-order branch closest to fold_guide's rates
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = simulate_folding(surface, to_degrees=tol.RESCH_START_DEG, frames=1,
+                               branch=fold_guide(surface))
+    if len(res.frames) < 2:
+        raise InvalidSurfaceError(f"parameter fold: resch-triangle does not leave its flat "
+                                  f"state rigidly along its letters ({res.message})")
+    X = res.frames[-1].copy()
+
+    def mean_valley(Y):
+        return float(np.mean(model.fold_angles(Y)[valleys]))
+
+    def corrector(Y, target):
+        for _ in range(tol.RESCH_NEWTON_ITERATIONS):
+            g = np.mean([model.fold_angle_gradient(Y, k)[free] for k in valleys], axis=0)
+            A = sp.vstack([model.jacobian(Y), sp.csr_matrix(g[None, :] * model.scale)]).tocsr()
+            r = np.concatenate([model.residual(Y), [(mean_valley(Y) - target) * model.scale]])
+            if np.max(np.abs(r)) <= tol_abs:
+                return Y, True
+            M = (A.T @ A).tocsc()
+            M = M + tol.FOLD_LS_DAMPING * float(np.mean(M.diagonal())) * sp.identity(
+                M.shape[0], format="csc")
+            step = np.zeros(Y.size)
+            step[free] = -np.asarray(SPDFactor(M).solve(A.T @ r)).ravel()
+            Y = Y + step.reshape(Y.shape)
+        return Y, False
+
+    goal = math.radians(degrees)
+    cur, prev = mean_valley(X), None
+    h = math.radians(tol.RESCH_STEP_DEG)
+    while abs(goal - cur) > 0:
+        target = cur + max(-h, min(h, goal - cur))
+        guess = X if prev is None else X + (X - prev[0]) * (target - cur) / (cur - prev[1])
+        Y, ok = corrector(guess, target)
+        if not ok:
+            if h < math.radians(tol.RESCH_MIN_STEP_DEG):
+                raise InvalidSurfaceError(f"parameter fold: resch-triangle does not fold "
+                                          f"rigidly to {degrees:g}° (the motion stops at "
+                                          f"{math.degrees(cur):.1f}°)")
+            h /= 2
+            continue
+        if np.abs(model.fold_angles(Y)).max() >= math.pi - math.radians(
+                tol.RESCH_FLAT_FOLDED_DEG):
+            raise InvalidSurfaceError(f"parameter fold: resch-triangle cannot fold to "
+                                      f"{degrees:g}°: at a mean valley angle of "
+                                      f"{math.degrees(target):.1f}° a crease is folded flat")
+        prev, X, cur = (X, cur), Y, target
+    if panels_interpenetrate(surface, X) is not None:
+        raise InvalidSurfaceError(f"parameter fold: resch-triangle cannot fold to {degrees:g}°:"
+                                  f" its panels would cross")
+    out = surface.with_vertices(X)
+    out.metadata.update(surface.metadata)
+    return out
