@@ -241,8 +241,9 @@ def _resch_claim(v):
     return Claim(False, True, False, dof=n_boundary - 3, note=(
         "developable and Kawasaki at every vertex, but no interior vertex keeps Maekawa "
         "(lattice points 5 M + 1 V, star centres 3 + 3), so it does not fold flat with "
-        "every crease at ±180°; triangulated, so boundary vertices − 3 DOF; the motion of one driving valley keeps "
-        "about 90 % of the letters (mountains at the sheet's edge fold the other way)"))
+        "every crease at ±180°; triangulated: boundary vertices − 3 DOF; folded with every "
+        "star at once (the fold parameter) it keeps most letters, the creases at the sheet's "
+        "edge swinging freely"))
 
 
 _ROWS = Param("rows", "int", 4, "rows of panels", lo=1, hi=200)
