@@ -2,7 +2,6 @@
 surface (counts, degrees, sector angles, letters), its flat-foldability conditions, and its
 rigid folding checked by the folding simulation (core/folding.py) and the independent
 bar-and-joint count of flexes (core/rigidity.py), never by the generator's formulas."""
-import itertools
 import math
 import warnings
 
@@ -14,6 +13,7 @@ from freecad_origami.core.examples.resch import fold_guide, resch_triangle
 from freecad_origami.core.folding import simulate_folding
 from freecad_origami.core.rigidity import first_order_analysis
 from freecad_origami.errors import InvalidSurfaceError
+from test_patterns import _congruence_error
 
 #: (columns, rows) → vertices, panels, edges, M, V, B (counted on the built surfaces)
 COUNTS = {(1, 1): (7, 6, 12, 3, 3, 6), (2, 2): (23, 30, 52, 26, 12, 14),
@@ -85,18 +85,6 @@ def test_flat_state_kawasaki_holds_maekawa_does_not():
         assert (m, vv) in ((5, 1), (3, 3))
     claim = P.pattern_kind("resch-triangle").claim({})
     assert not claim.flat_foldable and claim.rigid_foldable
-
-
-def _congruence_error(reference, frames):
-    X0 = reference.vertices
-    worst = 0.0
-    for p in reference.panels:
-        pairs = np.array(list(itertools.combinations(p, 2)))
-        d0 = np.linalg.norm(X0[pairs[:, 0]] - X0[pairs[:, 1]], axis=1)
-        for X in frames:
-            d = np.linalg.norm(X[pairs[:, 0]] - X[pairs[:, 1]], axis=1)
-            worst = max(worst, float(np.abs(d - d0).max() / d0.max()))
-    return worst
 
 
 def _agreement(s, X, inner=False):
