@@ -31,11 +31,8 @@ import math
 
 import numpy as np
 
-import scipy.sparse as sp
-
 from ... import tolerances as tol
 from ...errors import InvalidSurfaceError
-from ..sparse_spd import SPDFactor
 from ..surface import Surface
 from ._common import check_int, check_positive
 
@@ -150,7 +147,10 @@ def fold_resch(surface, degrees):
     InvalidSurfaceError when a crease would pass ±180° or panels would cross first."""
     import warnings
 
+    import scipy.sparse as sp      # here: building or reading a flat pattern needs no scipy
+
     from ..folding import RigidPanelModel, panels_interpenetrate, simulate_folding
+    from ..sparse_spd import SPDFactor
     degrees = float(degrees)
     if degrees == 0:
         return surface
