@@ -207,7 +207,7 @@ def make_pattern_object(doc, kind, name="Pattern", label=None, scale=None, **par
     with OrigamiPattern.new_object(doc, name) as obj:
         obj.Proxy._refusing = True                # checked together above, not one by one
         try:
-            obj.PatternKind = kind                # adds the kind's parameter properties
+            obj.PatternKind = k.name              # adds the kind's parameter properties
             obj.Label = label or k.name
             if scale is not None:
                 obj.Scale = float(scale)

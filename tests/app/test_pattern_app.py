@@ -50,6 +50,19 @@ class TestPatternObject(unittest.TestCase):
             self.assertEqual(obj.DegreesOfFreedom,
                              -1 if claim["dof"] is None else claim["dof"], kind)
 
+    def test_resch_triangle_by_either_spelling(self):
+        obj = api.make_pattern(self.doc, "resch_triangle", rows=2, columns=2, fold=0)
+        self.assertEqual(obj.PatternKind, "resch-triangle")
+        self.assertEqual((obj.NumVertices, obj.NumPanels), (23, 30))
+        self.assertEqual(obj.DegreesOfFreedom, 14 - 3)     # boundary vertices − 3
+        self.assertFalse(obj.FlatFoldable)
+        self.assertTrue(obj.RigidFoldable)
+        self.assertEqual(np.ptp(_X(obj)[:, 2]), 0.0)        # flat
+        obj.Fold = 50.0
+        self.doc.recompute()
+        self.assertGreater(np.ptp(_X(obj)[:, 2]), 1.0)      # folded (Scale 10)
+        self.assertEqual(obj.NumVertices, 23)
+
     def test_lazy_api_name(self):
         self.assertIs(origami_app.make_pattern, api.make_pattern)
 
