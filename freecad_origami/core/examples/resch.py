@@ -133,18 +133,18 @@ def fold_guide(surface):
 def fold_resch(surface, degrees):
     """The flat pattern ``surface`` of :func:`resch_triangle` folded rigidly until the mean
     fold angle of its inner valleys (no end on the sheet's edge; all valleys if none) is
-    ``degrees``: every star folds at once, as in Resch's
-    design, where a motion driven by one crease (:func:`~freecad_origami.core.folding.
-    simulate_folding`) folds the stars near the driver first (the sheet has boundary
-    vertices − 3 degrees of freedom).
+    ``degrees``. Every star folds at once, as in Resch's design; a motion driven by one
+    crease (:func:`~freecad_origami.core.folding.simulate_folding`) folds the stars near
+    its driver first, since the sheet has boundary vertices − 3 degrees of freedom.
 
     Off flat along the second-order branch closest to :func:`fold_guide`'s rates (the
     simulation, to :data:`~freecad_origami.tolerances.RESCH_START_DEG` on its driver), then
-    a continuation
-    in the mean valley angle: secant predictor, minimum-norm Newton corrector on the
-    rigid-panel constraints (:class:`~freecad_origami.core.folding.RigidPanelModel`) and the
-    mean, to :data:`~freecad_origami.tolerances.STRICT_RESIDUAL` × scale. Raises
-    InvalidSurfaceError when a crease would pass ±180° or panels would cross first."""
+    a continuation in the mean valley angle: secant predictor, Newton corrector (damped
+    least squares, so the smallest step) on the rigid-panel constraints
+    (:class:`~freecad_origami.core.folding.RigidPanelModel`) and the mean, to
+    :data:`~freecad_origami.tolerances.STRICT_RESIDUAL` × scale. Raises InvalidSurfaceError
+    when the start or a step fails, a crease reaches ±180° first, or the panels of the
+    folded state cross."""
     import warnings
 
     import scipy.sparse as sp      # here: building or reading a flat pattern needs no scipy
