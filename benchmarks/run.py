@@ -81,6 +81,7 @@ PLAN = {
     "analysis_modes": (["miura-folded", "sphere"], ["snub"], True),
     "analysis": (["miura-folded", "sphere"], ["snub", "BoxPleatPyramid", "BoxPleatTessellation"],
                  True),
+    "analysis_cpu": (["miura-folded"], ["BoxPleatPyramid", "BoxPleatTessellation"], False),
     "rigidity": (["miura-folded", "sphere"], [], True),
     "folding_step": (["miura-folded"], [], True),
     "thick_panels": (["miura-folded", "sphere"], [], False),
@@ -99,7 +100,8 @@ QUICK_PLAN = {
 
 #: per-worker time limits of the full run (seconds); larger sizes of a (measure, family) are
 #: skipped once one size timed out
-TIMEOUTS = {"analysis": 45.0, "analysis_modes": 60.0, ("analysis", "BoxPleatPyramid"): 180.0}
+TIMEOUTS = {"analysis": 45.0, "analysis_modes": 60.0, ("analysis", "BoxPleatPyramid"): 180.0,
+            "analysis_cpu": 120.0}
 
 #: largest sweep size of the default full run (keeps it near 15 minutes on the 2-core machine;
 #: ``--sizes`` overrides): thick panels are linear, ~5 ms per panel
@@ -409,6 +411,27 @@ class AnalysisModes(Analysis):
     continuation = False
 
 
+class AnalysisCPU(Analysis):
+    """analyze() timed in CPU seconds of this process (``time.process_time``) instead of
+    wall-clock: on the shared, loaded machine the CPU time is the fair figure for comparing
+    runs (issue 14's "no real file over 5 s", issue 16's "no cliff" ratio of 1,024 to 2,500
+    Miura vertices). The threads are pinned to one (``--threads``), so CPU ≈ work."""
+    dense_ok = False
+
+    def run(self, ctx):
+        import warnings
+        from freecad_origami.core.analysis import analyze
+        t = time.process_time()
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            rep = analyze(ctx["surface"], continuation=True)
+        dt = time.process_time() - t
+        ctx["result"] = {"classification": rep.classification, "dof": int(rep.dof),
+                         "first_order_modes": int(rep.first_order_modes),
+                         "clock": "process CPU seconds"}
+        return dt
+
+
 class Rigidity(Measure):
     def setup(self, surface, load, impl):
         return {"surface": surface, "load": load, "method": "dense" if impl == "dense" else "auto"}
@@ -509,6 +532,7 @@ MEASURES = {
     "drag_step": DragStep(),
     "analysis": Analysis(),
     "analysis_modes": AnalysisModes(),
+    "analysis_cpu": AnalysisCPU(),
     "rigidity": Rigidity(),
     "folding_step": FoldingStep(),
     "thick_panels": ThickPanels(),

@@ -401,3 +401,32 @@ JUMP_SLACK = 0.25
 #: while a motion near flat-folded layers (box.fold) grows only 1.21× from frame 1 to 2 and
 #: still 2.4× from the middle to the end, so the stricter proportionality is not asked early
 JUMP_STALL = 0.05
+
+# ---- ANALYSIS SPEED, ROUND 2 (tess)
+# Block inverse iteration for the sparse first order (core/kinematics/hinge.py).
+
+#: block iterations before the Ritz values are compared (the first comparison is after
+#: BLOCK_ITERATIONS_MIN − 1 and BLOCK_ITERATIONS_MIN solves), and the most tried before the
+#: Lanczos search takes over
+BLOCK_ITERATIONS_MIN = 3
+BLOCK_ITERATIONS_MAX = 6
+#: a Ritz value between the cut and the search limit has settled when it moved by at most
+#: this (relative) in one iteration: the count at the cut cannot change any more
+BLOCK_RITZ_STABLE = 1e-2
+#: the block's Ritz values are counted from the eigenvalues of its k × k Gram matrix (cheap)
+#: only when the cut is above this × σ_max: those resolve √eps · σ_max ≈ 1.5e-8 σ_max, so
+#: three decades of margin; below it the SVD of C·Q counts
+BLOCK_GRAM_CUT = 1e-5
+
+# The folding corrector (core/folding.py).
+
+#: a Newton step of the corrector that moved the vertices by at most this × the model scale
+#: leaves the Jacobian nearly unchanged: the next iteration tries the factorisation of the
+#: normal equations it has (a chord step) before factorising again
+FOLD_CHORD_STEP_REL = 1e-4
+#: a chord step is kept when it cut the residual at least this much (a Newton step near the
+#: solution cuts it 10⁻⁴–10⁻⁵ on the real files); otherwise it is made again with a fresh
+#: factorisation, so a stale factor never slows the corrector down or fails it
+FOLD_CHORD_CONTRACTION = 1e-2
+#: relative slack when comparing step sizes made by repeated halving (rounding only)
+STEP_SIZE_SLACK = 1e-9

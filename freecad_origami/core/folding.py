@@ -37,7 +37,9 @@ import scipy.sparse.linalg as spla
 
 from ..errors import InvalidSurfaceError, OrigamiError, OrigamiWarning
 from ..results import Result, jsonable
-from .kinematics import Branch, locally_flat_vertices, singular_branches
+from .interpenetration import panels_interpenetrate
+from .kinematics import (Branch, hinge_rates_to_vertex_velocities, locally_flat_vertices,
+                         singular_branches)
 from .linalg import numerical_rank
 from .sparse_spd import SPDFactor, ordering
 from .. import tolerances as tol
@@ -295,54 +297,6 @@ def panel_distance_error(surface, X, reference=None):
     return worst
 
 
-# ===================================================================== first-order tools
-def hinge_rates_to_vertex_velocities(surface, rho_dot, X=None, root=0):
-    """Vertex velocities (V, 3) of the hinge motion with fold-angle rates ``rho_dot`` (E_in,),
-    panel ``root`` fixed.
-
-    The panel twists are propagated over a spanning tree of the dual graph: across foldline
-    (u, v) with f left of u→v, (ω_f − ω_g, v_f − v_g) = ρ̇ (t, x_u × t), t the unit direction
-    u→v. A vertex's velocity is the mean over its panels of v_f + ω_f × x (they agree when
-    ``rho_dot`` is a first-order mode).
-    """
-    X = surface.vertices if X is None else np.asarray(X, float)
-    fl = surface.foldlines
-    uv = surface.edges[fl]
-    fp = surface.edge_panels[fl]
-    rho_dot = np.asarray(rho_dot, float)
-    t = X[uv[:, 1]] - X[uv[:, 0]]
-    t /= np.linalg.norm(t, axis=1, keepdims=True)
-    lin = np.cross(X[uv[:, 0]], t)
-    F = surface.n_panels
-    nbrs = [[] for _ in range(F)]
-    for k in range(len(fl)):
-        f, g = fp[k]
-        nbrs[f].append((g, k, -1.0))   # ξ_g = ξ_f − ρ̇ s
-        nbrs[g].append((f, k, +1.0))   # ξ_f = ξ_g + ρ̇ s
-    om = np.zeros((F, 3))
-    vl = np.zeros((F, 3))
-    seen = np.zeros(F, dtype=bool)
-    seen[root] = True
-    stack = [root]
-    while stack:
-        f = stack.pop()
-        for g, k, sgn in nbrs[f]:
-            if not seen[g]:
-                seen[g] = True
-                om[g] = om[f] + sgn * rho_dot[k] * t[k]
-                vl[g] = vl[f] + sgn * rho_dot[k] * lin[k]
-                stack.append(g)
-    H = surface.halfedges
-    hp = surface.halfedge_panel
-    x = X[H[:, 0]]
-    vel = vl[hp] + np.cross(om[hp], x)
-    out = np.zeros_like(X)
-    np.add.at(out, H[:, 0], vel)
-    cnt = np.bincount(H[:, 0], minlength=len(X)).astype(float)
-    cnt[cnt == 0] = 1.0
-    return out / cnt[:, None]
-
-
 # ================================================================ Newton machinery
 def _normal_ordering(model):
     """Fill-reducing ordering of the corrector's normal equations (None below
@@ -359,14 +313,15 @@ def _normal_ordering(model):
     return perm
 
 
-def _ls_solver(A, damping=tol.FOLD_LS_DAMPING, perm=None):
+def _ls_solver(A, damping=tol.FOLD_LS_DAMPING, perm=None, method="auto"):
     """Factorise the least-squares problem A x ≈ rhs once; returns ``solve(rhs) -> x``.
 
     Sparse normal equations with a tiny Levenberg damping (keeps redundant/near-singular
     directions from blowing up). The damped normal matrix is symmetric positive definite:
     it is factorised as an LDLᵀ (:class:`SPDFactor`) with the symmetric ordering ``perm``
     (:func:`_normal_ordering`; None: :class:`SPDFactor` chooses), the general LU of
-    ``spsolve`` being the fallback."""
+    ``spsolve`` being the fallback. ``method`` is :class:`SPDFactor`'s ('dense': a dense
+    Cholesky at any order, the benchmark's reference; the ordering is then not used)."""
     A = sp.csr_matrix(A)
     M = (A.T @ A).tocsc()
     d = M.diagonal()
@@ -374,7 +329,7 @@ def _ls_solver(A, damping=tol.FOLD_LS_DAMPING, perm=None):
     M = M + mu * sp.identity(M.shape[0], format="csc")
     M.eliminate_zeros()
     try:
-        lu = SPDFactor(M, perm=perm)
+        lu = SPDFactor(M, perm=None if method == "dense" else perm, method=method)
     except RuntimeError:  # exactly singular (mu = 0): the general LU decides
         return lambda rhs: np.asarray(spla.spsolve(M, A.T @ rhs)).ravel()
     return lambda rhs: np.asarray(lu.solve(A.T @ rhs)).ravel()
@@ -396,14 +351,15 @@ def _wrap(a):
     return (a + math.pi) % (2 * math.pi) - math.pi
 
 
-def _tangent(model, X, k, solve=None):
+def _tangent(model, X, k, solve=None, method="auto"):
     """Unit-driver-rate tangent: J t = 0, ∇ρ_k · t = 1 (free columns), as (V, 3).
 
     ``solve``: a factorisation (:func:`_ls_solver`) of the augmented Jacobian at a point
     next to X (the corrector's last one: it differs from X by the last, tiny Newton step,
     plenty for a predictor); default: factorise at X."""
     if solve is None:
-        solve = _ls_solver(_augmented(model, X, k, None)[0], perm=_normal_ordering(model))
+        solve = _ls_solver(_augmented(model, X, k, None)[0], perm=_normal_ordering(model),
+                           method=method)
     rhs = np.zeros(model.n_rows + 1)
     rhs[-1] = model.scale  # row was scaled by s
     t = solve(rhs)
@@ -418,15 +374,40 @@ def _newton(model, X, k, target, tol_abs, max_iter=8):
     return _corrector(model, X, k, target, tol_abs, max_iter)[:4]
 
 
-def _corrector(model, X, k, target, tol_abs, max_iter=8):
+def _corrector(model, X, k, target, tol_abs, max_iter=8, memo=None, method="auto",
+               chord=False):
     """:func:`_newton`, also returning the factorisation (:func:`_ls_solver`) of its last
-    corrector step (None if X needed none), reused for the next predictor."""
+    corrector step (None if X needed none), reused for the next predictor.
+
+    ``memo`` (a list, empty the first time): the iterates of a call from this same start
+    (X, k, target) are recorded there, and a later call with the list replays them instead
+    of computing them again, whatever its ``tol_abs`` — the iteration is deterministic, so
+    a looser target stops at the iterate a fresh computation would stop at, with the same
+    factorisation for the next predictor. ``chord``: reuse the factorisation after a small
+    step (see the loop; the corrector then stops closer to ``tol_abs`` than Newton's
+    quadratic overshoot would)."""
     X = X.copy()
     hist = []
     solve = None
+    moved = math.inf                 # size of the last Newton step (max |Δx|)
+    memo = [] if memo is None else memo
+    ahead = None                     # (A, r) at X, evaluated by a chord step's check
+    at_floor = False                 # a fresh factorisation did no better than a chord step
+
+    def shifted(X, dx):
+        step = np.zeros(3 * len(X))
+        step[model.free_cols] = dx
+        return X + step.reshape(-1, 3)
+
     for it in range(max_iter + 1):
-        A, r = _augmented(model, X, k, target)
-        res = float(np.max(np.abs(r)))
+        A = r = None
+        if it < len(memo):
+            X, res = memo[it]["X"], memo[it]["res"]
+        else:
+            A, r = ahead if ahead is not None else _augmented(model, X, k, target)
+            res = float(np.max(np.abs(r)))
+            memo.append({"X": X, "res": res})
+        ahead = None
         hist.append(res)
         if not np.isfinite(res):
             return X, False, it, hist, solve
@@ -438,11 +419,36 @@ def _corrector(model, X, k, target, tol_abs, max_iter=8):
             # not converging quadratically (or at all): give up, caller halves the step
             if it >= 3:
                 break
-        solve = _ls_solver(A, perm=_normal_ordering(model))
-        dx = solve(-r)
-        step = np.zeros(3 * len(X))
-        step[model.free_cols] = dx
-        X = X + step.reshape(-1, 3)
+        if "dx" in memo[it]:
+            solve, dx = memo[it]["solve"], memo[it]["dx"]
+        else:
+            if A is None:
+                A, r = _augmented(model, X, k, target)
+            dx = None
+            chord_res = math.inf
+            if chord and solve is not None and moved <= tol.FOLD_CHORD_STEP_REL * model.scale:
+                # the last step moved X by ≤ FOLD_CHORD_STEP_REL × scale: the factorised
+                # Jacobian is this one to about that relative size, so a chord step with it
+                # contracts nearly like a Newton step (the factorisation is most of an
+                # iteration). Kept if it cut the residual FOLD_CHORD_CONTRACTION-fold, or
+                # once a fresh factorisation did no better than a chord step (the residual
+                # is at the floor the data allow); else the step is made again with a
+                # fresh factorisation
+                dx = solve(-r)
+                if not at_floor:
+                    ahead = _augmented(model, shifted(X, dx), k, target)
+                    chord_res = float(np.max(np.abs(ahead[1])))
+                    if chord_res > tol.FOLD_CHORD_CONTRACTION * res:
+                        dx = ahead = None
+            if dx is None:
+                solve = _ls_solver(A, perm=_normal_ordering(model), method=method)
+                dx = solve(-r)
+                if math.isfinite(chord_res):
+                    ahead = _augmented(model, shifted(X, dx), k, target)
+                    at_floor = float(np.max(np.abs(ahead[1]))) > 0.5 * chord_res
+            memo[it]["solve"], memo[it]["dx"] = solve, dx
+        moved = float(np.max(np.abs(dx))) if len(dx) else 0.0
+        X = shifted(X, dx)
     return X, False, max_iter, hist, solve
 
 
@@ -536,7 +542,8 @@ def _assignment_signs(surface):
 def simulate_folding(surface, *, to_degrees=None, frames=20, driver=None, branch=None,
                      mirror=False, max_steps=2000, step_degrees=2.0, flat_tol_degrees=0.5,
                      check_rank=None, check_collisions=True, stop_at_flat_folded=True,
-                     reference=None, pin_panel=0, residual_tol=None, frame_check=None):
+                     reference=None, pin_panel=0, residual_tol=None, frame_check=None,
+                     grow_steps=False, model=None, linear_solver="auto"):
     """Follow the rigid folding motion of ``surface`` (a finitely flexible surface).
 
     Parameters
@@ -586,6 +593,28 @@ def simulate_folding(surface, *, to_degrees=None, frames=20, driver=None, branch
         Called with the :class:`FoldingResult` after each output frame; a non-empty string
         it returns stops the motion there (``stopped_because`` 'stopped', the string is the
         message). The analysis stops a motion as soon as its frames show a jump.
+    grow_steps : bool
+        Work economically where only evidence of a motion is needed (the analysis): start
+        each internal step at twice the last accepted step (at most ``step_degrees``)
+        instead of at the full step, so where the corrector needs small steps (a drawing
+        only rigid-foldable to its precision) the step sizes that just failed are not all
+        tried again at every step; and let the corrector reuse its factorisation after a
+        small step (a chord step, kept only when it cuts the residual
+        FOLD_CHORD_CONTRACTION-fold). The frames then meet the same residual target but
+        differ from the default's: the path differs near a bifurcation (the default goes
+        back to the full step, landing on the frame target in one step), and a chord step
+        stops just under the target where Newton overshoots it by decades, which near
+        flat-folded states is the difference between 1e-8 and 1e-7 in the fold angles.
+    model : RigidPanelModel, optional
+        A model of this surface (``reference`` and ``pin_panel`` as given here) to reuse:
+        several simulations from one state (the analysis' strict and looser runs along each
+        branch) then build it, its corrector ordering, the branch velocities and the first
+        step off a flat state once. The results are those of a fresh model.
+    linear_solver : 'auto', 'dense' or 'sparse'
+        How the corrector's normal equations are factorised (:class:`~freecad_origami.core.
+        sparse_spd.SPDFactor`'s ``method``): 'dense' is the reference the benchmark compares
+        against (a dense Cholesky at any size), 'sparse' never dense, 'auto' dense only for
+        small models.
 
     Returns
     -------
@@ -593,10 +622,19 @@ def simulate_folding(surface, *, to_degrees=None, frames=20, driver=None, branch
     """
     if surface.n_panels < 2 or len(surface.foldlines) == 0:
         raise OrigamiError("simulate_folding: the surface has no foldlines")
+    if linear_solver not in SPDFactor.METHODS:
+        raise OrigamiError(f"simulate_folding: linear_solver must be one of "
+                           f"{', '.join(SPDFactor.METHODS)}, not {linear_solver!r}")
     frames = int(frames)
     if frames < 1:
         raise OrigamiError(f"simulate_folding: frames must be ≥ 1, got {frames}")
-    model = RigidPanelModel(surface, reference=reference, pin_panel=pin_panel)
+    if model is None:
+        model = RigidPanelModel(surface, reference=reference, pin_panel=pin_panel)
+    elif model.surface is not surface or model.pin_panel != pin_panel or (
+            reference is not None and not np.array_equal(model.reference, reference)):
+        raise OrigamiError("simulate_folding: the model given is not one of this surface "
+                           "with this reference and pin_panel")
+    memo = model.__dict__.setdefault("_memo", {})
     X = np.array(surface.vertices, dtype=float)
     s = model.scale
     # corrector target: STRICT_RESIDUAL × scale, but not below the round-off of the coordinates
@@ -659,13 +697,17 @@ def simulate_folding(surface, *, to_degrees=None, frames=20, driver=None, branch
                                f"the chosen branch")
         direction = 1.0 if rate[k] > 0 else -1.0
         # driver rate +1: X + h·vel moves the driver by h for either sign of h
-        vel = hinge_rates_to_vertex_velocities(surface, rate / rate[k], X,
-                                               root=pin_panel or 0)
+        unit = rate / rate[k]
+        key = ("velocity", unit.tobytes(), pin_panel or 0)
+        if key not in memo:
+            memo[key] = hinge_rates_to_vertex_velocities(surface, unit, X,
+                                                         root=pin_panel or 0)
+        vel = memo[key]
     else:
         k = _resolve_driver(surface, driver) if driver is not None else \
             int(np.argmax(np.abs(rho0)))
         if branch is not None and np.any(signs != 0):
-            t = _tangent(model, X, k)
+            t = _tangent(model, X, k, method=linear_solver)
             # rates of all folds along the tangent: choose the sign matching `signs`
             dr = np.array([model.fold_angle_gradient(X, j) @ t.ravel()
                            for j in range(len(model.foldlines))])
@@ -709,7 +751,10 @@ def simulate_folding(surface, *, to_degrees=None, frames=20, driver=None, branch
     if is_flat:
         h = math.radians(min(step_degrees, 1.0)) * direction
         Xp = X + h * vel
-        Xn, ok, it, hist, solve = _corrector(model, Xp, k, start + h, tol_abs, max_iter=12)
+        first = memo.setdefault(("first step", key, k, h, linear_solver, grow_steps), [])
+        Xn, ok, it, hist, solve = _corrector(model, Xp, k, start + h, tol_abs, max_iter=12,
+                                             memo=first, method=linear_solver,
+                                             chord=grow_steps)
         if not ok:
             res.stopped_because = "failure"
             res.message = (f"could not leave the flat state along the chosen branch "
@@ -725,6 +770,7 @@ def simulate_folding(surface, *, to_degrees=None, frames=20, driver=None, branch
     steps = 0
     rho_prev = model.fold_angles(X)
     h_max = math.radians(step_degrees)
+    h_next = h_max               # the step to try first: twice the last accepted one
     for fi, ft in enumerate(frame_targets):
         stop = None
         while abs(ft - cur) > tol.ANGLE_REACHED:
@@ -732,20 +778,31 @@ def simulate_folding(surface, *, to_degrees=None, frames=20, driver=None, branch
                 stop = "failure"
                 res.message = f"max_steps={max_steps} reached"
                 break
-            h = math.copysign(min(h_max, abs(ft - cur)), ft - cur)
+            h0 = min(h_max, abs(ft - cur))
+            # the smallest step tried is h0 / 2⁷ (eight halvings from h0); with
+            # ``grow_steps`` a step starts at twice the last accepted size instead of at h0
+            # again, so the sizes that just failed are not all tried again at every step
+            h_min = h0 * 0.5 ** 7
+            h = math.copysign(max(min(h0, h_next), h_min) if grow_steps else h0, ft - cur)
             ok = False
-            t = _tangent(model, X, k, solve)
-            for _halving in range(8):
+            t = _tangent(model, X, k, solve, method=linear_solver)
+            while True:
                 Xp = X + h * t
-                Xn, ok, it, hist, solve_n = _corrector(model, Xp, k, cur + h, tol_abs)
+                Xn, ok, it, hist, solve_n = _corrector(model, Xp, k, cur + h, tol_abs,
+                                                       method=linear_solver,
+                                                       chord=grow_steps)
                 if ok:
                     # a jump to another branch shows up as a large corrector move
                     move = np.linalg.norm(Xn - Xp) / max(np.linalg.norm(h * t), tol.TINY)
                     if move < 0.5 or abs(h) < tol.MIN_STEP_RAD:
                         break
                     ok = False
+                if abs(h) * 0.5 < h_min * (1.0 - tol.STEP_SIZE_SLACK):
+                    break
                 h *= 0.5
             steps += 1
+            if ok:
+                h_next = min(h_max, 2.0 * abs(h))
             if not ok:
                 stop = "failure"
                 res.message = (f"corrector failed near driver angle "
@@ -820,78 +877,3 @@ def _nullity(model, X, rel=tol.NULLITY_REL):
     M = (J.T @ J).toarray()
     sv = np.sqrt(np.maximum(np.linalg.eigvalsh(M), 0.0))
     return int(len(sv) - numerical_rank(sv, rel, refine=False).rank)
-
-
-# ==================================================================== interpenetration
-def _panel_triangles(surface):
-    tris, owner = [], []
-    for f, p in enumerate(surface.panels):
-        for i in range(1, len(p) - 1):
-            tris.append((p[0], p[i], p[i + 1]))
-            owner.append(f)
-    return np.array(tris, dtype=np.int64), np.array(owner, dtype=np.int64)
-
-
-def panels_interpenetrate(surface, X, rel=tol.TOUCH_REL):
-    """A cheap check for panels crossing: returns a pair of panel indices whose (fan)
-    triangles intersect properly (an edge of one strictly pierces the other), or None.
-    Panels sharing an edge are skipped (they meet at their hinge); touching within ``rel``
-    times the scale is not crossing. Convex panels assumed (fan triangulation)."""
-    from scipy.spatial import cKDTree
-    X = np.asarray(X, float)
-    T, owner = _panel_triangles(surface)
-    if len(T) < 2:
-        return None
-    P = X[T]                       # (n, 3, 3)
-    c = P.mean(axis=1)
-    rad = np.max(np.linalg.norm(P - c[:, None, :], axis=2), axis=1)
-    tree = cKDTree(c)
-    pairs = tree.query_pairs(2.0 * float(rad.max()), output_type="ndarray")
-    if len(pairs) == 0:
-        return None
-    i, j = pairs[:, 0], pairs[:, 1]
-    keep = owner[i] != owner[j]
-    keep &= np.linalg.norm(c[i] - c[j], axis=1) <= rad[i] + rad[j]
-    # panels sharing an edge (two vertices) meet at a hinge and cannot cross properly;
-    # panels sharing only a vertex are tested (contact at the vertex is not a strict crossing)
-    F = surface.n_panels
-    hp = surface.halfedge_panel
-    inc = sp.csr_matrix((np.ones(len(hp)), (hp, surface.halfedges[:, 0])),
-                        shape=(F, surface.n_vertices))
-    adj = (inc @ inc.T).tocsr()
-    share = np.asarray(adj[owner[i], owner[j]]).ravel() >= 2
-    keep &= ~share
-    eps = rel * surface.scale
-    idx = np.flatnonzero(keep)
-    if len(idx) == 0:
-        return None
-    A, B = P[i[idx]], P[j[idx]]
-    hit = np.zeros(len(idx), dtype=bool)
-    for k in range(3):
-        hit |= _seg_tri(A[:, k], A[:, (k + 1) % 3], B, eps)
-        hit |= _seg_tri(B[:, k], B[:, (k + 1) % 3], A, eps)
-    if hit.any():
-        n = idx[int(np.flatnonzero(hit)[0])]
-        return int(owner[i[n]]), int(owner[j[n]])
-    return None
-
-
-def _seg_tri(a, b, T, eps):
-    """Vectorised: does segment a_k b_k pierce triangle T_k properly? a, b: (n, 3),
-    T: (n, 3, 3). The ends must lie strictly (beyond eps) on opposite sides of the plane and
-    the piercing point strictly inside: touching is not crossing."""
-    n = np.cross(T[:, 1] - T[:, 0], T[:, 2] - T[:, 0])
-    nn = np.linalg.norm(n, axis=1)
-    good = nn > 0
-    n = n / np.where(good, nn, 1.0)[:, None]
-    da = np.einsum("ij,ij->i", a - T[:, 0], n)
-    db = np.einsum("ij,ij->i", b - T[:, 0], n)
-    straddle = ((da > eps) & (db < -eps)) | ((da < -eps) & (db > eps))
-    denom = np.where(straddle, da - db, 1.0)
-    sgm = np.where(straddle, da / denom, 0.0)
-    q = a + sgm[:, None] * (b - a)
-    inside = good & straddle
-    for k in range(3):
-        e = T[:, (k + 1) % 3] - T[:, k]
-        inside &= np.einsum("ij,ij->i", np.cross(e, q - T[:, k]), n) >= eps
-    return inside

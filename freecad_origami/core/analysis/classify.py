@@ -30,9 +30,9 @@ import numpy as np
 
 from ...errors import OrigamiError, OrigamiWarning, SolverError
 from ... import tolerances as tol
-from ..folding import hinge_rates_to_vertex_velocities
 from ..kinematics import (FORMS_MAX, Budget, auto_rank_tol, compatibility_matrix,
                           cone_branches_local, degenerate_hole_rows, first_order,
+                          hinge_rates_to_vertex_velocities,
                           locally_flat_vertices, quadratic_cone_branches, second_order_forms,
                           second_order_tol, surface_precision)
 from ..rigidity import first_order_analysis

@@ -207,12 +207,13 @@ def try_branches(surface, branches, prec, budget, tries=BRANCHES_TRIED_MAX):
     branches may fold along some and not others (or the start may jump off one); 'no
     finite motion' is said only after each was tried. ``info['branches_tried']`` counts."""
     info, best = {}, branches[0]
+    shared = {}         # one folding model (and its caches) for every run from this state
     for i, b in enumerate(branches[:max(1, tries)]):
         budget.check("continuation (folding simulation)", f"{i} branch(es) tried")
         # above LOOSE_PRECISION_MAX the looser run is only reported, and only the first
         # branch's report is kept: the others skip it
         ok, info = singular_continuation(surface, b.rates, given=b, precision=prec,
-                                         report_loose=i == 0)
+                                         report_loose=i == 0, shared=shared)
         info["branches_tried"] = i + 1
         if ok:
             return True, info, b
@@ -223,7 +224,7 @@ def try_branches(surface, branches, prec, budget, tries=BRANCHES_TRIED_MAX):
 
 
 def singular_continuation(surface, branch_rates, n_frames=4, degrees=6.0, given=None,
-                          precision=0.0, report_loose=True):
+                          precision=0.0, report_loose=True, shared=None):
     """Fold a singular (flat or partly flat) state a few degrees along a second-order
     branch with :func:`~freecad_origami.core.folding.simulate_folding`; (ok, info).
 
@@ -246,10 +247,14 @@ def singular_continuation(surface, branch_rates, n_frames=4, degrees=6.0, given=
     whose displacement did not grow (``jump``) is the verdict. ``info`` says which target
     was used (``residual_tol``, ``strict``), how far it folded (``degrees``) and, for the
     looser one, why the strict one failed. ``report_loose=False`` skips the looser run
-    where it would only be reported (precision above LOOSE_PRECISION_MAX).
+    where it would only be reported (precision above LOOSE_PRECISION_MAX). ``shared`` (a
+    dict): the folding model kept there is reused by the runs from this state (the looser
+    run replays the strict one's first step instead of computing it again).
     """
+    shared = {} if shared is None else shared
     s = float(surface.scale)
-    ok, info = _fold_a_little(surface, branch_rates, n_frames, degrees, given, None)
+    ok, info = _fold_a_little(surface, branch_rates, n_frames, degrees, given, None,
+                               shared)
     info["residual_tol"] = tol.STRICT_RESIDUAL * s
     info["strict"] = True
     info["degrees"] = float(degrees)
@@ -262,7 +267,8 @@ def singular_continuation(surface, branch_rates, n_frames=4, degrees=6.0, given=
     rel = 10.0 * max(precision, tol.LOOSE_RESIDUAL_MIN)
     loose = rel * s
     far = max(float(degrees), math.degrees(math.sqrt(tol.LOOSE_MARGIN * rel)))
-    ok2, info2 = _fold_a_little(surface, branch_rates, n_frames, far, given, loose)
+    ok2, info2 = _fold_a_little(surface, branch_rates, n_frames, far, given, loose,
+                                 shared)
     info2["residual_tol"] = loose
     info2["strict"] = False
     info2["degrees"] = far
@@ -290,7 +296,7 @@ def singular_continuation(surface, branch_rates, n_frames=4, degrees=6.0, given=
     return ok2, info2
 
 
-def _fold_a_little(surface, branch_rates, n_frames, degrees, given, residual_tol):
+def _fold_a_little(surface, branch_rates, n_frames, degrees, given, residual_tol, shared):
     rates = np.asarray(branch_rates, float)
     k = int(np.argmax(np.abs(rates)))
     rho_k = math.degrees(float(surface.fold_angles[surface.foldlines[k]]))
@@ -301,11 +307,14 @@ def _fold_a_little(surface, branch_rates, n_frames, degrees, given, residual_tol
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", OrigamiWarning)
         try:
+            if "model" not in shared:
+                shared["model"] = RigidPanelModel(surface, pin_panel=0)
             res = simulate_folding(surface, to_degrees=target, frames=n_frames,
                                    driver=int(surface.foldlines[k]), branch=branch,
                                    step_degrees=2.0, check_collisions=False,
                                    stop_at_flat_folded=False, residual_tol=residual_tol,
-                                   frame_check=_jump_shown)
+                                   frame_check=_jump_shown, grow_steps=True,
+                                   model=shared["model"])
         except OrigamiError as exc:
             return False, {"finite": False, "reason": str(exc)}
     info = res.to_dict()

@@ -4,7 +4,8 @@ first-order step (:mod:`.hinge`), the second-order forms and branches (:mod:`.se
 and the work limits (:mod:`.budget`). Nothing here imports the classifier or the simulator."""
 from .budget import AnalysisGaveUp, Budget
 from .hinge import (DENSE_MAX, FirstOrder, auto_rank_tol, compatibility_matrix,
-                    data_precision, fans_by_degree, first_order, locally_flat_vertices,
+                    data_precision, fans_by_degree, first_order,
+                    hinge_rates_to_vertex_velocities, locally_flat_vertices,
                     modes_and_stresses, second_order_tol, sparse_small_singular,
                     surface_precision)
 from .second_order import (FORMS_MAX, Branch, BranchSearch, cone_branches_local,
@@ -14,6 +15,7 @@ from .second_order import (FORMS_MAX, Branch, BranchSearch, cone_branches_local,
 
 __all__ = ["AnalysisGaveUp", "Budget", "DENSE_MAX", "FirstOrder", "auto_rank_tol",
            "compatibility_matrix", "data_precision", "fans_by_degree", "first_order",
+           "hinge_rates_to_vertex_velocities",
            "locally_flat_vertices", "modes_and_stresses", "second_order_tol",
            "sparse_small_singular", "surface_precision", "FORMS_MAX", "Branch",
            "BranchSearch", "cone_branches_local", "degenerate_hole_rows", "flat_branches",

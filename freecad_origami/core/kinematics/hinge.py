@@ -31,13 +31,15 @@ import numpy as np
 import scipy.sparse as sp
 
 from ...errors import OrigamiError
+from ... import threads
 from ... import tolerances as tol
 from ..linalg import numerical_rank, plane_frame
-from ..sparse_spd import small_singular
+from ..sparse_spd import SPDFactor, small_singular
 
 __all__ = ["DENSE_MAX", "compatibility_matrix", "data_precision", "surface_precision",
            "auto_rank_tol", "fans_by_degree", "locally_flat_vertices",
-           "sparse_small_singular", "modes_and_stresses", "FirstOrder", "first_order"]
+           "sparse_small_singular", "modes_and_stresses", "FirstOrder", "first_order",
+           "hinge_rates_to_vertex_velocities"]
 
 #: matrices with at most this many columns are analysed with a dense SVD
 DENSE_MAX = 4000
@@ -250,12 +252,15 @@ def locally_flat_vertices(surface, X=None, rel=tol.FLAT_VERTEX_REL):
 
 
 # ================================================================ first-order modes
-def sparse_small_singular(C, rank_tol, k0=16):
+def sparse_small_singular(C, rank_tol, k0=16, block=False):
     """Small singular values and right vectors of a sparse C (E_in > DENSE_MAX).
 
     :func:`~freecad_origami.core.sparse_spd.small_singular` (shift-invert ``eigsh`` on CᵀC
     just below zero, Rayleigh–Ritz SVD of C·Q) for every singular value below
-    SPARSE_SEARCH_ABOVE_CUT × the cut.
+    SPARSE_SEARCH_ABOVE_CUT × the cut. With ``block`` (the caller knows that about ``k0``
+    singular values are zero, e.g. from the rows that vanish identically at flat vertices)
+    block inverse iteration with that factor is tried first (:func:`_block_small_singular`),
+    and the Lanczos search only when it does not settle.
     Returns (s_max, s ascending, V with matching columns).
     """
     from scipy.sparse.linalg import eigsh
@@ -267,13 +272,64 @@ def sparse_small_singular(C, rank_tol, k0=16):
         lmax = float(abs(M).sum(axis=1).max())
     smax = math.sqrt(max(lmax, 0.0))
     cut = rank_tol * smax
-    found = small_singular(C, k0=k0, s_stop=tol.SPARSE_SEARCH_ABOVE_CUT * cut,
-                           sigma=-tol.SHIFT_BELOW_ZERO * max(lmax, tol.TINY),
-                           k_max=2000, AtA=M)
+    sigma = -tol.SHIFT_BELOW_ZERO * max(lmax, tol.TINY)
+    s_stop = tol.SPARSE_SEARCH_ABOVE_CUT * cut
+    if block:
+        found = _block_small_singular(C, M, k0, cut, s_stop, sigma, smax)
+        if found is not None:
+            return (smax,) + found
+    found = small_singular(C, k0=k0, s_stop=s_stop, sigma=sigma, k_max=2000, AtA=M)
     if found is None:
         raise OrigamiError("sparse analysis: more than 2000 small singular values; the "
                            "null space is too large for this version")
     return (smax,) + found
+
+
+def _block_small_singular(C, M, k, cut, s_stop, sigma, smax):
+    """Block inverse iteration for the k smallest singular values of C: Y ← (CᵀC − σI)⁻¹ Y
+    with one :class:`~freecad_origami.core.sparse_spd.SPDFactor` (σ slightly below 0),
+    orthonormalised each time, then a Rayleigh–Ritz SVD of C·Q (s ascending, V), or None
+    when it does not settle within BLOCK_ITERATIONS_MAX iterations or the block does not
+    reach above ``s_stop`` (then the Lanczos search decides).
+
+    A block of k vectors converges to the k smallest directions like ((λ_i − σ)/(λ_{k+1} −
+    σ))ʲ: for a zero singular value against one above the rank cut that is ≤ 1e-2 per
+    iteration, so two or three block solves (one factorisation, k right-hand sides at once)
+    replace the hundreds of single solves and the Lanczos bookkeeping of ``eigsh`` with a
+    subspace of 2k vectors (BoxPleatTessellation, 148 zero singular values: 0.5 s against
+    2.9 s of CPU time). Settled means: at least BLOCK_ITERATIONS_MIN iterations, the number
+    of Ritz values at or below ``cut`` unchanged from the previous iteration and every Ritz
+    value up to ``s_stop`` within BLOCK_RITZ_STABLE (relative) of its previous value, so
+    neither the count nor the values around the cut are still moving."""
+    n = M.shape[0]
+    k = int(min(max(k, 8), n - 1))
+    if k <= 0 or 2 * k > n:
+        return None
+    F = SPDFactor(M - sigma * sp.identity(n, format="csc"))
+    Q = np.random.default_rng(0).standard_normal((n, k))   # fixed: the same subspace every run
+    gram_ok = cut > tol.BLOCK_GRAM_CUT * smax   # Gram eigenvalues resolve √eps · σ_max only
+    prev = None
+    for it in range(1, tol.BLOCK_ITERATIONS_MAX + 1):
+        Q, _ = np.linalg.qr(F.solve(Q))
+        if it < tol.BLOCK_ITERATIONS_MIN - 1:
+            continue
+        CQ = C @ Q
+        if gram_ok:
+            ritz = np.sqrt(np.maximum(np.linalg.eigvalsh(CQ.T @ CQ), 0.0))
+        else:
+            ritz = np.linalg.svd(CQ, compute_uv=False)[::-1]
+        if prev is not None:
+            count, count0 = int(np.sum(ritz <= cut)), int(np.sum(prev <= cut))
+            band = (ritz > cut) & (ritz <= s_stop)
+            moving = np.abs(ritz[band] - prev[band]) > tol.BLOCK_RITZ_STABLE * ritz[band]
+            if count == count0 and not np.any(moving):
+                if ritz[-1] <= s_stop:
+                    return None                 # the block is too small: Lanczos decides
+                _, sv, Wt = np.linalg.svd(CQ, full_matrices=False)
+                order = np.argsort(sv)
+                return sv[order], Q @ Wt.T[:, order]
+        prev = ritz
+    return None
 
 
 def modes_and_stresses(surface, rank_tol=tol.RANK_REL):
@@ -322,7 +378,8 @@ def first_order(C, rank_tol, method="auto", *, degenerate_rows=0):
         method = "dense" if E_in <= DENSE_MAX else "sparse"
     if method == "dense":
         A = C.toarray() if sp.issparse(C) else np.asarray(C, float)
-        U, s, Vt = np.linalg.svd(A, full_matrices=True)
+        with threads.dense(min(A.shape)):   # a large SVD may use the idle cores
+            U, s, Vt = np.linalg.svd(A, full_matrices=True)
         rk = numerical_rank(s, rank_tol)
         r = rk.rank
         N = Vt[r:].T if E_in - r else np.zeros((E_in, 0))
@@ -335,7 +392,8 @@ def first_order(C, rank_tol, method="auto", *, degenerate_rows=0):
     # nullity from below: start the eigen-solver's subspace just above it (room for the 6
     # singular values above the cut that the report lists) instead of doubling up to it
     k0 = min(max(16, E_in - (C.shape[0] - int(degenerate_rows)) + 8), 2000)
-    smax, sv, V = sparse_small_singular(C, rank_tol, k0=k0)
+    smax, sv, V = sparse_small_singular(C, rank_tol, k0=k0,
+                                        block=degenerate_rows > 0)
     cut = rank_tol * smax
     m = int(np.sum(sv <= cut))
     gap = float(sv[m] / sv[m - 1]) if 0 < m < len(sv) and sv[m - 1] > 0 else math.inf
@@ -345,3 +403,51 @@ def first_order(C, rank_tol, method="auto", *, degenerate_rows=0):
     return FirstOrder(rank=int(E_in - m), modes=V[:, :m], stresses=None, around=around,
                       gap=gap, smax=float(smax), null_sv=null_sv, method="sparse",
                       singular_values=np.asarray(sv))
+
+
+# ================================================ first-order modes as velocities
+def hinge_rates_to_vertex_velocities(surface, rho_dot, X=None, root=0):
+    """Vertex velocities (V, 3) of the hinge motion with fold-angle rates ``rho_dot`` (E_in,),
+    panel ``root`` fixed.
+
+    The panel twists are propagated over a spanning tree of the dual graph: across foldline
+    (u, v) with f left of u→v, (ω_f − ω_g, v_f − v_g) = ρ̇ (t, x_u × t), t the unit direction
+    u→v. A vertex's velocity is the mean over its panels of v_f + ω_f × x (they agree when
+    ``rho_dot`` is a first-order mode).
+    """
+    X = surface.vertices if X is None else np.asarray(X, float)
+    fl = surface.foldlines
+    uv = surface.edges[fl]
+    fp = surface.edge_panels[fl]
+    rho_dot = np.asarray(rho_dot, float)
+    t = X[uv[:, 1]] - X[uv[:, 0]]
+    t /= np.linalg.norm(t, axis=1, keepdims=True)
+    lin = np.cross(X[uv[:, 0]], t)
+    F = surface.n_panels
+    nbrs = [[] for _ in range(F)]
+    for k in range(len(fl)):
+        f, g = fp[k]
+        nbrs[f].append((g, k, -1.0))   # ξ_g = ξ_f − ρ̇ s
+        nbrs[g].append((f, k, +1.0))   # ξ_f = ξ_g + ρ̇ s
+    om = np.zeros((F, 3))
+    vl = np.zeros((F, 3))
+    seen = np.zeros(F, dtype=bool)
+    seen[root] = True
+    stack = [root]
+    while stack:
+        f = stack.pop()
+        for g, k, sgn in nbrs[f]:
+            if not seen[g]:
+                seen[g] = True
+                om[g] = om[f] + sgn * rho_dot[k] * t[k]
+                vl[g] = vl[f] + sgn * rho_dot[k] * lin[k]
+                stack.append(g)
+    H = surface.halfedges
+    hp = surface.halfedge_panel
+    x = X[H[:, 0]]
+    vel = vl[hp] + np.cross(om[hp], x)
+    out = np.zeros_like(X)
+    np.add.at(out, H[:, 0], vel)
+    cnt = np.bincount(H[:, 0], minlength=len(X)).astype(float)
+    cnt[cnt == 0] = 1.0
+    return out / cnt[:, None]
