@@ -101,7 +101,7 @@ QUICK_PLAN = {
 #: per-worker time limits of the full run (seconds); larger sizes of a (measure, family) are
 #: skipped once one size timed out
 TIMEOUTS = {"analysis": 45.0, "analysis_modes": 60.0, ("analysis", "BoxPleatPyramid"): 180.0,
-            "analysis_cpu": 120.0}
+            "analysis_cpu": 600.0}
 
 #: largest sweep size of the default full run (keeps it near 15 minutes on the 2-core machine;
 #: ``--sizes`` overrides): thick panels are linear, ~5 ms per panel

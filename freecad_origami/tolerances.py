@@ -407,8 +407,9 @@ JUMP_STALL = 0.05
 
 #: block iterations before the Ritz values are compared (the first comparison is after
 #: BLOCK_ITERATIONS_MIN − 1 and BLOCK_ITERATIONS_MIN solves), and the most tried before the
-#: Lanczos search takes over
-BLOCK_ITERATIONS_MIN = 3
+#: Lanczos search takes over. On BoxPleatTessellation the zero singular values are 1e-7 of
+#: σ_max after one solve, 1e-14 after two, 2e-15 (rounding) after three
+BLOCK_ITERATIONS_MIN = 2
 BLOCK_ITERATIONS_MAX = 6
 #: a Ritz value between the cut and the search limit has settled when it moved by at most
 #: this (relative) in one iteration: the count at the cut cannot change any more

@@ -598,9 +598,10 @@ def simulate_folding(surface, *, to_degrees=None, frames=20, driver=None, branch
         each internal step at twice the last accepted step (at most ``step_degrees``)
         instead of at the full step, so where the corrector needs small steps (a drawing
         only rigid-foldable to its precision) the step sizes that just failed are not all
-        tried again at every step; and let the corrector reuse its factorisation after a
+        tried again at every step; let the corrector reuse its factorisation after a
         small step (a chord step, kept only when it cuts the residual
-        FOLD_CHORD_CONTRACTION-fold). The frames then meet the same residual target but
+        FOLD_CHORD_CONTRACTION-fold); and predict with the last factorisation when the
+        corrector needed none. The frames then meet the same residual target but
         differ from the default's: the path differs near a bifurcation (the default goes
         back to the full step, landing on the frame target in one step), and a chord step
         stops just under the target where Newton overshoots it by decades, which near
@@ -808,7 +809,10 @@ def simulate_folding(surface, *, to_degrees=None, frames=20, driver=None, branch
                 res.message = (f"corrector failed near driver angle "
                                f"{math.degrees(cur):.6g}° (residual {hist[-1]:.3g})")
                 break
-            X, solve = Xn, solve_n
+            # a predictor accepted as it was leaves no factorisation: the economical mode
+            # predicts the next tangent with the previous one (a step older, the corrector
+            # absorbs the difference)
+            X, solve = Xn, (solve_n if solve_n is not None or not grow_steps else solve)
             cur += h
             res.newton_iterations.append(it)
             rho = model.fold_angles(X)

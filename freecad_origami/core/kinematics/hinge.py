@@ -24,6 +24,7 @@ shift-invert backend above (which gives no self-stress basis).
 """
 from __future__ import annotations
 
+import contextlib
 import math
 from dataclasses import dataclass, field
 
@@ -378,7 +379,10 @@ def first_order(C, rank_tol, method="auto", *, degenerate_rows=0):
         method = "dense" if E_in <= DENSE_MAX else "sparse"
     if method == "dense":
         A = C.toarray() if sp.issparse(C) else np.asarray(C, float)
-        with threads.dense(min(A.shape)):   # a large SVD may use the idle cores
+        # a large SVD may use the idle cores (below DENSE_PARALLEL_MIN the process default,
+        # one thread, holds and no limit is set)
+        big = min(A.shape) >= threads.DENSE_PARALLEL_MIN
+        with threads.dense(min(A.shape)) if big else contextlib.nullcontext():
             U, s, Vt = np.linalg.svd(A, full_matrices=True)
         rk = numerical_rank(s, rank_tol)
         r = rk.rank
