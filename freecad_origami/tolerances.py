@@ -431,3 +431,10 @@ FOLD_CHORD_STEP_REL = 1e-4
 FOLD_CHORD_CONTRACTION = 1e-2
 #: relative slack when comparing step sizes made by repeated halving (rounding only)
 STEP_SIZE_SLACK = 1e-9
+
+# The stress test of the sparse first order (core/kinematics/second_order.py).
+
+#: the second-order closure vectors projected on the left null space of C keep the directions
+#: of their singular values above this × the largest: below it is the rounding of the
+#: projection (its least squares are accurate to ~1e-13 of the vectors' size), not a form
+PROJECTED_FORM_DROP = 1e-10

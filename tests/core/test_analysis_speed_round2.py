@@ -151,3 +151,67 @@ def test_folding_has_a_dense_reference():
         assert np.max(np.abs(a - b)) < 1e-9 * surf.scale
     with pytest.raises(OrigamiError, match="linear_solver must be one of"):
         simulate_folding(surf, to_degrees=30.0, linear_solver="lu")
+
+
+# ------------------------------------------------------------ the sparse path's stress test
+@pytest.fixture(scope="module")
+def shaky_snub():
+    """The designed snub dodecahedron: one first-order mode, 31 self-stresses, shaky (the
+    dense stress test says so), no flat vertex."""
+    import warnings
+    from freecad_origami.core.recipes import design_example
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return design_example("snub-dodecahedron").surface
+
+
+def test_projected_stress_forms_have_the_dense_forms_norm(shaky_snub):
+    """Σ (ωᵀ q)² over an orthonormal self-stress basis W (dense SVD) equals the squared
+    norm of the projected forms at every mode combination: the same second-order test."""
+    from freecad_origami.core.kinematics import projected_stress_forms, second_order_forms
+    s = shaky_snub
+    C, _ = compatibility_matrix(s, flat=False)
+    fo = first_order(C, 1e-10, "dense")
+    assert fo.n_modes >= 1 and fo.stresses.shape[1] > 0
+    _, stress = second_order_forms(s, fo.modes, fo.stresses)
+    proj = projected_stress_forms(s, C, fo.modes, fo.smax)
+    assert 0 < len(proj) <= fo.n_modes * (fo.n_modes + 1) // 2
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        c = rng.standard_normal(fo.n_modes)
+        a = np.linalg.norm(np.einsum("kij,i,j->k", stress, c, c))
+        b = np.linalg.norm(np.einsum("kij,i,j->k", proj, c, c))
+        assert a > 1e-6 and abs(a - b) <= 1e-9 * a
+
+
+def test_the_sparse_path_runs_the_stress_test(shaky_snub):
+    from freecad_origami.core.analysis import analyze
+    import warnings
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        dense = analyze(shaky_snub, method="dense")
+        sparse = analyze(shaky_snub, method="sparse")
+    assert dense.classification == sparse.classification == "infinitesimal"
+    assert "stress test" in sparse.reason and sparse.continuation is None
+    assert sparse.second_order["method"] == "projected on the self-stresses"
+    assert sparse.second_order["n_branches"] == 0
+    assert any("projected on the self-stresses" in w for w in sparse.warnings)
+
+
+def test_large_regular_states_take_the_sparse_path(monkeypatch):
+    """Above SPARSE_REGULAR_MIN foldlines a state with no flat vertex is analysed sparse
+    (the cliff of issue 16); the verdict is the dense one."""
+    import warnings
+    from freecad_origami.core.analysis import analyze, classify
+    surf = G.miura(6, 6, H=0.5)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        dense = analyze(surf)
+        monkeypatch.setattr(classify, "SPARSE_REGULAR_MIN", len(surf.foldlines) - 1)
+        sparse = analyze(surf)
+    assert dense.classification == sparse.classification == "finite"
+    assert dense.dof == sparse.dof == 1
+    assert dense.bar_joint and not sparse.bar_joint       # the dense cross-check only
+    assert any("sparse analysis" in w for w in sparse.warnings)
+    assert not any("sparse analysis" in w for w in dense.warnings)
+    assert sparse.second_order["method"] == "projected on the self-stresses"

@@ -11,9 +11,12 @@ self-stress; no real solution → 'infinitesimal' (shaky). (4) Continuation evid
 'infinitesimal'.
 
 The second order is formed densely (q × m × m forms) when it fits (:data:`~freecad_origami.
-core.kinematics.FORMS_MAX`) and the dense backend gave the self-stresses; otherwise Eq. 9 is
-evaluated vertex by vertex at the locally flat vertices and the stress test of non-trivial
-self-stresses and the second-order hole terms are skipped (the warnings say so).
+core.kinematics.FORMS_MAX`) and the dense backend gave the self-stresses. The sparse backend
+of a regular state (no flat vertex) runs the stress test on the closure terms projected on
+the self-stresses (:func:`~freecad_origami.core.kinematics.projected_stress_forms`, no
+self-stress basis needed); of a singular state, Eq. 9 is evaluated vertex by vertex at the
+locally flat vertices and the stress test of non-trivial self-stresses and the second-order
+hole terms are skipped (the warnings say so).
 
 The work is bounded (:class:`~freecad_origami.core.kinematics.Budget`); an optional time
 limit makes :func:`analyze` raise :class:`~freecad_origami.errors.AnalysisGaveUp` naming the
@@ -32,7 +35,7 @@ from ...errors import OrigamiError, OrigamiWarning, SolverError
 from ... import tolerances as tol
 from ..kinematics import (FORMS_MAX, Budget, auto_rank_tol, compatibility_matrix,
                           cone_branches_local, degenerate_hole_rows, first_order,
-                          hinge_rates_to_vertex_velocities,
+                          hinge_rates_to_vertex_velocities, projected_stress_forms,
                           locally_flat_vertices, quadratic_cone_branches, second_order_forms,
                           second_order_tol, surface_precision)
 from ..rigidity import first_order_analysis
@@ -45,6 +48,14 @@ __all__ = ["analyze", "analyze_file_report", "INPUT_CHECK"]
 #: ``AnalysisReport.undetermined_step`` of an input that is not rigid planar panels joined
 #: by foldlines of positive length (bad input, not a search that gave up)
 INPUT_CHECK = "input check"
+
+#: with ``method='auto'`` a regular state (no locally flat vertex, no degenerate hole loop)
+#: with more foldlines than this takes the sparse first order and its projected stress test
+#: (:func:`~freecad_origami.core.kinematics.projected_stress_forms`): the dense SVD with the
+#: full self-stress basis costs 6.5 s of CPU at 1,860 foldlines (a 1,024-vertex folded
+#: Miura) and 14.5 s at 3,000 (the 1,002-vertex sphere), the sparse path under 1 s. Singular
+#: states keep the dense path up to DENSE_MAX (the sparse one has no stress test there)
+SPARSE_REGULAR_MIN = 1500
 
 
 def _bar_joint_check(surface, rank_tol):
@@ -96,7 +107,8 @@ def _analyze(surface, *, frames=None, rank_tol=None, continuation=True, bar_join
         The limits to use (``max_seconds`` is ignored then).
     method : 'auto', 'dense' or 'sparse'
         The first-order backend (auto: dense up to
-        :data:`~freecad_origami.core.kinematics.DENSE_MAX` foldlines).
+        :data:`~freecad_origami.core.kinematics.DENSE_MAX` foldlines, and for a regular state
+        — no flat vertex, no degenerate hole loop — up to :data:`SPARSE_REGULAR_MIN`).
 
     Returns
     -------
@@ -136,10 +148,17 @@ def _analyze(surface, *, frames=None, rank_tol=None, continuation=True, bar_join
     flat_idx, normals = locally_flat_vertices(surface, rel=flat_rel)
     n_deg_holes = degenerate_hole_rows(surface, rel=flat_rel)
     n_degenerate = int(len(flat_idx)) + n_deg_holes
+    if method == "auto" and n_degenerate == 0 and SPARSE_REGULAR_MIN < C.shape[1]:
+        method = "sparse"       # a regular state: the sparse path has its own stress test
     fo = first_order(C, rank_tol, method, degenerate_rows=n_degenerate)
     sparse = fo.method == "sparse"
     r, m_raw, N, W = fo.rank, fo.n_modes, fo.modes, fo.stresses
-    if sparse:
+    projected = sparse and n_degenerate == 0 and C.shape[0] * m_raw * m_raw <= FORMS_MAX
+    if projected:
+        warn.append(f"large model ({C.shape[1]} foldlines): sparse analysis; the "
+                    f"second-order stress test uses the closure terms projected on the "
+                    f"self-stresses by least squares (no self-stress basis)")
+    elif sparse:
         warn.append(f"large model ({C.shape[1]} foldlines): sparse analysis; the "
                     f"second-order stress test of non-trivial self-stresses is skipped")
     elif fo.gap < tol.RANK_GAP_CLEAR:
@@ -165,9 +184,25 @@ def _analyze(surface, *, frames=None, rank_tol=None, continuation=True, bar_join
     # ---------------------------------------------------------------- second order
     n_forms = len(flat_idx) + 6 * len(surface.holes) + (0 if W is None else W.shape[1])
     local = sparse or (singular and n_forms * m_raw * m_raw > FORMS_MAX)
+    stress_branch = None
     if local:
         if not len(flat_idx):
             branches = None          # no Eq. 9 to test (sparse, no flat vertex)
+            if projected:
+                q_rel = max(q_rel, 10.0 * fo.null_sv)
+                tols["second_order"] = float(q_rel)
+                budget.check("second-order stress test")
+                stress = projected_stress_forms(surface, C, N, fo.smax)
+                br = quadratic_cone_branches(stress, N, guide=signs, seed=seed, rel=q_rel,
+                                             budget=budget, step="second-order stress test")
+                rep.second_order = {
+                    "locally_flat_vertices": 0, "stress_forms": int(len(stress)),
+                    "tolerance": float(q_rel), "method": "projected on the self-stresses",
+                    "n_branches": len(br.branches), "min_residual": br.min_residual,
+                    "search": br.search, "branches": list(br.branches)}
+                if not br.branches:
+                    return _done(_shaky(rep, br), budget)
+                stress_branch = br.branches[0]
         else:
             # the sparse modes are null vectors only to their singular values: Eq. 9
             # evaluated on them cannot be smaller than that, so the accepted residual is not
@@ -226,11 +261,7 @@ def _analyze(surface, *, frames=None, rank_tol=None, continuation=True, bar_join
         so["search"] = br.search
         so["branches"] = list(br.branches)
         if not br.branches:
-            rep.classification, rep.dof = "infinitesimal", 0
-            rep.reason = (f"{rep.first_order_modes} first-order mode(s), none extends to "
-                          f"second order (stress test; smallest residual "
-                          f"{br.min_residual:.3g}): shaky, not flexible")
-            return _done(rep, budget)
+            return _done(_shaky(rep, br), budget)
         branches = br.branches if singular else None
         best = br.branches[0]
 
@@ -269,14 +300,19 @@ def _analyze(surface, *, frames=None, rank_tol=None, continuation=True, bar_join
                             f"tell a mechanism from a shaky pattern")
         return _done(rep, budget)
     if local:
-        # sparse backend, no flat vertex: fold along a random first-order mode
+        # sparse backend, no flat vertex: fold along a random first-order mode (along the
+        # stress test's branch when it is narrower than the mode space)
         budget.check("continuation (folding simulation)")
-        rates = N @ np.random.default_rng(seed).standard_normal(m_raw)
+        dof = m_raw
+        if stress_branch is not None and stress_branch.tangent_dim < m_raw:
+            rates, dof = stress_branch.rates, int(stress_branch.tangent_dim)
+        else:
+            rates = N @ np.random.default_rng(seed).standard_normal(m_raw)
         ok, info = singular_continuation(surface, rates, given=None, precision=prec)
         ev = rep.continuation = ContinuationEvidence.from_info(info)
         tols["continuation_residual"] = ev.residual_tol
         if ok:
-            rep.classification, rep.dof = "finite", m_raw
+            rep.classification, rep.dof = "finite", dof
             rep.reason = ev.reason
         else:
             rep.classification = "infinitesimal"
@@ -313,6 +349,15 @@ def _second_order_evidence(br, flat_idx, q_rel):
     return {"locally_flat_vertices": int(len(flat_idx)), "n_branches": len(br.branches),
             "min_residual": br.min_residual, "search": br.search, "tolerance": float(q_rel),
             "branches": list(br.branches)}
+
+
+def _shaky(rep, br):
+    """The verdict when the stress test leaves no second-order direction: shaky."""
+    rep.classification, rep.dof = "infinitesimal", 0
+    rep.reason = (f"{rep.first_order_modes} first-order mode(s), none extends to second "
+                  f"order (stress test; smallest residual {br.min_residual:.3g}): shaky, "
+                  f"not flexible")
+    return rep
 
 
 def _no_branch(rep, br, flat, m_raw, n_flat, *, local):

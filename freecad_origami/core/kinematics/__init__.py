@@ -10,8 +10,8 @@ from .hinge import (DENSE_MAX, FirstOrder, auto_rank_tol, compatibility_matrix,
                     surface_precision)
 from .second_order import (FORMS_MAX, Branch, BranchSearch, cone_branches_local,
                            degenerate_hole_rows, flat_branches, hole_second_order_forms,
-                           quadratic_cone_branches, second_order_forms, singular_branches,
-                           vertex_second_order_forms)
+                           projected_stress_forms, quadratic_cone_branches,
+                           second_order_forms, singular_branches, vertex_second_order_forms)
 
 __all__ = ["AnalysisGaveUp", "Budget", "DENSE_MAX", "FirstOrder", "auto_rank_tol",
            "compatibility_matrix", "data_precision", "fans_by_degree", "first_order",
@@ -19,5 +19,6 @@ __all__ = ["AnalysisGaveUp", "Budget", "DENSE_MAX", "FirstOrder", "auto_rank_tol
            "locally_flat_vertices", "modes_and_stresses", "second_order_tol",
            "sparse_small_singular", "surface_precision", "FORMS_MAX", "Branch",
            "BranchSearch", "cone_branches_local", "degenerate_hole_rows", "flat_branches",
-           "hole_second_order_forms", "quadratic_cone_branches", "second_order_forms",
+           "hole_second_order_forms", "projected_stress_forms", "quadratic_cone_branches",
+           "second_order_forms",
            "singular_branches", "vertex_second_order_forms"]

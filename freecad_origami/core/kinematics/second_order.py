@@ -19,6 +19,7 @@ import numpy as np
 
 from ... import tolerances as tol
 from . import hinge
+from ..sparse_spd import SPDFactor
 from .budget import Budget
 from .hinge import (auto_rank_tol, compatibility_matrix, fans_by_degree,
                     locally_flat_vertices, modes_and_stresses, second_order_tol,
@@ -26,7 +27,8 @@ from .hinge import (auto_rank_tol, compatibility_matrix, fans_by_degree,
 
 __all__ = ["Branch", "BranchSearch", "vertex_second_order_forms", "hole_second_order_forms",
            "second_order_forms", "degenerate_hole_rows", "quadratic_cone_branches",
-           "cone_branches_local", "flat_branches", "singular_branches", "FORMS_MAX"]
+           "cone_branches_local", "flat_branches", "singular_branches", "FORMS_MAX",
+           "projected_stress_forms"]
 
 #: largest number of entries of the dense second-order forms (q × m × m) the dense
 #: classification builds (≈ 160 MB); above it Eq. 9 is evaluated vertex by vertex
@@ -160,13 +162,8 @@ def second_order_forms(surface, modes, stresses=None, X=None, rel_flat=tol.FLAT_
     """
     N = np.asarray(modes, float)
     m = N.shape[1]
-    forms = vertex_second_order_forms(surface, X)
-    hforms = hole_second_order_forms(surface, X) if surface.holes else []
-    nv = 3 * len(forms)
-    B = np.zeros((nv + 6 * len(hforms), m, m))
-    for i, (ks, A) in enumerate(forms):
-        Nv = N[ks]                               # (deg, m): two matrix products, O(deg m²)
-        B[3 * i:3 * i + 3] = np.matmul(Nv.T[None], np.matmul(A, Nv[None]))
+    B, hforms = _closure_vectors(surface, N, X)
+    nv = B.shape[0] - 6 * len(hforms)
     triv = []
     flat_idx, normals = locally_flat_vertices(surface, X, rel_flat)
     for i, nrm in zip(flat_idx, normals):
@@ -174,8 +171,6 @@ def second_order_forms(surface, modes, stresses=None, X=None, rel_flat=tol.FLAT_
     for hi, (ks, A, xi) in enumerate(hforms):
         r0 = nv + 6 * hi
         if len(ks):
-            Nh = N[ks]
-            B[r0:r0 + 6] = np.matmul(Nh.T[None], np.matmul(A, Nh[None]))
             _, sv, Vt = np.linalg.svd(xi, full_matrices=True)
             rank = int(np.sum(sv > rel_flat * max(float(sv[0]), tol.TINY)))
             dirs = Vt[rank:]
@@ -190,6 +185,61 @@ def second_order_forms(surface, modes, stresses=None, X=None, rel_flat=tol.FLAT_
         Wt = np.asarray(stresses, float)[:len(B)]
         stress = np.tensordot(Wt, B, axes=(0, 0))          # BLAS, not a loop
     return trivial, stress
+
+
+def _closure_vectors(surface, N, X=None):
+    """The second-order terms of every closure row of C (3 per interior vertex, 6 per hole,
+    in C's row order) on the mode coordinates: B (rows, m, m) with q(N c) = B[:, i, j] c_i
+    c_j; and the hole forms."""
+    m = N.shape[1]
+    forms = vertex_second_order_forms(surface, X)
+    hforms = hole_second_order_forms(surface, X) if surface.holes else []
+    nv = 3 * len(forms)
+    B = np.zeros((nv + 6 * len(hforms), m, m))
+    for i, (ks, A) in enumerate(forms):
+        Nv = N[ks]                               # (deg, m): two matrix products, O(deg m²)
+        B[3 * i:3 * i + 3] = np.matmul(Nv.T[None], np.matmul(A, Nv[None]))
+    for hi, (ks, A, xi) in enumerate(hforms):
+        if len(ks):
+            Nh = N[ks]
+            B[nv + 6 * hi:nv + 6 * hi + 6] = np.matmul(Nh.T[None], np.matmul(A, Nh[None]))
+    return B, hforms
+
+
+def projected_stress_forms(surface, C, modes, smax, X=None):
+    """The stress test without a self-stress basis (for the sparse first order): a mode
+    combination c extends to second order iff ωᵀ q(N c) = 0 for every self-stress ω, i.e.
+    iff the closure vectors' second-order term q lies in the range of C. So the closure
+    vectors B (:func:`_closure_vectors`) are projected on the left null space of C by sparse
+    least squares — R = B − C Y with Y the minimum-norm solution of C Y ≈ B (one
+    factorisation of CᵀC + μI, μ = SHIFT_BELOW_ZERO · σ_max², one refinement step, the
+    modes projected out) — and the forms are an orthonormal basis of what is left:
+    Uₖᵀ R for the left singular vectors of R above PROJECTED_FORM_DROP × its largest
+    singular value. They have the solutions of the dense ``stress`` forms of
+    :func:`second_order_forms` (Σₖ (Uₖᵀ q)² = |P_W q|² = Σ (ωᵀ q)² over an orthonormal W).
+    Returns (k, m, m) symmetric forms."""
+    import scipy.sparse as sp
+    N = np.asarray(modes, float)
+    m = N.shape[1]
+    B, _ = _closure_vectors(surface, N, X)
+    P = B.reshape(B.shape[0], m * m)
+    if P.shape[0] == 0 or not np.any(P):
+        return np.zeros((0, m, m))
+    C = sp.csr_matrix(C)
+    M = (C.T @ C).tocsc()
+    F = SPDFactor(M + tol.SHIFT_BELOW_ZERO * max(float(smax) ** 2, tol.TINY)
+                  * sp.identity(M.shape[0], format="csc"))
+    Y = F.solve(np.asarray(C.T @ P))
+    Y -= N @ (N.T @ Y)
+    Y += F.solve(np.asarray(C.T @ (P - C @ Y)))          # one refinement step
+    Y -= N @ (N.T @ Y)
+    R = P - C @ Y
+    U, sv, _ = np.linalg.svd(R, full_matrices=False)
+    if len(sv) == 0 or sv[0] <= 0:
+        return np.zeros((0, m, m))
+    keep = sv > tol.PROJECTED_FORM_DROP * sv[0]
+    forms = (U[:, keep].T @ R).reshape(-1, m, m)
+    return 0.5 * (forms + np.transpose(forms, (0, 2, 1)))
 
 
 def degenerate_hole_rows(surface, X=None, rel=tol.FLAT_VERTEX_REL):
