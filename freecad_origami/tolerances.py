@@ -479,3 +479,40 @@ RESCH_MIN_STEP_DEG = 0.05
 RESCH_NEWTON_ITERATIONS = 8
 #: a crease within this many degrees of ±180° is folded flat: the motion ends there
 RESCH_FLAT_FOLDED_DEG = 0.5
+
+# ---- ANALYSIS SPEED, ROUND 2 (tess)
+# Block inverse iteration for the sparse first order (core/kinematics/hinge.py).
+
+#: block iterations before the Ritz values are compared (the first comparison is after
+#: BLOCK_ITERATIONS_MIN − 1 and BLOCK_ITERATIONS_MIN solves), and the most tried before the
+#: Lanczos search takes over. On BoxPleatTessellation the zero singular values are 1e-7 of
+#: σ_max after one solve, 1e-14 after two, 2e-15 (rounding) after three
+BLOCK_ITERATIONS_MIN = 2
+BLOCK_ITERATIONS_MAX = 6
+#: a Ritz value between the cut and the search limit has settled when it moved by at most
+#: this (relative) in one iteration: the count at the cut cannot change any more
+BLOCK_RITZ_STABLE = 1e-2
+#: the block's Ritz values are counted from the eigenvalues of its k × k Gram matrix (cheap)
+#: only when the cut is above this × σ_max: those resolve √eps · σ_max ≈ 1.5e-8 σ_max, so
+#: three decades of margin; below it the SVD of C·Q counts
+BLOCK_GRAM_CUT = 1e-5
+
+# The folding corrector (core/folding.py).
+
+#: a Newton step of the corrector that moved the vertices by at most this × the model scale
+#: leaves the Jacobian nearly unchanged: the next iteration tries the factorisation of the
+#: normal equations it has (a chord step) before factorising again
+FOLD_CHORD_STEP_REL = 1e-4
+#: a chord step is kept when it cut the residual at least this much (a Newton step near the
+#: solution cuts it 10⁻⁴–10⁻⁵ on the real files); otherwise it is made again with a fresh
+#: factorisation, so a stale factor never slows the corrector down or fails it
+FOLD_CHORD_CONTRACTION = 1e-2
+#: relative slack when comparing step sizes made by repeated halving (rounding only)
+STEP_SIZE_SLACK = 1e-9
+
+# The stress test of the sparse first order (core/kinematics/second_order.py).
+
+#: the second-order closure vectors projected on the left null space of C keep the directions
+#: of their singular values above this × the largest: below it is the rounding of the
+#: projection (its least squares are accurate to ~1e-13 of the vectors' size), not a form
+PROJECTED_FORM_DROP = 1e-10
