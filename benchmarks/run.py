@@ -360,12 +360,14 @@ def _floor_seconds(state, impl="sparse"):
 def _factor_seconds(state):
     """One factorisation of K at this state (SPDFactor, as the first step makes it), timed
     once: the yardstick of the first-drag-step target."""
-    from freecad_origami.core.sparse_spd import SPDFactor
+    from freecad_origami.core import sparse_spd
     mn = _cached_factor(state)
     if mn is None or getattr(mn, "K", None) is None:
         return None
+    # the ordering the step's own factorisations use (SuperLU's COLAMD before round 2)
+    kw = {"small_ordering": getattr(sparse_spd, "SOLVE_ORDERING", "COLAMD")}
     t = time.perf_counter()
-    SPDFactor(mn.K, small_ordering="COLAMD")
+    sparse_spd.SPDFactor(mn.K, **kw)
     return time.perf_counter() - t
 
 

@@ -190,11 +190,26 @@ class Equilibrium(Constraint):
                                   len(self.vertices), self.n_vertices)
         self.n_rows = 3 * len(self.vertices)
         self._pattern = SparsePattern(self._sum.rows, self._sum.cols, (self.n_rows, self.n_vars))
+        # the residual per foldline: d_e = x_v − x_u once per foldline, summed into the rows of
+        # its interior ends with sign +1 at u and −1 at v (the signed incidence B, V_in × E_in);
+        # half the gathers and products of the per-(vertex, foldline) sum, the same numbers
+        # (the Jacobian keeps the per-entry form)
+        self._fv = np.asarray(fv, dtype=np.int64)
+        rows, cols, vals = [], [], []
+        for a, sign in ((0, 1.0), (1, -1.0)):
+            keep = row_of[fv[:, a]] >= 0
+            rows.append(row_of[fv[keep, a]])
+            cols.append(ef[keep])
+            vals.append(np.full(int(keep.sum()), sign))
+        self._incidence = sp.csr_matrix(
+            (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+            shape=(len(self.vertices), len(fv)))
 
     def forces(self, z):
         """(V_in, 3) unscaled Δf_v of Eq. 11 at the interior vertices."""
         X, W = _split(z, self.n_vertices)
-        return self._sum.value(X, W)[0]
+        fv = self._fv
+        return self._incidence @ (W[:, None] * (X[fv[:, 1]] - X[fv[:, 0]]))
 
     def residual(self, z):
         return self.forces(z).ravel() / self.rate

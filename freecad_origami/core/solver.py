@@ -74,7 +74,7 @@ from .. import tolerances as tol
 from . import constraints as cs
 from .constraints import DesignError
 from .linalg import numerical_rank
-from .sparse_spd import DENSE_MAX, SPDFactor
+from .sparse_spd import DENSE_MAX, SOLVE_ORDERING, SPDFactor
 
 __all__ = ["SolveResult", "StepResult", "initial_solution", "drag_step", "translation",
            "rotation", "MinNormSolver", "weight_modes"]
@@ -182,7 +182,7 @@ class MinNormSolver:
         self.eps2 = (rank_rel ** 2) * big if big > 0 else tol.TINY
         K = (self.C @ self.CT + sp.identity(m, format="csr") * self.eps2).tocsc()
         try:
-            self.factor = SPDFactor(K, small_ordering="COLAMD", method=linear_solver)
+            self.factor = SPDFactor(K, small_ordering=SOLVE_ORDERING, method=linear_solver)
         except RuntimeError as exc:  # pragma: no cover - K is SPD, should not happen
             raise SolverError(f"factorisation of C Cᵀ failed: {exc}") from None
         #: LDLᵀ pivots (a null direction y of C gives a pivot ≈ ε²/y_k² ≥ ε²)
@@ -731,6 +731,49 @@ def _drag_step(state, displacement, weights, tol_residual, rank_rel, refine, max
                       time=time.perf_counter() - t0)
 
 
+class _FoldAngleGeometry:
+    """The foldlines' dihedral angles ρ at any X of one topology, from index arrays made once
+    (kept in the states' shared model): the same formula as :attr:`Surface.fold_angles`,
+    ρ = atan2(−(N_f × N_g)·t, N_f·N_g) with t the unit direction u→v, but with the Newell
+    vectors N left unnormalised (both arguments scale by |N_f||N_g|, which atan2 ignores; a
+    zero N gives 0 as a zero normal does there) and without building a Surface. It is what
+    the ±180° guard evaluates once per drag step: 2.4 ms of a 13 ms step at 1,024 vertices
+    through the Surface, mostly validation and caching that a guard does not need."""
+
+    key = "fold angle geometry"
+
+    def __init__(self, surface):
+        H = surface.halfedges
+        self.tail, self.head = H[:, 0], H[:, 1]
+        self.panel = surface.halfedge_panel
+        self.n_panels = int(surface.n_panels)
+        fl = surface.foldlines
+        self.f, self.g = surface.edge_panels[fl, 0], surface.edge_panels[fl, 1]
+        self.u, self.v = surface.edges[fl, 0], surface.edges[fl, 1]
+
+    @classmethod
+    def of(cls, state):
+        model = getattr(state, "_model", None)    # (a bare stand-in with X and surface:
+        if model is None:                          # nothing to keep it in)
+            return cls(state.surface)
+        geo = model.get(cls.key)
+        if geo is None:
+            geo = model[cls.key] = cls(state.surface)
+        return geo
+
+    def angles(self, X):
+        """(E_in,) ρ of the foldlines at vertex positions X (V, 3)."""
+        c = cs._cross(X[self.tail], X[self.head])
+        N = np.empty((self.n_panels, 3))
+        for k in range(3):
+            N[:, k] = np.bincount(self.panel, weights=c[:, k], minlength=self.n_panels)
+        t = X[self.v] - X[self.u]
+        t /= np.sqrt(np.einsum("ij,ij->i", t, t))[:, None]
+        nf, ng = N[self.f], N[self.g]
+        return np.arctan2(-np.einsum("ij,ij->i", cs._cross(nf, ng), t),
+                          np.einsum("ij,ij->i", nf, ng))
+
+
 class _FoldAngleCache:
     """The foldlines' dihedral angles of a state's X, kept on the state object itself (a
     drag session computes them once per step for the ±180° guard; the next step starts from
@@ -741,8 +784,7 @@ class _FoldAngleCache:
     def get(self, state):
         rho = getattr(state, self.attr, None)
         if rho is None:
-            s = state.surface
-            rho = s.with_vertices(state.X).fold_angles[s.foldlines]
+            rho = _FoldAngleGeometry.of(state).angles(state.X)
             self.cache(state, rho)
         return rho
 
@@ -768,7 +810,7 @@ def _through_180_angles(state, X):
     if len(fl) == 0:
         return "", None
     a = _FOLD_ANGLES.get(state)
-    b = s.with_vertices(X).fold_angles[fl]
+    b = _FoldAngleGeometry.of(state).angles(np.asarray(X, dtype=float))
     bad = (np.sign(a) * np.sign(b) < 0) & (np.abs(a) + np.abs(b) > np.pi)
     if not bad.any():
         return "", b

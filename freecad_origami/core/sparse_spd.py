@@ -66,6 +66,16 @@ ND_MIN = 20000
 #: dodecahedron's 330-unknown LM steps: initial solution 0.36 s sparse, 0.25 s dense)
 DENSE_MAX = 1000
 
+#: why a factor that is *solved with many times* takes nested dissection below ND_MIN too
+#: (``small_ordering="ND"``): SuperLU's triangular solves run on its supernodes, and the
+#: dissection's separators make large dense supernodes where COLAMD's ordering makes many
+#: small ones. Measured on K = C Cᵀ + ε² I of the folded Miura (drag step, same matrix, same
+#: run): 3,662 rows (1,024 vertices) 1.03 M factor entries either way, one solve 0.85 ms
+#: against 1.31 ms; 9,314 rows (2,500 vertices) 3.43 M against 3.94 M entries, 8.8 ms against
+#: 15.4 ms, and a faster factorisation too (0.80 s against 1.21 s). The LM and eigensolver
+#: matrices, factorised about as often as they are solved with, keep the rule of ND_MIN.
+SOLVE_ORDERING = "ND"
+
 #: parts of at most this many nodes are not dissected further
 LEAF = 64
 
@@ -175,7 +185,9 @@ class SPDFactor:
 
     ``perm``: a symmetric ordering to use; default :func:`ordering` (nested dissection) of A
     from order :data:`ND_MIN` on, SuperLU's ``small_ordering`` (``"MMD_AT_PLUS_A"`` or
-    ``"COLAMD"``) below, and a dense Cholesky up to order :data:`DENSE_MAX` (unless it finds
+    ``"COLAMD"``) below — or nested dissection at every order with ``small_ordering="ND"``
+    (:data:`SOLVE_ORDERING`, what the drag step asks for) — and a dense Cholesky up to order
+    :data:`DENSE_MAX` (unless it finds
     A not numerically positive definite). Raises ``RuntimeError`` (SuperLU's) when it meets
     an exactly zero column — for a positive semi-definite A, an exactly singular one; a matrix
     singular only to rounding, or with NaNs, is not detected (the callers check their
@@ -212,7 +224,7 @@ class SPDFactor:
                 self.perm = self._iperm = self._lu = None
                 self.method = "dense"
                 return
-        if perm is None and n < ND_MIN:
+        if perm is None and n < ND_MIN and small_ordering != "ND":
             self.perm = None
             self._lu = spla.splu(A, permc_spec=small_ordering, diag_pivot_thresh=0.0,
                                  options=dict(SymmetricMode=True))
