@@ -564,6 +564,15 @@ _DRAG_REFINE = 2
 _PROJECTION_REFINE = 1
 
 
+#: chord iterations a drag step may take with the cached factor before it is retried with a
+#: fresh one. A factorisation costs what 90 (10,000 vertices) to 270 (1,024) solves with the
+#: factor cost, and a fresh factor does not make a large step converge in fewer than about 5
+#: iterations anyway: the GUI's steps (up to 0.25 mean edge lengths while the cursor runs
+#: ahead of the vertex) refactorised at 11 of 12 steps with the former limit of 4 (0.94 s CPU
+#: for 12 steps at 1,024 vertices) and at none with 10 (0.17 s); 1 % drags take 2 either way
+MAX_CHORD_ITERATIONS = 10
+
+
 def _solver_key(rank_rel, refine, linear_solver="auto"):
     return ("drag solver", float(rank_rel), int(refine), str(linear_solver))
 
@@ -625,7 +634,7 @@ def rotation(state, axis, angle, pivot, weights):
 def drag_step(state, displacement, *, weights=None, tol_residual=tol.RESIDUAL_REL,
               rank_rel=tol.DRAG_RANK_REL, refine=None, max_newton=12,
               min_edge_rel=tol.DRAG_MIN_EDGE_REL, solver=None, reuse=True,
-              max_chord_iterations=4, linear_solver="auto"):
+              max_chord_iterations=None, linear_solver="auto"):
     """One constrained drag step (paper Eq. 13–16). Returns a :class:`StepResult`.
 
     ``displacement``: (V, 3) array, dict {vertex: (3,)} or a (3,) vector (then ``weights``, a
@@ -647,7 +656,8 @@ def drag_step(state, displacement, *, weights=None, tol_residual=tol.RESIDUAL_RE
     Factorisation reuse (``reuse=True``): the :class:`MinNormSolver` of the last factorised
     solved state is cached in the states' shared model and reused by later steps (a chord
     method across steps: the projection uses a slightly older tangent space, Newton removes
-    the difference). When that takes more than ``max_chord_iterations`` Newton iterations or fail, the step is retried with a fresh
+    the difference). When that takes more than ``max_chord_iterations`` Newton iterations
+    (default :data:`MAX_CHORD_ITERATIONS`) or fails, the step is retried with a fresh
     factorisation at the current state, which then becomes the cached one. ``solver``: an
     explicit :class:`MinNormSolver` to use instead. ``linear_solver``: ``"auto"``,
     ``"dense"`` or ``"sparse"``, how a new factorisation of K is made (see
@@ -665,6 +675,8 @@ def _drag_step(state, displacement, weights, tol_residual, rank_rel, refine, max
                min_edge_rel, solver, reuse, max_chord_iterations, linear_solver):
     t0 = time.perf_counter()
     refine = _DRAG_REFINE if refine is None else int(refine)
+    if max_chord_iterations is None:
+        max_chord_iterations = MAX_CHORD_ITERATIONS
     D = state.variable_scale
     V3 = 3 * state.n_vertices
     hard = state.constraints

@@ -24,6 +24,7 @@ The logic lives in :class:`DragTaskPanel` methods that tests can call (``press``
 """
 from __future__ import annotations
 
+import time
 import traceback
 
 import numpy as np
@@ -74,6 +75,8 @@ class DragTaskPanel:
             raise OrigamiError("the active view is not a 3D view")
         self.session = do.DragSession(obj)
         self.selection = []
+        #: seconds of the last mouse move's whole handling (step + overlay), None before one
+        self.last_move_seconds = None
         self.committed = []  # transaction titles this panel committed (Cancel undoes them)
         self._undo0 = int(self.doc.UndoCount)  # Cancel undoes back to here
         self._writing = False  # the panel itself writes to the document
@@ -187,11 +190,16 @@ class DragTaskPanel:
         self.rank_label = QtWidgets.QLabel("-")
         self.rank_label.setWordWrap(True)
         self.newton_label = QtWidgets.QLabel("-")
+        self.time_label = QtWidgets.QLabel("-")
+        self.time_label.setToolTip("The constrained step (projection and Newton corrector) "
+                                   "and the whole handling of the mouse move: the step and "
+                                   "the overlay update")
         self.message_label = QtWidgets.QLabel("")
         self.message_label.setWordWrap(True)
         rl.addRow("Residual", self.residual_label)
         rl.addRow("Rank / DOF", self.rank_label)
         rl.addRow("Newton iterations", self.newton_label)
+        rl.addRow("Step time", self.time_label)
         rl.addRow(self.message_label)
         lay.addWidget(rbox)
         lay.addStretch(1)
@@ -210,7 +218,10 @@ class DragTaskPanel:
                                        f"{state.n_vars} variables (3V + foldlines): "
                                        f"{state.n_vars - rank} degrees of freedom of the design")
         if res is not None:
-            self.newton_label.setText(f"{res.newton_iterations} ({1e3 * res.time:.1f} ms)")
+            self.newton_label.setText(f"{res.newton_iterations}")
+            move = self.last_move_seconds
+            self.time_label.setText(f"{1e3 * res.time:.1f} ms" + (
+                f" (whole move {1e3 * move:.1f} ms)" if move is not None else ""))
             if res.success and self.session.limited:
                 self.message_label.setText(
                     f"<span style='color:#b60'>Step limited to "
@@ -349,6 +360,8 @@ class DragTaskPanel:
         if not self.session.active:
             return None
         try:
+            t0 = time.perf_counter()
+            self.last_move_seconds = None
             t = self.target_for(x, y)
             if t is None:
                 return None
@@ -357,6 +370,8 @@ class DragTaskPanel:
                 return None
             if res.success:
                 self._show(res.state.X, res.state)
+            # the whole handling of this move: target, constrained step, overlay update
+            self.last_move_seconds = time.perf_counter() - t0
             self._update_readout(self.session.state, res)
             return res
         except Exception as exc:

@@ -84,6 +84,22 @@ def _green(path, bluish=False):
     return n
 
 
+def _pick_vertex(obj, view, candidates=8):
+    """(vertex, its Coin pixel position) of a vertex facing the camera, well inside the
+    view, or None."""
+    X = _X(obj)
+    d = view.getViewDirection()
+    d = np.array([d.x, d.y, d.z])
+    c = X.mean(axis=0)
+    front = np.argsort((X - c) @ d)[:candidates]  # nearest the camera
+    W, H = view.getSize()
+    for v in front:
+        sx, sy = view.getPointOnScreen(FreeCAD.Vector(*map(float, X[v])))
+        if 0.2 * W < sx < 0.8 * W and 0.2 * H < sy < 0.8 * H:
+            return int(v), (sx, sy)
+    return None
+
+
 class TestDesignGui(unittest.TestCase):
     doc = None
 
@@ -212,17 +228,10 @@ class TestDesignGui(unittest.TestCase):
 
     def _pick_vertex(self, obj, view):
         """A vertex facing the camera, well inside the view, and its Coin pixel position."""
-        X = _X(obj)
-        d = view.getViewDirection()
-        d = np.array([d.x, d.y, d.z])
-        c = X.mean(axis=0)
-        front = np.argsort((X - c) @ d)[:8]  # nearest the camera
-        W, H = view.getSize()
-        for v in front:
-            sx, sy = view.getPointOnScreen(FreeCAD.Vector(*map(float, X[v])))
-            if 0.2 * W < sx < 0.8 * W and 0.2 * H < sy < 0.8 * H:
-                return int(v), (sx, sy)
-        self.fail("no vertex in the middle of the view")
+        picked = _pick_vertex(obj, view)
+        if picked is None:
+            self.fail("no vertex in the middle of the view")
+        return picked
 
     def test_3_drag_with_real_mouse_events(self):
         obj, panel = self._open_panel()
@@ -464,3 +473,85 @@ class TestDesignGui(unittest.TestCase):
 
 if __name__ == "__main__":
     unittest.main()
+
+
+class TestDragTiming(unittest.TestCase):
+    """Issue 16: the drag panel's read-out shows the step time, and the whole handling of a
+    mouse move (target, constrained step, overlay update) on a 1,024-vertex folded Miura is
+    measured here through real mouse events and printed — not asserted: the GUI tier runs on
+    a shared machine, and a timed assertion would test the machine's load."""
+
+    def setUp(self):
+        FreeCADGui.activateWorkbench("OrigamiWorkbench")
+        _settle()
+        self.doc = FreeCAD.newDocument("OrigamiDragTiming")
+        from freecad_origami.app import api, design_object as do
+        from freecad_origami.core.design import DesignState
+        from freecad_origami.core.generators import miura
+        from freecad_origami.core.solver import initial_solution
+        s = miura(31, 31, H=0.5, name="miura-1024")
+        # solved by the library and written into the object: the object's own Solve also
+        # counts the first-order modes with a dense SVD (about 20 s at this size on a loaded
+        # machine), which is not what this test measures
+        res = initial_solution(DesignState(s))
+        self.assertTrue(res.success, res.message)
+        self.obj = api.make_design(self.doc, s, solve=False)
+        do.write_design_state(self.obj, res.state,
+                              results={"Residual": float(res.state.max_residual())})
+        self.doc.recompute()
+        _settle(5)
+
+    def tearDown(self):
+        if FreeCADGui.Control.activeDialog():
+            FreeCADGui.Control.closeDialog()
+        _settle()
+        FreeCAD.closeDocument(self.doc.Name)
+
+    def test_mouse_move_time_at_1024_vertices(self):
+        from freecad_origami.gui import drag_taskpanel
+        obj = self.obj
+        self.assertEqual(len(obj.Vertices), 1024)
+        self.assertLessEqual(obj.Residual, TOL)
+        FreeCADGui.Selection.clearSelection()
+        FreeCADGui.Selection.addSelection(obj)
+        FreeCADGui.runCommand("Origami_Drag")
+        _settle(10)
+        panel = drag_taskpanel.ACTIVE
+        self.assertIsNotNone(panel, "the drag panel did not open")
+        self.assertEqual(panel.time_label.text(), "-")  # no step yet
+        view = FreeCADGui.getDocument(self.doc.Name).ActiveView
+        view.viewIsometric()
+        view.fitAll()
+        _settle(10)
+        gl = _gl_widget()
+        picked = _pick_vertex(obj, view, candidates=64)
+        self.assertIsNotNone(picked, "no vertex in the middle of the view")
+        v, (sx, sy) = picked
+        qx, qy = _to_widget(view, gl, sx, sy)
+        _mouse(gl, "press", qx, qy)
+        _settle(3)
+        self.assertTrue(panel.session.active, "the press did not pick a vertex")
+        moves = []
+        for k in range(1, 21):
+            _mouse(gl, "move", qx + 2 * k, qy - k)
+            _settle(1)
+            if panel.last_move_seconds is not None:
+                moves.append(panel.last_move_seconds)
+                text = panel.time_label.text()
+        self.assertGreaterEqual(len(moves), 10, "too few mouse moves reached the panel")
+        # the read-out shows this move's step time and the whole move's, in ms
+        self.assertIn("ms (whole move", text)
+        shown_step, shown_move = (float(t.split()[0]) for t in
+                                  text.replace("(whole move", "|").split("|"))
+        self.assertLessEqual(shown_step, shown_move + 0.05)   # the step is part of the move
+        self.assertAlmostEqual(shown_move, 1e3 * moves[-1], delta=0.051)
+        self.assertLessEqual(panel.session.state.max_residual(), TOL)
+        panel.escape()   # the shape before the drag back, nothing written (no commit)
+        _settle(5)
+        self.assertFalse(panel.session.active)
+        ms = 1e3 * np.array(moves)
+        # the first move of a drag factorises K (a new drag session starts a new state)
+        print(f"\ndrag at 1,024 vertices, {len(ms)} mouse moves: first {ms[0]:.0f} ms, then "
+              f"whole move median {np.median(ms[1:]):.1f} ms (min {ms[1:].min():.1f}, max "
+              f"{ms[1:].max():.1f}); read-out of the last: {text!r}; load average "
+              f"{os.getloadavg()[0]:.1f}")
