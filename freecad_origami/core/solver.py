@@ -80,8 +80,6 @@ __all__ = ["SolveResult", "StepResult", "initial_solution", "drag_step", "transl
            "rotation", "MinNormSolver", "weight_modes"]
 
 
-
-
 @dataclasses.dataclass
 class SolveResult(Result):
     """Result of :func:`initial_solution` (a :class:`~freecad_origami.results.Result`).
@@ -571,6 +569,8 @@ _PROJECTION_REFINE = 1
 #: ahead of the vertex) refactorised at 11 of 12 steps with the former limit of 4 (0.94 s CPU
 #: for 12 steps at 1,024 vertices) and at none with 10 (0.17 s); 1 % drags take 2 either way
 MAX_CHORD_ITERATIONS = 10
+#: the former limit: a longer chord run that a guard rejects is retried with a fresh factor
+_CHORD_TRUSTED = 4
 
 
 def _solver_key(rank_rel, refine, linear_solver="auto"):
@@ -710,7 +710,14 @@ def _drag_step(state, displacement, weights, tol_residual, rank_rel, refine, max
         zeta, res, it, ok, _ = _newton(fun, start, mn, tol_r=tol_residual,
                                        max_iter=max_newton)
         total_it += it
-        if (ok and it <= max_chord_iterations) or refactorized or solver is not None:
+        final = refactorized or solver is not None
+        why = ""
+        if ok and (it <= max_chord_iterations or final):
+            z = zeta * D
+            why, W, X, rho_new = _step_guards(state, z, V3, min_edge_rel)
+            if not why or final or it <= _CHORD_TRUSTED:
+                break
+        elif final:
             break
         mn = MinNormSolver(jac(zeta0), rank_rel=rank_rel, refine=refine,
                            linear_solver=linear_solver)
@@ -720,17 +727,8 @@ def _drag_step(state, displacement, weights, tol_residual, rank_rel, refine, max
     if not ok:
         return reject(f"Newton–Raphson did not reach the constraint set (residual {res:.3g} "
                       f"after {it} iterations); try a smaller displacement", mn.rank, total_it)
-    z = zeta * D
-    W, ok_sign, msg = _margin_rescale(state, z[V3:])
-    if not ok_sign:
-        return reject(msg, mn.rank, total_it)
-    X = z[:V3].reshape(-1, 3)
-    ok_edge, msg = _min_edge_ok(state, X, min_edge_rel)
-    if not ok_edge:
-        return reject(msg, mn.rank, total_it)
-    msg, rho_new = _through_180_angles(state, X)
-    if msg:
-        return reject(msg, mn.rank, total_it)
+    if why:
+        return reject(why, mn.rank, total_it)
     rescaled = W is not None and np.any(W != z[V3:])
     new = state.with_z(np.concatenate([z[:V3], W]))
     _FOLD_ANGLES.cache(new, rho_new)
@@ -741,6 +739,20 @@ def _drag_step(state, displacement, weights, tol_residual, rank_rel, refine, max
     return StepResult(state=new, success=True, message="ok", residual=res, rank=mn.rank,
                       nit=total_it, displacement=X - state.X, refactorized=refactorized,
                       time=time.perf_counter() - t0)
+
+
+def _step_guards(state, z, V3, min_edge_rel):
+    """(why the corrected z is rejected or "", W after the Eq. 12 rescaling, X, the
+    foldlines' dihedral angles at X): the sign, edge-length and ±180° guards of a drag step."""
+    W, ok_sign, msg = _margin_rescale(state, z[V3:])
+    if not ok_sign:
+        return msg, W, None, None
+    X = z[:V3].reshape(-1, 3)
+    ok_edge, msg = _min_edge_ok(state, X, min_edge_rel)
+    if not ok_edge:
+        return msg, W, X, None
+    msg, rho_new = _through_180_angles(state, X)
+    return msg, W, X, rho_new
 
 
 class _FoldAngleGeometry:
