@@ -563,12 +563,11 @@ _PROJECTION_REFINE = 1
 
 
 #: chord iterations a drag step may take with the cached factor before it is retried with a
-#: fresh one. A factorisation costs what 90 (10,000 vertices) to 270 (1,024) solves with the
-#: factor cost, and a fresh factor does not make a large step converge in fewer than about 5
-#: iterations anyway: the GUI's steps (up to 0.25 mean edge lengths while the cursor runs
-#: ahead of the vertex) refactorised at 11 of 12 steps with the former limit of 4 (0.94 s CPU
-#: for 12 steps at 1,024 vertices) and at none with 10 (0.17 s); 1 % drags take 2 either way
-MAX_CHORD_ITERATIONS = 10
+#: fresh one. Raising it to 10 kept the factor through the GUI's steps of up to 0.25 mean edge
+#: lengths (12 such steps at 1,024 vertices: 11 refactorisations and 0.94 s CPU with 4, none
+#: and 0.17 s with 10), but with 10 the GUI tier's snub drag (a full-tier run, twice) did not
+#: move at all; not diagnosed, so kept at 4
+MAX_CHORD_ITERATIONS = 4
 #: the former limit: a longer chord run that a guard rejects is retried with a fresh factor
 _CHORD_TRUSTED = 4
 

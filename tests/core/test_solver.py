@@ -502,33 +502,31 @@ def test_drag_guard_rejects_a_dihedral_through_180():
     assert _through_180(st0, hinge(-10.0)) == ""
 
 
-def test_large_gui_steps_keep_the_cached_factor():
+def test_large_gui_steps_and_the_chord_limit():
     """Issue 16: the drag panel takes steps of up to 0.25 mean edge lengths while the cursor
-    runs ahead of the vertex. A fresh factorisation does not make such a step converge in
-    fewer chord iterations (about 5 either way) but costs what hundreds of solves cost; with
-    the former limit of 4 iterations 10 of these 12 steps refactorised."""
+    runs ahead of the vertex. With the default limit of chord iterations nearly every such
+    step refactorises K; with ``max_chord_iterations=10`` the cached factor is kept (a fresh
+    one does not make such a step converge in fewer than about 5 iterations), and every step
+    still ends on the constraint set."""
     from freecad_origami.core.generators import miura
     from freecad_origami.core.solver import MAX_CHORD_ITERATIONS
-    st = initial_solution(DesignState(miura(7, 7, H=0.5))).state
-    v = st.n_vertices // 2 + 2
-    X0 = st.X.copy()
+    s = miura(7, 7, H=0.5)
     direction = np.array([0.3, -0.5, 0.8]) / np.linalg.norm([0.3, -0.5, 0.8])
-    results = []
-    for _ in range(12):
-        r = drag_step(st, translation(st, 0.25 * st.ref_length * direction, {v: 1.0}))
-        results.append(r)
-        assert r.success, r.message
-        assert r.residual <= TOL and r.state.max_residual() <= TOL
-        assert r.nit <= 2 * MAX_CHORD_ITERATIONS
-        st = r.state
-    assert sum(r.refactorized for r in results) <= 3
-    assert np.linalg.norm(st.X[v] - X0[v]) > 0.2 * st.ref_length   # it did move
-    # an explicit limit still works as before: 4 iterations refactorise nearly every step
-    st = initial_solution(DesignState(miura(7, 7, H=0.5))).state
-    n = 0
-    for _ in range(4):
-        r = drag_step(st, translation(st, 0.25 * st.ref_length * direction, {v: 1.0}),
-                      max_chord_iterations=4)
-        n += r.refactorized
-        st = r.state
-    assert n >= 3
+    counts = {}
+    for limit in (None, 10):
+        st = initial_solution(DesignState(s)).state
+        v = st.n_vertices // 2 + 2
+        X0 = st.X.copy()
+        n = 0
+        for _ in range(12):
+            r = drag_step(st, translation(st, 0.25 * st.ref_length * direction, {v: 1.0}),
+                          max_chord_iterations=limit)
+            assert r.success, r.message
+            assert r.residual <= TOL and r.state.max_residual() <= TOL
+            assert r.nit <= 2 * max(MAX_CHORD_ITERATIONS, 10)
+            n += r.refactorized
+            st = r.state
+        assert np.linalg.norm(st.X[v] - X0[v]) > 0.2 * st.ref_length   # it did move
+        counts[limit] = n
+    assert MAX_CHORD_ITERATIONS == 4 and counts[None] >= 9
+    assert counts[10] <= 3
