@@ -74,12 +74,10 @@ from .. import tolerances as tol
 from . import constraints as cs
 from .constraints import DesignError
 from .linalg import numerical_rank
-from .sparse_spd import DENSE_MAX, SPDFactor
+from .sparse_spd import DENSE_MAX, SOLVE_ORDERING, SPDFactor
 
 __all__ = ["SolveResult", "StepResult", "initial_solution", "drag_step", "translation",
            "rotation", "MinNormSolver", "weight_modes"]
-
-
 
 
 @dataclasses.dataclass
@@ -182,7 +180,7 @@ class MinNormSolver:
         self.eps2 = (rank_rel ** 2) * big if big > 0 else tol.TINY
         K = (self.C @ self.CT + sp.identity(m, format="csr") * self.eps2).tocsc()
         try:
-            self.factor = SPDFactor(K, small_ordering="COLAMD", method=linear_solver)
+            self.factor = SPDFactor(K, small_ordering=SOLVE_ORDERING, method=linear_solver)
         except RuntimeError as exc:  # pragma: no cover - K is SPD, should not happen
             raise SolverError(f"factorisation of C Cᵀ failed: {exc}") from None
         #: LDLᵀ pivots (a null direction y of C gives a pivot ≈ ε²/y_k² ≥ ε²)
@@ -564,6 +562,16 @@ _DRAG_REFINE = 2
 _PROJECTION_REFINE = 1
 
 
+#: chord iterations a drag step may take with the cached factor before it is retried with a
+#: fresh one. Raising it to 10 kept the factor through the GUI's steps of up to 0.25 mean edge
+#: lengths (12 such steps at 1,024 vertices: 11 refactorisations and 0.94 s CPU with 4, none
+#: and 0.17 s with 10), but with 10 the GUI tier's snub drag (a full-tier run, twice) did not
+#: move at all; not diagnosed, so kept at 4
+MAX_CHORD_ITERATIONS = 4
+#: the former limit: a longer chord run that a guard rejects is retried with a fresh factor
+_CHORD_TRUSTED = 4
+
+
 def _solver_key(rank_rel, refine, linear_solver="auto"):
     return ("drag solver", float(rank_rel), int(refine), str(linear_solver))
 
@@ -625,7 +633,7 @@ def rotation(state, axis, angle, pivot, weights):
 def drag_step(state, displacement, *, weights=None, tol_residual=tol.RESIDUAL_REL,
               rank_rel=tol.DRAG_RANK_REL, refine=None, max_newton=12,
               min_edge_rel=tol.DRAG_MIN_EDGE_REL, solver=None, reuse=True,
-              max_chord_iterations=4, linear_solver="auto"):
+              max_chord_iterations=None, linear_solver="auto"):
     """One constrained drag step (paper Eq. 13–16). Returns a :class:`StepResult`.
 
     ``displacement``: (V, 3) array, dict {vertex: (3,)} or a (3,) vector (then ``weights``, a
@@ -647,7 +655,8 @@ def drag_step(state, displacement, *, weights=None, tol_residual=tol.RESIDUAL_RE
     Factorisation reuse (``reuse=True``): the :class:`MinNormSolver` of the last factorised
     solved state is cached in the states' shared model and reused by later steps (a chord
     method across steps: the projection uses a slightly older tangent space, Newton removes
-    the difference). When that takes more than ``max_chord_iterations`` Newton iterations or fail, the step is retried with a fresh
+    the difference). When that takes more than ``max_chord_iterations`` Newton iterations
+    (default :data:`MAX_CHORD_ITERATIONS`) or fails, the step is retried with a fresh
     factorisation at the current state, which then becomes the cached one. ``solver``: an
     explicit :class:`MinNormSolver` to use instead. ``linear_solver``: ``"auto"``,
     ``"dense"`` or ``"sparse"``, how a new factorisation of K is made (see
@@ -665,6 +674,8 @@ def _drag_step(state, displacement, weights, tol_residual, rank_rel, refine, max
                min_edge_rel, solver, reuse, max_chord_iterations, linear_solver):
     t0 = time.perf_counter()
     refine = _DRAG_REFINE if refine is None else int(refine)
+    if max_chord_iterations is None:
+        max_chord_iterations = MAX_CHORD_ITERATIONS
     D = state.variable_scale
     V3 = 3 * state.n_vertices
     hard = state.constraints
@@ -698,7 +709,14 @@ def _drag_step(state, displacement, weights, tol_residual, rank_rel, refine, max
         zeta, res, it, ok, _ = _newton(fun, start, mn, tol_r=tol_residual,
                                        max_iter=max_newton)
         total_it += it
-        if (ok and it <= max_chord_iterations) or refactorized or solver is not None:
+        final = refactorized or solver is not None
+        why = ""
+        if ok and (it <= max_chord_iterations or final):
+            z = zeta * D
+            why, W, X, rho_new = _step_guards(state, z, V3, min_edge_rel)
+            if not why or final or it <= _CHORD_TRUSTED:
+                break
+        elif final:
             break
         mn = MinNormSolver(jac(zeta0), rank_rel=rank_rel, refine=refine,
                            linear_solver=linear_solver)
@@ -708,17 +726,8 @@ def _drag_step(state, displacement, weights, tol_residual, rank_rel, refine, max
     if not ok:
         return reject(f"Newton–Raphson did not reach the constraint set (residual {res:.3g} "
                       f"after {it} iterations); try a smaller displacement", mn.rank, total_it)
-    z = zeta * D
-    W, ok_sign, msg = _margin_rescale(state, z[V3:])
-    if not ok_sign:
-        return reject(msg, mn.rank, total_it)
-    X = z[:V3].reshape(-1, 3)
-    ok_edge, msg = _min_edge_ok(state, X, min_edge_rel)
-    if not ok_edge:
-        return reject(msg, mn.rank, total_it)
-    msg, rho_new = _through_180_angles(state, X)
-    if msg:
-        return reject(msg, mn.rank, total_it)
+    if why:
+        return reject(why, mn.rank, total_it)
     rescaled = W is not None and np.any(W != z[V3:])
     new = state.with_z(np.concatenate([z[:V3], W]))
     _FOLD_ANGLES.cache(new, rho_new)
@@ -731,6 +740,63 @@ def _drag_step(state, displacement, weights, tol_residual, rank_rel, refine, max
                       time=time.perf_counter() - t0)
 
 
+def _step_guards(state, z, V3, min_edge_rel):
+    """(why the corrected z is rejected or "", W after the Eq. 12 rescaling, X, the
+    foldlines' dihedral angles at X): the sign, edge-length and ±180° guards of a drag step."""
+    W, ok_sign, msg = _margin_rescale(state, z[V3:])
+    if not ok_sign:
+        return msg, W, None, None
+    X = z[:V3].reshape(-1, 3)
+    ok_edge, msg = _min_edge_ok(state, X, min_edge_rel)
+    if not ok_edge:
+        return msg, W, X, None
+    msg, rho_new = _through_180_angles(state, X)
+    return msg, W, X, rho_new
+
+
+class _FoldAngleGeometry:
+    """The foldlines' dihedral angles ρ at any X of one topology, from index arrays made once
+    (kept in the states' shared model): the same formula as :attr:`Surface.fold_angles`,
+    ρ = atan2(−(N_f × N_g)·t, N_f·N_g) with t the unit direction u→v, but with the Newell
+    vectors N left unnormalised (both arguments scale by |N_f||N_g|, which atan2 ignores; a
+    zero N gives 0 as a zero normal does there) and without building a Surface. It is what
+    the ±180° guard evaluates once per drag step: 2.4 ms of a 13 ms step at 1,024 vertices
+    through the Surface, mostly validation and caching that a guard does not need."""
+
+    key = "fold angle geometry"
+
+    def __init__(self, surface):
+        H = surface.halfedges
+        self.tail, self.head = H[:, 0], H[:, 1]
+        self.panel = surface.halfedge_panel
+        self.n_panels = int(surface.n_panels)
+        fl = surface.foldlines
+        self.f, self.g = surface.edge_panels[fl, 0], surface.edge_panels[fl, 1]
+        self.u, self.v = surface.edges[fl, 0], surface.edges[fl, 1]
+
+    @classmethod
+    def of(cls, state):
+        model = getattr(state, "_model", None)    # (a bare stand-in with X and surface:
+        if model is None:                          # nothing to keep it in)
+            return cls(state.surface)
+        geo = model.get(cls.key)
+        if geo is None:
+            geo = model[cls.key] = cls(state.surface)
+        return geo
+
+    def angles(self, X):
+        """(E_in,) ρ of the foldlines at vertex positions X (V, 3)."""
+        c = cs._cross(X[self.tail], X[self.head])
+        N = np.empty((self.n_panels, 3))
+        for k in range(3):
+            N[:, k] = np.bincount(self.panel, weights=c[:, k], minlength=self.n_panels)
+        t = X[self.v] - X[self.u]
+        t /= np.sqrt(np.einsum("ij,ij->i", t, t))[:, None]
+        nf, ng = N[self.f], N[self.g]
+        return np.arctan2(-np.einsum("ij,ij->i", cs._cross(nf, ng), t),
+                          np.einsum("ij,ij->i", nf, ng))
+
+
 class _FoldAngleCache:
     """The foldlines' dihedral angles of a state's X, kept on the state object itself (a
     drag session computes them once per step for the ±180° guard; the next step starts from
@@ -741,8 +807,7 @@ class _FoldAngleCache:
     def get(self, state):
         rho = getattr(state, self.attr, None)
         if rho is None:
-            s = state.surface
-            rho = s.with_vertices(state.X).fold_angles[s.foldlines]
+            rho = _FoldAngleGeometry.of(state).angles(state.X)
             self.cache(state, rho)
         return rho
 
@@ -768,7 +833,7 @@ def _through_180_angles(state, X):
     if len(fl) == 0:
         return "", None
     a = _FOLD_ANGLES.get(state)
-    b = s.with_vertices(X).fold_angles[fl]
+    b = _FoldAngleGeometry.of(state).angles(np.asarray(X, dtype=float))
     bad = (np.sign(a) * np.sign(b) < 0) & (np.abs(a) + np.abs(b) > np.pi)
     if not bad.any():
         return "", b
