@@ -231,12 +231,12 @@ def _waterbomb(v):
 
 
 def _resch_builder(v):
-    flat = _resch.resch_triangle(v["columns"], v["rows"], a=v["a"])
+    flat = _resch.resch_triangle(v["columns"], v["rows"], a=v["a"], rings=v["rings"])
     return _resch.fold_resch(flat, v["fold"])
 
 
 def _resch_claim(v):
-    flat = _resch.resch_triangle(v["columns"], v["rows"], a=v["a"])
+    flat = _resch.resch_triangle(v["columns"], v["rows"], a=v["a"], rings=v["rings"])
     n_boundary = len(np.unique(flat.edges[flat.is_boundary_edge]))
     return Claim(False, True, False, dof=n_boundary - 3, note=(
         "developable and Kawasaki at every vertex, but no interior vertex keeps Maekawa "
@@ -341,6 +341,9 @@ PATTERNS = {k.name: k for k in [
         Param("rows", "int", 3, "stars per column", lo=1, hi=100),
         Param("columns", "int", 3, "columns of stars", lo=1, hi=100),
         Param("a", "float", 1.0, "side of a tile (a star's side is 2a)", **_POS),
+        Param("rings", "int", 0, "0: a block of columns × rows stars; r ≥ 1: a hexagonal "
+              "patch of r rings of stars about one (3r² + 3r + 1 stars; rows and columns "
+              "unused)", lo=0, hi=30),
         Param("fold", "float", 60.0, "fold state: the mean fold angle of the valleys off the "
               "sheet's edge (degrees, 0 flat), reached by a rigid folding of every star at once",
               **_FOLD_DEGREES)),

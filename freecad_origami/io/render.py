@@ -6,6 +6,8 @@
   per panel, one segment per foldline) is drawn beside it.
 * :func:`render_file` — the same for a FOLD/OBJ/SVG file; a FOLD file's frame titled
   "reciprocal figure" (as the ``design`` command writes it) is drawn beside the surface.
+* :func:`render_sheet` — several surfaces in one PNG, a grid of panels, each with its own
+  title and view (the flat crease pattern seen from above beside the folded state, say).
 * :func:`motion_gif` — an animated GIF of folding frames, every frame in the same box.
 
 Outputs are written through :func:`~freecad_origami.io.atomic.atomic_path`, so a command's
@@ -20,7 +22,8 @@ import numpy as np
 from ..errors import FileFormatError, OrigamiError
 from .atomic import atomic_path
 
-__all__ = ["render_surface", "render_file", "motion_gif", "reciprocal_of_file", "LETTER_STYLE"]
+__all__ = ["render_surface", "render_file", "render_sheet", "motion_gif", "reciprocal_of_file",
+           "LETTER_STYLE", "TOP_VIEW"]
 
 #: letter → (colour, line width, legend label)
 LETTER_STYLE = {
@@ -34,7 +37,12 @@ LETTER_STYLE = {
 }
 #: panel colour (paper) and how much of it the lighting may darken
 _PAPER = np.array([0.94, 0.91, 0.83])
-_SHADE = 0.42
+_SHADE = 0.55
+#: the view from straight above (+z), x to the right: a flat crease pattern as drawn
+TOP_VIEW = (90.0, -90.0)
+#: the light, in the camera's frame (towards the eye, up, right): from the upper left, so
+#: that panels tilted towards or away from it differ in shade and the relief reads
+_LIGHT = (0.75, 0.55, -0.4)
 #: fraction of the drawing's size added around it
 _MARGIN = 0.04
 _DPI = 100
@@ -62,7 +70,7 @@ class _Camera:
         self.eye = np.array([np.cos(e) * np.cos(a), np.cos(e) * np.sin(a), np.sin(e)])
         self.right = np.array([-np.sin(a), np.cos(a), 0.0])
         self.up = np.cross(self.eye, self.right)
-        light = self.eye + 0.6 * self.up + 0.4 * self.right
+        light = _LIGHT[0] * self.eye + _LIGHT[1] * self.up + _LIGHT[2] * self.right
         self.light = light / np.linalg.norm(light)
 
     def project(self, X):
@@ -193,6 +201,41 @@ def render_surface(surface, path, *, reciprocal=None, title=None, view=None,
         _limits(ax2, _draw_reciprocal(ax2, nodes, edges, cam), "reciprocal figure")
     _legend(fig, letters)
     fig.subplots_adjust(left=0.02, right=0.98, top=0.93, bottom=0.08, wspace=0.05)
+    _save(fig, path)
+    return path
+
+
+def render_sheet(items, path, *, columns=2, title=None, size=(3.6, 3.2)):
+    """Write a PNG of several surfaces to ``path``: ``items`` is a list of ``(surface,
+    title, view)`` (view ``(elevation, azimuth)`` or None for the default; a None surface
+    leaves its panel empty with its title written in the middle), drawn row by row,
+    ``columns`` to a row, each panel ``size`` inches; ``title`` above them all; one legend
+    for every letter drawn."""
+    plt = _pyplot()
+    items = list(items)
+    if not items:
+        raise OrigamiError("render_sheet: nothing to draw")
+    rows = -(-len(items) // columns)
+    fig = plt.figure(figsize=(size[0] * columns, size[1] * rows + (0.4 if title else 0.0)))
+    seen = []
+    for k, (surface, label, view) in enumerate(items):
+        ax = fig.add_subplot(rows, columns, k + 1)
+        if surface is None:
+            ax.set_axis_off()
+            ax.text(0.5, 0.5, label, ha="center", va="center", fontsize=9, color="#555555",
+                    transform=ax.transAxes)
+            continue
+        cam = _Camera(*(view or _default_view(surface)))
+        letters, P2 = _draw_surface(ax, surface, cam)
+        _limits(ax, P2, label)
+        ax.title.set_fontsize(9)
+        seen += [c for c in letters if c not in seen]
+    if title:
+        fig.suptitle(title, fontsize=12)
+    _legend(fig, seen)
+    top = 1.0 - (0.5 if title else 0.15) / (size[1] * rows + (0.4 if title else 0.0))
+    fig.subplots_adjust(left=0.01, right=0.99, top=top, bottom=0.35 / (size[1] * rows),
+                        wspace=0.04, hspace=0.12)
     _save(fig, path)
     return path
 

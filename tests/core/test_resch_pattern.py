@@ -179,3 +179,63 @@ def test_kind_names_and_bad_parameters():
                           ({"sides": 3}, "unknown parameter")):
         with pytest.raises(InvalidSurfaceError, match=words):
             P.make_pattern("resch-triangle", **params)
+
+
+#: rings → vertices, panels, edges, M, V, B of the hexagonal patch (counted on the built surfaces)
+HEX_COUNTS = {1: (37, 54, 90, 51, 21, 18), 2: (91, 150, 240, 153, 57, 30)}
+
+
+@pytest.mark.parametrize("rings", sorted(HEX_COUNTS))
+def test_hexagonal_patch_is_complete_and_threefold_symmetric(rings):
+    """``rings`` builds a hexagon of 3r² + 3r + 1 complete stars with the tiles between them:
+    measured on the surface, every star centre has its six panels, every vertex of the sheet
+    lies on a star, and the vertex set (with its letters) is unchanged by a 120° turn about
+    the middle star's centre (a star is a triangle) — a block of stars (rings=0) is not."""
+    a = 0.7
+    s = P.make_pattern("resch-triangle", rings=rings, a=a, fold=0)
+    nv, nf, ne, nm, nval, nb = HEX_COUNTS[rings]
+    assert (s.n_vertices, s.n_panels, len(s.edges)) == (nv, nf, ne)
+    letters = list(s.assignment)
+    assert (letters.count("M"), letters.count("V"), letters.count("B")) == (nm, nval, nb)
+    assert s.n_vertices - len(s.edges) + s.n_panels == 1
+    stars = 3 * rings * rings + 3 * rings + 1
+    centres = [v for v in s.interior_vertices if np.allclose(_sectors(_star(s, v)), 60.0)]
+    assert len(centres) == stars and letters.count("V") == 3 * stars
+    assert np.nanmax(s.kawasaki_error()[s.interior_vertices]) <= 1e-9
+
+    def turned_set(surface):
+        X = surface.vertices[:, :2]
+        mid = X[int(np.argmin(np.linalg.norm(X - X.mean(axis=0), axis=1)))]
+        c, t = math.cos(2 * math.pi / 3), math.sin(2 * math.pi / 3)
+        Y = (X - mid) @ np.array([[c, t], [-t, c]])
+        key = lambda Z: {tuple(np.round(z / a, 6)) for z in Z}  # noqa: E731
+        return key(X - mid), key(Y)
+    before, after = turned_set(s)
+    assert before == after
+    block_before, block_after = turned_set(resch_triangle(3, 3, a=a))
+    assert block_before != block_after
+
+
+def test_hexagonal_patch_folds_every_star_with_boundary_minus_3_flexes():
+    flat = P.make_pattern("resch-triangle", rings=1, fold=0)
+    folded = P.make_pattern("resch-triangle", rings=1, fold=75.0)
+    on_edge = np.zeros(flat.n_vertices, bool)
+    on_edge[flat.edges[flat.is_boundary_edge].ravel()] = True
+    inner_v = (flat.assignment == "V") & ~on_edge[flat.edges].any(axis=1)
+    rho = np.degrees(folded.fold_angles[inner_v])
+    assert rho.mean() == pytest.approx(75.0, abs=1e-6) and rho.min() >= 7.5
+    assert _congruence_error(flat, [folded.vertices]) <= 1e-9
+    assert _agreement(flat, folded.vertices, inner=True) == 1.0
+    report = first_order_analysis(folded)
+    n_boundary = len(np.unique(flat.edges[flat.is_boundary_edge]))
+    assert report.first_order_modes == n_boundary - 3 == P.pattern_kind(
+        "resch-triangle").claim(dict(rings=1)).dof, report.summary()
+
+
+def test_fold_errors_name_the_sheet_size():
+    with pytest.raises(InvalidSurfaceError, match=r"3 × 3 stars.*folded flat"):
+        P.make_pattern("resch-triangle", fold=150.0)
+    with pytest.raises(InvalidSurfaceError, match=r"1 rings \(7 stars\).*folded flat"):
+        P.make_pattern("resch-triangle", rings=1, fold=178.0)
+    with pytest.raises(InvalidSurfaceError, match="rings"):
+        P.make_pattern("resch-triangle", rings=-1)

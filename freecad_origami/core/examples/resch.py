@@ -23,7 +23,10 @@ centre three and three, so the sheet does not fold flat with every crease at ±1
 :func:`resch_triangle` builds ``columns`` × ``rows`` stars on a rectangular block (star
 (p, q) has its corner at lattice point (p − q', p + 2q'), q' = q − ⌊p/2⌋, so its corner
 lies at x = 1.5·a·p, y = (2q + p mod 2)·a·√3/2) and every tile with all three corners on
-those stars.
+those stars; with ``rings`` ≥ 1 it builds a hexagonal patch instead: the star at the
+origin and ``rings`` rings of stars about it (3·r² + 3·r + 1 stars; the star corners form a
+triangular lattice of spacing √3·a, basis (1, 1) and (2, −1) in lattice coordinates), with
+every tile between them — complete stars and tiles, the region that reads as Resch's sheet.
 """
 from __future__ import annotations
 
@@ -39,9 +42,17 @@ from ._common import check_int, check_positive
 __all__ = ["resch_triangle", "resch_star_corners", "fold_guide", "fold_resch"]
 
 
-def resch_star_corners(columns, rows):
-    """Lattice coordinates (i, j) of the corner of every star of the block, column-major."""
+def resch_star_corners(columns, rows, rings=0):
+    """Lattice coordinates (i, j) of the corner of every star of the block, column-major;
+    with ``rings`` ≥ 1 those of the hexagonal patch of that many rings (``columns`` and
+    ``rows`` unused)."""
     out = []
+    if rings:
+        for m in range(-rings, rings + 1):
+            for n in range(-rings, rings + 1):
+                if max(abs(m), abs(n), abs(m + n)) <= rings:
+                    out.append((m + 2 * n, m - n))
+        return out
     for p in range(columns):
         for q in range(rows):
             qq = q - p // 2
@@ -49,16 +60,18 @@ def resch_star_corners(columns, rows):
     return out
 
 
-def resch_triangle(columns=3, rows=3, a=1.0, name="resch-triangle"):
-    """The flat Resch triangle tessellation of ``columns`` × ``rows`` stars with tiles of
-    side ``a`` (see the module docstring). Vertices: the lattice points (in the order they
+def resch_triangle(columns=3, rows=3, a=1.0, name="resch-triangle", rings=0):
+    """The flat Resch triangle tessellation of ``columns`` × ``rows`` stars (or, with
+    ``rings`` ≥ 1, a hexagonal patch of ``rings`` rings of stars) with tiles of side ``a``
+    (see the module docstring). Vertices: the lattice points (in the order they
     are first met), then the star centres. Letters as described there; ``fold_angle`` NaN
     (flat pattern). ``metadata["star_centres"]`` lists the centre vertices,
     ``metadata["tiles"]`` the tile panels' indices."""
     columns = check_int("columns", columns, 1)
     rows = check_int("rows", rows, 1)
     a = check_positive("a", a)
-    corners = resch_star_corners(columns, rows)
+    rings = check_int("rings", rings, 0)
+    corners = resch_star_corners(columns, rows, rings)
     index, keys = {}, []
 
     def vid(i, j):
@@ -109,9 +122,18 @@ def resch_triangle(columns=3, rows=3, a=1.0, name="resch-triangle"):
                      else letters.get(frozenset((int(u), int(v))), "M"))
     out = surf.with_edge_data(assignment=np.array(marks, dtype="<U1"))
     out.metadata.update({"generator": "resch_triangle", "columns": columns, "rows": rows,
-                         "a": a, "star_centres": list(range(n_lattice, len(X))),
+                         "rings": rings, "a": a, "star_centres": list(range(n_lattice, len(X))),
                          "tiles": tile_panels})
     return out
+
+
+def _size(surface):
+    """The sheet's size in words, for the errors: "3 × 3 stars" or "2 rings (19 stars)"."""
+    m = surface.metadata
+    if m.get("rings"):
+        r = int(m["rings"])
+        return f"{r} rings ({3 * r * r + 3 * r + 1} stars)"
+    return f"{m.get('columns', '?')} × {m.get('rows', '?')} stars"
 
 
 def fold_guide(surface):
@@ -169,8 +191,10 @@ def fold_resch(surface, degrees):
         res = simulate_folding(surface, to_degrees=tol.RESCH_START_DEG, frames=1,
                                branch=fold_guide(surface))
     if len(res.frames) < 2:
-        raise InvalidSurfaceError(f"parameter fold: resch-triangle does not leave its flat "
-                                  f"state rigidly along its letters ({res.message})")
+        raise InvalidSurfaceError(f"parameter fold: resch-triangle of {_size(surface)} does "
+                                  f"not leave its flat state rigidly along its letters (the "
+                                  f"branch search from flat fails on large sheets; fold a "
+                                  f"smaller sheet): {res.message}")
     X = res.frames[-1].copy()
 
     def mean_valley(Y):
@@ -200,20 +224,22 @@ def fold_resch(surface, degrees):
         Y, ok = corrector(guess, target)
         if not ok:
             if h < math.radians(tol.RESCH_MIN_STEP_DEG):
-                raise InvalidSurfaceError(f"parameter fold: resch-triangle does not fold "
+                raise InvalidSurfaceError(f"parameter fold: resch-triangle of "
+                                          f"{_size(surface)} does not fold "
                                           f"rigidly to {degrees:g}° (the motion stops at "
                                           f"{math.degrees(cur):.1f}°)")
             h /= 2
             continue
         if np.abs(model.fold_angles(Y)).max() >= math.pi - math.radians(
                 tol.RESCH_FLAT_FOLDED_DEG):
-            raise InvalidSurfaceError(f"parameter fold: resch-triangle cannot fold to "
-                                      f"{degrees:g}°: at a mean valley angle of "
-                                      f"{math.degrees(target):.1f}° a crease is folded flat")
+            raise InvalidSurfaceError(f"parameter fold: resch-triangle of {_size(surface)} "
+                                      f"cannot fold to {degrees:g}°: at a mean valley angle "
+                                      f"of {math.degrees(target):.1f}° a crease is folded "
+                                      f"flat")
         prev, X, cur = (X, cur), Y, target
     if panels_interpenetrate(surface, X) is not None:
-        raise InvalidSurfaceError(f"parameter fold: resch-triangle cannot fold to {degrees:g}°:"
-                                  f" its panels would cross")
+        raise InvalidSurfaceError(f"parameter fold: resch-triangle of {_size(surface)} cannot "
+                                  f"fold to {degrees:g}°: its panels would cross")
     out = surface.with_vertices(X)
     out.metadata.update(surface.metadata)
     return out
