@@ -8,7 +8,7 @@ shared by all kinds. The flat crease pattern is the kind's own ``fold=0`` sheet 
 one; for the closed tubes it is their net (``fabrication/nets.py``: the panels laid out flat,
 the cut edges becoming boundary); the eggbox is not developable, so it is seen from above.
 ``pattern_resch.png``: the Resch triangle tessellation as a hexagonal patch of two rings of
-stars, flat and folded to a mean valley angle of 90° (every star at once).
+stars, flat and folded to a mean valley angle of 120° (every star at once).
 Every folded state is the pattern generator's own (the rigid-folding simulation or the
 Resch continuation); nothing here computes geometry.
 """
@@ -23,11 +23,11 @@ from freecad_origami.fabrication.nets import net
 from freecad_origami.io.render import TOP_VIEW, render_sheet
 
 #: one oblique view for every folded state (elevation, azimuth in degrees)
-FOLDED_VIEW = (32.0, -60.0)
+FOLDED_VIEW = (35.0, -50.0)
 #: the fold state of each kind's folded panel (its own parameters)
 FOLDED = {
     "miura": dict(fold=0.55),
-    "generalized-miura": dict(fold=100.0),
+    "generalized-miura": dict(fold=60.0),
     "eggbox": {},
     "kresling": {},
     "yoshimura": {},
@@ -36,6 +36,9 @@ FOLDED = {
     "waterbomb": dict(fold=120.0),
     "resch-triangle": dict(rings=1, fold=90.0),
 }
+#: pattern_resch.png: the fold state (mean valley angle, degrees) and a view from higher up
+RESCH_FOLD = 120.0
+RESCH_VIEW = (45.0, -80.0)
 #: the flat sheet of each kind that has one
 FLAT = {"miura": dict(fold=0.0), "generalized-miura": dict(fold=0.0),
         "square-twist": {}, "waterbomb": dict(fold=0.0),
@@ -62,7 +65,7 @@ def net_surface(surface):
     for seg, kind in zip(nt.segments, nt.kinds):
         letter[frozenset((vid(seg[0]), vid(seg[1])))] = str(kind)
     X = np.column_stack([np.array(pts), np.zeros(len(pts))])
-    flat = Surface(X, panels, name=f"{surface.name} net")
+    flat = Surface(X, panels, name=f"{surface.name} net", validate=False)  # islands
     marks = ["B" if flat.is_boundary_edge[e] else letter.get(frozenset(map(int, uv)), "F")
              for e, uv in enumerate(flat.edges)]
     return flat.with_edge_data(assignment=np.array(marks, dtype="<U1"))
@@ -70,7 +73,7 @@ def net_surface(surface):
 
 def kind_panels(kind):
     """The two panels of one kind: (surface or None, title, view)."""
-    title = PATTERNS[kind].title
+    title = kind                    # the short name: six panels to a row
     folded = None if FOLDED[kind] is None else make_pattern(kind, **FOLDED[kind])
     if kind in FLAT:
         left = (make_pattern(kind, **FLAT[kind]), f"{title}: crease pattern", TOP_VIEW)
@@ -94,9 +97,9 @@ def main(out="docs/images"):
     render_sheet(items, out / "patterns.png", columns=6, size=(3.0, 2.7),
                  title="The pattern kinds: crease pattern (from above) and folded state")
     flat = make_pattern("resch-triangle", rings=2, fold=0.0)
-    folded = make_pattern("resch-triangle", rings=2, fold=90.0)
+    folded = make_pattern("resch-triangle", rings=2, fold=RESCH_FOLD)
     render_sheet([(flat, "flat crease pattern", TOP_VIEW),
-                  (folded, "folded: mean valley angle 90°", FOLDED_VIEW)],
+                  (folded, f"folded: mean valley angle {RESCH_FOLD:g}°", RESCH_VIEW)],
                  out / "pattern_resch.png", columns=2, size=(5.0, 4.6),
                  title="Resch triangle tessellation, hexagon of 2 rings (19 stars)")
     print("wrote", out / "patterns.png", out / "pattern_resch.png")

@@ -43,6 +43,10 @@ TOP_VIEW = (90.0, -90.0)
 #: the light, in the camera's frame (towards the eye, up, right): from the upper left, so
 #: that panels tilted towards or away from it differ in shade and the relief reads
 _LIGHT = (0.75, 0.55, -0.4)
+#: render_sheet draws creases thinner on sheets of more panels than this (by the square root
+#: of the ratio, down to _THIN_MIN of their width)
+_DENSE_PANELS = 60
+_THIN_MIN = 0.5
 #: fraction of the drawing's size added around it
 _MARGIN = 0.04
 _DPI = 100
@@ -100,9 +104,10 @@ def _limits(ax, P2, title):
         ax.set_title(title, fontsize=11)
 
 
-def _draw_surface(ax, surface, cam, X=None):
+def _draw_surface(ax, surface, cam, X=None, line_scale=1.0):
     """Painter's algorithm: panels far to near, each followed by its own edges, so a crease
-    is hidden exactly where a nearer panel covers it. Returns the letters drawn."""
+    is hidden exactly where a nearer panel covers it (``line_scale`` multiplies the crease
+    widths). Returns the letters drawn."""
     from matplotlib.collections import LineCollection, PolyCollection
     X = surface.vertices if X is None else np.asarray(X, float)
     s = surface if X is surface.vertices else surface.with_vertices(X)
@@ -123,7 +128,7 @@ def _draw_surface(ax, surface, cam, X=None):
         es = he_edge[off[f]:off[f + 1]]
         ax.add_collection(LineCollection(P2[surface.edges[es]],
                                          colors=[style[e][0] for e in es],
-                                         linewidths=[style[e][1] for e in es],
+                                         linewidths=[line_scale * style[e][1] for e in es],
                                          zorder=2 * k + 1, capstyle="round"))
     return [c for c in LETTER_STYLE if (letters == c).any()], P2
 
@@ -226,7 +231,9 @@ def render_sheet(items, path, *, columns=2, title=None, size=(3.6, 3.2)):
                     transform=ax.transAxes)
             continue
         cam = _Camera(*(view or _default_view(surface)))
-        letters, P2 = _draw_surface(ax, surface, cam)
+        # thinner creases on a dense sheet, so that the shading of its panels shows
+        thin = min(1.0, max(_THIN_MIN, float(np.sqrt(_DENSE_PANELS / surface.n_panels))))
+        letters, P2 = _draw_surface(ax, surface, cam, line_scale=thin)
         _limits(ax, P2, label)
         ax.title.set_fontsize(9)
         seen += [c for c in letters if c not in seen]

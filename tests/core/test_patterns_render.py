@@ -94,3 +94,42 @@ def test_motion_gif_of_no_frames_is_an_error(tmp_path):
     with pytest.raises(OrigamiError, match="no frames"):
         motion_gif(make_pattern("miura"), [], str(tmp_path / "x.gif"))
     assert os.listdir(tmp_path) == []
+
+
+def _big_colours(a, share=0.01):
+    """Paper colours (warm greys: not white, not a crease's red, blue or black) covering more
+    than ``share`` of the region ``a``'s pixels."""
+    flat = a.reshape(-1, 3)
+    r, g, b = flat.T
+    flat = flat[(flat.sum(axis=1) < 3 * 250) & (np.abs(r - g) < 30) & (r - b > 10)]
+    cols, counts = np.unique(flat, axis=0, return_counts=True)
+    return int((counts > share * len(a.reshape(-1, 3))).sum())
+
+
+def test_render_sheet_panels_flat_blank_and_shaded(tmp_path):
+    """Three panels in a row: a flat Miura from above (its panels one shade, both letters
+    drawn), an empty panel with only its text, and the folded Miura (lit from the side: its
+    panels in several shades)."""
+    from freecad_origami.io.render import TOP_VIEW, render_sheet
+    out = tmp_path / "sheet.png"
+    flat, folded = make_pattern("miura", fold=0.0), make_pattern("miura", fold=0.5)
+    render_sheet([(flat, "flat", TOP_VIEW), (None, "nothing here", None),
+                  (folded, "folded", (35.0, -50.0))], str(out), columns=3, size=(3.0, 2.5))
+    img = PIL.open(out).convert("RGB")
+    assert img.size == (900, 250)
+    a = np.asarray(img, dtype=int)[25:-25]             # below the titles, above the legend
+    left, middle, right = a[:, :300], a[:, 300:600], a[:, 600:]
+    for part, letters in ((left, True), (middle, False), (right, True)):
+        sub = PIL.fromarray(part.astype(np.uint8))
+        assert (_share(sub, "M") > 1e-3 and _share(sub, "V") > 1e-3) == letters
+    assert _big_colours(left) == 1                      # flat, seen from above: one shade
+    assert _big_colours(right) >= 3                     # folded: the relief is shaded
+    assert (middle.sum(axis=2) < 3 * 250).mean() < 0.02   # only the text
+
+
+def test_render_sheet_of_nothing_is_an_error(tmp_path):
+    from freecad_origami.errors import OrigamiError
+    from freecad_origami.io.render import render_sheet
+    with pytest.raises(OrigamiError, match="nothing to draw"):
+        render_sheet([], str(tmp_path / "x.png"))
+    assert not (tmp_path / "x.png").exists()

@@ -239,3 +239,10 @@ def test_fold_errors_name_the_sheet_size():
         P.make_pattern("resch-triangle", rings=1, fold=178.0)
     with pytest.raises(InvalidSurfaceError, match="rings"):
         P.make_pattern("resch-triangle", rings=-1)
+
+
+def test_large_sheet_that_cannot_leave_flat_is_one_error_naming_its_size():
+    """Known limit: from 10 × 10 stars on, the branch search from flat fails; the error says
+    so with the sheet's size."""
+    with pytest.raises(InvalidSurfaceError, match=r"10 × 10 stars does not leave its flat"):
+        P.make_pattern("resch-triangle", rows=10, columns=10, fold=30.0)
