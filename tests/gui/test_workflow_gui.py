@@ -594,7 +594,7 @@ class TestWorkflow(unittest.TestCase):
             _xdo("click", "--repeat", 2, "--delay", 80, 1)
             _pump(10)
             _xdo("key", "ctrl+a")
-            _xdo("type", "--delay", 30, text)
+            _xdo("type", "--delay", 30, "--", text)  # "--": a text may start with "-"
             _xdo("key", "Return")
             _pump(15)
             return True
