@@ -10,6 +10,8 @@ view providers' Coin coordinates with the document's vertices: the screen must s
 document holds. Screenshots: ``session_*.png``.
 """
 import os
+import shutil
+import sys
 import tempfile
 import unittest
 
@@ -20,10 +22,18 @@ import FreeCADGui
 
 import test_workflow_gui as _wf
 from test_gui import _settle
+import test_kit_gui as _kit   # a module: its TestCase classes must not run again here
 from test_pattern_gui import _Picker
 from test_workflow_gui import (XDOTOOL, _click_widget, _coin, _focus_view,
                                _open_workbench_window, _property_rows, _pump, _shot,
                                _show_model_panel, _until, _widgets, _X, _xdo)
+
+# the cylinder of the app tier's fit tests (the same scene, the same exact-distance check)
+_APP = os.path.join(os.path.dirname(os.path.abspath(__file__)), os.pardir, "app")
+if _APP not in sys.path:
+    sys.path.insert(0, _APP)
+from test_fit_app import (_global, add_cylinder_under, cylinder_distances,  # noqa: E402
+                          fitted_points)
 
 KIND = "miura"
 FOLD = 0.4          # a folded Miura-ori: its design solves (a flat sheet has no 3D motion)
@@ -57,13 +67,18 @@ class TestUserSession(unittest.TestCase):
     _vertex = _wf.TestWorkflow._vertex
     _drag = _wf.TestWorkflow._drag
     _edit_property = _wf.TestWorkflow._edit_property
+    # the kit dialog answered through the X server, and the kit folder's checks
+    _run_with_input = _kit.TestKitDialogRealInput._run_with_input
+    _type_into = _kit.TestKitDialogRealInput._type_into
+    _check_kit_folder = _kit._KitCase._check_kit_folder
 
     @classmethod
     def setUpClass(cls):
         cls.mw = _open_workbench_window(20)
         cls.doc = FreeCAD.newDocument("OrigamiUserSession")
         FreeCAD.setActiveDocument(cls.doc.Name)
-        cls.path = os.path.join(tempfile.mkdtemp(prefix="origami-session-"), "session.FCStd")
+        cls.tmp = tempfile.mkdtemp(prefix="origami-session-")
+        cls.path = os.path.join(cls.tmp, "session.FCStd")
         _pump(10)
         _xdo("windowactivate", "--sync", int(cls.mw.winId()))
         _pump(10)
@@ -79,6 +94,7 @@ class TestUserSession(unittest.TestCase):
         for name in list(FreeCAD.listDocuments()):
             if name.startswith("OrigamiUserSession") or name == "session":
                 FreeCAD.closeDocument(name)
+        shutil.rmtree(cls.tmp, ignore_errors=True)
 
     @property
     def view(self):
@@ -87,7 +103,8 @@ class TestUserSession(unittest.TestCase):
     def _click(self, command):
         button = _button(command)
         self.assertIsNotNone(button, f"no visible tool button for {command}")
-        self.assertTrue(button.isEnabled(), f"{command}'s tool button is disabled")
+        # FreeCAD updates the buttons' states on a timer after a selection change
+        self.assertTrue(_until(button.isEnabled, 100), f"{command}'s tool button is disabled")
         _click_widget(button)
 
     def _assert_view_is_document(self, obj):
@@ -309,6 +326,79 @@ class TestUserSession(unittest.TestCase):
         FreeCADGui.getDocument(doc.Name).ActiveView.fitAll()
         _pump(10)
         _shot("session_6_reopened.png")
+
+    def test_7_fit_to_face_then_undo_redo(self):
+        from freecad_origami.app.fit_object import is_fit_object
+        doc, design = self.doc, self.design
+        fs = [o for o in doc.Objects if hasattr(o, "FoldAngle")]
+        for o in fs:
+            o.ViewObject.Visibility = False
+        for o in doc.Objects:
+            if hasattr(o, "Thickness") or hasattr(o, "NumIslands"):
+                o.ViewObject.Visibility = False
+        design.ViewObject.Visibility = True
+        cyl = add_cylinder_under(doc, design, radius_factor=0.7, angle=100.0)
+        view = FreeCADGui.getDocument(doc.Name).ActiveView
+        view.viewIsometric()
+        view.fitAll()
+        _pump(10)
+        FreeCADGui.Selection.clearSelection()
+        FreeCADGui.Selection.addSelection(design)
+        FreeCADGui.Selection.addSelection(cyl, "Face1")
+        _pump(8)
+        n_undo = doc.UndoCount
+        self._click("Origami_FitToFace")
+        fits = lambda: [o for o in doc.Objects if is_fit_object(o)]  # noqa: E731
+        self.assertTrue(_until(fits), "no OrigamiFit was added")
+        (fit,) = fits()
+        self.assertTrue(fit.isValid(), fit.Status)
+        self.assertLessEqual(fit.Residual, 1e-10)
+        d = cylinder_distances(cyl, _global(fit, fitted_points(fit)))
+        self.assertLessEqual(d.max(), 0.02 * float(fit.TargetSize.Value))
+        self.assertEqual(doc.UndoCount, n_undo + 1)
+        self.assertFalse(design.ViewObject.Visibility)
+        self._assert_view_is_document(fit)
+        _shot("session_7_fit.png")
+        # Ctrl+Z: the fit goes, the design is drawn again; Ctrl+Shift+Z: the fit is back
+        name = fit.Name
+        _focus_view(view)
+        _xdo("key", "ctrl+z")
+        self.assertTrue(_until(lambda: doc.getObject(name) is None), "Ctrl+Z kept the fit")
+        _pump(10)
+        self.assertTrue(design.ViewObject.Visibility, "the design stays hidden after Undo")
+        self._assert_view_is_document(design)
+        _xdo("key", "ctrl+shift+z")
+        self.assertTrue(_until(lambda: doc.getObject(name) is not None), "Ctrl+Shift+Z")
+        _pump(10)
+        fit = doc.getObject(name)
+        self.assertTrue(_until(lambda: "Touched" not in fit.State))
+        self.assertTrue(fit.isValid(), fit.State)
+        self.assertFalse(design.ViewObject.Visibility)
+        self._assert_view_is_document(fit)
+        type(self).fit = fit
+
+    @property
+    def src(self):
+        """The kit's source (the kit helpers select it)."""
+        return self.design
+
+    def test_8_kit_through_its_dialog_bad_then_good(self):
+        _, _, QtWidgets = _widgets()
+        out = os.path.join(self.tmp, "kit")
+        # a sheet too small: one warning, nothing written
+        seen, boxes = self._run_with_input("cardstock", 12, 12, out)
+        self.assertEqual(len(boxes), 1, boxes)
+        self.assertEqual(boxes[0][0], QtWidgets.QMessageBox.Warning)
+        self.assertIn("leaves no room", boxes[0][1])
+        self.assertFalse(os.path.exists(out))
+        seen, boxes = self._run_with_input("paper", 300, 200, out, net=True,
+                                           shot="session_8_kit_dialog.png")
+        self.assertEqual(len(boxes), 1, boxes)
+        self.assertEqual(boxes[0][0], QtWidgets.QMessageBox.Information, boxes)
+        data = self._check_kit_folder(out, "paper", (300.0, 200.0))
+        # Net: the developable Miura-ori is one part of all its panels
+        self.assertEqual(len(data["parts"]), 1)
+        self.assertIn(f"1 part(s), {len(self.design.PanelSizes)} panels", boxes[0][1])
 
 
 if __name__ == "__main__":
