@@ -107,6 +107,33 @@ class TestUserSession(unittest.TestCase):
         self.assertTrue(_until(button.isEnabled, 100), f"{command}'s tool button is disabled")
         _click_widget(button)
 
+    def _click_answering_boxes(self, command):
+        """Click ``command``'s tool button with the message boxes on (as a user has them);
+        each box that opens is read and closed with a real click on its button. Returns
+        [(icon, text)]."""
+        QtCore, _, QtWidgets = _widgets()
+        boxes = []
+
+        def poll():
+            w = QtWidgets.QApplication.activeModalWidget()
+            if isinstance(w, QtWidgets.QMessageBox) and not any(b[2] is w for b in boxes):
+                boxes.append((w.icon(), w.text(), w))
+                _click_widget(w.findChildren(QtWidgets.QPushButton)[0])
+                if QtWidgets.QApplication.activeModalWidget() is w:
+                    w.done(0)                    # never leave a modal box open
+        timer = QtCore.QTimer()
+        timer.setInterval(200)
+        timer.timeout.connect(poll)
+        timer.start()
+        os.environ.pop("ORIGAMI_NO_DIALOGS", None)
+        try:
+            self._click(command)
+            _pump(20)
+        finally:
+            os.environ["ORIGAMI_NO_DIALOGS"] = "1"
+            timer.stop()
+        return [(icon, text) for icon, text, _w in boxes]
+
     def _assert_view_is_document(self, obj):
         """The view provider's Coin points are the document's vertices (float32)."""
         vp = obj.ViewObject.Proxy
@@ -222,8 +249,16 @@ class TestUserSession(unittest.TestCase):
         # only: "Fold state" refuses with one message and leaves the document as it was
         names, n_undo = {o.Name for o in self.doc.Objects}, self.doc.UndoCount
         _select(design)
-        self._click("Origami_FoldState")
-        _pump(20)
+        boxes = self._click_answering_boxes("Origami_FoldState")
+        _, _, QtWidgets = _widgets()
+        self.assertEqual(len(boxes), 1, boxes)
+        icon, text = boxes[0]
+        self.assertEqual(icon, QtWidgets.QMessageBox.Warning)
+        self.assertIn("folding simulation failed", text)
+        # the message says why and what to do (not only the corrector's numbers)
+        self.assertIn("flexible to first order", text)
+        self.assertIn("Developable and Flat-foldable on", text)
+        self.assertNotIn("Traceback", text)
         self.assertEqual({o.Name for o in self.doc.Objects}, names)
         self.assertEqual(self.doc.UndoCount, n_undo)
         self.assertTrue(design.ViewObject.Visibility, "the refused fold state hid its design")

@@ -46,6 +46,20 @@ class ImportShapeCommand(_Command):
             import_object(o)
 
 
+def _fold_state_hint(obj):
+    """What a designer can do when the motion of ``obj`` cannot be followed: a design solved
+    or dragged without both Developability and FlatFoldability is only known to fold to first
+    order (an infinitesimal mode); with both, a quad mesh with planar panels folds finitely
+    (Tachi, §5). "" when that is not the case."""
+    if not (hasattr(obj, "Developability") and hasattr(obj, "FlatFoldability")):
+        return ""
+    if obj.Developability and obj.FlatFoldability:
+        return ""
+    return (f"'{obj.Label}' is flexible to first order, which need not give a finite motion; "
+            "a quad design folds finitely when it is solved or dragged with Developable and "
+            "Flat-foldable on (Tachi, §5)")
+
+
 class FoldStateCommand(_Command):
     name = "Origami_FoldState"
     icon = "Origami_FoldState.svg"
@@ -61,8 +75,14 @@ class FoldStateCommand(_Command):
     def run(self):
         from ...app.api import make_fold_state
         for o in base.selected_with_type(self.SOURCES):
-            with transaction(o.Document, f"Fold state of {o.Label}"):
-                make_fold_state(o)  # hides its source: the state replaces it on screen
+            try:
+                with transaction(o.Document, f"Fold state of {o.Label}"):
+                    make_fold_state(o)  # hides its source: the state replaces it on screen
+            except OrigamiError as exc:
+                hint = _fold_state_hint(o) if "simulation failed" in str(exc) else ""
+                if not hint:
+                    raise
+                raise OrigamiError(f"{exc}.\n{hint}") from exc
 
 
 class ReciprocalFigureCommand(_Command):
