@@ -84,3 +84,9 @@ class ParameterError(OrigamiError, ValueError):
 class NoPanelsError(FileFormatError):
     """A mesh file holds no faces (e.g. an OBJ of lines only: a reciprocal figure, a graph),
     so it is not a surface; readers of line drawings catch this type."""
+
+
+class FoldingSimulationError(SolverError):
+    """The rigid folding simulation could not take a step from the given state (its
+    corrector did not converge): the state may be flexible to first order only. The Fold
+    state command catches this type to say what a designer can do."""

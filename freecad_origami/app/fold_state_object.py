@@ -38,7 +38,7 @@ import numpy as np
 
 import FreeCAD
 
-from ..errors import OrigamiError, InvalidSurfaceError
+from ..errors import FoldingSimulationError, OrigamiError, InvalidSurfaceError
 from .. import tolerances as tol
 from .feature import Feature, Prop, output_prop, vec, HIDDEN
 from .topology import SourceView, read_surface, surface_of, topology_values
@@ -174,7 +174,7 @@ def simulate_motion(surface, frames=FRAMES_PER_SIDE):
         warnings.simplefilter("ignore")
         fwd = simulate_folding(surface, frames=frames)
         if fwd.n_frames < 2 and not fwd.success:
-            raise OrigamiError(f"folding simulation failed: {fwd.message}")
+            raise FoldingSimulationError(f"folding simulation failed: {fwd.message}")
         d = fwd.driver
         start = float(fwd.fold_angles[0][d])
         Xs = list(fwd.frames)

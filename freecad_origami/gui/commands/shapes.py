@@ -8,7 +8,7 @@ from __future__ import annotations
 import FreeCAD
 import FreeCADGui
 
-from ...errors import OrigamiError
+from ...errors import FoldingSimulationError, OrigamiError
 from ...app.feature import transaction
 from . import base
 from .base import _Command
@@ -78,11 +78,11 @@ class FoldStateCommand(_Command):
             try:
                 with transaction(o.Document, f"Fold state of {o.Label}"):
                     make_fold_state(o)  # hides its source: the state replaces it on screen
-            except OrigamiError as exc:
-                hint = _fold_state_hint(o) if "simulation failed" in str(exc) else ""
+            except FoldingSimulationError as exc:
+                hint = _fold_state_hint(o)
                 if not hint:
                     raise
-                raise OrigamiError(f"{exc}.\n{hint}") from exc
+                raise FoldingSimulationError(f"{exc}.\n{hint}") from exc
 
 
 class ReciprocalFigureCommand(_Command):
