@@ -305,6 +305,20 @@ class TestUserSession(unittest.TestCase):
                 fs = main[0]
                 self.assertFalse(design.ViewObject.Visibility)   # the state replaces it
                 self.assertEqual(len(fs.Shape.Faces), n_p)
+                # Ctrl+Z: the state goes and its design is drawn again; Ctrl+Shift+Z: back
+                name = fs.Name
+                _focus_view(self.view)
+                _xdo("key", "ctrl+z")
+                self.assertTrue(_until(lambda: self.doc.getObject(name) is None), "Ctrl+Z")
+                _pump(10)
+                self.assertTrue(design.ViewObject.Visibility, "design hidden after Undo")
+                _xdo("key", "ctrl+shift+z")
+                self.assertTrue(_until(lambda: self.doc.getObject(name) is not None))
+                _pump(10)
+                fs = self.doc.getObject(name)
+                self.assertTrue(_until(lambda: "Touched" not in fs.State), fs.State)
+                self.assertFalse(design.ViewObject.Visibility)
+                self.assertEqual(len(fs.Shape.Faces), n_p)
                 type(self).fold_state = fs
         self.doc.recompute()
         self.view.viewIsometric()
