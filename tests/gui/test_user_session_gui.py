@@ -85,15 +85,9 @@ class TestUserSession(unittest.TestCase):
 
     @classmethod
     def tearDownClass(cls):
-        from freecad_origami.gui import drag_taskpanel
-        if drag_taskpanel.ACTIVE is not None:
-            drag_taskpanel.ACTIVE.accept()
-        if FreeCADGui.Control.activeDialog():
-            FreeCADGui.Control.closeDialog()
-        _settle()
-        for name in list(FreeCAD.listDocuments()):
-            if name.startswith("OrigamiUserSession") or name == "session":
-                FreeCAD.closeDocument(name)
+        # the workflow tests' clean-up: a drag panel accepted, a task dialog closed, the
+        # (reopened) document closed
+        _wf.TestWorkflow.tearDownClass.__func__(cls)
         shutil.rmtree(cls.tmp, ignore_errors=True)
 
     @property
