@@ -131,6 +131,7 @@ def _pipeline(out, failures):
             stage("fold", name, fn)
 
     _pictures(out, d_out, designs, motions, stage)
+    _fits(out, stage)
 
     # fabrication: crease patterns (DXF laser/oripa, SVG), a net, thick panels and STEP
     f_out = out / "fabrication"
@@ -249,6 +250,50 @@ def _pictures(out, d_out, designs, motions, stage):
                               angles=[a[res.driver] for a in res.fold_angles])
             return f"pictures/{name}-motion.gif, {len(res.frames)} frames"
         stage("picture", f"{name}-motion", fn)
+
+
+#: the fit of issue #17: the folded 10 × 10 Miura-ori and the patches it is fitted to
+FIT_PATTERN = {"rows": 10, "columns": 10, "fold": 0.5}
+
+
+def _fits(out, stage):
+    """The folded 10 × 10 Miura-ori fitted to a cylinder patch and to a saddle (the fit of
+    ``design --from F.fold --target FACE``, here on the patches' triangle meshes): the fitted
+    design as FOLD in ``fits/`` (with the fit's distances in its summary) and a PNG with the
+    target drawn faintly behind the sheet in ``pictures/``."""
+    from .core.fitting import design_for_fitting, fit_to_target, fitted_design
+    from .core.patterns import make_pattern
+    from .core.targets import cylinder_over, saddle_over
+    from .io.design_files import write_design
+    try:
+        from .io import render
+    except ImportError:
+        render = None
+    f_out, pic = out / "fits", out / "pictures"
+    f_out.mkdir(exist_ok=True)
+    pic.mkdir(exist_ok=True)
+    surface = make_pattern("miura", **FIT_PATTERN)
+    design = {}
+    for name, over in (("cylinder", cylinder_over), ("saddle", saddle_over)):
+        def fn(name=name, over=over):
+            if "design" not in design:
+                design["design"] = design_for_fitting(surface, name="miura-10x10")
+            d = design["design"]
+            target = over(surface).mesh()
+            fit = fit_to_target(d, target)
+            if not fit.success:
+                raise RuntimeError(fit.message)
+            fitted = fitted_design(d, fit)
+            write_design(fitted, f_out / f"miura-on-{name}.fold", fit=fit)
+            if render is not None:
+                render.render_surface(fitted.surface, pic / f"fit-miura-on-{name}.png",
+                                      target=(target.vertices, target.triangles),
+                                      title=f"10 × 10 Miura-ori fitted to a {name}")
+            short = "" if fit.reached_tol else f" (stopped short: {'; '.join(fit.warnings)})"
+            return (f"max distance {fit.relative_max_distance:.2%} of the {name}'s size, "
+                    f"RMS {fit.relative_rms_distance:.2%}, residual {fit.residual:.1e}, "
+                    f"{fit.accepted} steps, {fit.time:.1f} CPU s{short}")
+        stage("fit", f"miura-on-{name}", fn)
 
 
 def cut_sheet_pattern(surface, motion=None):

@@ -1,7 +1,8 @@
 """The ``OrigamiFit`` document object: an ``OrigamiDesign`` fitted to a face of the model.
 
-The fit links the design (``Design``, PropertyLink) and one face of another object
-(``Target``, PropertyLinkSub, e.g. ``(cylinder, ["Face1"])``). Its recompute turns the face into
+The fit links the design (``Design``, PropertyLinkGlobal) and one face of another object
+(``Target``, PropertyLinkSubGlobal, e.g. ``(cylinder, ["Face1"])``; global links, since the
+design and the face may lie in different App::Part containers). Its recompute turns the face into
 a triangle mesh (``face.tessellate``) and runs :func:`freecad_origami.core.fitting.fit_to_target`
 on the design's state: the drag solver's closeness pulls the vertices onto the face while the
 design's constraints (Tachi, Eq. 10/11 with the design's switches: developability,
@@ -18,8 +19,11 @@ The fit carries the surface properties of every origami object (``Vertices``, ``
 ``PanelIndices``, ``EdgeVertices``, ``Assignment``, read-only results here), so thick panels,
 crease patterns and fold states take it as their ``Source`` like a design
 (:func:`~freecad_origami.app.topology.surface_of` asks the proxy's :meth:`OrigamiFit.surface`).
-The fitted vertices are in the design's coordinates; the fit's ``Placement`` follows the
-design's (the face is brought into those coordinates before fitting).
+The fitted vertices are in the design's coordinates; the fit's ``Placement`` puts them where
+the design is in the document (its global placement, so a design or a face inside a moved
+App::Part is fitted where it is shown; the face is brought into the design's coordinates
+before fitting). Moving a container does not by itself recompute the fit (it links the
+design and the face, not their containers): recompute the fit after moving one.
 
 Properties
 ----------
@@ -55,7 +59,7 @@ import FreeCAD
 
 from .. import tolerances as tol
 from ..errors import InvalidSurfaceError, OrigamiError
-from ..core.fitting import _is_quad_mesh
+from ..core.fitting import is_quad_mesh
 from .feature import Feature, Prop, output_prop, vec, READ_ONLY, STATUS_MAX
 from .topology import SourceView, read_surface, topology_values
 
@@ -66,8 +70,9 @@ MAX_SECONDS = tol.FIT_MAX_SECONDS
 
 _SURFACE = "Surface"
 _PROPERTIES = (
-    Prop("App::PropertyLink", "Design", "Fit", "The OrigamiDesign that is fitted"),
-    Prop("App::PropertyLinkSub", "Target", "Fit",
+    # global links: the design and the face may lie in different containers (App::Part)
+    Prop("App::PropertyLinkGlobal", "Design", "Fit", "The OrigamiDesign that is fitted"),
+    Prop("App::PropertyLinkSubGlobal", "Target", "Fit",
          "The face the design is fitted to (an object and one of its faces, e.g. Face1)"),
     Prop("App::PropertyLength", "Tolerance", "Fit",
          "Chord tolerance of the face's triangle mesh (0: automatic, a small fraction of "
@@ -175,8 +180,22 @@ def _placement_matrix(placement):
                      [m.A31, m.A32, m.A33, m.A34], [0.0, 0.0, 0.0, 1.0]], dtype=float)
 
 
+def global_placement(obj):
+    """``obj``'s placement in the document's coordinates: its own Placement composed with
+    those of the containers (App::Part) it lies in (``getGlobalPlacement``, in FreeCAD 0.20
+    and 1.0; the own Placement for an object without it)."""
+    get = getattr(obj, "getGlobalPlacement", None)
+    return get() if get is not None else obj.Placement
+
+
+def container_placement(obj):
+    """The placement of the containers ``obj`` lies in (identity at the document's root):
+    ``obj.Shape`` is in the container's coordinates, this brings it into the document's."""
+    return global_placement(obj).multiply(obj.Placement.inverse())
+
+
 def target_face(obj):
-    """The linked face (a ``Part.Face`` in global coordinates) and its name for messages."""
+    """The linked face (a ``Part.Face`` in the coordinates of its object's container)."""
     link = obj.Target
     if not link or link[0] is None:
         raise InvalidSurfaceError(f"{_where(obj)}: Target is empty (link a face: an object "
@@ -190,14 +209,15 @@ def target_face(obj):
 
 
 def face_of(src, sub, where):
-    """The face ``sub`` ("FaceN") of ``src`` in global coordinates, with a clear error."""
+    """The face ``sub`` ("FaceN") of ``src`` (placed by ``src``'s Placement, in the coordinates
+    of ``src``'s container, see :func:`container_placement`), with a clear error."""
     name = f"'{getattr(src, 'Label', src)}' {sub}"
     if not str(sub).startswith("Face"):
         raise InvalidSurfaceError(f"{where}: {name} is not a face")
     shape = getattr(src, "Shape", None)
     if shape is None or shape.isNull():
         raise InvalidSurfaceError(f"{where}: '{getattr(src, 'Label', src)}' has no shape")
-    for get in (src.getSubObject, shape.getElement):  # global coordinates first
+    for get in (src.getSubObject, shape.getElement):
         try:
             face = get(sub)
             # 1.0 gives a null shape for a face that does not exist (ShapeType then raises)
@@ -234,7 +254,9 @@ def target_in(obj, design):
         V, T = face_mesh(face, float(obj.Tolerance.Value))
     except InvalidSurfaceError as exc:
         raise InvalidSurfaceError(f"{_where(obj)}: Target: {exc}") from None
-    M = np.linalg.inv(_placement_matrix(design.Placement))
+    # the face's shape is in its container's coordinates; the design's vertices in its own
+    M = np.linalg.inv(_placement_matrix(global_placement(design))) @ _placement_matrix(
+        container_placement(obj.Target[0]))
     V = V @ M[:3, :3].T + M[:3, 3]
     return MeshTarget(V, T)
 
@@ -255,7 +277,7 @@ def design_state(obj):
         raise InvalidSurfaceError(
             f"{_where(obj)}: design '{design.Label}' is not solved (residual {residual:.2e}, "
             f"Status: {design.Status}); solve it first")
-    if obj.RigidFoldable and _is_quad_mesh(state.surface):
+    if obj.RigidFoldable and is_quad_mesh(state.surface):
         keep = do.design_state_from_object(design, developable=True, flat_foldable=True)
         if float(keep.max_residual()) <= tol.RESIDUAL_REL:
             return design, keep
@@ -289,9 +311,14 @@ def compute(obj):
     size = float(res.target_size)
     rel = float(res.max_distance) / size if size > 0 else float("nan")
     # a fit that keeps the constraints but stops short of the target is shown, and says so
-    head = "fitted" if res.success else f"fitted, stopped at {res.stopped_because}"
-    if not res.success:
-        FreeCAD.Console.PrintWarning(f"Origami: {_where(obj)}: {res.message}\n")
+    # (res.success only says the constraints hold; reached_tol says the distance goal was met)
+    if res.reached_tol:
+        head = "fitted"
+    else:
+        why = "; ".join(res.warnings) or res.stopped_because
+        head = f"fitted, stopped short of the face ({why})"
+        FreeCAD.Console.PrintWarning(f"Origami: {_where(obj)}: stopped short of the face: "
+                                     f"{why}\n")
     which = str(getattr(res, "points", "vertices"))
     residual = float(fitted.max_residual())
     status = (f"{head}: max distance {res.max_distance:.3g} mm ({100 * rel:.2g} % of the face) "
@@ -305,7 +332,10 @@ def compute(obj):
            "TargetSize": size, "RelativeMaxDistance": rel, "Residual": residual,
            "Iterations": int(res.iterations), "Triangles": int(len(target.triangles)),
            "FitTime": float(dt), "Status": status[:STATUS_MAX],
-           "Shape": surface_to_shape(surface), "Placement": design.Placement}
+           "Shape": surface_to_shape(surface),
+           # where the design is in the document, wherever the fit itself lies
+           "Placement": container_placement(obj).inverse().multiply(
+               global_placement(design))}
     out.update(topology_values(surface))
     return out
 

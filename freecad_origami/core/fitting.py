@@ -49,7 +49,7 @@ from .solver import drag_step, initial_solution, weight_modes
 from .surface import Surface
 from .targets import check_target
 
-__all__ = ["FitResult", "fit_to_target", "fitting_state", "fitting_options",
+__all__ = ["FitResult", "fit_to_target", "is_quad_mesh", "fitting_state", "fitting_options",
            "design_for_fitting", "fitted_design", "target_distances"]
 
 
@@ -141,8 +141,9 @@ class _FitPoints:
         return d if self.A is None else self.Bt @ d
 
 
-def _is_quad_mesh(surface):
-    """Every panel a quadrilateral and every interior vertex of degree 4."""
+def is_quad_mesh(surface):
+    """Every panel a quadrilateral and every interior vertex of degree 4 (a quadrivalent
+    mesh: the fit keeps developability and flat-foldability for it, paper §5)."""
     fans = surface.vertex_fans
     interior = surface.interior_vertices
     return (len(interior) > 0 and all(len(p) == 4 for p in surface.panels)
@@ -151,7 +152,7 @@ def _is_quad_mesh(surface):
 
 def fitting_options(surface):
     """The DesignState options a fit of ``surface`` keeps (see :func:`fitting_state`)."""
-    if _is_quad_mesh(surface):
+    if is_quad_mesh(surface):
         return {"developable": "all", "flat_foldable": "all", "planarity": True}
     return recipe_options(surface)
 
@@ -297,8 +298,9 @@ def fit_to_target(design_or_state, target, *, max_seconds=TOL.FIT_MAX_SECONDS,
     ``patience``: accepted steps without a better RMS distance before stopping.
     ``callback(step, state, max, rms)``: called after each accepted step.
 
-    ``success`` means: the constraints hold (max residual ≤ ``tolerances.RESIDUAL_REL``)
-    and the largest distance reached ``tol`` × size; otherwise ``message`` says how far it got.
+    ``success`` means: the constraints hold (max residual ≤ ``tolerances.RESIDUAL_REL``);
+    ``reached_tol``: the largest distance also reached ``tol`` × size — when it did not,
+    ``warnings`` says how far it got and why the fit stopped.
     """
     t0 = time.process_time()
     for label, value in (("tol", tol), ("max_seconds", max_seconds),
@@ -311,7 +313,7 @@ def fit_to_target(design_or_state, target, *, max_seconds=TOL.FIT_MAX_SECONDS,
     size = float(target.size)
     state = _as_state(design_or_state)
     if points == "auto":
-        points = "panels" if _is_quad_mesh(state.surface) else "vertices"
+        points = "panels" if is_quad_mesh(state.surface) else "vertices"
     if points not in ("vertices", "panels"):
         raise DesignError(f"points must be 'auto', 'vertices' or 'panels', not {points!r}")
     fp = _FitPoints(state.surface, points)

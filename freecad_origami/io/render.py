@@ -38,6 +38,9 @@ _SHADE = 0.42
 #: fraction of the drawing's size added around it
 _MARGIN = 0.04
 _DPI = 100
+#: a fit's target surface: a pale translucent blue, so the sheet stays the subject
+_TARGET_FACE = (0.55, 0.70, 0.90, 0.22)
+_TARGET_EDGE = (0.45, 0.60, 0.80, 0.35)
 #: colours of the palette images (PNG with Pillow, GIF frames)
 _COLOURS = 128
 
@@ -171,14 +174,26 @@ def _save(fig, path):
         plt.close(fig)
 
 
+def _draw_target(ax, target, cam):
+    """The target surface of a fit, ``(vertices (n, 3), triangles (m, 3))``, drawn faintly
+    beneath everything (the sheet covers it where it is in front). Returns its 2D points."""
+    from matplotlib.collections import PolyCollection
+    V, T = (np.asarray(a) for a in target)
+    P2 = cam.project(np.asarray(V, float))
+    ax.add_collection(PolyCollection(P2[np.asarray(T, int)], facecolors=_TARGET_FACE,
+                                     edgecolors=_TARGET_EDGE, linewidths=0.3, zorder=-1))
+    return P2
+
+
 def render_surface(surface, path, *, reciprocal=None, title=None, view=None,
-                   size=(7.0, 5.5)):
+                   size=(7.0, 5.5), target=None):
     """Write a PNG of ``surface`` to ``path``.
 
     ``reciprocal``: ``(nodes (F, 3), edges (k, 2))`` of its reciprocal figure, drawn in a
     second panel. ``view``: ``(elevation, azimuth)`` in degrees (default: from above at an
     angle for sheets, from the side for tall shapes). ``size``: inches of the surface panel
-    (the figure is twice as wide with a reciprocal figure).
+    (the figure is twice as wide with a reciprocal figure). ``target``: ``(vertices,
+    triangles)`` of a surface the design was fitted to, drawn faintly behind it.
     """
     plt = _pyplot()
     cam = _Camera(*(view or _default_view(surface)))
@@ -186,6 +201,8 @@ def render_surface(surface, path, *, reciprocal=None, title=None, view=None,
     fig = plt.figure(figsize=(size[0] * cols, size[1]))
     ax = fig.add_subplot(1, cols, 1)
     letters, P2 = _draw_surface(ax, surface, cam)
+    if target is not None:
+        P2 = np.vstack([P2, _draw_target(ax, target, cam)])
     _limits(ax, P2, title if title is not None else (surface.name or None))
     if reciprocal is not None:
         nodes, edges = reciprocal

@@ -34,7 +34,7 @@ def _X(obj):
 
 def _global(obj, X):
     """``X`` (the object's own coordinates) in the document's coordinates."""
-    m = obj.Placement.toMatrix()
+    m = obj.getGlobalPlacement().toMatrix()
     M = np.array([[m.A11, m.A12, m.A13, m.A14], [m.A21, m.A22, m.A23, m.A24],
                   [m.A31, m.A32, m.A33, m.A34]], float)
     return X @ M[:, :3].T + M[:, 3]
@@ -51,8 +51,9 @@ def fitted_points(fit):
 
 def cylinder_distances(cyl, P):
     """|distance to the axis − radius| of the points ``P`` (global): the exact face."""
-    base = np.array(tuple(cyl.Placement.Base), float)
-    axis = np.array(tuple(cyl.Placement.Rotation.multVec(FreeCAD.Vector(0, 0, 1))), float)
+    pl = cyl.getGlobalPlacement()        # the cylinder may lie in a moved App::Part
+    base = np.array(tuple(pl.Base), float)
+    axis = np.array(tuple(pl.Rotation.multVec(FreeCAD.Vector(0, 0, 1))), float)
     d = P - base
     radial = d - np.outer(d @ axis, axis)
     return np.abs(np.linalg.norm(radial, axis=1) - float(cyl.Radius.Value))
@@ -217,6 +218,116 @@ class TestFitObject(FitCase):
         self.cyl.Radius = 0.8 * float(self.cyl.Radius.Value)
         self.doc.recompute()
         self.assertOnCylinder(fit)
+
+
+class TestFitDetails(FitCase):
+    def test_an_unreachable_goal_stops_short_and_says_so(self):
+        # the vertices of a folded Miura-ori lie on two layers: they cannot all lie on one
+        # cylinder while the sheet keeps its fold, so the distance goal is out of reach
+        fit = api.fit_to_face(self.design, (self.cyl, "Face1"))
+        self.assertTrue(fit.Status.startswith("fitted:"), fit.Status)
+        fit.Points = "vertices"
+        self.doc.recompute()
+        self.assertTrue(fit.isValid(), fit.Status)
+        self.assertEqual(fit.FittedPoints, "vertices")
+        # the constraints hold, the distance goal is not reached, and Status says both
+        self.assertTrue(fit.Status.startswith("fitted, stopped short of the face ("),
+                        fit.Status)
+        self.assertIn("above the", fit.Status)
+        self.assertLessEqual(fit.Residual, 1e-10)
+        size = float(fit.TargetSize.Value)
+        self.assertGreater(float(fit.RelativeMaxDistance), tol.FIT_DISTANCE_REL)
+        # the numbers are the measured ones: exact distances of the vertices to the cylinder
+        d = cylinder_distances(self.cyl, _global(fit, _X(fit)))
+        self.assertGreater(d.max(), tol.FIT_DISTANCE_REL * size)
+        self.assertAlmostEqual(float(fit.MaxDistance.Value), d.max(), delta=2e-3 * size)
+        self.assertAlmostEqual(float(fit.RMSDistance.Value), np.sqrt(np.mean(d * d)),
+                               delta=2e-3 * size)
+        self.assertIn(f"max distance {float(fit.MaxDistance.Value):.3g} mm", fit.Status)
+
+    def _in_part(self, obj, placement, name):
+        part = self.doc.addObject("App::Part", name)
+        part.Placement = placement
+        part.addObject(obj)
+        self.doc.recompute()
+        return part
+
+    def test_a_face_in_a_moved_part(self):
+        moved = FreeCAD.Placement(FreeCAD.Vector(5.0, -3.0, 4.0),
+                                  FreeCAD.Rotation(FreeCAD.Vector(1, 0, 0), 10))
+        self._in_part(self.cyl, moved, "PartOfFace")
+        self.assertNotEqual(self.cyl.getGlobalPlacement(), self.cyl.Placement)
+        fit = api.fit_to_face(self.design, (self.cyl, "Face1"))
+        # on the cylinder where it is shown (the Part's placement applied)
+        self.assertOnCylinder(fit)
+
+    def test_a_design_in_a_moved_part(self):
+        moved = FreeCAD.Placement(FreeCAD.Vector(0.0, 0.0, 2.5),
+                                  FreeCAD.Rotation(FreeCAD.Vector(0, 1, 0), 5))
+        self._in_part(self.design, moved, "PartOfDesign")
+        fit = api.fit_to_face(self.design, (self.cyl, "Face1"))
+        self.assertOnCylinder(fit)
+        # the fit lies at the document's root, where the design is shown
+        P = np.eye(3)
+        np.testing.assert_allclose(_global(fit, P), _global(self.design, P), atol=1e-9)
+        self.assertNotEqual(fit.Placement, self.design.Placement)
+
+
+GOLDEN = os.path.join(os.path.dirname(os.path.abspath(__file__)), "golden_fit")
+
+
+def make_golden(folder=GOLDEN):
+    """Write the golden file of this schema version (once per release, by hand):
+    ``ORIGAMI_MAKE_GOLDEN=1 ORIGAMI_APP_TESTS=test_fit_app.TestFitGolden tests/app/run.sh``."""
+    os.makedirs(folder, exist_ok=True)
+    ver = ".".join(FreeCAD.Version()[:2])
+    doc = FreeCAD.newDocument("OrigamiFitGolden")
+    pattern = api.make_pattern(doc, "miura", rows=4, columns=4, fold=0.4)
+    design = api.make_design(doc, pattern)
+    cyl = add_cylinder_under(doc, design)
+    fit = api.fit_to_face(design, (cyl, "Face1"), name="Fit")
+    fit.MaxSeconds = 20.0
+    doc.recompute()
+    path = os.path.join(folder, f"fit_schema{fo.SCHEMA_VERSION}_freecad{ver}.FCStd")
+    doc.saveAs(path)
+    FreeCAD.closeDocument(doc.Name)
+    return path
+
+
+class TestFitGolden(unittest.TestCase):
+    """Fits saved by earlier releases open with their properties, migrate and re-fit: a change
+    of the proxy's properties that breaks old documents fails here."""
+
+    def test_golden_fits_restore(self):
+        if os.environ.get("ORIGAMI_MAKE_GOLDEN"):
+            print("\nwrote", make_golden())
+        files = sorted(f for f in os.listdir(GOLDEN) if f.endswith(".FCStd")) \
+            if os.path.isdir(GOLDEN) else []
+        self.assertTrue(files, f"no golden fit files in {GOLDEN}")
+        for fn in files:
+            doc = FreeCAD.openDocument(os.path.join(GOLDEN, fn))
+            try:
+                fit, cyl = doc.getObject("Fit"), doc.getObject("Cylinder")
+                self.assertTrue(fo.is_fit_object(fit), fn)
+                self.assertEqual(fit.SchemaVersion, fo.SCHEMA_VERSION, fn)
+                self.assertEqual(fit.MaxSeconds, 20.0, fn)
+                self.assertEqual(fit.Design, doc.getObject("Design"), fn)
+                self.assertEqual((fit.Target[0], list(fit.Target[1])), (cyl, ["Face1"]), fn)
+                self.assertTrue(fit.Status.startswith("fitted:"), (fn, fit.Status))
+                # the stored fit is on the face (exact cylinder), as saved
+                size = float(fit.TargetSize.Value)
+                d = cylinder_distances(cyl, _global(fit, fitted_points(fit)))
+                self.assertLessEqual(d.max(), 0.02 * size, fn)
+                self.assertEqual(len(fit.Shape.Faces), 16, fn)
+                # and it re-fits when the face changes
+                cyl.Radius = 0.8 * float(cyl.Radius.Value)
+                doc.recompute()
+                self.assertTrue(fit.isValid(), (fn, fit.Status))
+                d = cylinder_distances(cyl, _global(fit, fitted_points(fit)))
+                self.assertLessEqual(d.max(), 0.02 * float(fit.TargetSize.Value), fn)
+                self.assertLessEqual(fit.Residual, 1e-10, fn)
+            finally:
+                FreeCAD.closeDocument(doc.Name)
 
 
 class TestFitErrors(FitCase):
