@@ -167,7 +167,8 @@ def make_design(doc, source, solve=True, **solver_options):
 
 
 def make_reciprocal_figure(design, doc=None, **kw):
-    """An ``OrigamiReciprocalFigure`` of a solved ``OrigamiDesign``."""
+    """An ``OrigamiReciprocalFigure`` of a solved ``OrigamiDesign`` or of an ``OrigamiFit``
+    (the fitted design: its vertices and weights)."""
     from .reciprocal_object import make_reciprocal_object
     return make_reciprocal_object(_doc(doc, design), design, **kw)
 

@@ -340,6 +340,18 @@ def compute(obj):
     return out
 
 
+def fitted_state(obj):
+    """The :class:`~freecad_origami.core.design.DesignState` of the fitted design: the
+    design's own constraints with the fit's vertices and weights W (the reciprocal figure of
+    a fit is drawn from it)."""
+    from . import design_object as do
+    design = obj.Design
+    if not len(obj.Vertices) or not len(obj.Weights) or not do.is_design_object(design):
+        raise InvalidSurfaceError(f"{_where(obj)}: not fitted (Status: {obj.Status})")
+    X = np.array([(v.x, v.y, v.z) for v in obj.Vertices], dtype=float)
+    return do.design_state_from_object(design, X=X, W=list(obj.Weights))
+
+
 # ------------------------------------------------------------------------ creation
 def _check_links(obj):
     """The cheap checks of a new fit, before its first (expensive) recompute."""

@@ -1,7 +1,8 @@
 """The ``OrigamiReciprocalFigure`` document object: the reciprocal figure (paper §2) of a
-solved ``OrigamiDesign`` as a Part compound of line edges, placed beside the design.
+solved ``OrigamiDesign`` (or of an ``OrigamiFit``: the fitted design) as a Part compound of
+line edges, placed beside the design.
 
-Properties: ``Source`` (PropertyLink to an OrigamiDesign); read-only ``Segments`` (number of
+Properties: ``Source`` (PropertyLink to an OrigamiDesign or an OrigamiFit); read-only ``Segments`` (number of
 line edges = foldlines), ``ClosureError`` (absolute closure error of the figure, in the
 figure's own units: fold rates), ``RelativeClosureError`` (divided by the largest segment
 vector); hidden ``SchemaVersion``. Stateless proxy (``dumps`` returns None).
@@ -25,7 +26,8 @@ SCHEMA_VERSION = 1
 TYPE = "OrigamiReciprocalFigure"
 
 _PROPERTIES = (
-    Prop("App::PropertyLink", "Source", "Reciprocal", "The solved OrigamiDesign"),
+    Prop("App::PropertyLink", "Source", "Reciprocal",
+         "The solved OrigamiDesign (or an OrigamiFit of one)"),
     output_prop("App::PropertyInteger", "Segments", "Result",
                 "Number of line segments (foldlines)"),
     output_prop("App::PropertyPrecision", "ClosureError", "Result",
@@ -56,9 +58,13 @@ set_view_provider_factory = OrigamiReciprocalFigure.set_view_provider_factory
 
 
 def figure_of(design):
-    """The :class:`~freecad_origami.core.reciprocal.ReciprocalFigure` of a solved design."""
+    """The :class:`~freecad_origami.core.reciprocal.ReciprocalFigure` of a solved design, or
+    of an ``OrigamiFit`` (its fitted vertices and weights W: the fit keeps Eq. 11)."""
     from . import design_object as do
     from ..core.reciprocal import reciprocal_figure
+    from .fit_object import fitted_state, is_fit_object
+    if is_fit_object(design):
+        return reciprocal_figure(fitted_state(design))
     if not do.is_design_object(design):
         raise InvalidSurfaceError(f"'{getattr(design, 'Label', design)}' is not an Origami "
                                   f"design")
@@ -72,7 +78,8 @@ def figure_of(design):
 
 def compute(obj):
     import Part
-    rf = OrigamiReciprocalFigure.read_source(obj, figure_of, "a solved OrigamiDesign")
+    rf = OrigamiReciprocalFigure.read_source(obj, figure_of,
+                                             "a solved OrigamiDesign or an OrigamiFit")
     seg = np.asarray(rf.placed_segments(), float)
     size = float(np.ptp(seg.reshape(-1, 3), axis=0).max()) if len(seg) else 1.0
     edges = []

@@ -245,6 +245,28 @@ class TestFitDetails(FitCase):
                                delta=2e-3 * size)
         self.assertIn(f"max distance {float(fit.MaxDistance.Value):.3g} mm", fit.Status)
 
+    def test_reciprocal_figure_of_a_fit(self):
+        fit = api.fit_to_face(self.design, (self.cyl, "Face1"))
+        of_design = api.make_reciprocal_figure(self.design)
+        of_fit = api.make_reciprocal_figure(fit)
+        self.doc.recompute()
+        self.assertTrue(of_fit.isValid())
+        self.assertEqual(of_fit.Source, fit)
+        self.assertEqual(of_fit.Segments, len(fit.Weights))
+        # Eq. 11 holds for the fitted vertices and weights: the figure closes
+        self.assertLess(float(of_fit.RelativeClosureError), 1e-9)
+        # it is the fitted design's figure, not the design's
+        seg = lambda o: np.array([tuple(v.Point) for v in o.Shape.Vertexes], float)
+        self.assertEqual(seg(of_fit).shape, seg(of_design).shape)
+        self.assertGreater(np.abs(seg(of_fit) - seg(of_design)).max(), 1e-6)
+        # and it follows a re-fit
+        before = seg(of_fit)
+        self.cyl.Radius = 0.7 * float(self.cyl.Radius.Value)
+        self.doc.recompute()
+        self.assertTrue(of_fit.isValid())
+        self.assertGreater(np.abs(seg(of_fit) - before).max(), 1e-6)
+        self.assertLess(float(of_fit.RelativeClosureError), 1e-9)
+
     def _in_part(self, obj, placement, name):
         part = self.doc.addObject("App::Part", name)
         part.Placement = placement

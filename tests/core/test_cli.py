@@ -125,6 +125,25 @@ def test_demo_writes_outputs(tmp_path):
             assert [l for l in fr["edges_assignment"] if l in "MV"] == \
                 [l for l in key if l in "MV"], name
             assert "frame_description" not in fr
+    # issue 17: the 10 x 10 Miura fitted to the cylinder patch and the saddle, with pictures;
+    # the distances re-measured here on the exact patches, the flexibility by the bar-and-joint
+    # check, not by the fitting code
+    from freecad_origami import io as origami_io
+    from freecad_origami.core.patterns import make_pattern
+    from freecad_origami.core.rigidity import first_order_analysis
+    from freecad_origami.core.targets import cylinder_over, saddle_over
+    flat = make_pattern("miura", rows=10, columns=10, fold=0.5)
+    for name, over in (("cylinder", cylinder_over), ("saddle", saddle_over)):
+        f = out / "fits" / f"miura-on-{name}.fold"
+        fit = json.loads(f.read_text())["file_origami:design"]["fit"]
+        assert fit["success"] and fit["residual"] <= 1e-10, name
+        s = origami_io.read(f)
+        exact = over(flat)
+        d = exact.distances(s.panel_centroids)
+        assert d.max() <= 0.02 * fit["target_size"], name
+        assert abs(d.max() - fit["max_distance"]) <= 2e-3 * fit["target_size"], name
+        assert first_order_analysis(s).first_order_modes >= 1, name
+        assert (out / "pictures" / f"fit-miura-on-{name}.png").stat().st_size > 10_000
     # the thick panels' STEP at the cut sheets' scale (was 3.4 mm across)
     if (out / "fabrication" / "miura-thick.step").exists():
         import importlib.util

@@ -180,6 +180,24 @@ class TestFitGui(unittest.TestCase):
         self.assertGreater(red, 100, "mountain folds not visible")
         self.assertGreater(blue, 100, "valley folds not visible")
 
+    def test_3_reciprocal_figure_command_takes_the_fit(self):
+        from freecad_origami.app.reciprocal_object import is_reciprocal_object
+        from freecad_origami.gui.commands.shapes import ReciprocalFigureCommand
+        fit = getattr(type(self), "fit", None)
+        if fit is None:
+            self.skipTest("test_1 made no fit")
+        FreeCADGui.Selection.clearSelection()
+        FreeCADGui.Selection.addSelection(fit)
+        self.assertTrue(ReciprocalFigureCommand().IsActive())
+        FreeCADGui.runCommand(ReciprocalFigureCommand.name)
+        self.assertTrue(_until(lambda: [o for o in self.doc.Objects
+                                        if is_reciprocal_object(o) and o.Source == fit]),
+                        "no reciprocal figure of the fit was added")
+        (rf,) = [o for o in self.doc.Objects if is_reciprocal_object(o) and o.Source == fit]
+        self.assertTrue(rf.isValid())
+        self.assertEqual(rf.Segments, len(fit.Weights))
+        self.assertLess(float(rf.RelativeClosureError), 1e-9)    # Eq. 11 of the fitted state
+
 
 if __name__ == "__main__":
     unittest.main()

@@ -69,15 +69,18 @@ class ReciprocalFigureCommand(_Command):
     name = "Origami_ReciprocalFigure"
     icon = "Origami_ReciprocalFigure.svg"
     menu = "&Reciprocal figure"
-    tooltip = ("Add the reciprocal figure of the selected solved Origami design as line "
-               "geometry beside it (exportable; ClosureError checks Eq. 11)")
+    tooltip = ("Add the reciprocal figure of the selected solved Origami design (or of a "
+               "design fitted to a face) as line geometry beside it (exportable; "
+               "ClosureError checks Eq. 11)")
+    #: a design, or a fit of one (its fitted vertices and weights)
+    SOURCES = ("OrigamiDesign", "OrigamiFit")
 
     def IsActive(self):
-        return bool(base.selected_with_type(("OrigamiDesign",)))
+        return bool(base.selected_with_type(self.SOURCES))
 
     def run(self):
         from ...app.api import make_reciprocal_figure
-        for o in base.selected_with_type(("OrigamiDesign",)):
+        for o in base.selected_with_type(self.SOURCES):
             with transaction(o.Document, f"Reciprocal figure of {o.Label}"):
                 make_reciprocal_figure(o)
 
