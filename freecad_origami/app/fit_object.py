@@ -2,14 +2,14 @@
 
 The fit links the design (``Design``, PropertyLinkGlobal) and one face of another object
 (``Target``, PropertyLinkSubGlobal, e.g. ``(cylinder, ["Face1"])``; global links, since the
-design and the face may lie in different App::Part containers). Its recompute turns the face into
-a triangle mesh (``face.tessellate``) and runs :func:`freecad_origami.core.fitting.fit_to_target`
-on the design's state: the drag solver's closeness pulls the vertices onto the face while the
-design's constraints (Tachi, Eq. 10/11 with the design's switches: developability,
-flat-foldability, planarity) stay satisfied. Because both links are dependencies, moving or
-resizing the face (its Placement, a Radius) or changing the design re-fits on the next
-recompute. The fit always starts from the design's own state, so the result depends on the
-design and the face only, never on an earlier fit.
+design and the face may lie in different App::Part containers). Its recompute turns the face
+into a triangle mesh (``face.tessellate``) and runs
+:func:`freecad_origami.core.fitting.fit_to_target` on the design's state: the drag solver's
+closeness pulls the vertices onto the face while the design's constraints (Tachi, Eq. 10/11
+with the design's switches: developability, flat-foldability, planarity) stay satisfied.
+Because both links are dependencies, moving or resizing the face (its Placement, a Radius) or
+changing the design re-fits on the next recompute. The fit always starts from the design's own
+state, so the result depends on the design and the face only, never on an earlier fit.
 
 Why a separate object and not a target link on the design: the design stays what it was
 (solved, draggable, the base of other objects), one design can be fitted to several faces,
@@ -28,14 +28,14 @@ design and the face, not their containers): recompute the fit after moving one.
 Properties
 ----------
 Group "Fit" (inputs)
-    ``Design``, ``Target``; ``Tolerance`` (length: the tessellation's chord tolerance;
-    0 = automatic, :data:`~freecad_origami.tolerances.TARGET_TESSELLATION_REL` of the face's
-    size); ``MaxSeconds`` (CPU time limit of one fit); ``Points`` (what is pulled onto the
-    face: ``panels`` — the panel centroids, the mid-surface of a corrugated sheet such as a
-    folded Miura-ori, whose two layers of vertices cannot both lie on one surface —,
-    ``vertices``, or ``auto``: panels for a quadrilateral mesh); ``RigidFoldable`` (for a quadrilateral
-    mesh also keep developability and flat-foldability, so that the fitted mesh still folds
-    rigidly, Tachi §5).
+    ``Design``, ``Target``; ``Tolerance`` (length: the tessellation's chord tolerance; 0 =
+    automatic, :data:`~freecad_origami.tolerances.TARGET_TESSELLATION_REL` of the face's size);
+    ``MaxSeconds`` (CPU time limit of one fit); ``Points`` (what is pulled onto the face:
+    ``panels`` — the panel centroids, the mid-surface of a corrugated sheet such as a folded
+    Miura-ori, whose two layers of vertices cannot both lie on one surface —, ``vertices``, or
+    ``auto``: panels for a quadrilateral mesh); ``RigidFoldable`` (for a quadrilateral mesh
+    also keep developability and flat-foldability, so that the fitted mesh still folds rigidly,
+    Tachi §5).
 Group "Result" (read-only)
     ``MaxDistance``, ``RMSDistance`` (distances of the fitted points to the face's mesh),
     ``FittedPoints`` (``panels`` or ``vertices``: whose distances), ``TargetSize``
@@ -317,14 +317,14 @@ def compute(obj):
     else:
         why = "; ".join(res.warnings) or res.stopped_because
         head = f"fitted, stopped short of the face ({why})"
-        FreeCAD.Console.PrintWarning(f"Origami: {_where(obj)}: stopped short of the face: "
-                                     f"{why}\n")
     which = str(getattr(res, "points", "vertices"))
     residual = float(fitted.max_residual())
     status = (f"{head}: max distance {res.max_distance:.3g} mm ({100 * rel:.2g} % of the face) "
               f"of the {'panel centroids' if which == 'panels' else 'vertices'}, "
               f"RMS {res.rms_distance:.3g} mm, residual {residual:.2e}, "
               f"{res.iterations} iterations, {dt:.2f} s")
+    if not res.reached_tol:       # one warning line in the report view, the numbers with it
+        FreeCAD.Console.PrintWarning(f"Origami: {_where(obj)}: {status}\n")
     out = {"Vertices": [vec(p) for p in surface.vertices],
            "Weights": [float(w) for w in np.asarray(fitted.W).ravel()],
            "MaxDistance": float(res.max_distance), "RMSDistance": float(res.rms_distance),
@@ -390,5 +390,6 @@ def make_fit_object(doc, design, target, sub=None, name="Fit", label=None, toler
         if exc is None:
             raise
         raise exc.with_traceback(None) from None
-    FreeCAD.Console.PrintMessage(f"Origami: {obj.Label}: {obj.Status}\n")
+    if obj.Status.startswith("fitted:"):       # a fit that stopped short has warned already
+        FreeCAD.Console.PrintMessage(f"Origami: {obj.Label}: {obj.Status}\n")
     return obj

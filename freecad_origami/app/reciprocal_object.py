@@ -2,10 +2,10 @@
 solved ``OrigamiDesign`` (or of an ``OrigamiFit``: the fitted design) as a Part compound of
 line edges, placed beside the design.
 
-Properties: ``Source`` (PropertyLink to an OrigamiDesign or an OrigamiFit); read-only ``Segments`` (number of
-line edges = foldlines), ``ClosureError`` (absolute closure error of the figure, in the
-figure's own units: fold rates), ``RelativeClosureError`` (divided by the largest segment
-vector); hidden ``SchemaVersion``. Stateless proxy (``dumps`` returns None).
+Properties: ``Source`` (PropertyLink to an OrigamiDesign or an OrigamiFit); read-only
+``Segments`` (number of line edges = foldlines), ``ClosureError`` (absolute closure error of
+the figure, in the figure's own units: fold rates), ``RelativeClosureError`` (divided by the
+largest segment vector); hidden ``SchemaVersion``. Stateless proxy (``dumps`` returns None).
 
 The design's own view provider keeps drawing its overlay; this object is the exportable,
 selectable version of the figure.
