@@ -479,3 +479,10 @@ RESCH_MIN_STEP_DEG = 0.05
 RESCH_NEWTON_ITERATIONS = 8
 #: a crease within this many degrees of ±180° is folded flat: the motion ends there
 RESCH_FLAT_FOLDED_DEG = 0.5
+
+# ---- KIT NESTING (nest2)
+#: a part slid to contact stops this far (mm) short of it: the spacing stays exact (at or
+#: above the material's spacing) whatever the rounding of the contact distance
+KIT_SLIDE_SLACK = 1e-7
+#: a round of sliding that moves the part less than this (mm) ends the sliding
+KIT_SLIDE_MIN = 0.01

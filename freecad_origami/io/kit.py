@@ -56,6 +56,8 @@ MARK_HEIGHT = 3.0
 #: SVG user unit of the sheets in mm (fine units: readers that merge points closer than a few
 #: user units, as Origami Simulator does, keep 0.1 mm perforation bridges apart)
 USER_UNIT = 0.01
+#: the text (SVG title, DXF XDATA) of a taped hinge's engraved mark
+TAPE_TEXT = "TAPE"
 #: DXF application id of the XDATA that names each engraved stroke's text
 XDATA_APP = "FREECAD_ORIGAMI"
 
@@ -78,6 +80,8 @@ def sheet_entities(kit, sheet, side):
                     out["lines"] += [("SCORE", q) for q in c.pieces]
             for lab in p.labels:
                 out["strokes"].append(("ENGRAVE", lab.text, lab.strokes()))
+            for M in p.tape_marks:
+                out["strokes"].append(("ENGRAVE", TAPE_TEXT, [M]))
         out["circles"] += [("CUT", x, y, r) for x, y, r in S.holes]
         mark = f"FRONT {sheet + 1}/{n} {kit.name} ({kit.material.name})"
     else:
@@ -290,7 +294,8 @@ def write_kit(kit, directory):
                        "hinge_face": p.hinge_face, "gaps_mm": p.gaps,
                        "labels": len(p.labels), "missed_labels": p.missed_labels,
                        "split_hinges": [{"panels": list(h.panels), "join": h.join,
-                                         "tab_panel": h.tab_panel} for h in p.split_hinges]}
+                                         "tab_panel": h.tab_panel} for h in p.split_hinges],
+                       "tape_marks": [np.round(M, 4).tolist() for M in p.tape_marks]}
                       for p in kit.parts]}
     with transaction():
         for s in kit.sheets:

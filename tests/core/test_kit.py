@@ -443,6 +443,39 @@ def test_several_sheets_never_overlap(folded_miura, tmp_path):
         assert find_overlaps([L if shoelace(L) > 0 else L[::-1] for L in loops], 0.0) == []
 
 
+def _outline_distance(A, B):
+    """Smallest distance between two disjoint polygons' outlines (vertex to side, both ways)."""
+    d = math.inf
+    for P, Q in ((A, B), (B, A)):
+        for q in P:
+            for j in range(len(Q)):
+                a, b = Q[j], Q[(j + 1) % len(Q)]
+                t = np.clip(np.dot(q - a, b - a) / np.dot(b - a, b - a), 0, 1)
+                d = min(d, float(np.hypot(*(q - (a + t * (b - a))))))
+    return d
+
+
+@pytest.mark.parametrize("sheet, top_max, first_min", [((300, 200), 155.0, 16),
+                                                       ((200, 150), 145.0, 10)])
+def test_plywood_miura_parts_pack_at_the_spacing(folded_miura, sheet, top_max, first_min):
+    # the 16 panels are two mirror-image parallelograms (no rotation makes one the other);
+    # round 1's raster fill reached 156.2 mm up the 300 × 200 sheet and put 9 panels on the
+    # first 200 × 150 sheet, each part 3.6–4.1 mm from its nearest neighbour
+    kit = make_kit(folded_miura, "plywood", sheet)
+    sp = kit.material.spacing
+    first = [kit.parts[i].cut_loops[0] for i in kit.sheets[0].parts]
+    assert len(first) >= first_min
+    assert max(float(L[:, 1].max()) for L in first) <= top_max
+    for s in kit.sheets:
+        loops = [kit.parts[i].cut_loops[0] for i in s.parts]
+        assert find_overlaps(loops, 0.0) == []
+        near = [min(_outline_distance(A, B) for j, B in enumerate(loops) if j != i)
+                for i, A in enumerate(loops)]
+        assert min(near) >= sp - 1e-6
+        # slid to contact: most parts end exactly the spacing from a neighbour
+        assert sum(abs(d - sp) < 1e-4 for d in near) >= 0.75 * len(loops)
+
+
 def test_offset_acrylic_panels_pick_their_side(folded_miura):
     kit = make_kit(folded_miura, "acrylic", (300, 200))
     faces = [p.hinge_face for p in kit.parts]

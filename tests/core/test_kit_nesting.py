@@ -86,3 +86,36 @@ def test_a_part_larger_than_the_sheet_is_named():
     big = np.array([[0, 0], [300, 0], [300, 10], [0, 10]], float)
     with pytest.raises(OrigamiError, match="part wing .* does not fit"):
         nest([big], 200, 150, names=["wing"])
+
+
+def _nearest(Ps):
+    """Each part's distance to its nearest neighbour on the sheet."""
+    return [min(_distance(P, Q) for j, Q in enumerate(Ps) if j != i) for i, P in enumerate(Ps)]
+
+
+def test_parts_slide_until_they_touch():
+    # identical squares in a row: after sliding, each ends exactly the spacing from the
+    # next (the raster alone left up to 1.1 mm more) and the first on the margin
+    S = np.array([[0, 0], [20, 0], [20, 20], [0, 20]], float)
+    W, H, margin, spacing = 100.0, 40.0, 5.0, 3.0
+    places, n = nest([S] * 4, W, H, margin=margin, spacing=spacing)
+    assert n == 1
+    _check([S] * 4, places, n, W, H, margin, spacing)
+    Ps = _placed([S] * 4, places)
+    assert min(P[:, 0].min() for P in Ps) == pytest.approx(margin, abs=1e-6)
+    assert all(P[:, 1].min() == pytest.approx(margin, abs=1e-6) for P in Ps)
+    assert _nearest(Ps) == pytest.approx([spacing] * 4, abs=1e-6)
+
+
+def test_parallelograms_interlock_at_the_exact_spacing():
+    # slanted (45°) parallelograms 60 × 20: five in a row, each 2 mm from the previous one's
+    # slanted side, take 60 + 4 × (40 + 2√2) = 231.3 mm; the usable 233 mm holds them only
+    # when each slides until it touches (their boxes would take 5 × 62 mm; a 21 mm high
+    # strip leaves no other rotation)
+    P = np.array([[0, 0], [40, 0], [60, 20], [20, 20]], float)
+    W, H, margin, spacing = 243.0, 31.0, 5.0, 2.0
+    places, n = nest([P] * 5, W, H, margin=margin, spacing=spacing)
+    _check([P] * 5, places, n, W, H, margin, spacing)
+    assert n == 1
+    Ps = _placed([P] * 5, places)
+    assert _nearest(Ps) == pytest.approx([spacing] * 5, abs=1e-6)

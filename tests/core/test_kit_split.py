@@ -108,3 +108,42 @@ def test_split_kit_from_the_command_line(tmp_path, monkeypatch, capsys):
     cut = [h for p in data["parts"] for h in p["split_hinges"]]
     assert cut and {h["join"] for h in cut} <= {"tab", "tape"}
     assert any("split along" in w for w in data["warnings"])
+
+
+def test_a_taped_hinge_is_engraved_on_both_pieces(snub_big, tmp_path, monkeypatch):
+    from freecad_origami.fabrication.kit import split
+    from freecad_origami.fabrication.kit.nesting import point_in_polygon
+    from freecad_origami.io.kit import write_kit
+    s, big = snub_big
+    # no tab size tried: every cut hinge has "no room for a glue tab" and is taped
+    monkeypatch.setattr(split, "_TAB_TRIES", ())
+    kit = make_kit(s, "cardstock", (300, 200), scale=big.scale, net=True)
+    part_of = {f: p for p in kit.parts for f in p.panels}
+    taped = {h.edge: h for p in kit.parts for h in p.split_hinges if h.join == "tape"}
+    assert taped, "the split snub has hinges with no room for a tab"
+    n_marks = 0
+    for e, h in taped.items():
+        u, v = (int(x) for x in s.edges[e])
+        for f in h.panels:
+            p = part_of[f]
+            P = p.panel_polygons[f]
+            ids = [int(w) for w in s.panels[f]]
+            a, b = P[ids.index(u)], P[ids.index(v)]
+            # marks of this hinge: every point inside panel f, within 2 mm of the side
+            mine = [M for M in p.tape_marks
+                    if max(_dist_to_segment(q, a, b) for q in M) <= 2.0]
+            assert mine, (e, f)
+            for M in mine:
+                assert all(point_in_polygon(q, P) for q in M)
+                # a bracket: legs towards the side (ends 0.3 mm in), its back deeper
+                assert _dist_to_segment(M[0], a, b) == pytest.approx(0.3, abs=1e-6)
+                assert _dist_to_segment(M[1], a, b) > _dist_to_segment(M[0], a, b) + 1.0
+            n_marks += len(mine)
+    assert n_marks == sum(len(p.tape_marks) for p in kit.parts)
+    # the front files engrave them: SVG paths titled TAPE, on the ENGRAVE layer's colour
+    res = write_kit(kit, tmp_path / "k")
+    svg = "".join((tmp_path / "k" / n).read_text() for n in res["files"]
+                  if n.endswith("-front.svg"))
+    assert svg.count("<title>TAPE</title>") == n_marks
+    data = json.loads((tmp_path / "k" / "kit.json").read_text())
+    assert sum(len(p["tape_marks"]) for p in data["parts"]) == n_marks

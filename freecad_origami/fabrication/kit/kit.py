@@ -36,6 +36,7 @@ from .labels import panel_labels
 from .materials import Material, get_material
 from .nesting import (fits_sheet, nest, offset_edges, perimeter, polygon_area, transform)
 from .perforation import crease_pieces
+from .split import tape_marks
 
 __all__ = ["Kit", "KitPart", "KitSheet", "Crease", "make_kit", "parse_sheet",
            "BORDER", "HOLE_RADIUS"]
@@ -107,6 +108,8 @@ class KitPart:
     missed_labels: list = field(default_factory=list)
     #: hinges cut to split an island too large for the sheet (:class:`.split.SplitHinge`)
     split_hinges: list = field(default_factory=list)
+    #: engraved marks ((4, 2) polylines) where tape joins a split hinge with no glue tab
+    tape_marks: list = field(default_factory=list)
 
     @property
     def area(self):
@@ -178,9 +181,11 @@ class Kit(Result):
 
     @property
     def engrave_length(self):
-        """Engraving path (mm): the labels' strokes (:mod:`.stroke_font`)."""
+        """Engraving path (mm): the labels' strokes (:mod:`.stroke_font`) and the tape
+        marks."""
+        marks = sum(perimeter(M, closed=False) for p in self.parts for M in p.tape_marks)
         return float(sum(lab.stroke_length for p in self.parts
-                         for lab in p.labels)) * self.n_copies
+                         for lab in p.labels) + marks) * self.n_copies
 
     @property
     def cut_time(self):
@@ -554,6 +559,15 @@ def make_kit(surface, material="cardstock", sheet=(600.0, 400.0), *, scale=1.0,
                                         part=p.index)
             p.labels.extend(labs)
             p.missed_labels.extend(missed)
+        for h in p.split_hinges:
+            if h.join != "tape":
+                continue
+            u, v = (int(x) for x in surface.edges[h.edge])
+            for f in h.panels:
+                if f in p.panel_polygons:
+                    ids = [int(w) for w in surface.panels[f]]
+                    P = p.panel_polygons[f]
+                    p.tape_marks.extend(tape_marks(P, P[ids.index(u)], P[ids.index(v)]))
         if p.missed_labels:
             warnings.append(f"part {p.name}: {len(p.missed_labels)} label(s) too small to "
                             f"engrave (e.g. {p.missed_labels[0]})")

@@ -4,8 +4,11 @@
 outlines, not their boxes: the sheet and each turned part are rasters of small cells, the
 part's cells covering its outline grown by half the spacing, and a part goes at the lowest,
 then leftmost, place where its cells meet no filled cell (bottom-left fill, all places of a
-rotation at once by one correlation of the two rasters). A concave part's notch and the
-room beside a triangle are used by the next parts. The tests check non-overlap with an
+rotation at once by one correlation of the two rasters), then slides down and left until it
+touches: its outline exactly the spacing from a placed part's (vertex–side distances, not
+cells) or on the border. A concave part's notch and the room beside a triangle are used by
+the next parts; quarter turns include the half turn, so triangles and trapezoids go head to
+toe. The tests check non-overlap with an
 independent polygon test (:func:`freecad_origami.fabrication.nets.find_overlaps`).
 """
 from __future__ import annotations
@@ -196,13 +199,14 @@ CELL_MM = 0.5
 MAX_CELLS = 800
 
 
-def _mask(Q, d, r):
+def _mask(Q, d, r, lo=None):
     """Cells (r mm) whose square may meet the polygon ``Q`` grown by ``d``: every cell whose
     centre is inside Q or within d + r·√2/2 of its sides (a cell's points are within r·√2/2
     of its centre, so the grown polygon lies in the union of the marked cells). The grid's
-    corner is ``Q.min − d − r``; returns (mask[ix, iy], corner)."""
-    lo = Q.min(axis=0) - d - r
-    n = np.ceil((np.ptp(Q, axis=0) + 2 * d + 2 * r) / r).astype(int) + 1
+    corner is ``lo`` (default ``Q.min − d − r``); returns (mask[ix, iy], corner)."""
+    if lo is None:
+        lo = Q.min(axis=0) - d - r
+    n = np.ceil((Q.max(axis=0) + d + r - lo) / r).astype(int) + 1
     x = lo[0] + (np.arange(n[0]) + 0.5) * r
     y = lo[1] + (np.arange(n[1]) + 0.5) * r
     reach = d + r * math.sqrt(0.5)
@@ -238,6 +242,7 @@ class _Sheet:
         self.shape = shape
         self.filled = 0
         self._fft = None
+        self.polys = []          # the placed outlines (sheet coordinates)
 
     def free(self, M, room):
         """Cells (i, j) ≤ room where the mask M put there meets no filled cell."""
@@ -254,9 +259,97 @@ class _Sheet:
         return C[a - 1:a + room[0], b - 1:b + room[1]] < 0.5
 
     def fill(self, M, i, j):
-        self.occ[i:i + M.shape[0], j:j + M.shape[1]] |= M
+        # a mask reaching past the grid (a part slid onto the border) is cut to it
+        M = M[max(-i, 0):, max(-j, 0):]
+        i, j = max(i, 0), max(j, 0)
+        a = min(M.shape[0], self.occ.shape[0] - i)
+        b = min(M.shape[1], self.occ.shape[1] - j)
+        self.occ[i:i + a, j:j + b] |= M[:a, :b]
         self.filled = int(self.occ.sum())
         self._fft = None
+
+
+# ------------------------------------------------------------- sliding to contact
+#: rounds of "down, then left" after the raster's place (each stops at the first contact)
+SLIDE_ROUNDS = 6
+
+
+def _hits(Pts, A, B, u, s):
+    """For points ``Pts`` (n, 2) moving along the unit vector ``u`` and segments A→B
+    (m, 2 each): the smallest t ≥ 0 at which a point comes within ``s`` of a segment
+    (the point meets the segment's capsule of radius s), +inf if none."""
+    if not len(Pts) or not len(A):
+        return math.inf
+    p = Pts[:, None, :]
+    best = np.full((len(Pts), len(A)), np.inf)
+    for C in (A, B):                                   # the capsule's end circles
+        w = p - C[None, :, :]
+        wu = w @ u
+        c = (w * w).sum(-1) - s * s
+        disc = wu * wu - c
+        with np.errstate(invalid="ignore"):
+            t = -wu - np.sqrt(np.where(disc >= 0, disc, np.nan))
+        t = np.where((disc >= 0) & (c >= 0) & (t >= 0), t, np.inf)
+        t = np.where((c < 0) & (wu < 0), 0.0, t)        # already inside, moving closer
+        best = np.minimum(best, t)
+    E = B - A
+    L = np.hypot(E[:, 0], E[:, 1])
+    ok = L > 0
+    T = np.where(ok[:, None], E / np.where(ok, L, 1.0)[:, None], 0.0)
+    N = np.column_stack([-T[:, 1], T[:, 0]])
+    w = p - A[None, :, :]
+    h = (w * N[None]).sum(-1)                           # signed distance to the line
+    rate = N @ u
+    sig = np.where(h >= 0, 1.0, -1.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (sig * s - h) / rate[None, :]
+    approach = (sig * rate[None, :]) < 0
+    t = np.where(approach & (np.abs(h) >= s) & (t >= 0), t, np.inf)
+    q = w + np.where(np.isfinite(t), t, 0.0)[..., None] * u
+    along = (q * T[None]).sum(-1)
+    t = np.where((along >= 0) & (along <= L[None, :]) & ok[None, :], t, np.inf)
+    best = np.minimum(best, t)
+    return float(best.min())
+
+
+def _contact(Q, others, u, s, limit):
+    """How far (≤ ``limit``) the polygon ``Q`` moves along ``u`` before it comes within
+    ``s`` of a polygon of ``others``: the smallest vertex–side contact either way."""
+    lo = Q.min(axis=0) - s
+    hi = Q.max(axis=0) + s
+    # the region Q sweeps: its box grown by s, stretched by the limit along u
+    slo = np.minimum(lo, lo + limit * u)
+    shi = np.maximum(hi, hi + limit * u)
+    t = limit
+    QA, QB = Q, np.roll(Q, -1, axis=0)
+    for R in others:
+        if (R.max(axis=0) < slo).any() or (R.min(axis=0) > shi).any():
+            continue
+        RA, RB = R, np.roll(R, -1, axis=0)
+        t = min(t, _hits(Q, RA, RB, u, s), _hits(R, QA, QB, -u, s))
+        if t <= 0:
+            return 0.0
+    return t
+
+
+def _slide(Q, others, s, margin, W, H):
+    """``Q`` moved down, then left, then down … until it touches (keeps exactly ``s`` from)
+    a polygon of ``others`` or the margin: the shift (2,)."""
+    shift = np.zeros(2)
+    for _ in range(SLIDE_ROUNDS):
+        moved = 0.0
+        for u in (np.array([0.0, -1.0]), np.array([-1.0, 0.0])):
+            R = Q + shift
+            room = float(R[:, 1].min() - margin) if u[1] else float(R[:, 0].min() - margin)
+            if room <= tol.KIT_SLIDE_SLACK:
+                continue
+            t = _contact(R, others, u, s, room) - tol.KIT_SLIDE_SLACK
+            if t > 0:
+                shift = shift + t * u
+                moved += t
+        if moved <= tol.KIT_SLIDE_MIN:
+            break
+    return shift
 
 
 def fits_sheet(P, Wu, Hu):
@@ -281,14 +374,15 @@ class _Option:
 
 def nest(outlines, width, height, *, margin=5.0, spacing=2.0, names=None):
     """Place closed outlines (each a (k, 2) array, mm) on sheets ``width`` × ``height``:
-    true-shape, bottom-left fill on a raster.
+    true-shape, bottom-left fill on a raster, each part then slid to touch (exact spacing).
 
     Each part (largest area first) is tried in up to 8 rotations (quarter turns of its
     smallest-box angle and of its own orientation) and goes where its outline is lowest, then leftmost, on the first
     sheet with room; a new sheet is opened when none has. Sheets and parts are rasters of
     :func:`_mask` cells (the part grown by ``spacing``/2), so two placed parts have disjoint
-    cell sets and their outlines keep at least ``spacing`` apart; parts stay inside the
-    ``margin``. The tests check that with an independent polygon test.
+    cell sets and their outlines keep at least ``spacing`` apart; each part is then slid
+    down and left (:func:`_slide`, exact vertex–side distances) until it is ``spacing`` from
+    a placed part or on the ``margin``. Parts stay inside the margin. The tests check that with an independent polygon test.
 
     Returns ``(placements, n_sheets)``. Raises :class:`OrigamiError` naming the part when
     one does not fit an empty sheet in any rotation."""
@@ -345,17 +439,29 @@ def nest(outlines, width, height, *, margin=5.0, spacing=2.0, names=None):
                 ij = np.argwhere(sheets[s].free(o.mask, o.room))
                 if not len(ij):
                     continue
-                # bottom-left: the lowest place, then the leftmost (Q.min lands at
-                # margin + (i, j)·r, so cells compare across rotations)
+                # each rotation at its lowest, then leftmost raster place (Q.min lands at
+                # margin + (i, j)·r), then slid down and left until it touches a placed
+                # part or the border (the raster's cells give away up to a cell and a
+                # half per gap); the rotations compare by where the part's bottom, then
+                # its left side, ended
                 k = int(np.lexsort((ij[:, 0], ij[:, 1]))[0])
-                key = (int(ij[k, 1]), int(ij[k, 0]))
+                off = grid0 + ij[k] * r - o.corner
+                off = off + _slide(o.Q + off, sheets[s].polys, spacing, margin, width,
+                                   height)
+                R = o.Q + off
+                key = (round(float(R[:, 1].min()), 6), round(float(R[:, 0].min()), 6))
                 if best is None or key < best[0]:
-                    best = (key, o, ij[k])
+                    best = (key, o, off)
             if best is None:
                 continue
-            _key, o, (ci, cj) = best
-            sheets[s].fill(o.mask, ci, cj)
-            off = grid0 + np.array([ci, cj]) * r - o.corner
+            _key, o, off = best
+            R = o.Q + off
+            # the raster gets the part where it ended (cells aligned to the sheet's grid)
+            lo = grid0 + np.floor((R.min(axis=0) - d - r - grid0) / r) * r
+            M, _ = _mask(R, d, r, lo)
+            ci, cj = (int(round(v)) for v in (lo - grid0) / r)
+            sheets[s].fill(M, ci, cj)
+            sheets[s].polys.append(R)
             out[i] = Placement(s, o.angle, off)
             break
     return out, len(sheets)

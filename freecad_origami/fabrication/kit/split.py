@@ -11,7 +11,9 @@ Each cut hinge becomes an edge to join, with the same labels a net's cut edges g
 the two panels names the other along that side, :mod:`.labels`), and a glue tab: a
 trapezoid on one panel's side, over the room where the other piece was, the hinge under it
 scored as a fold; when neither side has room for it (another panel or tab of the piece is
-there), the hinge is to be taped instead and is reported so.
+there), the hinge is to be taped instead and is reported so, and :func:`tape_marks` gives
+the marks engraved where the tape goes: a bracket on each piece's side of that hinge, near
+each end, so the two pieces laid together show a box across the hinge.
 """
 from __future__ import annotations
 
@@ -24,13 +26,20 @@ from ...errors import OrigamiError
 from .. import polygon
 from ..nets import TAB_CLEARANCE, TOUCH_REL, outline_loops, polygons_overlap
 
-__all__ = ["SplitHinge", "Split", "split_islands", "TAB_RATIO", "TAB_ANGLE"]
+__all__ = ["SplitHinge", "Split", "split_islands", "tape_marks", "TAB_RATIO", "TAB_ANGLE"]
 
 #: a split hinge's tab: its height relative to the surface's scale (as a net's tabs), and
 #: the angle of its sides (degrees); smaller tabs are tried when the full one has no room
 TAB_RATIO = 0.2
 TAB_ANGLE = 45.0
 _TAB_TRIES = ((1.0, 1.0), (0.5, 1.0), (0.5, 0.5), (0.25, 0.5))
+#: a tape mark: a bracket at each of these fractions along the hinge side, at most this wide
+#: (mm, and a fraction of the side), this deep and this far inside the side (mm)
+TAPE_AT = (0.2, 0.8)
+TAPE_WIDTH = 4.0
+TAPE_WIDTH_RATIO = 0.15
+TAPE_DEPTH = 1.5
+TAPE_INSET = 0.3
 
 
 @dataclass
@@ -209,3 +218,29 @@ def split_islands(surface, n, fits, room):
 def _convex(P):
     P = np.asarray(P, float)
     return [P[idx] for idx in polygon.convex_pieces(P)]
+
+
+def tape_marks(P, a, b):
+    """The engraved marks of a taped hinge along the side ``a``–``b`` of the (placed) panel
+    polygon ``P``: near each end of the side a bracket (a polyline of 4 points, its two legs
+    towards the side), inside P; a bracket that would leave the panel is left out."""
+    from .nesting import point_in_polygon
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    e = b - a
+    L = float(np.hypot(*e))
+    if L <= 0:
+        return []
+    t = e / L
+    n = np.array([-t[1], t[0]])
+    mid = 0.5 * (a + b)
+    if not point_in_polygon(mid + n * TAPE_INSET, P):
+        n = -n                                   # the panel lies on the other side
+    w = 0.5 * min(TAPE_WIDTH, TAPE_WIDTH_RATIO * L)
+    out = []
+    for f in TAPE_AT:
+        c = a + f * e
+        M = np.array([c - w * t + TAPE_INSET * n, c - w * t + (TAPE_INSET + TAPE_DEPTH) * n,
+                      c + w * t + (TAPE_INSET + TAPE_DEPTH) * n, c + w * t + TAPE_INSET * n])
+        if all(point_in_polygon(q, P) for q in M):
+            out.append(M)
+    return out
