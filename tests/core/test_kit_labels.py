@@ -95,3 +95,36 @@ def test_kit_files_carry_the_label_texts(tmp_path):
         pts = np.array([[float(v) for v in xy.split(",")] for xy in nums])
         pts = np.column_stack([pts[:, 0], H - pts[:, 1]])
         assert all(inside(q, P) for q in pts), lab.text
+
+
+def test_rotation_ambiguous_ids_are_underlined():
+    from freecad_origami.fabrication.kit.labels import rotation_ambiguous
+    from freecad_origami.fabrication.kit.stroke_font import glyph
+    for t in ("6", "9", "16", "91", "86", "10", "66"):
+        assert rotation_ambiguous(t), t
+    for t in ("8", "11", "69", "96", "3", "25", "0", "181", "A6"):
+        assert not rotation_ambiguous(t), t
+    # a square panel 6 whose sides name 9, 8, 16 and 3
+    P = np.array([[0, 0], [40, 0], [40, 40], [0, 40]], float)
+    labs, missed = panel_labels(P, 6, [9, 8, 16, 3], 4.0, pad=0.5)
+    assert not missed
+    for lab in labs:
+        S = lab.strokes()
+        n_glyph = sum(len(glyph(ch)) for ch in lab.text)
+        assert len(S) == n_glyph + (1 if lab.text in ("6", "9", "16") else 0), lab.text
+        assert all(inside(q, P) for Q in S for q in Q)
+        # every stroke inside the label's box (the underline too)
+        B = lab.box
+        assert all(inside(q, B + 1e-9 * (B - B.mean(axis=0))) for Q in S for q in Q)
+        if lab.underlined:
+            # the underline: a straight stroke as long as the glyphs' row, under all of
+            # them in the label's own frame
+            U = S[-1]
+            a = math.radians(lab.angle)
+            R = np.array([[math.cos(a), -math.sin(a)], [math.sin(a), math.cos(a)]])
+            loc = lambda Q: (np.asarray(Q) - lab.position) @ R
+            y = loc(U)[:, 1]
+            assert y[0] == pytest.approx(y[1])
+            assert all(loc(Q)[:, 1].min() > y[0] for Q in S[:-1])
+        assert lab.stroke_length == pytest.approx(
+            sum(np.hypot(*np.diff(Q, axis=0).T).sum() for Q in S))

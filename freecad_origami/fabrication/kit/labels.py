@@ -9,6 +9,10 @@ reads along its side, its foot towards it, at ``pad`` inside. Each label starts 
 material's label height and shrinks (×0.8 per try) until its box lies inside the panel,
 away from the other labels of the panel; one that would be smaller than ``MIN_HEIGHT`` is
 left out and reported.
+
+A label that reads as another id when the part lies upside down (6 and 9, 16 and 91, 68
+and 89, …: every digit one of 0 1 6 8 9 and the half-turned text different) is underlined
+(:func:`rotation_ambiguous`), so the maker knows which way up it reads.
 """
 from __future__ import annotations
 
@@ -20,7 +24,8 @@ import numpy as np
 from .nesting import point_in_polygon, polygon_area, polygon_inside, transform
 from .stroke_font import CHAR_WIDTH, stroke_length, text_strokes
 
-__all__ = ["Label", "label_box", "panel_labels", "CHAR_WIDTH", "MIN_HEIGHT"]
+__all__ = ["Label", "label_box", "panel_labels", "rotation_ambiguous", "CHAR_WIDTH",
+           "MIN_HEIGHT"]
 
 #: smallest label height written (mm); below it a laser engraving is unreadable
 MIN_HEIGHT = 0.7
@@ -30,6 +35,18 @@ _SHRINK = 0.8
 _WIDTH_RATIO = 0.25
 #: side labels are this fraction of the panel label's height
 _SIDE_RATIO = 0.75
+
+
+#: digits after a half turn (0, 1 and 8 look the same, 6 and 9 swap)
+_HALF_TURN = {"0": "0", "1": "1", "8": "8", "6": "9", "9": "6"}
+
+
+def rotation_ambiguous(text):
+    """True if ``text`` turned by half a turn reads as a different string of digits."""
+    text = str(text)
+    if not text or any(ch not in _HALF_TURN for ch in text):
+        return False
+    return "".join(_HALF_TURN[ch] for ch in reversed(text)) != text
 
 
 @dataclass
@@ -49,11 +66,17 @@ class Label:
 
     def strokes(self):
         """The engraved polylines ((k, 2) arrays, mm, sheet coordinates), inside ``box``."""
-        return text_strokes(self.text, self.position, self.height, self.angle)
+        return text_strokes(self.text, self.position, self.height, self.angle,
+                            underline=self.underlined)
+
+    @property
+    def underlined(self):
+        """Underlined: the text reads as another id upside down (6 / 9)."""
+        return rotation_ambiguous(self.text)
 
     @property
     def stroke_length(self):
-        return stroke_length(self.text, self.height)
+        return stroke_length(self.text, self.height, underline=self.underlined)
 
 
 def _upright(angle):

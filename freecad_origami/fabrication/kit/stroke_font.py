@@ -100,10 +100,15 @@ def glyph(ch):
     return g
 
 
-def text_strokes(text, position, height, angle_deg):
+#: an underline runs this far (box heights) below the box's centre: under the glyphs
+#: (their foot at −CAP_RATIO/2) and above the box's foot (at −1/2)
+UNDERLINE_AT = 0.425
+
+
+def text_strokes(text, position, height, angle_deg, underline=False):
     """The polylines ((k, 2) arrays, mm) engraving ``text`` in a label box of ``height``
     mm centred at ``position``, reading along ``angle_deg`` degrees (see the module
-    notes)."""
+    notes); with ``underline`` a line under the glyphs, inside the box too."""
     text = str(text)
     n = max(len(text), 1)
     cap = CAP_RATIO * height
@@ -121,11 +126,17 @@ def text_strokes(text, position, height, angle_deg):
         for S in glyph(ch):
             Q = np.column_stack([x0 + i * adv + S[:, 0] * u, y0 + S[:, 1] * u])
             out.append(Q @ R + pos)
+    if underline:
+        x1 = x0 + (len(text) - 1) * adv + GRID_W * u
+        out.append(np.array([[x0, -UNDERLINE_AT * height], [x1, -UNDERLINE_AT * height]])
+                   @ R + pos)
     return out
 
 
-def stroke_length(text, height):
+def stroke_length(text, height, underline=False):
     """Total engraved path length (mm) of ``text`` at label box ``height``."""
     u = CAP_RATIO * height / GRID_H
+    n = len(str(text))
+    line = ((n - 1) * CHAR_WIDTH * height + GRID_W * u) if (underline and n) else 0.0
     return float(sum(np.hypot(*np.diff(S, axis=0).T).sum() for ch in str(text)
-                     for S in glyph(ch))) * u
+                     for S in glyph(ch))) * u + line
