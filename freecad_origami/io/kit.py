@@ -272,7 +272,8 @@ def write_kit(kit, directory):
     """Write every file of ``kit`` into ``directory`` (created when its parent exists), all
     or none (one :func:`~.atomic.transaction`); the sheet files of an earlier, bigger kit
     there (:func:`earlier_sheet_files`) are removed with it.
-    Returns ``{"directory", "files": [names], "summary": {...}, "removed": [names]}``."""
+    Returns ``{"directory", "files": [names], "summary": {...}, "removed": [names]}``, and
+    sets ``kit.files`` and ``kit.removed`` to those lists."""
     from ..fabrication.kit.cutlist import cut_list_csv
     directory = os.fspath(directory)
     if os.path.exists(directory) and not os.path.isdir(directory):
@@ -310,4 +311,5 @@ def write_kit(kit, directory):
                           json.dumps(jsonable(data), indent=1) + "\n")
         for name in stale:
             remove_on_commit(os.path.join(directory, name))
+    kit.files, kit.removed = list(names), list(stale)
     return {"directory": directory, "files": names, "summary": summary, "removed": stale}

@@ -576,3 +576,21 @@ def test_fit_sheet_with_stiff_panels_from_model_units(folded_miura):
     longest = max(max(np.ptp(transform(p.cut_loops[0], min_area_angle(p.cut_loops[0]), (0, 0)),
                              axis=0)) for p in kit.parts)
     assert 0.98 * 290 < longest <= 290 + 1e-6
+
+
+def test_kit_to_dict_has_the_files_written_and_removed(folded_miura, tmp_path):
+    from freecad_origami.io.kit import kit_files
+    big = make_kit(folded_miura, "acrylic", (160, 100))
+    assert big.to_dict()["files"] == [] and big.to_dict()["removed"] == []
+    write_kit(big, tmp_path / "k")
+    d = big.to_dict()
+    assert d["files"] == kit_files(big) and d["removed"] == []
+    assert all((tmp_path / "k" / n).exists() for n in d["files"])
+    small = make_kit(folded_miura, "acrylic", (300, 200))
+    assert len(small.sheets) < len(big.sheets)
+    write_kit(small, tmp_path / "k")
+    d = small.to_dict()
+    gone = sorted(set(kit_files(big)) - set(kit_files(small)))
+    assert gone and sorted(d["removed"]) == gone
+    assert not any((tmp_path / "k" / n).exists() for n in gone)
+    assert json.loads(json.dumps(d))["files"] == kit_files(small)

@@ -149,6 +149,10 @@ class Kit(Result):
     parts: list = field(default_factory=list)
     sheets: list = field(default_factory=list)
     name: str = ""
+    #: the file names written (:func:`freecad_origami.io.kit.write_kit` fills it), and the
+    #: sheet files of an earlier, bigger kit in that folder that it removed
+    files: list = field(default_factory=list)
+    removed: list = field(default_factory=list)
 
     @property
     def double_sided(self):
