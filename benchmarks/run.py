@@ -87,6 +87,7 @@ PLAN = {
     "dxf_export": (["miura-folded", "miura-flat"], ["BoxPleatPyramid",
                                                     "BoxPleatTessellation"], False),
     "fit": ([], ["miura-folded@121"], False),
+    "kit": ([], ["snub"], False),
 }
 QUICK_PLAN = {
     "initial_solution": ([], ["miura-folded@100", "snub"], True),
@@ -552,6 +553,56 @@ class Fit(Measure):
         return out
 
 
+class KitNesting(Measure):
+    """Issue #18's laser kits, nested (fabrication.kit.make_kit: parts, kerf, true-shape
+    nesting with sliding to contact, labels): the folded 4 × 4 Miura's 16 panels in 3 mm
+    plywood on 300 × 200 and on 200 × 150 sheets, and the designed snub dodecahedron's net
+    in cardstock scaled to fill a 300 × 200 sheet (the load itself is not used). The time is
+    the three kits' CPU seconds; ``info`` has each kit's sheets, parts, utilisation (part
+    area over sheet area), how high the first sheet is filled (mm) and its own CPU time."""
+    dense_ok = False
+
+    def setup(self, surface, load, impl):
+        import warnings
+        from freecad_origami.core import recipes
+        from freecad_origami.core.folding import simulate_folding
+        from freecad_origami.core.generators import make_example
+        from freecad_origami.fabrication.unfold import unfold
+        s = recipes.design_example("miura").surface
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            frames = simulate_folding(s, to_degrees=150.0, frames=12).surfaces()
+        x0, y0, x1, y1 = unfold(s).drawing().bounds()
+        f = frames[len(frames) // 2]
+        miura = f.with_vertices(f.vertices * (200.0 / max(x1 - x0, y1 - y0)))
+        return {"kits": {"miura_plywood_300x200": (miura, "plywood", (300, 200), {}),
+                         "miura_plywood_200x150": (miura, "plywood", (200, 150), {}),
+                         "snub_cardstock_300x200": (make_example("snub-dodecahedron"),
+                                                    "cardstock", (300, 200),
+                                                    {"fit_sheet": True, "net": True})}}
+
+    def run(self, ctx):
+        from freecad_origami.fabrication.kit import make_kit
+        total = 0.0
+        out = {}
+        for name, (surf, material, sheet, kw) in ctx["kits"].items():
+            t = time.process_time()
+            kit = make_kit(surf, material, sheet, **kw)
+            dt = time.process_time() - t
+            total += dt
+            first = [kit.parts[i].cut_loops[0] for i in kit.sheets[0].parts]
+            out[name] = {"sheets": len(kit.sheets), "parts": len(kit.parts),
+                         "utilisation": kit.utilisation,
+                         "first_sheet_parts": len(first),
+                         "first_sheet_top_mm": max(float(L[:, 1].max()) for L in first),
+                         "cpu_seconds": dt}
+        ctx.setdefault("kits_info", out)
+        return total
+
+    def info(self, ctx):
+        return ctx.get("kits_info", {})
+
+
 MEASURES = {
     "initial_solution": InitialSolution(),
     "drag_first": DragFirst(),
@@ -563,6 +614,7 @@ MEASURES = {
     "thick_panels": ThickPanels(),
     "dxf_export": DxfExport(),
     "fit": Fit(),
+    "kit": KitNesting(),
 }
 
 
