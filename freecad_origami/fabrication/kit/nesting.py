@@ -332,7 +332,7 @@ def _contact(Q, others, u, s, limit):
     return t
 
 
-def _slide(Q, others, s, margin, W, H):
+def _slide(Q, others, s, margin):
     """``Q`` moved down, then left, then down … until it touches (keeps exactly ``s`` from)
     a polygon of ``others`` or the margin: the shift (2,)."""
     shift = np.zeros(2)
@@ -446,8 +446,7 @@ def nest(outlines, width, height, *, margin=5.0, spacing=2.0, names=None):
                 # its left side, ended
                 k = int(np.lexsort((ij[:, 0], ij[:, 1]))[0])
                 off = grid0 + ij[k] * r - o.corner
-                off = off + _slide(o.Q + off, sheets[s].polys, spacing, margin, width,
-                                   height)
+                off = off + _slide(o.Q + off, sheets[s].polys, spacing, margin)
                 R = o.Q + off
                 key = (round(float(R[:, 1].min()), 6), round(float(R[:, 0].min()), 6))
                 if best is None or key < best[0]:
