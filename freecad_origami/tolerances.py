@@ -516,3 +516,10 @@ STEP_SIZE_SLACK = 1e-9
 #: of their singular values above this × the largest: below it is the rounding of the
 #: projection (its least squares are accurate to ~1e-13 of the vectors' size), not a form
 PROJECTED_FORM_DROP = 1e-10
+
+# ---- KIT NESTING (nest2)
+#: a part slid to contact stops this far (mm) short of it: the spacing stays exact (at or
+#: above the material's spacing) whatever the rounding of the contact distance
+KIT_SLIDE_SLACK = 1e-7
+#: a round of sliding that moves the part less than this (mm) ends the sliding
+KIT_SLIDE_MIN = 0.01

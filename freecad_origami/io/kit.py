@@ -56,6 +56,8 @@ MARK_HEIGHT = 3.0
 #: SVG user unit of the sheets in mm (fine units: readers that merge points closer than a few
 #: user units, as Origami Simulator does, keep 0.1 mm perforation bridges apart)
 USER_UNIT = 0.01
+#: the text (SVG title, DXF XDATA) of a taped hinge's engraved mark
+TAPE_TEXT = "TAPE"
 #: DXF application id of the XDATA that names each engraved stroke's text
 XDATA_APP = "FREECAD_ORIGAMI"
 
@@ -78,6 +80,8 @@ def sheet_entities(kit, sheet, side):
                     out["lines"] += [("SCORE", q) for q in c.pieces]
             for lab in p.labels:
                 out["strokes"].append(("ENGRAVE", lab.text, lab.strokes()))
+            for M in p.tape_marks:
+                out["strokes"].append(("ENGRAVE", TAPE_TEXT, [M]))
         out["circles"] += [("CUT", x, y, r) for x, y, r in S.holes]
         mark = f"FRONT {sheet + 1}/{n} {kit.name} ({kit.material.name})"
     else:
@@ -268,7 +272,8 @@ def write_kit(kit, directory):
     """Write every file of ``kit`` into ``directory`` (created when its parent exists), all
     or none (one :func:`~.atomic.transaction`); the sheet files of an earlier, bigger kit
     there (:func:`earlier_sheet_files`) are removed with it.
-    Returns ``{"directory", "files": [names], "summary": {...}, "removed": [names]}``."""
+    Returns ``{"directory", "files": [names], "summary": {...}, "removed": [names]}``, and
+    sets ``kit.files`` and ``kit.removed`` to those lists."""
     from ..fabrication.kit.cutlist import cut_list_csv
     directory = os.fspath(directory)
     if os.path.exists(directory) and not os.path.isdir(directory):
@@ -290,7 +295,8 @@ def write_kit(kit, directory):
                        "hinge_face": p.hinge_face, "gaps_mm": p.gaps,
                        "labels": len(p.labels), "missed_labels": p.missed_labels,
                        "split_hinges": [{"panels": list(h.panels), "join": h.join,
-                                         "tab_panel": h.tab_panel} for h in p.split_hinges]}
+                                         "tab_panel": h.tab_panel} for h in p.split_hinges],
+                       "tape_marks": [np.round(M, 4).tolist() for M in p.tape_marks]}
                       for p in kit.parts]}
     with transaction():
         for s in kit.sheets:
@@ -305,4 +311,5 @@ def write_kit(kit, directory):
                           json.dumps(jsonable(data), indent=1) + "\n")
         for name in stale:
             remove_on_commit(os.path.join(directory, name))
+    kit.files, kit.removed = list(names), list(stale)
     return {"directory": directory, "files": names, "summary": summary, "removed": stale}
