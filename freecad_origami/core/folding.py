@@ -368,6 +368,21 @@ def _tangent(model, X, k, solve=None, method="auto"):
     return out.reshape(-1, 3)
 
 
+def _keep_direction(model, X, k, solve, secant, method="auto"):
+    """The tangent (J t = 0, ∇ρ_k · t = 1) nearest to ``secant`` p (V, 3): p − A⁺(A p − e),
+    A the augmented Jacobian at X, ``solve`` a factorisation of it or of one next to X."""
+    A = _augmented(model, X, k, None)[0]
+    if solve is None:
+        solve = _ls_solver(A, perm=_normal_ordering(model), method=method)
+    p = np.asarray(secant, float).ravel()[model.free_cols]
+    rhs = np.zeros(model.n_rows + 1)
+    rhs[-1] = model.scale  # row was scaled by s
+    t = p - solve(A @ p - rhs)
+    out = np.zeros(3 * model.surface.n_vertices)
+    out[model.free_cols] = t
+    return out.reshape(-1, 3)
+
+
 def _newton(model, X, k, target, tol_abs, max_iter=8):
     """Newton–Gauss corrector on [constraints; ρ_k − target]; returns (X, ok, iterations,
     residual history)."""
@@ -543,7 +558,7 @@ def simulate_folding(surface, *, to_degrees=None, frames=20, driver=None, branch
                      mirror=False, max_steps=2000, step_degrees=2.0, flat_tol_degrees=0.5,
                      check_rank=None, check_collisions=True, stop_at_flat_folded=True,
                      reference=None, pin_panel=0, residual_tol=None, frame_check=None,
-                     grow_steps=False, model=None, linear_solver="auto"):
+                     grow_steps=False, model=None, linear_solver="auto", follow_secant=False):
     """Follow the rigid folding motion of ``surface`` (a finitely flexible surface).
 
     Parameters
@@ -594,28 +609,26 @@ def simulate_folding(surface, *, to_degrees=None, frames=20, driver=None, branch
         it returns stops the motion there (``stopped_because`` 'stopped', the string is the
         message). The analysis stops a motion as soon as its frames show a jump.
     grow_steps : bool
-        Work economically where only evidence of a motion is needed (the analysis): start
-        each internal step at twice the last accepted step (at most ``step_degrees``)
-        instead of at the full step, so where the corrector needs small steps (a drawing
-        only rigid-foldable to its precision) the step sizes that just failed are not all
-        tried again at every step; let the corrector reuse its factorisation after a
-        small step (a chord step, kept only when it cuts the residual
-        FOLD_CHORD_CONTRACTION-fold); and predict with the last factorisation when the
-        corrector needed none. The frames then meet the same residual target but
-        differ from the default's: the path differs near a bifurcation (the default goes
-        back to the full step, landing on the frame target in one step), and a chord step
-        stops just under the target where Newton overshoots it by decades, which near
-        flat-folded states is the difference between 1e-8 and 1e-7 in the fold angles.
+        Economical mode for the analysis (evidence of a motion only): each internal step
+        starts at twice the last accepted one (at most ``step_degrees``), so step sizes that
+        just failed are not all tried again; the corrector reuses its factorisation after a
+        small step (a chord step, kept when it cuts the residual FOLD_CHORD_CONTRACTION-
+        fold) and predicts with the last one when it needed none. The frames meet the same
+        residual target but differ from the default's (near a bifurcation; a chord step
+        stops just under the target where Newton overshoots it by decades).
     model : RigidPanelModel, optional
-        A model of this surface (``reference`` and ``pin_panel`` as given here) to reuse:
-        several simulations from one state (the analysis' strict and looser runs along each
-        branch) then build it, its corrector ordering, the branch velocities and the first
-        step off a flat state once. The results are those of a fresh model.
+        A model of this surface (``reference``, ``pin_panel`` as here) to reuse: runs from
+        one state build it, its ordering, branch velocities and first step off flat once.
     linear_solver : 'auto', 'dense' or 'sparse'
         How the corrector's normal equations are factorised (:class:`~freecad_origami.core.
         sparse_spd.SPDFactor`'s ``method``): 'dense' is the reference the benchmark compares
         against (a dense Cholesky at any size), 'sparse' never dense, 'auto' dense only for
         small models.
+    follow_secant : bool
+        With several degrees of freedom the default tangent (least vertex speed, driver
+        rate 1) turns away from the direction the first step off flat took; True predicts
+        with the last step's secant projected on the tangent space instead (the straightest
+        path: the displacement grows with the driver, as the analysis's jump test needs).
 
     Returns
     -------
@@ -762,11 +775,12 @@ def simulate_folding(surface, *, to_degrees=None, frames=20, driver=None, branch
                            f"(residual {hist[-1]:.3g})")
             res.warnings.append(res.message)
             return _finish(res)
+        secant = (Xn - X) / h
         X = Xn
         cur = start + h
         res.newton_iterations.append(it)
     else:
-        solve = None
+        solve, secant = None, None
     base_nullity = None
     steps = 0
     rho_prev = model.fold_angles(X)
@@ -787,6 +801,8 @@ def simulate_folding(surface, *, to_degrees=None, frames=20, driver=None, branch
             h = math.copysign(max(min(h0, h_next), h_min) if grow_steps else h0, ft - cur)
             ok = False
             t = _tangent(model, X, k, solve, method=linear_solver)
+            if follow_secant and secant is not None:
+                t = _keep_direction(model, X, k, solve, secant, linear_solver)
             while True:
                 Xp = X + h * t
                 Xn, ok, it, hist, solve_n = _corrector(model, Xp, k, cur + h, tol_abs,
@@ -812,6 +828,7 @@ def simulate_folding(surface, *, to_degrees=None, frames=20, driver=None, branch
             # a predictor accepted as it was leaves no factorisation: the economical mode
             # predicts the next tangent with the previous one (a step older, the corrector
             # absorbs the difference)
+            secant = (Xn - X) / h
             X, solve = Xn, (solve_n if solve_n is not None or not grow_steps else solve)
             cur += h
             res.newton_iterations.append(it)

@@ -4,7 +4,14 @@ file's classification and degrees of freedom are pinned here, as `analyze FILE -
 (the same reading and the same call) gives them. No time is asserted.
 
 The table was recorded on the code before the analysis was sped up (cached orderings of the
-folding corrector, a folding simulation stopped as soon as it shows a jump)."""
+folding corrector, a folding simulation stopped as soon as it shows a jump).
+
+Three entries changed on purpose (branch tess2): BoxPleatPyramid, BoxPleatTessellation and
+waterbomb were `infinitesimal 0` because the jump test misfired on motions with many degrees
+of freedom (the folding simulation reached every target with round-off residuals, but its
+least-speed tangent turned away from the first step's direction, so the displacement from the
+start stalled). Following the straightest path they fold; waterbomb's folded state is checked
+independently in test_analysis_multidof.py (bar-and-joint: 55 flexes, no self-stress)."""
 import warnings
 from pathlib import Path
 
@@ -23,8 +30,8 @@ VERDICTS = {
     "fold-spec/diagonal-folded.fold": ("finite", 1),
     "fold-spec/simple.fold": ("finite", 3),
     "fold-spec/squaretwist.fold": ("finite", 1),
-    "origami-simulator/BoxPleatPyramid.fold": ("infinitesimal", 0),
-    "origami-simulator/BoxPleatTessellation.fold": ("infinitesimal", 0),
+    "origami-simulator/BoxPleatPyramid.fold": ("finite", 50),
+    "origami-simulator/BoxPleatTessellation.fold": ("finite", 74),
     "origami-simulator/MoosersTrainRigid-Gardner.svg": ("finite", 144),
     "origami-simulator/cubeunwrapping.svg": ("finite", 5),
     "origami-simulator/huffmanWaterbomb.svg": ("infinitesimal", 0),
@@ -35,7 +42,7 @@ VERDICTS = {
     "origami-simulator/reschTriTessellation.svg": ("finite", 55),
     "origami-simulator/simpleVertex.svg": ("finite", 1),
     "origami-simulator/singlesquaretwist.svg": ("finite", 1),
-    "origami-simulator/waterbomb.svg": ("infinitesimal", 0),
+    "origami-simulator/waterbomb.svg": ("finite", 55),
 }
 
 need_data = pytest.mark.skipif(not EXTERNAL.is_dir(), reason=f"{EXTERNAL} missing")

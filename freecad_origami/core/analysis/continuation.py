@@ -314,7 +314,7 @@ def _fold_a_little(surface, branch_rates, n_frames, degrees, given, residual_tol
                                    step_degrees=2.0, check_collisions=False,
                                    stop_at_flat_folded=False, residual_tol=residual_tol,
                                    frame_check=_jump_shown, grow_steps=True,
-                                   model=shared["model"])
+                                   model=shared["model"], follow_secant=True)
         except OrigamiError as exc:
             return False, {"finite": False, "reason": str(exc)}
     info = res.to_dict()
