@@ -516,3 +516,21 @@ STEP_SIZE_SLACK = 1e-9
 #: of their singular values above this × the largest: below it is the rounding of the
 #: projection (its least squares are accurate to ~1e-13 of the vectors' size), not a form
 PROJECTED_FORM_DROP = 1e-10
+
+# ---- FIRST-ORDER MODE COUNT (guidrag)
+#: weight_nullity: up to this many foldlines the dense SVD (values only) is cheap (< 0.05 s)
+NULLITY_SPARSE_MIN = 400
+#: weight_nullity: the dense SVD's size limit (weight_modes' own dense_limit)
+NULLITY_DENSE_MAX = 4000
+#: weight_nullity: relative accuracy of the Lanczos estimate of s_max² (the cut moves by
+#: half of it; a count needs s_max to a few digits, never to rounding)
+NULLITY_LANCZOS_TOL = 1e-6
+#: weight_nullity: shift σ of the Gram matrix's factor, times λ_max (AᵀA + σI is positive
+#: definite for a singular A; the Rayleigh–Ritz step on A removes its effect on the values)
+NULLITY_SHIFT_REL = 1e-10
+#: weight_nullity: smallest Gram eigenpairs asked for first (doubled while all are below the cut)
+NULLITY_FIRST_MODES = 6
+#: weight_nullity: a wider null space than this is counted by the dense SVD
+NULLITY_SPARSE_MAX_MODES = 200
+#: weight_nullity: a Ritz value this factor either side of the cut is ambiguous: dense SVD
+NULLITY_AMBIGUOUS = 100.0

@@ -98,7 +98,7 @@ def analyze(obj):
     from .surface_object import is_surface_object, surface_from_object
     from ..core.analysis import analyze as classify
     from ..core.design import DesignState
-    from ..core.solver import weight_modes
+    from ..core.weight_nullity import weight_nullity
     label = getattr(obj, "Label", type(obj).__name__)
     residual = None
     if do.is_design_object(obj):
@@ -110,7 +110,7 @@ def analyze(obj):
         state = DesignState(surface)
     else:
         raise OrigamiError(f"'{label}' is neither an Origami surface nor a design")
-    k, _sv, _basis, gap = weight_modes(state)
+    k, gap = weight_nullity(state)
     out = ObjectAnalysis(label=label, kind=str(surface.kind), vertices=int(surface.n_vertices),
                          panels=int(surface.n_panels), foldlines=len(surface.foldlines),
                          first_order_modes=int(k), gap=float(gap), residual=residual)
