@@ -517,7 +517,7 @@ STEP_SIZE_SLACK = 1e-9
 #: projection (its least squares are accurate to ~1e-13 of the vectors' size), not a form
 PROJECTED_FORM_DROP = 1e-10
 
-# ---- FIRST-ORDER MODE COUNT (guidrag)
+# ---- FIRST-ORDER MODE COUNT, DRAG PANEL (guidrag)
 #: weight_nullity: up to this many foldlines the dense SVD (values only) is cheap (< 0.05 s)
 NULLITY_SPARSE_MIN = 400
 #: weight_nullity: the dense SVD's size limit (weight_modes' own dense_limit)
@@ -534,3 +534,7 @@ NULLITY_FIRST_MODES = 6
 NULLITY_SPARSE_MAX_MODES = 200
 #: weight_nullity: a Ritz value this factor either side of the cut is ambiguous: dense SVD
 NULLITY_AMBIGUOUS = 100.0
+#: the drag panel's steps (up to a quarter of a mean edge while the cursor runs ahead) need
+#: 5–9 Newton iterations with the cached factor of K; the solver's default limit (4) would
+#: refactorise K for nearly every one (1,024 V: 127 ms against 31 ms CPU per step)
+DRAG_PANEL_CHORD_ITERATIONS = 10

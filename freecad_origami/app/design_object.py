@@ -477,7 +477,9 @@ class DragSession:
     vertices), ``fixed`` (vertices pinned), ``developable``, ``flat_foldable``,
     ``planarity`` (None: the object's switches), ``max_step_rel`` (largest displacement per
     step in mean edge lengths; a longer request is clamped, the next step continues),
-    ``retries`` (a rejected step is retried with 1/2, 1/4, … of the motion this many times).
+    ``retries`` (a rejected step is retried with 1/2, 1/4, … of the motion this many times),
+    ``max_chord_iterations`` (Newton iterations a step may take with the cached factor of K
+    before it refactorises, see :func:`~freecad_origami.core.solver.drag_step`).
     """
 
     #: a state whose ``max_residual()`` is at most this satisfies its constraints (the
@@ -493,6 +495,7 @@ class DragSession:
         self.flat_foldable = None
         self.planarity = None
         self.max_step_rel = 0.25
+        self.max_chord_iterations = tol.DRAG_PANEL_CHORD_ITERATIONS
         self.retries = 3
         self.state0 = None
         self.state = None
@@ -552,11 +555,13 @@ class DragSession:
             d *= lim / n
         if n == 0.0:
             return None
-        res = drag_step(st, translation(st, d, self.weights))
+        chords = self.max_chord_iterations
+        res = drag_step(st, translation(st, d, self.weights), max_chord_iterations=chords)
         for k in range(self.retries):  # shorter steps where the solution set turns sharply
             if res.success:
                 break
-            res2 = drag_step(st, translation(st, d * 0.5 ** (k + 1), self.weights))
+            res2 = drag_step(st, translation(st, d * 0.5 ** (k + 1), self.weights),
+                             max_chord_iterations=chords)
             if res2.success or k == self.retries - 1:
                 res = res2 if res2.success else res
         if res.success:

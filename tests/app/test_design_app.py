@@ -263,6 +263,46 @@ class TestDragSession(_DocCase):
         self.assertTrue(((w[inside] > 0) & (w[inside] < 1)).all())
 
 
+class TestPanelDragCost(_DocCase):
+    """Issue 16: the drag panel's long steps keep the cached factor of K, and the counts the
+    object shows after a drag come from the sparse mode count, equal to the dense SVD."""
+
+    def test_long_steps_keep_the_factor_and_the_mode_count_matches(self):
+        from freecad_origami.core.generators import miura
+        from freecad_origami.core.solver import weight_modes
+        obj = do.make_design_object(self.doc, surface=miura(9, 9, H=0.5), name="Miura")
+        do.solve(obj)
+        X0 = _X(obj)
+        v = len(X0) // 2 + 2
+        direction = np.array([0.3, -0.5, 0.8]) / np.linalg.norm([0.3, -0.5, 0.8])
+        counts = {}
+        for chords in (None, 4):
+            ses = do.DragSession(obj)
+            if chords is not None:
+                ses.max_chord_iterations = chords
+            ses.begin([v])
+            target = X0[v] + 5.0 * do.ref_length(obj) * direction  # far ahead
+            refactorized = 0
+            for _ in range(12):
+                r = ses.step(target)
+                self.assertTrue(r.success, r.message)
+                self.assertTrue(ses.limited)  # every step a full quarter edge
+                self.assertLessEqual(r.state.max_residual(), TOL)
+                refactorized += r.refactorized
+            self.assertGreater(np.linalg.norm(ses.state.X[v] - X0[v]),
+                               0.2 * do.ref_length(obj))
+            counts[chords] = refactorized
+            if chords is None:
+                st = ses.state
+                self.assertTrue(ses.commit())
+                self.assertEqual(obj.FirstOrderModes, weight_modes(st)[0])
+                self.assertGreaterEqual(obj.FirstOrderModes, 1)
+            else:
+                ses.cancel()
+        self.assertLessEqual(counts[None], 3)   # the panel's limit: the factor is kept
+        self.assertGreaterEqual(counts[4], 6)   # the solver's default refactorises often
+
+
 GOLDEN = os.path.join(os.path.dirname(os.path.abspath(__file__)), "golden_design")
 
 
