@@ -371,12 +371,18 @@ class TestDesignGui(unittest.TestCase):
         if v in fixed0:
             panel.set_locked([v], False)
         qx, qy = _to_widget(view, gl, sx, sy)
-        _mouse(gl, "press", qx, qy)
-        for k in range(1, 5):
-            _mouse(gl, "move", qx + 5 * k, qy)
-            _settle(2)
-        _mouse(gl, "release", qx + 20, qy)
-        _settle(5)
+        # the drag of test_3 may end with a hinge at 180° (its steps go as far as the ±180°
+        # guard lets them, issue 11): then every step to one side is rejected, and the drag
+        # goes the other way (nothing is written by a drag that did not move)
+        for sign in (1, -1):
+            _mouse(gl, "press", qx, qy)
+            for k in range(1, 5):
+                _mouse(gl, "move", qx + sign * 5 * k, qy)
+                _settle(2)
+            _mouse(gl, "release", qx + sign * 20, qy)
+            _settle(5)
+            if np.linalg.norm(_X(obj)[v] - X0[v]) > 1e-3:
+                break
         # it moved (the designed snub has 30 hinges at 166°: a drag may soon stop where one
         # would fold through 180°, issue 11 — so only "moved", not how far)
         self.assertGreater(np.linalg.norm(_X(obj)[v] - X0[v]), 1e-3)
@@ -490,9 +496,8 @@ class TestDragTiming(unittest.TestCase):
         from freecad_origami.core.generators import miura
         from freecad_origami.core.solver import initial_solution
         s = miura(31, 31, H=0.5, name="miura-1024")
-        # solved by the library and written into the object: the object's own Solve also
-        # counts the first-order modes with a dense SVD (about 20 s at this size on a loaded
-        # machine), which is not what this test measures
+        # solved by the library and written into the object: this test measures the drag,
+        # not the object's Solve
         res = initial_solution(DesignState(s))
         self.assertTrue(res.success, res.message)
         self.obj = api.make_design(self.doc, s, solve=False)
@@ -546,6 +551,15 @@ class TestDragTiming(unittest.TestCase):
         self.assertLessEqual(shown_step, shown_move + 0.05)   # the step is part of the move
         self.assertAlmostEqual(shown_move, 1e3 * moves[-1], delta=0.051)
         self.assertLessEqual(panel.session.state.max_residual(), TOL)
+        # the overlay shows the session's state: its coordinates, and the reciprocal figure
+        # of that state with one two-point line per foldline
+        ov = panel.overlay
+        P = np.array([tuple(p) for p in ov.coords.point.getValues()])
+        np.testing.assert_allclose(P, panel.session.state.X, atol=1e-5)  # (Coin's float32)
+        if panel._live_rec and ov.figure_coords is not None:
+            n_fold = len(panel.session.state.surface.foldlines)
+            self.assertEqual(ov.figure_lines.numVertices.getNum(), n_fold)
+            self.assertEqual(ov.figure_coords.point.getNum(), 2 * n_fold)
         panel.escape()   # the shape before the drag back, nothing written (no commit)
         _settle(5)
         self.assertFalse(panel.session.active)
