@@ -16,11 +16,13 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+import scipy.sparse as sp
 
 from ... import tolerances as tol
 from . import hinge
 from ..sparse_spd import SPDFactor
 from .budget import Budget
+from .closure_forms import ClosureForms, closure_row_groups
 from .hinge import (auto_rank_tol, compatibility_matrix, fans_by_degree,
                     locally_flat_vertices, modes_and_stresses, second_order_tol,
                     sparse_small_singular, surface_precision)
@@ -85,22 +87,27 @@ def vertex_second_order_forms(surface, X=None):
     ρ̇ᵀ A[a] ρ̇ = (Σ_{i<j} ρ̇_i ρ̇_j t_i × t_j)_a. At a flat vertex the normal component is
     twice the signed area of the polygon of the vectors ρ̇_i t_i (Eq. 9).
     """
-    pos = np.full(len(surface.edges), -1, dtype=np.int64)
-    pos[surface.foldlines] = np.arange(len(surface.foldlines))
-    he = surface.halfedge_edge
     out = [None] * len(surface.interior_vertices)
-    for rows, fans, tv in fans_by_degree(surface, X):
-        n = fans.shape[1]
-        cr = np.cross(tv[:, :, None, :], tv[:, None, :, :])          # (k, n, n, 3)
-        upper = np.triu(np.ones((n, n)), 1)[None, :, :, None]
-        A = 0.5 * (cr * upper + np.transpose(cr * upper, (0, 2, 1, 3)))
-        A = np.transpose(A, (0, 3, 1, 2))                            # (k, 3, n, n)
-        ks = pos[he[fans]]
+    for rows, ks, A in _vertex_groups(surface, X):
         for j, r in enumerate(rows):
             out[r] = (ks[j], A[j].copy())
     return out
 
 
+def _vertex_groups(surface, X=None):
+    """The vertex forms batched by degree: (positions into interior_vertices (k,), foldline
+    positions (k, n), A (k, 3, n, n)) per degree n (see :func:`vertex_second_order_forms`)."""
+    pos = np.full(len(surface.edges), -1, dtype=np.int64)
+    pos[surface.foldlines] = np.arange(len(surface.foldlines))
+    he = surface.halfedge_edge
+    out = []
+    for rows, fans, tv in fans_by_degree(surface, X):
+        n = fans.shape[1]
+        cr = np.cross(tv[:, :, None, :], tv[:, None, :, :])          # (k, n, n, 3)
+        upper = np.triu(np.ones((n, n)), 1)[None, :, :, None]
+        A = 0.5 * (cr * upper + np.transpose(cr * upper, (0, 2, 1, 3)))
+        out.append((rows, pos[he[fans]], np.ascontiguousarray(np.transpose(A, (0, 3, 1, 2)))))
+    return out
 
 
 def hole_second_order_forms(surface, X=None):
@@ -150,7 +157,8 @@ def hole_second_order_forms(surface, X=None):
     return out
 
 
-def second_order_forms(surface, modes, stresses=None, X=None, rel_flat=tol.FLAT_VERTEX_REL):
+def second_order_forms(surface, modes, stresses=None, X=None, rel_flat=tol.FLAT_VERTEX_REL,
+                       factored=False):
     """Quadratic forms on the first-order mode coordinates c (ρ̇ = N c).
 
     * ``trivial`` (k, m, m): the second-order term along every row of C that vanishes
@@ -159,17 +167,29 @@ def second_order_forms(surface, modes, stresses=None, X=None, rel_flat=tol.FLAT_
       violating one of these is a spurious flat mode.
     * ``stress`` (s, m, m): ωᵀ q(N c) for each self-stress ω (left null vector of C, rows
       in C's order): the second-order stress test.
+
+    With ``factored`` both are :class:`~.closure_forms.ClosureForms` (the same forms kept as
+    coefficients over the closure rows, never m × m per form; :func:`quadratic_cone_branches`
+    takes them as they are), else dense arrays.
     """
     N = np.asarray(modes, float)
     m = N.shape[1]
-    B, hforms = _closure_vectors(surface, N, X)
-    nv = B.shape[0] - 6 * len(hforms)
-    triv = []
+    vgroups = _vertex_groups(surface, X)
+    hforms = hole_second_order_forms(surface, X) if surface.holes else []
+    nvert = len(surface.interior_vertices)
+    n_rows = 3 * nvert + 6 * len(hforms)
+    groups = closure_row_groups(vgroups, hforms, nvert)
+    # the trivial forms: coefficients (normal of a flat vertex, a hole's vanishing directions)
+    # over the closure rows
+    ri, ci, vals = [], [], []
     flat_idx, normals = locally_flat_vertices(surface, X, rel_flat)
-    for i, nrm in zip(flat_idx, normals):
-        triv.append(np.tensordot(nrm, B[3 * i:3 * i + 3], axes=1))
+    for k, (i, nrm) in enumerate(zip(flat_idx, normals)):
+        ri += [k] * 3
+        ci += [3 * int(i) + a for a in range(3)]
+        vals += [float(x) for x in nrm]
+    k = len(flat_idx)
     for hi, (ks, A, xi) in enumerate(hforms):
-        r0 = nv + 6 * hi
+        r0 = 3 * nvert + 6 * hi
         if len(ks):
             _, sv, Vt = np.linalg.svd(xi, full_matrices=True)
             rank = int(np.sum(sv > rel_flat * max(float(sv[0]), tol.TINY)))
@@ -177,14 +197,21 @@ def second_order_forms(surface, modes, stresses=None, X=None, rel_flat=tol.FLAT_
         else:
             dirs = np.eye(6)
         for d in dirs:
-            triv.append(np.tensordot(d, B[r0:r0 + 6], axes=1))
-    trivial = np.asarray(triv, float).reshape(-1, m, m)
+            ri += [k] * 6
+            ci += list(range(r0, r0 + 6))
+            vals += [float(x) for x in d]
+            k += 1
+    L_triv = sp.csr_matrix((vals, (ri, ci)), shape=(k, n_rows))
+    trivial = ClosureForms(groups, N, [L_triv], n_rows)
     if stresses is None or np.size(stresses) == 0:
-        stress = np.zeros((0, m, m))
+        L_stress = np.zeros((0, n_rows))
     else:
-        Wt = np.asarray(stresses, float)[:len(B)]
-        stress = np.tensordot(Wt, B, axes=(0, 0))          # BLAS, not a loop
-    return trivial, stress
+        L_stress = np.ascontiguousarray(np.asarray(stresses, float)[:n_rows].T)
+    stress = ClosureForms(groups, N, [L_stress], n_rows)
+    stress._groups = trivial._groups           # the same rows: one copy of N per row
+    if factored:
+        return trivial, stress
+    return trivial.dense(), stress.dense()
 
 
 def _closure_vectors(surface, N, X=None):
@@ -218,7 +245,6 @@ def projected_stress_forms(surface, C, modes, smax, X=None):
     singular value. They have the solutions of the dense ``stress`` forms of
     :func:`second_order_forms` (Σₖ (Uₖᵀ q)² = |P_W q|² = Σ (ωᵀ q)² over an orthonormal W).
     Returns (k, m, m) symmetric forms."""
-    import scipy.sparse as sp
     N = np.asarray(modes, float)
     m = N.shape[1]
     B, _ = _closure_vectors(surface, N, X)
@@ -263,15 +289,10 @@ def _solve_quadratic_cone(Q, c0, iters=40, tol_q=tol.CONE_CONVERGED, budget=None
     sphere, from an SVD of the projected Jacobian: δ = −Σ_i s_i/(s_i² + μ²) v_i u_iᵀ q. The
     damping μ never falls below CONE_DAMPING_MIN·s_max, so a rank-deficient Jacobian (more unknowns
     than independent forms, the usual case) is never inverted where it is singular — the
-    step does not depend on rounding. Returns (c, max|q|, iterations)."""
-    Q = np.asarray(Q, float)
-    nq, m = Q.shape[0], Q.shape[1]
-    Qf = Q.reshape(nq * m, m)
+    step does not depend on rounding. ``Q`` is a (forms, m, m) array or
+    :class:`~.closure_forms.ClosureForms`. Returns (c, max|q|, iterations)."""
+    resid = _residual_function(Q)
     c = np.asarray(c0, float) / np.linalg.norm(c0)
-
-    def resid(c):
-        Qc = (Qf @ c).reshape(nq, m)
-        return Qc @ c, Qc
 
     q, Qc = resid(c)
     f = float(q @ q)
@@ -308,6 +329,20 @@ def _solve_quadratic_cone(Q, c0, iters=40, tol_q=tol.CONE_CONVERGED, budget=None
     return c, (float(np.max(np.abs(q))) if len(q) else 0.0), it
 
 
+def _residual_function(Q):
+    """c ↦ (q, Q c) with q_k = cᵀ Q_k c, for a dense (forms, m, m) array or ClosureForms."""
+    if isinstance(Q, ClosureForms):
+        return Q.residual
+    Q = np.asarray(Q, float)
+    nq, m = Q.shape[0], Q.shape[1]
+    Qf = Q.reshape(nq * m, m)
+
+    def resid(c):
+        Qc = (Qf @ c).reshape(nq, m)
+        return Qc @ c, Qc
+    return resid
+
+
 def quadratic_cone_branches(Q, N, *, guide=None, n_starts=None, seed=0,
                             rel=tol.SECOND_ORDER_MIN,
                             budget=None, step="second order", patience=6, initial=()):
@@ -325,14 +360,18 @@ def quadratic_cone_branches(Q, N, *, guide=None, n_starts=None, seed=0,
                                        "stopped_because": "nothing to search"})
     if m == 0:
         return out
-    Q = np.asarray(Q, float).reshape(-1, m, m)
-    qscale = float(np.max(np.abs(Q))) if Q.size else 0.0   # forms are O(1) when active
+    if isinstance(Q, ClosureForms):
+        active = Q.max_abs_exceeds(rel)
+    else:
+        Q = np.asarray(Q, float).reshape(-1, m, m)
+        active = bool(Q.size) and max(float(Q.max()), -float(Q.min())) > rel
+    # (the forms are O(1) when active)
     g = None
     if guide is not None:
         g = np.asarray(guide, float).ravel()
         if not np.any(g != 0):
             g = None
-    if len(Q) == 0 or qscale <= rel:
+    if len(Q) == 0 or not active:
         # no second-order condition: every first-order direction is a second-order one
         c = N.T @ g if g is not None and np.linalg.norm(N.T @ g) > 0 else np.eye(m)[0]
         out.branches.append(_branch(N, c / np.linalg.norm(c), 0.0, int(m), g))
@@ -350,6 +389,7 @@ def quadratic_cone_branches(Q, N, *, guide=None, n_starts=None, seed=0,
         if np.linalg.norm(c0) > 0:
             guided = c0
     found = []
+    resid = _residual_function(Q)
     best_res, best_c = math.inf, None
     used = 0
     starts = 0
@@ -373,7 +413,7 @@ def quadratic_cone_branches(Q, N, *, guide=None, n_starts=None, seed=0,
         new = res <= rel and not any(abs(float(c @ c2)) > 1 - tol.SAME_DIRECTION
                                       for c2, _, _ in found)
         if new:
-            Jq = 2.0 * (Q.reshape(-1, m) @ c).reshape(len(Q), m)
+            Jq = 2.0 * resid(c)[1]
             sv = np.linalg.svd(Jq, compute_uv=False)
             rk = int(np.sum(sv > max(tol.CONE_RANK_MIN, 0.1 * rel)))
             found.append((c, res, int(m - rk)))
@@ -554,8 +594,8 @@ def flat_branches(surface, *, guide=None, modes=None, stresses=None, n_starts=No
         N, W, _, _ = modes_and_stresses(surface, rank_tol)
         modes = N if modes is None else modes
         stresses = W if stresses is None else stresses
-    trivial, stress = second_order_forms(surface, modes, stresses)
-    Q = np.concatenate([trivial, stress]) if len(stress) else trivial
+    trivial, stress = second_order_forms(surface, modes, stresses, factored=True)
+    Q = trivial.stack(stress) if len(stress) else trivial
     return quadratic_cone_branches(Q, modes, guide=guide, n_starts=n_starts, seed=seed,
                                    rel=rel)
 
