@@ -17,6 +17,7 @@ from freecad_origami.core.kinematics import (auto_rank_tol, compatibility_matrix
                                              locally_flat_vertices, quadratic_cone_branches,
                                              second_order_forms, surface_precision,
                                              vertex_second_order_forms)
+from freecad_origami.core.kinematics import closure_forms
 from freecad_origami.core.kinematics.closure_forms import ClosureForms
 from freecad_origami.core.surface import Surface
 from freecad_origami.core import generators as G
@@ -155,13 +156,16 @@ def test_a_level_between_the_bounds_is_decided_exactly():
 @need_data
 @pytest.mark.parametrize("rel", ["origami-simulator/waterbomb.svg",
                                  "origami-simulator/mapfold.svg", "fold-spec/box.fold"])
-def test_branches_equal_those_of_the_dense_forms(rel):
+@pytest.mark.parametrize("evaluate", ["factored", "auto"])
+def test_branches_equal_those_of_the_dense_forms(rel, evaluate, monkeypatch):
     """The multi-start search on the factored forms finds the branches it finds on the
     old dense forms: same count, search record and dimensions; an isolated branch (tangent
     dimension ≤ 1) has the same rates to rounding. On a family (dimension ≥ 2) the point
     reached depends on rounding already in the old code (the damped step weighs the
     Jacobian's rounding-level singular directions), so there each branch is checked to
     solve the other construction's forms."""
+    if evaluate == "factored":          # never through a dense copy, however small
+        monkeypatch.setattr(closure_forms, "DENSE_EVAL_ENTRIES", 0)
     s = _read(rel)
     N, W, rel_flat = _modes(s)
     ref_t, ref_s = reference_forms(s, N, W, rel_flat)

@@ -23,6 +23,9 @@ __all__ = ["ClosureForms", "closure_row_groups"]
 
 #: :meth:`ClosureForms.dense` builds the rows' forms this many entries at a time (16 MB)
 DENSE_CHUNK_ENTRIES = 2_000_000
+#: forms with at most this many entries in all (8 MB) are evaluated dense: one product with
+#: a small array is cheaper than the batched rows (:meth:`ClosureForms.evaluator`)
+DENSE_EVAL_ENTRIES = 1_000_000
 
 
 def closure_row_groups(vertex_groups, hole_forms, n_vertices):
@@ -58,6 +61,7 @@ class ClosureForms:
         self.n_rows = int(n_rows)
         self.parts = [p for p in parts if p.shape[0]]
         self._groups = [(r, ks, A, self.N[ks]) for r, ks, A in groups]
+        self._dense = None                  # kept by evaluator() when small
 
     # ------------------------------------------------------------ the array's shape
     def __len__(self):
@@ -94,6 +98,21 @@ class ClosureForms:
         q = np.concatenate([np.asarray(p @ b).ravel() for p in self.parts])
         Qc = np.concatenate([np.asarray(p @ g) for p in self.parts])
         return q, Qc
+
+    def evaluator(self):
+        """c ↦ (q, Q c) as :meth:`residual`; through the dense array (built once, kept) when
+        it is small (DENSE_EVAL_ENTRIES), factored otherwise."""
+        if len(self) * self.m * self.m > DENSE_EVAL_ENTRIES:
+            return self.residual
+        if self._dense is None:
+            self._dense = self.dense()
+        nq, m = len(self), self.m
+        Qf = self._dense.reshape(nq * m, m)
+
+        def resid(c):
+            Qc = (Qf @ c).reshape(nq, m)
+            return Qc @ c, Qc
+        return resid
 
     # ------------------------------------------------------------ the dense array
     def dense(self, chunk_entries=DENSE_CHUNK_ENTRIES):

@@ -289,7 +289,9 @@ def _solve_quadratic_cone(Q, c0, iters=40, tol_q=tol.CONE_CONVERGED, budget=None
     sphere, from an SVD of the projected Jacobian: δ = −Σ_i s_i/(s_i² + μ²) v_i u_iᵀ q. The
     damping μ never falls below CONE_DAMPING_MIN·s_max, so a rank-deficient Jacobian (more unknowns
     than independent forms, the usual case) is never inverted where it is singular — the
-    step does not depend on rounding. ``Q`` is a (forms, m, m) array or
+    step stays bounded. (On a family of solutions, a cone of dimension ≥ 2, the point reached
+    still depends on rounding: directions whose singular values are rounding-sized get
+    weights s/(s² + μ²) of the order of the real ones.) ``Q`` is a (forms, m, m) array or
     :class:`~.closure_forms.ClosureForms`. Returns (c, max|q|, iterations)."""
     resid = _residual_function(Q)
     c = np.asarray(c0, float) / np.linalg.norm(c0)
@@ -332,7 +334,7 @@ def _solve_quadratic_cone(Q, c0, iters=40, tol_q=tol.CONE_CONVERGED, budget=None
 def _residual_function(Q):
     """c ↦ (q, Q c) with q_k = cᵀ Q_k c, for a dense (forms, m, m) array or ClosureForms."""
     if isinstance(Q, ClosureForms):
-        return Q.residual
+        return Q.evaluator()
     Q = np.asarray(Q, float)
     nq, m = Q.shape[0], Q.shape[1]
     Qf = Q.reshape(nq * m, m)
