@@ -19,8 +19,8 @@ from freecad_origami.core.kinematics import (auto_rank_tol, compatibility_matrix
                                              vertex_second_order_forms)
 from freecad_origami.core.kinematics import closure_forms
 from freecad_origami.core.kinematics.closure_forms import ClosureForms
-from freecad_origami.core.surface import Surface
 from freecad_origami.core import generators as G
+from test_analysis import _flat_ring
 
 ROOT = Path(__file__).resolve().parents[2]
 EXTERNAL = ROOT.parent / "shared" / "data" / "external"
@@ -61,17 +61,6 @@ def reference_forms(surface, N, W, rel_flat):
     return trivial, np.tensordot(np.asarray(W, float)[:len(B)], B, axes=(0, 0))
 
 
-def _ring(nseg, jitter, seed=0):
-    """A flat loop of hinged quads around a hole (only the hole closure constrains it)."""
-    rng = np.random.default_rng(seed)
-    a = np.arange(nseg) * 2 * math.pi / nseg
-    outer = np.column_stack([2 * np.cos(a), 2 * np.sin(a), np.zeros(nseg)])
-    inner = np.column_stack([np.cos(a), np.sin(a), np.zeros(nseg)])
-    inner[:, :2] += jitter * rng.standard_normal((nseg, 2))
-    P = [[k, (k + 1) % nseg, nseg + (k + 1) % nseg, nseg + k] for k in range(nseg)]
-    return Surface(np.vstack([outer, inner]), P)
-
-
 def _modes(surface):
     prec = surface_precision(surface)
     rank_tol = auto_rank_tol(prec)
@@ -87,7 +76,7 @@ def _read(rel):
 
 
 SURFACES = {
-    "ring with a hole": lambda: _ring(8, 0.15),
+    "ring with a hole": lambda: _flat_ring(8, 0.15),
     "square tube": lambda: G.square_tube(),
     "folded Miura": lambda: G.miura(3, 3, gamma=math.radians(60), H=0.5),
     "flat Miura": lambda: G.miura(4, 3, gamma=math.radians(60), H=0.0),
@@ -142,7 +131,7 @@ def test_forms_equal_the_dense_construction(make):
 
 def test_a_level_between_the_bounds_is_decided_exactly():
     """Between the diagonal (lower) and the norm (upper) bound the dense forms decide."""
-    s = _ring(8, 0.15)
+    s = _flat_ring(8, 0.15)
     N, W, rel_flat = _modes(s)
     ft, _ = second_order_forms(s, N, W, rel_flat=rel_flat, factored=True)
     d = ft.dense()

@@ -211,7 +211,8 @@ def second_order_forms(surface, modes, stresses=None, X=None, rel_flat=tol.FLAT_
     stress._groups = trivial._groups           # the same rows: one copy of N per row
     if factored:
         return trivial, stress
-    return trivial.dense(), stress.dense()
+    both = trivial.stack(stress).dense()          # one pass over the rows' forms
+    return both[:len(trivial)], both[len(trivial):]
 
 
 def _closure_vectors(surface, N, X=None):
