@@ -27,8 +27,8 @@ EXTERNAL = ROOT.parent / "shared" / "data" / "external"
 need_data = pytest.mark.skipif(not EXTERNAL.is_dir(), reason=f"{EXTERNAL} missing")
 
 
-def reference_forms(surface, N, W, rel_flat):
-    """The dense construction the product used before (session 5)."""
+def reference_rows(surface, N):
+    """Every closure row's form on the modes, vertex by vertex (the session-5 loop)."""
     m = N.shape[1]
     forms = vertex_second_order_forms(surface)
     hforms = hole_second_order_forms(surface) if surface.holes else []
@@ -41,6 +41,14 @@ def reference_forms(surface, N, W, rel_flat):
         if len(ks):
             Nh = N[ks]
             B[nv + 6 * hi:nv + 6 * hi + 6] = np.matmul(Nh.T[None], np.matmul(A, Nh[None]))
+    return B, forms, hforms
+
+
+def reference_forms(surface, N, W, rel_flat):
+    """The dense construction the product used before (session 5)."""
+    m = N.shape[1]
+    B, forms, hforms = reference_rows(surface, N)
+    nv = 3 * len(forms)
     triv = []
     flat_idx, normals = locally_flat_vertices(surface, None, rel_flat)
     for i, nrm in zip(flat_idx, normals):
@@ -127,6 +135,18 @@ def test_forms_equal_the_dense_construction(make):
             levels += [0.5 * top, 0.999 * top, 1.001 * top]
         for level in levels:
             assert forms.max_abs_exceeds(level) == bool(dense.size and top > level)
+
+
+@pytest.mark.parametrize("make", _cases()[:4])
+def test_closure_vectors_equal_the_vertex_loop(make):
+    """The rows' forms of the projected stress test (batched by degree) are the loop's."""
+    from freecad_origami.core.kinematics.second_order import _closure_vectors
+    s = make()
+    N, _, _ = _modes(s)
+    B, _ = _closure_vectors(s, N)
+    ref, _, _ = reference_rows(s, N)
+    assert B.shape == ref.shape
+    assert np.max(np.abs(B - ref), initial=0.0) <= 1e-14 * max(1.0, np.max(np.abs(ref)))
 
 
 def test_a_level_between_the_bounds_is_decided_exactly():

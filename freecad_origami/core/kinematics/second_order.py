@@ -218,19 +218,15 @@ def second_order_forms(surface, modes, stresses=None, X=None, rel_flat=tol.FLAT_
 def _closure_vectors(surface, N, X=None):
     """The second-order terms of every closure row of C (3 per interior vertex, 6 per hole,
     in C's row order) on the mode coordinates: B (rows, m, m) with q(N c) = B[:, i, j] c_i
-    c_j; and the hole forms."""
+    c_j (batched by degree); and the hole forms."""
     m = N.shape[1]
-    forms = vertex_second_order_forms(surface, X)
     hforms = hole_second_order_forms(surface, X) if surface.holes else []
-    nv = 3 * len(forms)
-    B = np.zeros((nv + 6 * len(hforms), m, m))
-    for i, (ks, A) in enumerate(forms):
-        Nv = N[ks]                               # (deg, m): two matrix products, O(deg m²)
-        B[3 * i:3 * i + 3] = np.matmul(Nv.T[None], np.matmul(A, Nv[None]))
-    for hi, (ks, A, xi) in enumerate(hforms):
-        if len(ks):
-            Nh = N[ks]
-            B[nv + 6 * hi:nv + 6 * hi + 6] = np.matmul(Nh.T[None], np.matmul(A, Nh[None]))
+    nvert = len(surface.interior_vertices)
+    B = np.zeros((3 * nvert + 6 * len(hforms), m, m))
+    for r, ks, A in closure_row_groups(_vertex_groups(surface, X), hforms, nvert):
+        NK = N[ks]                               # (k, d, m): two products, O(d m²) per row
+        B[r] = np.matmul(np.swapaxes(NK, 1, 2)[:, None],
+                         np.matmul(A, NK[:, None])).reshape(-1, m, m)
     return B, hforms
 
 
