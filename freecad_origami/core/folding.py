@@ -55,14 +55,26 @@ def _normal_ordering(model):
     """Fill-reducing ordering of the corrector's normal equations (None below
     :data:`FOLD_ND_MIN`: SuperLU orders), once per model from the structural pattern of JᵀJ
     (exact zeros at a flat state change each JᵀJ's own) and through :func:`ordering`'s cache
-    once per surface; the driver row's few extra entries cost fill, never correctness."""
+    once per surface; the driver row's few extra entries cost fill, never correctness.
+
+    The dissection runs on the free *vertices* (the pattern of JᵀJ compressed to one node
+    per vertex, whose three columns are consecutive) and each vertex's three coordinates
+    follow one another: a third of the nodes, a ninth of the edges. BoxPleatTessellation
+    (17,316 free coordinates): the ordering 0.21 s instead of 0.74 s, one factorisation
+    0.24 s instead of 0.22 s (3.6 M factor entries instead of 3.2 M; SuperLU's MMD: 3.9 M,
+    0.45 s)."""
     if len(model.free_cols) < FOLD_ND_MIN:
         return None
     perm = getattr(model, "_nd_perm", None)
     if perm is None:
         J = model.jacobian(model.reference)
+        n = J.shape[1]                  # 3 × the free vertices, a vertex's columns adjacent
+        to_vertex = sp.csr_matrix((np.ones(n), (np.arange(n), np.arange(n) // 3)),
+                                  shape=(n, n // 3))
         S = sp.csr_matrix((np.ones_like(J.data), J.indices, J.indptr), shape=J.shape)
-        perm = model._nd_perm = ordering((S.T @ S).tocsc())
+        Sv = S @ to_vertex
+        pv = ordering((Sv.T @ Sv).tocsc())
+        perm = model._nd_perm = (3 * pv[:, None] + np.arange(3)).ravel()
     return perm
 
 
@@ -74,7 +86,14 @@ def _ls_solver(A, damping=tol.FOLD_LS_DAMPING, perm=None, method="auto"):
     it is factorised as an LDLᵀ (:class:`SPDFactor`) with the symmetric ordering ``perm``
     (:func:`_normal_ordering`; None: :class:`SPDFactor` chooses), the general LU of
     ``spsolve`` being the fallback. ``method`` is :class:`SPDFactor`'s ('dense': a dense
-    Cholesky at any order, the benchmark's reference; the ordering is then not used)."""
+    Cholesky at any order, the benchmark's reference; the ordering is then not used), except
+    that 'auto' is 'sparse' here at every order: the normal matrix of a rigid-panel model has
+    about 11 entries per row, and its sparse LDLᵀ beats the dense Cholesky that
+    :class:`SPDFactor` chooses up to 1,000 unknowns (963 unknowns, miura_sharpangle.svg: 3.0 ms
+    against 13.7 ms per factorisation, one solve 0.07 ms against 0.68 ms; 576 unknowns, the
+    waterbomb: 1.1 ms against 2.7 ms)."""
+    if method == "auto":
+        method = "sparse"
     A = sp.csr_matrix(A)
     M = (A.T @ A).tocsc()
     d = M.diagonal()
@@ -94,7 +113,7 @@ def _augmented(model, X, k, target):
     g = model.fold_angle_gradient(X, k)[model.free_cols] * model.scale
     A = sp.vstack([J, sp.csr_matrix(g[None, :])]).tocsr()
     r = model.residual(X)
-    rho = model.fold_angles(X)[k]
+    rho = model.fold_angles(X, k)[0]
     rd = _wrap(rho - target) * model.scale if target is not None else 0.0
     return A, np.concatenate([r, [rd]])
 
@@ -366,7 +385,9 @@ def simulate_folding(surface, *, to_degrees=None, frames=20, driver=None, branch
         starts at twice the last accepted one (at most ``step_degrees``), so step sizes that
         just failed are not all tried again; the corrector reuses its factorisation after a
         small step (a chord step, kept when it cuts the residual FOLD_CHORD_CONTRACTION-
-        fold) and predicts with the last one when it needed none. The frames meet the same
+        fold) and predicts with the last one when it needed none; with ``check_rank`` the
+        rank is compared between the first output frame and the last one of a run that got
+        there, not at every frame. The frames meet the same
         residual target but differ from the default's (near a bifurcation; a chord step
         stops just under the target where Newton overshoots it by decades).
     model : RigidPanelModel, optional
@@ -535,6 +556,7 @@ def simulate_folding(surface, *, to_degrees=None, frames=20, driver=None, branch
     else:
         solve, secant = None, None
     base_nullity = None
+    base_state = None            # economical mode: (X, driver) of the first output frame
     steps = 0
     rho_prev = model.fold_angles(X)
     h_max = math.radians(step_degrees)
@@ -599,7 +621,10 @@ def simulate_folding(surface, *, to_degrees=None, frames=20, driver=None, branch
         res.frames.append(X.copy())
         res.fold_angles.append(np.degrees(model.edge_fold_angles(X)))
         res.residuals.append(model.residual_norm(X))
-        if check_rank:
+        if check_rank and grow_steps:
+            if base_state is None:
+                base_state = (X.copy(), cur)     # compared with the end state below
+        elif check_rank:
             nul = _nullity(model, X)
             if base_nullity is None:
                 base_nullity = nul
@@ -629,6 +654,18 @@ def simulate_folding(surface, *, to_degrees=None, frames=20, driver=None, branch
         res.stopped_because = "flat-folded" if (
             toward_flat_fold and np.max(np.abs(rho_prev)) >= flat_lim - tol.FLAT_LIMIT_SLACK) \
             else "target"
+    if base_state is not None and res.stopped_because in ("target", "flat-folded") and \
+            len(res.frames) > 2:
+        # economical mode: the rank at the first output frame against the one at the end
+        # (a run that fails on the way needs neither); a change in between that does not
+        # last to the end is not seen
+        base_nullity, nul = _nullity(model, base_state[0]), _nullity(model, X)
+        if nul != base_nullity:
+            res.stopped_because = "bifurcation"
+            res.message = (f"rank change of the constraint Jacobian between driver angle "
+                           f"{math.degrees(base_state[1]):.6g}° and "
+                           f"{math.degrees(cur):.6g}° ({base_nullity} → {nul} modes)")
+            res.warnings.append(res.message)
     res.success = res.stopped_because in ("target", "flat-folded")
     if not res.message:
         res.message = (f"{res.stopped_because}: driver at "

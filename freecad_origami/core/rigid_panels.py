@@ -123,22 +123,40 @@ class RigidPanelModel:
         return rp
 
     def jacobian(self, X, free_only=True):
-        """Sparse (rows × 3V) Jacobian of :meth:`residual` (CSR); only free columns if asked."""
+        """Sparse (rows × 3V) Jacobian of :meth:`residual` (CSR); only free columns if asked.
+
+        The pattern does not depend on X: it is built once per ``free_only`` (the CSR index
+        arrays and where each entry's value goes), and every call only fills in the values —
+        the same matrix, entry for entry, as a COO → CSR conversion of the entries."""
         X = np.asarray(X, dtype=float)
         P = self.pairs
         d = (X[P[:, 0]] - X[P[:, 1]]) / self.scale
-        vals_p = np.column_stack([d, -d]).ravel()
+        vals = np.concatenate([np.column_stack([d, -d]).ravel(), self._vals_a])
+        tpl = self.__dict__.setdefault("_jac_templates", {}).get(bool(free_only))
+        if tpl is None:
+            tpl = self._jac_templates[bool(free_only)] = self._jac_template(free_only)
+        keep, order, indices, indptr, shape = tpl
+        data = (vals if keep is None else vals[keep])[order]
+        return sp.csr_matrix((data, indices.copy(), indptr.copy()), shape=shape)
+
+    def _jac_template(self, free_only):
+        """(kept entries, CSR order of the kept entries, indices, indptr, shape)."""
         rows = np.concatenate([self._rows_p, self._rows_a])
         cols = np.concatenate([self._cols_p, self._cols_a])
-        vals = np.concatenate([vals_p, self._vals_a])
-        n_cols = 3 * len(X)
+        n_cols = 3 * len(self.reference)
+        keep = None
         if free_only:  # renumber the free columns, drop the pinned ones
             new = np.full(n_cols, -1, dtype=np.int64)
             new[self.free_cols] = np.arange(len(self.free_cols))
             cols = new[cols]
-            keep = cols >= 0
-            rows, cols, vals, n_cols = rows[keep], cols[keep], vals[keep], len(self.free_cols)
-        return sp.coo_matrix((vals, (rows, cols)), shape=(self.n_rows, n_cols)).tocsr()
+            keep = np.flatnonzero(cols >= 0)
+            rows, cols, n_cols = rows[keep], cols[keep], len(self.free_cols)
+        # tag every entry by its position + 1 (no tag is 0, and no (row, col) repeats: the
+        # two vertices of a pair and the four of an affine row are distinct)
+        tag = np.arange(1, len(rows) + 1, dtype=float)
+        T = sp.coo_matrix((tag, (rows, cols)), shape=(self.n_rows, n_cols)).tocsr()
+        order = T.data.astype(np.int64) - 1
+        return keep, order, T.indices, T.indptr, T.shape
 
     def hessian_pairs(self):
         """The pair rows are the only non-linear ones: row k has Hessian (1/s)·[[I, −I], [−I, I]]
@@ -146,15 +164,18 @@ class RigidPanelModel:
         return self.pairs, 1.0 / self.scale
 
     # ------------------------------------------------------------------ fold angles
-    def fold_angles(self, X):
-        """(E_in,) fold angles (radians, valley +) from the hinge and wing vertices."""
+    def fold_angles(self, X, which=None):
+        """(E_in,) fold angles (radians, valley +) from the hinge and wing vertices; only
+        those of the foldlines ``which`` (indices into foldlines) if given."""
         X = np.asarray(X, dtype=float)
-        u, v = self.hinges[:, 0], self.hinges[:, 1]
+        sel = slice(None) if which is None else np.atleast_1d(np.asarray(which, np.int64))
+        H, W = self.hinges[sel], self.wings[sel]
+        u, v = H[:, 0], H[:, 1]
         e = X[v] - X[u]
         el = np.linalg.norm(e, axis=1, keepdims=True)
         t = e / el
-        nf = np.cross(e, X[self.wings[:, 0]] - X[u])
-        ng = np.cross(X[self.wings[:, 1]] - X[u], e)
+        nf = np.cross(e, X[W[:, 0]] - X[u])
+        ng = np.cross(X[W[:, 1]] - X[u], e)
         nf /= np.linalg.norm(nf, axis=1, keepdims=True)
         ng /= np.linalg.norm(ng, axis=1, keepdims=True)
         c = np.cross(nf, ng)
