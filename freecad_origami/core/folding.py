@@ -162,7 +162,7 @@ def _newton(model, X, k, target, tol_abs, max_iter=8):
 
 
 def _corrector(model, X, k, target, tol_abs, max_iter=8, memo=None, method="auto",
-               chord=False):
+               chord=False, solve0=None):
     """:func:`_newton`, also returning the factorisation (:func:`_ls_solver`) of its last
     corrector step (None if X needed none), reused for the next predictor.
 
@@ -172,7 +172,12 @@ def _corrector(model, X, k, target, tol_abs, max_iter=8, memo=None, method="auto
     a looser target stops at the iterate a fresh computation would stop at, with the same
     factorisation for the next predictor. ``chord``: reuse the factorisation after a small
     step (see the loop; the corrector then stops closer to ``tol_abs`` than Newton's
-    quadratic overshoot would)."""
+    quadratic overshoot would). ``solve0`` (with ``chord``): a factorisation from an earlier
+    point (the last accepted state's), tried first as a chord step and kept while each step
+    with it either reaches ``tol_abs`` or cuts the residual FOLD_CHORD_CONTRACTION-fold
+    (what the analysis judges, ≤ 5 iterations per step, then holds for such steps as for
+    Newton's; a step may need one iteration more than Newton's quadratic convergence); the
+    first step it does not is made again with a fresh factorisation."""
     X = X.copy()
     hist = []
     solve = None
@@ -213,7 +218,17 @@ def _corrector(model, X, k, target, tol_abs, max_iter=8, memo=None, method="auto
                 A, r = _augmented(model, X, k, target)
             dx = None
             chord_res = math.inf
-            if chord and solve is not None and moved <= tol.FOLD_CHORD_STEP_REL * model.scale:
+            if chord and solve0 is not None and (solve is None or solve is solve0):
+                # the earlier point's factorisation, while it does what a Newton step does
+                dx = solve0(-r)
+                ahead = _augmented(model, shifted(X, dx), k, target)
+                old_res = float(np.max(np.abs(ahead[1])))
+                if old_res <= tol_abs or old_res <= tol.FOLD_CHORD_CONTRACTION * res:
+                    solve = solve0
+                else:
+                    dx = ahead = None
+                    solve0 = None        # stale: a fresh factorisation from here on
+            elif chord and solve is not None and moved <= tol.FOLD_CHORD_STEP_REL * model.scale:
                 # the last step moved X by ≤ FOLD_CHORD_STEP_REL × scale: the factorised
                 # Jacobian is this one to about that relative size, so a chord step with it
                 # contracts nearly like a Newton step (the factorisation is most of an
@@ -279,6 +294,9 @@ class FoldingResult(Result):
     branch: dict = field(default_factory=dict)
     message: str = ""
     mirrored: bool = False
+    #: first-order modes of the rigid-panel model at the first output frame and at the last
+    #: one (the economical mode's rank check; None where the rank was not counted)
+    modes_at_ends: tuple | None = None
 
     @property
     def n_frames(self):
@@ -303,6 +321,8 @@ class FoldingResult(Result):
             "warnings": list(self.warnings),
             "message": self.message,
             "mirrored": bool(self.mirrored),
+            "modes_at_ends": None if self.modes_at_ends is None else
+            [int(m) for m in self.modes_at_ends],
         })
 
 
@@ -561,6 +581,11 @@ def simulate_folding(surface, *, to_degrees=None, frames=20, driver=None, branch
     rho_prev = model.fold_angles(X)
     h_max = math.radians(step_degrees)
     h_next = h_max               # the step to try first: twice the last accepted one
+    # economical mode with a loosened target: the corrector starts with the last accepted
+    # state's factorisation (a strict target is judged on Newton's own iterates: chord steps
+    # that stop just under it let a shaky drawing creep along at the tolerance — Origami
+    # Simulator's miura_sharpangle.svg then "folds" 6°)
+    reuse = grow_steps and residual_tol is not None
     for fi, ft in enumerate(frame_targets):
         stop = None
         while abs(ft - cur) > tol.ANGLE_REACHED:
@@ -575,6 +600,9 @@ def simulate_folding(surface, *, to_degrees=None, frames=20, driver=None, branch
             h_min = h0 * 0.5 ** 7
             h = math.copysign(max(min(h0, h_next), h_min) if grow_steps else h0, ft - cur)
             ok = False
+            if reuse and solve is None:          # kept: the corrector's chord steps use it
+                solve = _ls_solver(_augmented(model, X, k, None)[0],
+                                   perm=_normal_ordering(model), method=linear_solver)
             t = _tangent(model, X, k, solve, method=linear_solver)
             if follow_secant and secant is not None:
                 t = _keep_direction(model, X, k, solve, secant, linear_solver)
@@ -582,7 +610,8 @@ def simulate_folding(surface, *, to_degrees=None, frames=20, driver=None, branch
                 Xp = X + h * t
                 Xn, ok, it, hist, solve_n = _corrector(model, Xp, k, cur + h, tol_abs,
                                                        method=linear_solver,
-                                                       chord=grow_steps)
+                                                       chord=grow_steps,
+                                                       solve0=solve if reuse else None)
                 if ok:
                     # a jump to another branch shows up as a large corrector move
                     move = np.linalg.norm(Xn - Xp) / max(np.linalg.norm(h * t), tol.TINY)
@@ -660,6 +689,7 @@ def simulate_folding(surface, *, to_degrees=None, frames=20, driver=None, branch
         # (a run that fails on the way needs neither); a change in between that does not
         # last to the end is not seen
         base_nullity, nul = _nullity(model, base_state[0]), _nullity(model, X)
+        res.modes_at_ends = (base_nullity, nul)
         if nul != base_nullity:
             res.stopped_because = "bifurcation"
             res.message = (f"rank change of the constraint Jacobian between driver angle "

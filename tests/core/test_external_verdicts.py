@@ -67,3 +67,11 @@ def test_external_file_verdict(rel):
     cont = rep.get("continuation") or {}
     if "stopped_because" in cont and cont["stopped_because"] == "stopped":
         assert cont["jump"] and rep["classification"] != "finite"
+    # what the evidence confirmed of the dof: one motion (≥ 1); above the folded states'
+    # first-order modes, or with them not counted, a dof above 1 is said to be unconfirmed
+    if rep["classification"] == "finite":
+        low, high = rep["dof_bounds"]
+        assert low == 1 and rep["dof_evidence"].startswith(f"dof {rep['dof']}:")
+        unconfirmed = rep["dof"] > 1 and (high is None or high < rep["dof"])
+        assert unconfirmed == any(w.startswith(f"dof {rep['dof']} is not confirmed")
+                                  for w in rep["warnings"])

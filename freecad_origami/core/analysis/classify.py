@@ -282,6 +282,7 @@ def _analyze(surface, *, frames=None, rank_tol=None, continuation=True, bar_join
                                         f"(flat vertices, degenerate hole loops)")
             rep.reason = (f"{kind}: {len(branches)} second-order branch(es); "
                           f"{ev.reason}")
+            _bound_dof(rep, ev, "the flat state" if flat else "the start", model_size(surface))
             if ev.strict is False:
                 warn.append(f"finite only within the data's precision (relative "
                             f"{prec:.2g}): the motion was checked to the corrector target "
@@ -314,6 +315,7 @@ def _analyze(surface, *, frames=None, rank_tol=None, continuation=True, bar_join
         if ok:
             rep.classification, rep.dof = "finite", dof
             rep.reason = ev.reason
+            _bound_dof(rep, ev, "the start", model_size(surface))
         else:
             rep.classification = "infinitesimal"
             rep.reason = f"first-order modes but no finite motion found: {ev.reason}"
@@ -335,6 +337,13 @@ def _analyze(surface, *, frames=None, rank_tol=None, continuation=True, bar_join
         rep.classification = "finite"
         rep.dof = int(m_raw if direction is None else best.tangent_dim)
         rep.reason = ev.reason
+        along = "" if direction is None else "along the second-order branch "
+        rep.dof_bounds = [1, None if ev.modes is None else int(ev.modes)]
+        rep.dof_evidence = (
+            f"dof {rep.dof}: the first-order modes {along}at the start; one motion was "
+            f"followed, so dof ≥ 1; the rigid-panel model has {ev.modes} first-order modes "
+            f"at the start and the same number half way and at the end of the "
+            f"continuation (constant rank), so at most {ev.modes}")
     else:
         rep.classification, rep.dof = "infinitesimal", 0
         rep.reason = (f"{m_raw} first-order mode(s) but no finite motion: "
@@ -343,6 +352,44 @@ def _analyze(surface, *, frames=None, rank_tol=None, continuation=True, bar_join
 
 
 analyze.__doc__ = _analyze.__doc__
+
+
+def model_size(surface):
+    """Free coordinates of the folding simulation's rigid-panel model (one panel pinned)."""
+    return 3 * int(surface.n_vertices)
+
+
+def _bound_dof(rep, ev, start, n_coords):
+    """``dof_bounds`` and ``dof_evidence`` of a 'finite' verdict from a folding run along a
+    second-order branch: the run confirms one motion (dof ≥ 1); the first-order modes of the
+    rigid-panel model at its first and last folded frame (counted by the run where the
+    model is small enough for a dense count) bound the motion's freedom there from above.
+    A ``dof`` above that bound, or not bounded at all, is said to be unconfirmed (a
+    warning)."""
+    dof = int(rep.dof)
+    ends = (ev.details or {}).get("modes_at_ends")
+    what = (f"dof {dof}: the first-order modes that satisfy the second-order conditions at "
+            f"{start} (the tangent dimension of the branch followed)")
+    moved = f"one motion was followed ({ev.degrees:.3g}°), so dof ≥ 1"
+    if not ends:
+        rep.dof_bounds = [1, None]
+        rep.dof_evidence = (f"{what}; {moved}; the first-order modes of the folded states "
+                            f"were not counted (about {n_coords} coordinates), so {dof} is "
+                            f"not confirmed beyond that")
+    else:
+        top = int(max(ends))
+        rep.dof_bounds = [1, top]
+        rep.dof_evidence = (f"{what}; {moved}; the rigid-panel model has {ends[0]} and "
+                            f"{ends[-1]} first-order modes at the first and the last folded "
+                            f"frame, so at most {top} there")
+        if top >= dof:
+            return
+        rep.dof_evidence += f": dof {dof} is not confirmed"
+    if dof > 1:
+        why = ("the folded states' first-order modes were not counted" if not ends else
+               f"the folded states have at most {rep.dof_bounds[1]} first-order modes")
+        rep.warnings.append(f"dof {dof} is not confirmed: one motion was followed (dof ≥ 1); "
+                            f"{why} (dof_evidence)")
 
 
 def _second_order_evidence(br, flat_idx, q_rel):

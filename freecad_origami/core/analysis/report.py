@@ -71,7 +71,8 @@ class AnalysisReport(Result):
     second order), 'infinitesimal' (first-order modes but no finite motion found) or 'finite'
     (a continuation confirmed a motion) or 'undetermined' (not classified: a panel is not
     planar, a foldline has zero length, or a bounded search decided nothing; ``success`` is
-    False and ``message`` says why). ``dof`` is the number of independent finite modes.
+    False and ``message`` says why). ``dof`` is the number of independent finite modes the evidence points to
+    (``dof_bounds`` and ``dof_evidence`` say how much of it the evidence confirmed).
     ``tolerances`` lists the tolerances the verdict used, each derived from the data's
     precision; ``budget`` what the bounded searches used. ``second_order`` is a dict of the
     second-order evidence whose ``branches`` are :class:`Branch` records (their rates are
@@ -109,6 +110,12 @@ class AnalysisReport(Result):
     #: for 'undetermined': the step that decided nothing — 'input check' (the input is not
     #: a surface of rigid planar panels: bad input) or the bounded search that gave up
     undetermined_step: str | None = None
+    #: for 'finite': what the evidence confirmed of ``dof`` — [lower, upper]: lower 1 (the
+    #: motion followed), upper the first-order modes of the rigid-panel model at the
+    #: motion's folded states where they were counted (None: not counted)
+    dof_bounds: list | None = None
+    #: for 'finite': the same in words (what ``dof`` counts, what was confirmed)
+    dof_evidence: str = ""
 
     _json_exclude = ("mode_basis", "second_order", "continuation")
 
