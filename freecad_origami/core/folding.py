@@ -1,17 +1,9 @@
 """Rigid folding simulation: follow the mechanism of a finitely flexible surface.
 
-The state is the vertex coordinates X (V × 3). Panels are kept *rigid* by a model that is
-infinitesimally rigid per panel even when the panel is planar (docs/method.md §6: distances
-alone are not):
-
-* for each panel a reference triangle (a, b, c) of its vertices keeps its three side lengths
-  (rows (|x_i − x_j|² − ℓ²)/(2 s), s the model scale), and
-* every further vertex p of the panel is the fixed affine combination
-  x_p = (1 − α − β) x_a + α x_b + β x_c of the reference triangle (three linear rows),
-
-so every pairwise distance inside a panel and its planarity are kept, and the kernel of the
-constraint Jacobian is exactly the rigid motions plus the hinge folding modes. The six
-rigid-body degrees of freedom are fixed by pinning every vertex of one panel.
+The state is the vertex coordinates X (V × 3). Panels are kept *rigid* by
+:class:`~freecad_origami.core.rigid_panels.RigidPanelModel` (a reference triangle per panel
+keeps its side lengths, every further panel vertex is a fixed affine combination of it; one
+panel is pinned), re-exported here.
 
 The motion is driven by one fold angle (the largest one, or a chosen foldline): a predictor
 along the tangent of the solution curve (the solution of [J; ∇ρ_d] t = [0; 1]) and a Newton
@@ -35,12 +27,13 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from ..errors import InvalidSurfaceError, OrigamiError, OrigamiWarning
+from ..errors import OrigamiError, OrigamiWarning
 from ..results import Result, jsonable
 from .interpenetration import panels_interpenetrate
 from .kinematics import (Branch, hinge_rates_to_vertex_velocities, locally_flat_vertices,
                          singular_branches)
 from .linalg import numerical_rank
+from .rigid_panels import RigidPanelModel, panel_distance_error
 from .sparse_spd import SPDFactor, ordering
 from .. import tolerances as tol
 
@@ -57,259 +50,31 @@ STOP_REASONS = ("target", "flat-folded", "bifurcation", "interpenetration", "fai
                 "stopped")
 
 
-# ============================================================================ the model
-class RigidPanelModel:
-    """Rigid-panel constraints of a surface in vertex coordinates (see module docstring).
-
-    Parameters
-    ----------
-    surface : Surface
-        Topology and the reference geometry (edge lengths, panel shapes) — normally the
-        crease pattern or the current state.
-    reference : (V, 3) array, optional
-        Coordinates defining the panel shapes (defaults to ``surface.vertices``).
-    pin_panel : int or None
-        Panel whose vertices are held fixed (removes the rigid-body motions). None: no pin.
-    """
-
-    def __init__(self, surface, reference=None, pin_panel=0):
-        self.surface = surface
-        Xr = np.asarray(surface.vertices if reference is None else reference, dtype=float)
-        if Xr.shape != (surface.n_vertices, 3):
-            raise InvalidSurfaceError(
-                f"reference coordinates have shape {Xr.shape}, expected {(surface.n_vertices, 3)}")
-        self.reference = Xr.copy()
-        self.scale = float(surface.scale)
-        flat, offs, sizes = _panel_segments(surface.panels)
-        tri = _reference_triangles(Xr, flat, offs, sizes)
-        # the three sides of every reference triangle (shared sides once, sorted)
-        sides = np.sort(tri[:, [0, 1, 1, 2, 0, 2]].reshape(-1, 2), axis=1)
-        self.pairs = np.unique(sides, axis=0).reshape(-1, 2).astype(np.int64)
-        d = Xr[self.pairs[:, 0]] - Xr[self.pairs[:, 1]]
-        self.pair_len2 = np.einsum("ij,ij->i", d, d)
-        # every further panel vertex q as an affine combination of its panel's triangle
-        owner = np.repeat(np.arange(len(sizes)), sizes)
-        rest = np.all(flat[:, None] != tri[owner], axis=1)
-        q, (a, b, c) = flat[rest], tri[owner[rest]].T
-        B = np.stack([Xr[b] - Xr[a], Xr[c] - Xr[a]], axis=-1)            # (n, 3, 2)
-        coef = np.einsum("nij,nj->ni", np.linalg.pinv(B), Xr[q] - Xr[a]) if len(q) else \
-            np.zeros((0, 2))
-        self.affine = np.column_stack([q, a, b, c]).astype(np.int64).reshape(-1, 4)
-        self.affine_coef = coef.reshape(-1, 2)
-        self.n_rows = len(self.pairs) + 3 * len(self.affine)
-        # wing vertices of each foldline (farthest panel vertex from the hinge line)
-        fl = surface.foldlines
-        self.foldlines = fl
-        uv = surface.edges[fl]
-        fp = surface.edge_panels[fl]
-        wings = _farthest_from_lines(Xr, flat, offs, sizes, fp.ravel(),
-                                     np.repeat(uv[:, 0], 2), np.repeat(uv[:, 1], 2))
-        self.hinges = uv
-        self.wings = wings.reshape(-1, 2)
-        # pinned vertices
-        V = surface.n_vertices
-        self.free = np.ones(V, dtype=bool)
-        self.pin_panel = pin_panel
-        if pin_panel is not None:
-            self.free[surface.panels[int(pin_panel)]] = False
-        self.free_cols = np.flatnonzero(np.repeat(self.free, 3))
-        self._jac_pattern()
-
-    # ------------------------------------------------------------------ constraints
-    def _jac_pattern(self):
-        P, A = self.pairs, self.affine
-        nP = len(P)
-        rows_p = np.repeat(np.arange(nP), 6)
-        cols_p = np.column_stack([3 * P[:, 0] + k for k in range(3)] +
-                                 [3 * P[:, 1] + k for k in range(3)]).ravel()
-        nA = len(A)
-        r_a = nP + 3 * np.arange(nA)
-        rows_a, cols_a, vals_a = [], [], []
-        if nA:
-            al, be = self.affine_coef[:, 0], self.affine_coef[:, 1]
-            coefs = [np.ones(nA), -(1 - al - be), -al, -be]
-            for col in range(4):
-                for k in range(3):
-                    rows_a.append(r_a + k)
-                    cols_a.append(3 * A[:, col] + k)
-                    vals_a.append(coefs[col])
-        self._rows_p, self._cols_p = rows_p, cols_p
-        if nA:
-            self._rows_a = np.concatenate(rows_a)
-            self._cols_a = np.concatenate(cols_a)
-            self._vals_a = np.concatenate(vals_a)
-        else:
-            self._rows_a = self._cols_a = np.zeros(0, dtype=np.int64)
-            self._vals_a = np.zeros(0)
-
-    def residual(self, X):
-        """Constraint residuals (length units): pair rows then affine rows (3 each)."""
-        X = np.asarray(X, dtype=float)
-        P = self.pairs
-        d = X[P[:, 0]] - X[P[:, 1]]
-        rp = (np.einsum("ij,ij->i", d, d) - self.pair_len2) / (2.0 * self.scale)
-        A = self.affine
-        if len(A):
-            al, be = self.affine_coef[:, :1], self.affine_coef[:, 1:]
-            ra = X[A[:, 0]] - ((1 - al - be) * X[A[:, 1]] + al * X[A[:, 2]] + be * X[A[:, 3]])
-            return np.concatenate([rp, ra.ravel()])
-        return rp
-
-    def jacobian(self, X, free_only=True):
-        """Sparse (rows × 3V) Jacobian of :meth:`residual` (CSR); only free columns if asked."""
-        X = np.asarray(X, dtype=float)
-        P = self.pairs
-        d = (X[P[:, 0]] - X[P[:, 1]]) / self.scale
-        vals_p = np.column_stack([d, -d]).ravel()
-        rows = np.concatenate([self._rows_p, self._rows_a])
-        cols = np.concatenate([self._cols_p, self._cols_a])
-        vals = np.concatenate([vals_p, self._vals_a])
-        n_cols = 3 * len(X)
-        if free_only:  # renumber the free columns, drop the pinned ones
-            new = np.full(n_cols, -1, dtype=np.int64)
-            new[self.free_cols] = np.arange(len(self.free_cols))
-            cols = new[cols]
-            keep = cols >= 0
-            rows, cols, vals, n_cols = rows[keep], cols[keep], vals[keep], len(self.free_cols)
-        return sp.coo_matrix((vals, (rows, cols)), shape=(self.n_rows, n_cols)).tocsr()
-
-    def hessian_pairs(self):
-        """The pair rows are the only non-linear ones: row k has Hessian (1/s)·[[I, −I], [−I, I]]
-        on the blocks of its two vertices (used by second-order stress tests)."""
-        return self.pairs, 1.0 / self.scale
-
-    # ------------------------------------------------------------------ fold angles
-    def fold_angles(self, X):
-        """(E_in,) fold angles (radians, valley +) from the hinge and wing vertices."""
-        X = np.asarray(X, dtype=float)
-        u, v = self.hinges[:, 0], self.hinges[:, 1]
-        e = X[v] - X[u]
-        el = np.linalg.norm(e, axis=1, keepdims=True)
-        t = e / el
-        nf = np.cross(e, X[self.wings[:, 0]] - X[u])
-        ng = np.cross(X[self.wings[:, 1]] - X[u], e)
-        nf /= np.linalg.norm(nf, axis=1, keepdims=True)
-        ng /= np.linalg.norm(ng, axis=1, keepdims=True)
-        c = np.cross(nf, ng)
-        return np.arctan2(-np.einsum("ij,ij->i", c, t), np.einsum("ij,ij->i", nf, ng))
-
-    def fold_angle_gradient(self, X, k):
-        """(3V,) gradient of the fold angle of foldline ``k`` (index into foldlines).
-
-        ∂ρ/∂x_wf = n_f / h_f, ∂ρ/∂x_wg = n_g / h_g (wing vertices at heights h from the hinge),
-        and the hinge ends take −(1 − λ) and −λ of them (λ the wing's projection parameter),
-        so the gradient is blind to rigid motions.
-        """
-        X = np.asarray(X, dtype=float)
-        u, v = self.hinges[k]
-        wf, wg = self.wings[k]
-        e = X[v] - X[u]
-        ee = float(e @ e)
-        g = np.zeros(3 * len(X))
-        for w, sign in ((wf, 1.0), (wg, -1.0)):
-            r = X[w] - X[u]
-            n = np.cross(e, r) * sign
-            nn = float(n @ n)
-            # n/|n| / h = n · |e| / |n|²  (|n| = |e| h)
-            gw = n * math.sqrt(ee) / nn
-            lam = float(r @ e) / ee
-            g[3 * w:3 * w + 3] += gw
-            g[3 * u:3 * u + 3] -= (1.0 - lam) * gw
-            g[3 * v:3 * v + 3] -= lam * gw
-        return g
-
-    def edge_fold_angles(self, X):
-        """(E,) fold angles in radians aligned with ``surface.edges`` (0 on the boundary)."""
-        out = np.zeros(len(self.surface.edges))
-        out[self.foldlines] = self.fold_angles(X)
-        return out
-
-    def residual_norm(self, X):
-        r = self.residual(X)
-        return float(np.max(np.abs(r))) if len(r) else 0.0
-
-
-def _panel_segments(panels):
-    """Panel vertex lists as one flat array with per-panel offsets and sizes."""
-    sizes = np.array([len(p) for p in panels], dtype=np.int64)
-    offs = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
-    flat = np.concatenate([np.asarray(p, dtype=np.int64) for p in panels])
-    return flat, offs, sizes
-
-
-def _segment_first_argmax(vals, starts, lens):
-    """Position (into ``vals``) of the first maximum of every segment."""
-    owner = np.repeat(np.arange(len(starts)), lens)
-    hit = np.flatnonzero(vals == np.maximum.reduceat(vals, starts)[owner])
-    _, first = np.unique(owner[hit], return_index=True)
-    return hit[first]
-
-
-def _expand(offs, sizes, which):
-    """Flat positions of the vertices of panels ``which`` (concatenated) and the start and
-    length of each panel's run."""
-    lens = sizes[which]
-    starts = np.cumsum(lens) - lens
-    pos = np.arange(int(lens.sum())) - np.repeat(starts, lens) + np.repeat(offs[which], lens)
-    return pos, starts, lens
-
-
-def _reference_triangles(X, flat, offs, sizes):
-    """(F, 3) three well-spread vertices of every panel: a its first vertex, b the farthest
-    from a, c the farthest from the line ab."""
-    F = len(sizes)
-    pos, starts, lens = _expand(offs, sizes, np.arange(F))
-    P = X[flat[pos]]
-    own = np.repeat(np.arange(F), lens)
-    Pa = P[starts][own]
-    b = _segment_first_argmax(np.linalg.norm(P - Pa, axis=1), starts, lens)
-    ab = P[b][own] - Pa
-    cr = np.linalg.norm(np.cross(P - Pa, ab), axis=1)
-    c = _segment_first_argmax(cr, starts, lens)
-    ab2 = np.einsum("ij,ij->i", ab[starts], ab[starts])
-    bad = np.flatnonzero(cr[c] <= tol.PANEL_COLLINEAR_REL * np.maximum(ab2, tol.TINY))
-    if len(bad):
-        raise InvalidSurfaceError(f"panel {int(bad[0])} is degenerate (its vertices are "
-                                  f"collinear)")
-    return np.column_stack([flat[pos[starts]], flat[pos[b]], flat[pos[c]]])
-
-
-def _farthest_from_lines(X, flat, offs, sizes, panels, u, v):
-    """For each (panel, u, v): the panel vertex other than u, v farthest from the line uv."""
-    pos, starts, lens = _expand(offs, sizes, np.asarray(panels, dtype=np.int64))
-    w = flat[pos]
-    uu, vv = np.repeat(u, lens), np.repeat(v, lens)
-    d = np.linalg.norm(np.cross(X[w] - X[uu], X[vv] - X[uu]), axis=1)
-    d[(w == uu) | (w == vv)] = -1.0
-    return w[_segment_first_argmax(d, starts, lens)]
-
-
-def panel_distance_error(surface, X, reference=None):
-    """Largest relative change of any pairwise distance within any panel (congruence check,
-    independent of the model's choice of reference triangles)."""
-    Xr = surface.vertices if reference is None else np.asarray(reference, float)
-    worst = 0.0
-    for p in surface.panels:
-        i, j = np.triu_indices(len(p), 1)
-        d0 = np.linalg.norm(Xr[p[i]] - Xr[p[j]], axis=1)
-        d1 = np.linalg.norm(X[p[i]] - X[p[j]], axis=1)
-        worst = max(worst, float(np.max(np.abs(d1 - d0) / d0)))
-    return worst
-
-
 # ================================================================ Newton machinery
 def _normal_ordering(model):
     """Fill-reducing ordering of the corrector's normal equations (None below
     :data:`FOLD_ND_MIN`: SuperLU orders), once per model from the structural pattern of JᵀJ
     (exact zeros at a flat state change each JᵀJ's own) and through :func:`ordering`'s cache
-    once per surface; the driver row's few extra entries cost fill, never correctness."""
+    once per surface; the driver row's few extra entries cost fill, never correctness.
+
+    The dissection runs on the free *vertices* (the pattern of JᵀJ compressed to one node
+    per vertex, whose three columns are consecutive) and each vertex's three coordinates
+    follow one another: a third of the nodes, a ninth of the edges. BoxPleatTessellation
+    (17,316 free coordinates): the ordering 0.21 s instead of 0.74 s, one factorisation
+    0.24 s instead of 0.22 s (3.6 M factor entries instead of 3.2 M; SuperLU's MMD: 3.9 M,
+    0.45 s)."""
     if len(model.free_cols) < FOLD_ND_MIN:
         return None
     perm = getattr(model, "_nd_perm", None)
     if perm is None:
         J = model.jacobian(model.reference)
+        n = J.shape[1]                  # 3 × the free vertices, a vertex's columns adjacent
+        to_vertex = sp.csr_matrix((np.ones(n), (np.arange(n), np.arange(n) // 3)),
+                                  shape=(n, n // 3))
         S = sp.csr_matrix((np.ones_like(J.data), J.indices, J.indptr), shape=J.shape)
-        perm = model._nd_perm = ordering((S.T @ S).tocsc())
+        Sv = S @ to_vertex
+        pv = ordering((Sv.T @ Sv).tocsc())
+        perm = model._nd_perm = (3 * pv[:, None] + np.arange(3)).ravel()
     return perm
 
 
@@ -321,7 +86,14 @@ def _ls_solver(A, damping=tol.FOLD_LS_DAMPING, perm=None, method="auto"):
     it is factorised as an LDLᵀ (:class:`SPDFactor`) with the symmetric ordering ``perm``
     (:func:`_normal_ordering`; None: :class:`SPDFactor` chooses), the general LU of
     ``spsolve`` being the fallback. ``method`` is :class:`SPDFactor`'s ('dense': a dense
-    Cholesky at any order, the benchmark's reference; the ordering is then not used)."""
+    Cholesky at any order, the benchmark's reference; the ordering is then not used), except
+    that 'auto' is 'sparse' here at every order: the normal matrix of a rigid-panel model has
+    about 11 entries per row, and its sparse LDLᵀ beats the dense Cholesky that
+    :class:`SPDFactor` chooses up to 1,000 unknowns (963 unknowns, miura_sharpangle.svg: 3.0 ms
+    against 13.7 ms per factorisation, one solve 0.07 ms against 0.68 ms; 576 unknowns, the
+    waterbomb: 1.1 ms against 2.7 ms)."""
+    if method == "auto":
+        method = "sparse"
     A = sp.csr_matrix(A)
     M = (A.T @ A).tocsc()
     d = M.diagonal()
@@ -341,7 +113,7 @@ def _augmented(model, X, k, target):
     g = model.fold_angle_gradient(X, k)[model.free_cols] * model.scale
     A = sp.vstack([J, sp.csr_matrix(g[None, :])]).tocsr()
     r = model.residual(X)
-    rho = model.fold_angles(X)[k]
+    rho = model.fold_angles(X, k)[0]
     rd = _wrap(rho - target) * model.scale if target is not None else 0.0
     return A, np.concatenate([r, [rd]])
 
@@ -390,7 +162,7 @@ def _newton(model, X, k, target, tol_abs, max_iter=8):
 
 
 def _corrector(model, X, k, target, tol_abs, max_iter=8, memo=None, method="auto",
-               chord=False):
+               chord=False, solve0=None):
     """:func:`_newton`, also returning the factorisation (:func:`_ls_solver`) of its last
     corrector step (None if X needed none), reused for the next predictor.
 
@@ -400,7 +172,12 @@ def _corrector(model, X, k, target, tol_abs, max_iter=8, memo=None, method="auto
     a looser target stops at the iterate a fresh computation would stop at, with the same
     factorisation for the next predictor. ``chord``: reuse the factorisation after a small
     step (see the loop; the corrector then stops closer to ``tol_abs`` than Newton's
-    quadratic overshoot would)."""
+    quadratic overshoot would). ``solve0`` (with ``chord``): a factorisation from an earlier
+    point (the last accepted state's), tried first as a chord step and kept while each step
+    with it either reaches ``tol_abs`` or cuts the residual FOLD_CHORD_CONTRACTION-fold
+    (what the analysis judges, ≤ 5 iterations per step, then holds for such steps as for
+    Newton's; a step may need one iteration more than Newton's quadratic convergence); the
+    first step it does not is made again with a fresh factorisation."""
     X = X.copy()
     hist = []
     solve = None
@@ -441,7 +218,17 @@ def _corrector(model, X, k, target, tol_abs, max_iter=8, memo=None, method="auto
                 A, r = _augmented(model, X, k, target)
             dx = None
             chord_res = math.inf
-            if chord and solve is not None and moved <= tol.FOLD_CHORD_STEP_REL * model.scale:
+            if chord and solve0 is not None and (solve is None or solve is solve0):
+                # the earlier point's factorisation, while it does what a Newton step does
+                dx = solve0(-r)
+                ahead = _augmented(model, shifted(X, dx), k, target)
+                old_res = float(np.max(np.abs(ahead[1])))
+                if old_res <= tol_abs or old_res <= tol.FOLD_CHORD_CONTRACTION * res:
+                    solve = solve0
+                else:
+                    dx = ahead = None
+                    solve0 = None        # stale: a fresh factorisation from here on
+            elif chord and solve is not None and moved <= tol.FOLD_CHORD_STEP_REL * model.scale:
                 # the last step moved X by ≤ FOLD_CHORD_STEP_REL × scale: the factorised
                 # Jacobian is this one to about that relative size, so a chord step with it
                 # contracts nearly like a Newton step (the factorisation is most of an
@@ -507,6 +294,9 @@ class FoldingResult(Result):
     branch: dict = field(default_factory=dict)
     message: str = ""
     mirrored: bool = False
+    #: first-order modes of the rigid-panel model at the first output frame and at the last
+    #: one (the economical mode's rank check; None where the rank was not counted)
+    modes_at_ends: tuple | None = None
 
     @property
     def n_frames(self):
@@ -531,6 +321,8 @@ class FoldingResult(Result):
             "warnings": list(self.warnings),
             "message": self.message,
             "mirrored": bool(self.mirrored),
+            "modes_at_ends": None if self.modes_at_ends is None else
+            [int(m) for m in self.modes_at_ends],
         })
 
 
@@ -613,7 +405,9 @@ def simulate_folding(surface, *, to_degrees=None, frames=20, driver=None, branch
         starts at twice the last accepted one (at most ``step_degrees``), so step sizes that
         just failed are not all tried again; the corrector reuses its factorisation after a
         small step (a chord step, kept when it cuts the residual FOLD_CHORD_CONTRACTION-
-        fold) and predicts with the last one when it needed none. The frames meet the same
+        fold) and predicts with the last one when it needed none; with ``check_rank`` the
+        rank is compared between the first output frame and the last one of a run that got
+        there, not at every frame. The frames meet the same
         residual target but differ from the default's (near a bifurcation; a chord step
         stops just under the target where Newton overshoots it by decades).
     model : RigidPanelModel, optional
@@ -782,10 +576,16 @@ def simulate_folding(surface, *, to_degrees=None, frames=20, driver=None, branch
     else:
         solve, secant = None, None
     base_nullity = None
+    base_state = None            # economical mode: (X, driver) of the first output frame
     steps = 0
     rho_prev = model.fold_angles(X)
     h_max = math.radians(step_degrees)
     h_next = h_max               # the step to try first: twice the last accepted one
+    # economical mode with a loosened target: the corrector starts with the last accepted
+    # state's factorisation (a strict target is judged on Newton's own iterates: chord steps
+    # that stop just under it let a shaky drawing creep along at the tolerance — Origami
+    # Simulator's miura_sharpangle.svg then "folds" 6°)
+    reuse = grow_steps and residual_tol is not None
     for fi, ft in enumerate(frame_targets):
         stop = None
         while abs(ft - cur) > tol.ANGLE_REACHED:
@@ -800,6 +600,9 @@ def simulate_folding(surface, *, to_degrees=None, frames=20, driver=None, branch
             h_min = h0 * 0.5 ** 7
             h = math.copysign(max(min(h0, h_next), h_min) if grow_steps else h0, ft - cur)
             ok = False
+            if reuse and solve is None:          # kept: the corrector's chord steps use it
+                solve = _ls_solver(_augmented(model, X, k, None)[0],
+                                   perm=_normal_ordering(model), method=linear_solver)
             t = _tangent(model, X, k, solve, method=linear_solver)
             if follow_secant and secant is not None:
                 t = _keep_direction(model, X, k, solve, secant, linear_solver)
@@ -807,7 +610,8 @@ def simulate_folding(surface, *, to_degrees=None, frames=20, driver=None, branch
                 Xp = X + h * t
                 Xn, ok, it, hist, solve_n = _corrector(model, Xp, k, cur + h, tol_abs,
                                                        method=linear_solver,
-                                                       chord=grow_steps)
+                                                       chord=grow_steps,
+                                                       solve0=solve if reuse else None)
                 if ok:
                     # a jump to another branch shows up as a large corrector move
                     move = np.linalg.norm(Xn - Xp) / max(np.linalg.norm(h * t), tol.TINY)
@@ -846,7 +650,10 @@ def simulate_folding(surface, *, to_degrees=None, frames=20, driver=None, branch
         res.frames.append(X.copy())
         res.fold_angles.append(np.degrees(model.edge_fold_angles(X)))
         res.residuals.append(model.residual_norm(X))
-        if check_rank:
+        if check_rank and grow_steps:
+            if base_state is None:
+                base_state = (X.copy(), cur)     # compared with the end state below
+        elif check_rank:
             nul = _nullity(model, X)
             if base_nullity is None:
                 base_nullity = nul
@@ -876,6 +683,19 @@ def simulate_folding(surface, *, to_degrees=None, frames=20, driver=None, branch
         res.stopped_because = "flat-folded" if (
             toward_flat_fold and np.max(np.abs(rho_prev)) >= flat_lim - tol.FLAT_LIMIT_SLACK) \
             else "target"
+    if base_state is not None and res.stopped_because in ("target", "flat-folded") and \
+            len(res.frames) > 2:
+        # economical mode: the rank at the first output frame against the one at the end
+        # (a run that fails on the way needs neither); a change in between that does not
+        # last to the end is not seen
+        base_nullity, nul = _nullity(model, base_state[0]), _nullity(model, X)
+        res.modes_at_ends = (base_nullity, nul)
+        if nul != base_nullity:
+            res.stopped_because = "bifurcation"
+            res.message = (f"rank change of the constraint Jacobian between driver angle "
+                           f"{math.degrees(base_state[1]):.6g}° and "
+                           f"{math.degrees(cur):.6g}° ({base_nullity} → {nul} modes)")
+            res.warnings.append(res.message)
     res.success = res.stopped_because in ("target", "flat-folded")
     if not res.message:
         res.message = (f"{res.stopped_because}: driver at "
