@@ -1,0 +1,560 @@
+"""The constrained drag step of paper §3 (Eq. 13–16): projection, chord Newton, guards.
+
+Split out of :mod:`freecad_origami.core.solver`, which re-exports every public name, so
+``from freecad_origami.core.solver import drag_step`` keeps working.
+
+Drag step (:func:`drag_step`)
+-----------------------------
+Eq. 16: Δ = (I − C⁺C) Δ₀ with C the Jacobian of the active hard constraints, then Newton–Raphson
+back onto the constraint set. Both need a pseudo-inverse *truncated at the numerical rank*
+(docs/method.md §14.1). It is computed sparsely, without any dense (3V+E)² or m² matrix:
+
+* K = C Cᵀ + ε² I (m × m, sparse) is factorised once per step as an LDLᵀ with a
+  nested-dissection ordering (:class:`~freecad_origami.core.sparse_spd.SPDFactor`);
+  ε = ``rank_rel`` · max_i ‖C_i‖ is the truncation threshold on the singular values of C.
+* The minimum-norm solution of C x = b is x = Cᵀ y; iterated Tikhonov refinement
+  x ← x + Cᵀ K⁻¹ (b − C x), ``refine`` times, applies the spectral filter
+  φ(σ) = 1 − (ε²/(σ² + ε²))^refine to each singular component: ≈ 1 for σ ≫ ε (exact
+  pseudo-inverse there) and ≈ refine·σ²/ε² → 0 for σ ≪ ε, i.e. a sharp truncation at the
+  numerical rank. The rank reported is the number of eigenvalues σ² + ε² of K above 100 ε²
+  (σ > 10 ε); the LDLᵀ pivots tell cheaply when there is no candidate null direction,
+  otherwise the few smallest eigenvalues of K are computed (Lanczos on K⁻¹ with the same
+  factorisation). A solved state has a clear gap: the redundant constraints' singular values
+  are O(residual).
+* C is evaluated at the *solved* state the step starts from, where the redundant directions are
+  singular to O(1e-10), and that factorisation is reused by the Newton corrector (a chord
+  Newton method). This is what makes the truncation rank-stable: re-linearising at the
+  off-manifold predictor would turn those directions into O(h) singular values that an
+  untruncated (or too finely truncated) inverse would invert. If the chord iteration
+  converges too slowly the Jacobian is refreshed once at the current iterate. The drag
+  projection takes one Tikhonov sweep; the Newton iterations that follow are further sweeps
+  on what is left, so a step costs one solve with the cached factor per iteration (three
+  after a 1 % drag: the projection and two corrections).
+* Eq. 12 is kept exactly by exploiting homogeneity: every hard constraint is homogeneous in W
+  (Eq. 11 and hole rows linear, Eq. 10 area rows quadratic, G constraints independent of W), so
+  after the corrector W is rescaled by max(1, α / min_e s_e w_e). A step that would flip the
+  sign of a constrained w (a mountain becoming a valley) is rejected, as is one that carries
+  a dihedral through ±180° (two panels folding through each other), or one that makes an
+  edge shorter than ``min_edge_rel`` × the mean edge length.
+"""
+from __future__ import annotations
+
+import dataclasses
+import time
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from ..errors import SolverError
+from ..results import Result
+from .. import threads
+from .. import tolerances as tol
+from . import constraints as cs
+from .constraints import DesignError
+from .sparse_spd import SOLVE_ORDERING, SPDFactor
+
+__all__ = ["StepResult", "drag_step", "translation", "rotation", "MinNormSolver",
+           "MAX_CHORD_ITERATIONS"]
+
+@dataclasses.dataclass
+class StepResult(Result):
+    """Result of :func:`drag_step` (a :class:`~freecad_origami.results.Result`).
+
+    ``state`` (the new state, or the old one when rejected), ``success``, ``message``,
+    ``residual`` (max |hard row| of ``state``), ``rank``, ``nit`` (Newton iterations, i.e.
+    solves with the cached factor after the projection; also readable as
+    ``newton_iterations``), ``displacement`` (V, 3) the applied vertex motion,
+    ``refactorized`` (a new factorisation of K was made), ``time``.
+    """
+    state: object = None
+    residual: float = float("nan")
+    rank: object = None
+    nit: int = 0
+    displacement: np.ndarray = None
+    refactorized: bool = False
+    time: float = 0.0
+
+    _json_exclude = ("state", "displacement")
+
+    @property
+    def newton_iterations(self):
+        """The Newton iterations of the step (``nit``)."""
+        return self.nit
+
+
+# --------------------------------------------------------------------- linear algebra
+LINEAR_SOLVERS = SPDFactor.METHODS
+
+
+def _check_linear_solver(linear_solver):
+    if linear_solver not in LINEAR_SOLVERS:
+        raise ValueError(f"linear_solver must be one of {', '.join(LINEAR_SOLVERS)}, "
+                         f"not {linear_solver!r}")
+    return linear_solver
+
+
+class MinNormSolver:
+    """Rank-truncated minimum-norm solves with a sparse C (m × n); see the module docstring.
+
+    ``linear_solver``: how K = C Cᵀ + ε² I is factorised — ``"auto"`` (sparse LDLᵀ, a dense
+    Cholesky for small K), ``"dense"`` (a dense Cholesky at any size: the reference the
+    benchmark compares against) or ``"sparse"`` (never dense); see
+    :class:`~freecad_origami.core.sparse_spd.SPDFactor`.
+
+    Attributes: ``C`` (CSR), ``K`` = C Cᵀ + ε² I (CSC), ``factor`` (its
+    :class:`~freecad_origami.core.sparse_spd.SPDFactor`), ``eps2`` (ε²), ``pivots``,
+    ``rank`` (computed on first use), ``linear_solver``."""
+
+    def __init__(self, C, rank_rel=tol.DRAG_RANK_REL, refine=3, linear_solver="auto"):
+        self.linear_solver = _check_linear_solver(linear_solver)
+        self.C = sp.csr_matrix(C)
+        self.CT = self.C.T.tocsr()
+        self.refine = int(refine)
+        m = self.C.shape[0]
+        self.m = m
+        if m == 0:
+            self.eps2 = 0.0
+            self._rank = 0
+            self.factor = None
+            self.K = None
+            self.pivots = np.zeros(0)
+            return
+        rn2 = np.asarray(self.C.multiply(self.C).sum(axis=1)).ravel()
+        big = float(rn2.max()) if rn2.size else 0.0
+        self.eps2 = (rank_rel ** 2) * big if big > 0 else tol.TINY
+        K = (self.C @ self.CT + sp.identity(m, format="csr") * self.eps2).tocsc()
+        try:
+            self.factor = SPDFactor(K, small_ordering=SOLVE_ORDERING, method=linear_solver)
+        except RuntimeError as exc:  # pragma: no cover - K is SPD, should not happen
+            raise SolverError(f"factorisation of C Cᵀ failed: {exc}") from None
+        #: LDLᵀ pivots (a null direction y of C gives a pivot ≈ ε²/y_k² ≥ ε²)
+        self.pivots = self.factor.pivots
+        self.K = K
+        self._rank = None
+
+    @property
+    def rank(self):
+        """Numerical rank of C: the number of eigenvalues σ² + ε² of K above 100 ε².
+
+        Cheap when the LDLᵀ pivots show no candidate null direction (all > 10⁶ ε²); otherwise
+        the smallest eigenvalues of K are computed (dense for m ≤ 400, else Lanczos on K⁻¹
+        with the existing factorisation)."""
+        if self._rank is None:
+            self._rank = self._estimate_rank()
+        return self._rank
+
+    def _estimate_rank(self):
+        m = self.m
+        if m == 0:
+            return 0
+        cut = tol.RANK_CUT_REL * self.eps2
+        cand = int((self.pivots < tol.PIVOT_CLEAR_REL * self.eps2).sum())
+        if cand == 0:
+            return m
+        if m <= 400:
+            with threads.dense(m):
+                lam = np.linalg.eigvalsh(self.K.toarray())
+            return int((lam > cut).sum())
+        k = min(m - 2, 2 * cand + 6)
+        op = spla.LinearOperator((m, m), matvec=self.factor.solve, dtype=float)
+        while True:
+            mu = spla.eigsh(op, k=k, which="LA", return_eigenvectors=False,
+                             tol=tol.LANCZOS_TOL)
+            null = int((1.0 / mu < cut).sum())
+            if null < k or k >= m - 2:
+                return m - null
+            k = min(m - 2, 2 * k)
+
+    def solve(self, b, refine=None):
+        """x ≈ C⁺ b (truncated): the minimum-norm x with C x = b on the well-conditioned part.
+
+        ``refine`` (default: the solver's) iterated-Tikhonov sweeps, each one LU solve."""
+        if self.m == 0:
+            return np.zeros(self.C.shape[1])
+        b = np.asarray(b, dtype=float)
+        x = self.CT @ self.factor.solve(b)
+        for _ in range(max(1, self.refine if refine is None else int(refine)) - 1):
+            x = x + self.CT @ self.factor.solve(b - self.C @ x)
+        return x
+
+    def project(self, d, refine=None):
+        """(I − C⁺C) d: the component of d in the (numerical) null space of C."""
+        if self.m == 0:
+            return np.array(d, dtype=float)
+        return d - self.solve(self.C @ d, refine=refine)
+
+
+def _scaled_jacobian(state, z, constraints, D):
+    if not constraints:
+        return sp.csr_matrix((0, len(z)))
+    J = sp.vstack([c.jacobian(z) for c in constraints], format="csr")
+    return J @ sp.diags(D)
+
+
+def _stacked_residual(constraints, z):
+    if not constraints:
+        return np.zeros(0)
+    return np.concatenate([c.residual(z) for c in constraints])
+
+
+def _newton(fun, zeta, mn, jac=None, *, tol_r, max_iter=10, refresh=False,
+            rank_rel=tol.DRAG_RANK_REL, refine=3, linear_solver="auto"):
+    """Chord Newton with minimum-norm rank-truncated steps: ζ ← ζ − C⁺ r(ζ).
+
+    ``mn`` is a :class:`MinNormSolver` for the Jacobian at a solved point near ζ (one LU solve
+    per iteration: the outer iteration itself does the Tikhonov refinement). With ``refresh``
+    and ``jac``, the Jacobian is re-factorised once if the contraction is poor.
+    Returns (ζ, residual, iterations, converged, solver)."""
+    r = fun(zeta)
+    res = float(np.abs(r).max()) if len(r) else 0.0
+    first = res
+    it = 0
+    refreshed = False
+    slow = 0
+    for it in range(1, max_iter + 1):
+        if res <= tol_r:
+            return zeta, res, it - 1, True, mn
+        zeta = zeta - mn.solve(r, refine=1)
+        r = fun(zeta)
+        new = float(np.abs(r).max()) if len(r) else 0.0
+        if not np.isfinite(new) or new > tol.NEWTON_BLOWUP * max(first, tol_r):
+            return zeta, new, it, False, mn
+        if new > 0.5 * res and new > tol_r:
+            if refresh and jac is not None and not refreshed:
+                mn = MinNormSolver(jac(zeta), rank_rel=rank_rel, refine=refine,
+                                   linear_solver=linear_solver)
+                refreshed = True
+            else:
+                slow += 1
+                if slow >= 3:
+                    return zeta, new, it, False, mn
+        res = new
+    return zeta, res, it, res <= tol_r, mn
+
+
+# --------------------------------------------------------------------- margin helpers
+def _margin_rescale(state, W):
+    """Rescale W so that every constrained foldline has s_e w_e ≥ α. Returns (W, ok, msg)."""
+    m = state.margin
+    if m.n_rows == 0:
+        return W, True, ""
+    w = W[m.edges]
+    s = m.signs
+    nan = np.isnan(s)
+    sw = np.where(nan, np.abs(w), s * w)
+    bad = np.flatnonzero(sw <= 0)
+    if len(bad):
+        e = int(m.edges[bad[0]])
+        want = "valley" if s[bad[0]] > 0 else ("mountain" if s[bad[0]] < 0 else "nonzero")
+        return W, False, (f"foldline {e} (edge {int(state.surface.foldlines[e])}) would lose "
+                          f"its {want} sign (w = {W[e]:.3g})")
+    k = state.alpha / float(sw.min())
+    if k > 1.0:
+        W = W * k
+    return W, True, ""
+
+
+def _min_edge_ok(state, X, min_edge_rel):
+    E = state.surface.edges
+    d = X[E[:, 1]] - X[E[:, 0]]
+    L = np.sqrt(np.einsum("ij,ij->i", d, d))
+    if not len(L):
+        return True, ""
+    i = int(np.argmin(L))
+    if L[i] < min_edge_rel * L.mean():
+        return False, (f"edge {i} ({int(E[i, 0])}, {int(E[i, 1])}) would shrink to "
+                       f"{L[i] / L.mean():.3g} of the mean edge length")
+    return True, ""
+
+
+# --------------------------------------------------------------------- drag step
+#: iterated-Tikhonov sweeps of the drag projection (the Newton corrector refines further)
+_DRAG_REFINE = 2
+#: iterated-Tikhonov sweeps of the drag step's projection: one. A second sweep sharpens the
+#: filter only for σ within a decade of ε, and the Newton corrector removes that part anyway:
+#: measured on the folded Miura (1,000–2,500 vertices) the corrector needs the same 2
+#: iterations after one sweep as after two, so the second sweep was a solve for nothing
+_PROJECTION_REFINE = 1
+
+
+#: chord iterations a drag step may take with the cached factor before it is retried with a
+#: fresh one. Raising it to 10 kept the factor through the GUI's steps of up to 0.25 mean edge
+#: lengths (12 such steps at 1,024 vertices: 11 refactorisations and 0.94 s CPU with 4, none
+#: and 0.17 s with 10), but with 10 the GUI tier's snub drag (a full-tier run, twice) did not
+#: move at all; not diagnosed, so kept at 4
+MAX_CHORD_ITERATIONS = 4
+#: the former limit: a longer chord run that a guard rejects is retried with a fresh factor
+_CHORD_TRUSTED = 4
+
+
+def _solver_key(rank_rel, refine, linear_solver="auto"):
+    return ("drag solver", float(rank_rel), int(refine), str(linear_solver))
+
+
+def _as_displacement(state, displacement, weights):
+    V = state.n_vertices
+    if isinstance(displacement, dict):
+        d = np.zeros((V, 3))
+        for v, vec in displacement.items():
+            d[int(v)] = np.asarray(vec, dtype=float).reshape(3)
+    else:
+        a = np.asarray(displacement, dtype=float)
+        if a.shape == (3,):
+            if weights is None:
+                raise DesignError("a single displacement vector needs per-vertex weights")
+            d = np.tile(a, (V, 1))
+        elif a.shape == (V, 3):
+            d = a.copy()
+        else:
+            raise DesignError(f"displacement must be (V, 3), a dict or (3,), got {a.shape}")
+    if weights is not None:
+        w = np.zeros(V)
+        if isinstance(weights, dict):
+            for v, x in weights.items():
+                w[int(v)] = float(x)
+        else:
+            w = np.asarray(weights, dtype=float).reshape(V)
+        d = d * w[:, None]
+    return d
+
+
+def translation(state, vector, weights):
+    """Weighted point-set translation: Δx_v = weights_v · vector ((V, 3) displacement).
+
+    ``weights`` is a (V,) array or a dict {vertex: weight} (others 0)."""
+    return _as_displacement(state, np.asarray(vector, float).reshape(3), weights)
+
+
+def rotation(state, axis, angle, pivot, weights):
+    """Weighted rotation about the line through ``pivot`` along ``axis`` by ``angle`` (rad):
+    Δx_v = weights_v · (R(x_v − pivot) + pivot − x_v)."""
+    axis = np.asarray(axis, dtype=float).reshape(3)
+    axis = axis / np.linalg.norm(axis)
+    p = np.asarray(pivot, dtype=float).reshape(3)
+    K = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+    R = np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * (K @ K)
+    Y = state.X - p
+    d = Y @ R.T - Y
+    V = state.n_vertices
+    if isinstance(weights, dict):
+        w = np.zeros(V)
+        for v, x in weights.items():
+            w[int(v)] = float(x)
+    else:
+        w = np.asarray(weights, dtype=float).reshape(V)
+    return d * w[:, None]
+
+
+def drag_step(state, displacement, *, weights=None, tol_residual=tol.RESIDUAL_REL,
+              rank_rel=tol.DRAG_RANK_REL, refine=None, max_newton=12,
+              min_edge_rel=tol.DRAG_MIN_EDGE_REL, solver=None, reuse=True,
+              max_chord_iterations=None, linear_solver="auto"):
+    """One constrained drag step (paper Eq. 13–16). Returns a :class:`StepResult`.
+
+    ``displacement``: (V, 3) array, dict {vertex: (3,)} or a (3,) vector (then ``weights``, a
+    (V,) array or dict {vertex: weight}, makes it a weighted point-set translation; with a
+    (V, 3) array or dict the weights multiply per vertex). The requested vertex motion ΔX₀
+    (ΔW₀ = 0) is projected onto the tangent space of the active hard constraints with a
+    rank-truncated pseudo-inverse (Δ = (I − C⁺C) Δ₀, Eq. 16), applied, and corrected by chord
+    Newton steps to max |residual| ≤ ``tol_residual``; W is then rescaled to keep Eq. 12. A
+    step that cannot be satisfied is rejected: ``success=False`` and ``state`` is the
+    unchanged input state.
+
+    Cost: one solve with the cached factor for the projection (one Tikhonov sweep,
+    :data:`_PROJECTION_REFINE`) and one per Newton iteration (``nit`` counts those; the
+    corrector contracts the residual by about 10⁻³ per iteration, so 2 after a 1 % drag).
+    Starting the corrector at the unprojected ζ₀ + Δ₀ instead, so that its first iterate is
+    the projection, was tried: the planarity rows are nonlinear in X, and the larger
+    unprojected step costs 1–2 more iterations than the projection saves.
+
+    Factorisation reuse (``reuse=True``): the :class:`MinNormSolver` of the last factorised
+    solved state is cached in the states' shared model and reused by later steps (a chord
+    method across steps: the projection uses a slightly older tangent space, Newton removes
+    the difference). When that takes more than ``max_chord_iterations`` Newton iterations
+    (default :data:`MAX_CHORD_ITERATIONS`) or fails, the step is retried with a fresh
+    factorisation at the current state, which then becomes the cached one. ``solver``: an
+    explicit :class:`MinNormSolver` to use instead. ``linear_solver``: ``"auto"``,
+    ``"dense"`` or ``"sparse"``, how a new factorisation of K is made (see
+    :class:`MinNormSolver`); a cached factorisation is reused only if it was made the same
+    way. ``refine`` is kept for the factorisations made here (the rank estimate and callers
+    of :meth:`MinNormSolver.solve`); the step itself refines by iterating.
+    """
+    with threads.single():
+        return _drag_step(state, displacement, weights, tol_residual, rank_rel, refine,
+                          max_newton, min_edge_rel, solver, reuse, max_chord_iterations,
+                          _check_linear_solver(linear_solver))
+
+
+def _drag_step(state, displacement, weights, tol_residual, rank_rel, refine, max_newton,
+               min_edge_rel, solver, reuse, max_chord_iterations, linear_solver):
+    t0 = time.perf_counter()
+    refine = _DRAG_REFINE if refine is None else int(refine)
+    if max_chord_iterations is None:
+        max_chord_iterations = MAX_CHORD_ITERATIONS
+    D = state.variable_scale
+    V3 = 3 * state.n_vertices
+    hard = state.constraints
+    d0 = _as_displacement(state, displacement, weights)
+    zeta0 = state.z / D
+    fun = lambda q: _stacked_residual(hard, q * D)
+    jac = lambda q: _scaled_jacobian(state, q * D, hard, D)
+    refactorized = False
+
+    def reject(msg, rank=None, it=0):
+        return StepResult(state=state, success=False, message=msg,
+                          residual=state.max_residual(), rank=rank, nit=it,
+                          displacement=np.zeros_like(d0), refactorized=refactorized,
+                          time=time.perf_counter() - t0)
+
+    if not np.isfinite(d0).all():
+        return reject("the displacement is not finite")
+    key = _solver_key(rank_rel, refine, linear_solver)
+    mn = solver
+    if mn is None and reuse:
+        mn = state._model.get(key)
+    if mn is None:
+        mn = MinNormSolver(jac(zeta0), rank_rel=rank_rel, refine=refine,
+                           linear_solver=linear_solver)
+        refactorized = True
+    delta0 = np.zeros(len(zeta0))
+    delta0[:V3] = d0.ravel() / state.ref_length
+    total_it = 0
+    while True:
+        start = zeta0 + mn.project(delta0, refine=_PROJECTION_REFINE)
+        zeta, res, it, ok, _ = _newton(fun, start, mn, tol_r=tol_residual,
+                                       max_iter=max_newton)
+        total_it += it
+        final = refactorized or solver is not None
+        why = ""
+        if ok and (it <= max_chord_iterations or final):
+            z = zeta * D
+            why, W, X, rho_new = _step_guards(state, z, V3, min_edge_rel)
+            if not why or final or it <= _CHORD_TRUSTED:
+                break
+        elif final:
+            break
+        mn = MinNormSolver(jac(zeta0), rank_rel=rank_rel, refine=refine,
+                           linear_solver=linear_solver)
+        refactorized = True
+    if reuse and solver is None:
+        state._model[key] = mn
+    if not ok:
+        return reject(f"Newton–Raphson did not reach the constraint set (residual {res:.3g} "
+                      f"after {it} iterations); try a smaller displacement", mn.rank, total_it)
+    if why:
+        return reject(why, mn.rank, total_it)
+    rescaled = W is not None and np.any(W != z[V3:])
+    new = state.with_z(np.concatenate([z[:V3], W]))
+    _FOLD_ANGLES.cache(new, rho_new)
+    if rescaled:  # the homogeneous rows scale with W: check again
+        res = new.max_residual()
+        if res > tol_residual:
+            return reject(f"residual {res:.3g} after the margin rescaling", mn.rank, total_it)
+    return StepResult(state=new, success=True, message="ok", residual=res, rank=mn.rank,
+                      nit=total_it, displacement=X - state.X, refactorized=refactorized,
+                      time=time.perf_counter() - t0)
+
+
+def _step_guards(state, z, V3, min_edge_rel):
+    """(why the corrected z is rejected or "", W after the Eq. 12 rescaling, X, the
+    foldlines' dihedral angles at X): the sign, edge-length and ±180° guards of a drag step."""
+    W, ok_sign, msg = _margin_rescale(state, z[V3:])
+    if not ok_sign:
+        return msg, W, None, None
+    X = z[:V3].reshape(-1, 3)
+    ok_edge, msg = _min_edge_ok(state, X, min_edge_rel)
+    if not ok_edge:
+        return msg, W, X, None
+    msg, rho_new = _through_180_angles(state, X)
+    return msg, W, X, rho_new
+
+
+class _FoldAngleGeometry:
+    """The foldlines' dihedral angles ρ at any X of one topology, from index arrays made once
+    (kept in the states' shared model): the same formula as :attr:`Surface.fold_angles`,
+    ρ = atan2(−(N_f × N_g)·t, N_f·N_g) with t the unit direction u→v, but with the Newell
+    vectors N left unnormalised (both arguments scale by |N_f||N_g|, which atan2 ignores; a
+    zero N gives 0 as a zero normal does there) and without building a Surface. It is what
+    the ±180° guard evaluates once per drag step: 2.4 ms of a 13 ms step at 1,024 vertices
+    through the Surface, mostly validation and caching that a guard does not need."""
+
+    key = "fold angle geometry"
+
+    def __init__(self, surface):
+        H = surface.halfedges
+        self.tail, self.head = H[:, 0], H[:, 1]
+        self.panel = surface.halfedge_panel
+        self.n_panels = int(surface.n_panels)
+        fl = surface.foldlines
+        self.f, self.g = surface.edge_panels[fl, 0], surface.edge_panels[fl, 1]
+        self.u, self.v = surface.edges[fl, 0], surface.edges[fl, 1]
+
+    @classmethod
+    def of(cls, state):
+        model = getattr(state, "_model", None)    # (a bare stand-in with X and surface:
+        if model is None:                          # nothing to keep it in)
+            return cls(state.surface)
+        geo = model.get(cls.key)
+        if geo is None:
+            geo = model[cls.key] = cls(state.surface)
+        return geo
+
+    def angles(self, X):
+        """(E_in,) ρ of the foldlines at vertex positions X (V, 3)."""
+        c = cs._cross(X[self.tail], X[self.head])
+        N = np.empty((self.n_panels, 3))
+        for k in range(3):
+            N[:, k] = np.bincount(self.panel, weights=c[:, k], minlength=self.n_panels)
+        t = X[self.v] - X[self.u]
+        t /= np.sqrt(np.einsum("ij,ij->i", t, t))[:, None]
+        nf, ng = N[self.f], N[self.g]
+        return np.arctan2(-np.einsum("ij,ij->i", cs._cross(nf, ng), t),
+                          np.einsum("ij,ij->i", nf, ng))
+
+
+class _FoldAngleCache:
+    """The foldlines' dihedral angles of a state's X, kept on the state object itself (a
+    drag session computes them once per step for the ±180° guard; the next step starts from
+    that state and needs the same numbers)."""
+
+    attr = "_fold_angles_of_X"
+
+    def get(self, state):
+        rho = getattr(state, self.attr, None)
+        if rho is None:
+            rho = _FoldAngleGeometry.of(state).angles(state.X)
+            self.cache(state, rho)
+        return rho
+
+    def cache(self, state, rho):
+        if rho is not None:
+            setattr(state, self.attr, rho)
+
+
+_FOLD_ANGLES = _FoldAngleCache()
+
+
+def _through_180(state, X):
+    """Why the step from ``state.X`` to ``X`` carries a dihedral through ±180° (two panels
+    folding through each other: the sign of the fold angle changes on the far side, where
+    |ρ_old| + |ρ_new| > π), or "" when none does."""
+    return _through_180_angles(state, X)[0]
+
+
+def _through_180_angles(state, X):
+    """(:func:`_through_180`'s message, the foldlines' dihedral angles at ``X``)."""
+    s = state.surface
+    fl = s.foldlines
+    if len(fl) == 0:
+        return "", None
+    a = _FOLD_ANGLES.get(state)
+    b = _FoldAngleGeometry.of(state).angles(np.asarray(X, dtype=float))
+    bad = (np.sign(a) * np.sign(b) < 0) & (np.abs(a) + np.abs(b) > np.pi)
+    if not bad.any():
+        return "", b
+    i = int(np.flatnonzero(bad)[0])
+    u, v = s.edges[fl[i]]
+    return (f"the step folds edge ({u}, {v}) through ±180° (from {np.degrees(a[i]):+.4g}° to "
+            f"{np.degrees(b[i]):+.4g}°): its panels would pass through each other"), b
+
