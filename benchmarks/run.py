@@ -36,7 +36,8 @@ null) when the cubic/quadratic extrapolation from the previous size predicts mor
 ``--dense-max-seconds`` (20 s) or ``--dense-max-mib`` (4 GiB); ``dense_estimate_seconds`` then
 holds that extrapolation.
 
-Ratios measured in the same worker: ``drag_step`` records carry ``floor_seconds`` (one
+Ratios measured in the same worker: ``drag_step`` and ``drag_path`` (one vertex dragged by
+the same vector step after step, a mouse drag) records carry ``floor_seconds`` (one
 forward + back solve with the factor the step used, median over the steps) and
 ``floor_ratio`` = seconds / floor_seconds; ``drag_first`` records carry ``factor_seconds``
 (one factorisation of K at that state) and ``factor_ratio``.
@@ -78,6 +79,7 @@ PLAN = {
     "initial_solution": (["miura-folded"], ["snub", "sphere@100", "miura-flat@100"], True),
     "drag_first": (["miura-folded"], ["snub", "sphere@100"], True),
     "drag_step": (["miura-folded"], ["snub", "sphere@100"], True),
+    "drag_path": (["miura-folded"], [], True),
     "analysis_modes": (["miura-folded", "sphere"], ["snub"], True),
     "analysis": (["miura-folded", "sphere"], ["snub", "BoxPleatPyramid", "BoxPleatTessellation"],
                  True),
@@ -314,12 +316,16 @@ class DragStep(DragFirst):
         ctx["max_residual"] = 0.0
         return ctx
 
+    def _displacement(self, ctx, st):
+        return _drag_displacement(st, ctx["rng"])
+
     def run(self, ctx):
         st = ctx["state"]
-        d = _drag_displacement(st, ctx["rng"])
+        d = self._displacement(ctx, st)
         t = time.perf_counter()
         r = self._step(ctx, st, d)
         dt = time.perf_counter() - t
+        ctx.setdefault("nits", []).append(int(r.nit))
         ctx["floor"].append(_floor_seconds(r.state, ctx["impl"]))
         ctx["max_residual"] = max(ctx["max_residual"], float(r.residual))
         ctx["n"] += 1
@@ -337,7 +343,34 @@ class DragStep(DragFirst):
         fl = [f for f in ctx.get("floor", []) if f]
         if fl:
             out["floor_seconds"] = float(np.median(fl))
+        if ctx.get("nits"):
+            # solves with the cached factor after the projection, per measured step
+            out["newton_iterations"] = {str(k): int(c) for k, c in
+                                        enumerate(np.bincount(ctx["nits"])) if c}
         return out
+
+
+class DragPath(DragStep):
+    """One vertex dragged along a straight line in equal steps of 1 % of the mean edge
+    (times a standard normal vector, as ``drag_step``'s), the pattern of a mouse drag in
+    the task panel: every step drags the same vertex by the same vector from the state the
+    last one reached, reusing the cached factorisation, and with it the projection block
+    and the secant predictor of ``core/drag.py`` (``_DragPath``) where the library has them.
+    Median over the path after one warm-up step."""
+
+    def setup(self, surface, load, impl):
+        ctx = DragFirst.setup(self, surface, load, impl)
+        ctx["path"] = _drag_displacement(ctx["state"], _rng(3))
+        r = self._step(ctx, ctx["state"], ctx["path"])
+        if r.success:
+            ctx["state"] = r.state
+        ctx["n_ok"] = ctx["n"] = ctx["n_refact"] = 0
+        ctx["floor"] = []
+        ctx["max_residual"] = 0.0
+        return ctx
+
+    def _displacement(self, ctx, st):
+        return ctx["path"]
 
 
 def _cached_factor(state, impl="sparse"):
@@ -632,6 +665,7 @@ MEASURES = {
     "initial_solution": InitialSolution(),
     "drag_first": DragFirst(),
     "drag_step": DragStep(),
+    "drag_path": DragPath(),
     "analysis": Analysis(),
     "analysis_modes": AnalysisModes(),
     "analysis_cpu": AnalysisCPU(),
@@ -886,7 +920,7 @@ def main(argv=None):
     t_start = time.perf_counter()
     caps = None if (a.sizes or a.quick) else SIZE_CAPS
     for measure, load, n, has_dense in tasks_for(plan, sizes, only, caps):
-        rep = a.repeats or ((8 if a.quick else 20) if measure == "drag_step"
+        rep = a.repeats or ((8 if a.quick else 20) if measure in ("drag_step", "drag_path")
                             else (2 if a.quick else 3))
         fam = load.split("@")[0]
         if (measure, fam) in sparse_failed and n is not None:
@@ -922,7 +956,8 @@ def main(argv=None):
                 est_t, est_m = prev[1] * f ** 3, prev[2] * f ** 2
             first = [r for r in records if r["measure"] == "drag_first" and r["load"] == fam
                      and r.get("vertices") == rec.get("vertices")]
-            if measure == "drag_step" and first and first[0].get("dense_seconds") is None:
+            if (measure in ("drag_step", "drag_path") and first
+                    and first[0].get("dense_seconds") is None):
                 rec[pre + "_note"] = (f"{impl} skipped (its setup, the dense first step, was "
                                       f"skipped at this size)")
             elif key in dense_failed:
@@ -934,7 +969,7 @@ def main(argv=None):
                 rec[("speedup" if pre == "dense" else pre + "_speedup") + "_estimate"] = \
                     est_t / rec["seconds"]
             else:
-                drep = 3 if measure == "drag_step" else 1
+                drep = 3 if measure in ("drag_step", "drag_path") else 1
                 d, _ = run_worker(measure, load, n, impl, drep, budget,
                                   min(timeout, 6 * a.dense_max_seconds))
                 if "error" in d:

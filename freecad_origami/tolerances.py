@@ -545,3 +545,19 @@ NULLITY_AMBIGUOUS = 100.0
 #: 5–9 Newton iterations with the cached factor of K; the solver's default limit (4) would
 #: refactorise K for nearly every one (1,024 V: 127 ms against 31 ms CPU per step)
 DRAG_PANEL_CHORD_ITERATIONS = 10
+
+# ---- DRAG (drag)
+#: a drag displacement d0 (V, 3) is a weighted translation w vᵀ when it differs from that
+#: product by at most this times |v|: rounding of the weights only (core/drag.py _DragPath)
+DRAG_PATTERN_REL = 1e-12
+#: the secant predictor of a drag path is used when the step direction is within ≈ 8° of the
+#: previous step's (cosine ≥ 0.99): beyond, the previous correction predicts the new one
+#: worse than the projection alone
+DRAG_SECANT_COS = 0.99
+#: two drag steps of one selection are "equal" (the secant predictor then extrapolates the
+#: correction linearly over the last two) when their vectors differ by at most 1 %
+DRAG_SECANT_SAME_STEP = 1e-2
+#: a drag path's secant start with a residual under this times the step's tolerance is taken
+#: without evaluating the plain (projected) start: one chord correction (≈ 10⁻²–10⁻³
+#: contraction) brings it under the tolerance
+DRAG_SECANT_GOOD = 100.0

@@ -30,6 +30,11 @@ back onto the constraint set. Both need a pseudo-inverse *truncated at the numer
   projection takes one Tikhonov sweep; the Newton iterations that follow are further sweeps
   on what is left, so a step costs one solve with the cached factor per iteration (three
   after a 1 % drag: the projection and two corrections).
+* A drag along a path (the same weights w step after step, the task panel's mouse drag)
+  reuses more (:class:`_DragPath`): the projection becomes a product with a block
+  K⁻¹ C B made once (B the three columns w ⊗ e_c), and the corrector starts at the
+  projected point plus the extrapolated corrections of the last steps, where the residual
+  is ≈ |Δ|³ instead of |Δ|²: one solve per step, or none, instead of three or four.
 * Eq. 12 is kept exactly by exploiting homogeneity: every hard constraint is homogeneous in W
   (Eq. 11 and hole rows linear, Eq. 10 area rows quadratic, G constraints independent of W), so
   after the corrector W is rescaled by max(1, α / min_e s_e w_e). A step that would flip the
@@ -199,14 +204,15 @@ def _stacked_residual(constraints, z):
 
 
 def _newton(fun, zeta, mn, jac=None, *, tol_r, max_iter=10, refresh=False,
-            rank_rel=tol.DRAG_RANK_REL, refine=3, linear_solver="auto"):
+            rank_rel=tol.DRAG_RANK_REL, refine=3, linear_solver="auto", r0=None):
     """Chord Newton with minimum-norm rank-truncated steps: ζ ← ζ − C⁺ r(ζ).
 
     ``mn`` is a :class:`MinNormSolver` for the Jacobian at a solved point near ζ (one LU solve
     per iteration: the outer iteration itself does the Tikhonov refinement). With ``refresh``
     and ``jac``, the Jacobian is re-factorised once if the contraction is poor.
-    Returns (ζ, residual, iterations, converged, solver)."""
-    r = fun(zeta)
+    ``r0``: r(ζ) when the caller has it. Returns (ζ, residual, iterations, converged,
+    solver)."""
+    r = fun(zeta) if r0 is None else r0
     res = float(np.abs(r).max()) if len(r) else 0.0
     first = res
     it = 0
@@ -366,7 +372,9 @@ def drag_step(state, displacement, *, weights=None, tol_residual=tol.RESIDUAL_RE
     corrector contracts the residual by about 10⁻³ per iteration, so 2 after a 1 % drag).
     Starting the corrector at the unprojected ζ₀ + Δ₀ instead, so that its first iterate is
     the projection, was tried: the planarity rows are nonlinear in X, and the larger
-    unprojected step costs 1–2 more iterations than the projection saves.
+    unprojected step costs 1–2 more iterations than the projection saves. A drag along a
+    path (equal weights step after step) costs less: no solve for the projection and usually
+    one Newton iteration from the secant prediction (:class:`_DragPath`).
 
     Factorisation reuse (``reuse=True``): the :class:`MinNormSolver` of the last factorised
     solved state is cached in the states' shared model and reused by later steps (a chord
@@ -420,11 +428,26 @@ def _drag_step(state, displacement, weights, tol_residual, rank_rel, refine, max
     delta0 = np.zeros(len(zeta0))
     delta0[:V3] = d0.ravel() / state.ref_length
     total_it = 0
+    pattern = _translation_pattern(d0)
     while True:
-        start = zeta0 + mn.project(delta0, refine=_PROJECTION_REFINE)
-        zeta, res, it, ok, _ = _newton(fun, start, mn, tol_r=tol_residual,
-                                       max_iter=max_newton)
-        total_it += it
+        plain, secant = _DragPath.predict(mn, delta0, pattern, state.ref_length)
+        plain = zeta0 + plain
+        starts = [(plain, None)]
+        if secant is not None:
+            # the secant start when it is clearly good, else the better of the two
+            r_sec = fun(zeta0 + secant)
+            starts = [(zeta0 + secant, r_sec)]
+            if not np.abs(r_sec).max() <= tol.DRAG_SECANT_GOOD * tol_residual:
+                r_plain = fun(plain)
+                starts.append((plain, r_plain))
+                if np.abs(r_plain).max() < np.abs(r_sec).max():
+                    starts.reverse()
+        for start, r_start in starts:
+            zeta, res, it, ok, _ = _newton(fun, start, mn, tol_r=tol_residual,
+                                           max_iter=max_newton, r0=r_start)
+            total_it += it
+            if ok:
+                break
         final = refactorized or solver is not None
         why = ""
         if ok and (it <= max_chord_iterations or final):
@@ -439,6 +462,8 @@ def _drag_step(state, displacement, weights, tol_residual, rank_rel, refine, max
         refactorized = True
     if reuse and solver is None:
         state._model[key] = mn
+    if ok and not why:
+        _DragPath.remember(mn, pattern, zeta - plain)
     if not ok:
         return reject(f"Newton–Raphson did not reach the constraint set (residual {res:.3g} "
                       f"after {it} iterations); try a smaller displacement", mn.rank, total_it)
@@ -454,6 +479,107 @@ def _drag_step(state, displacement, weights, tol_residual, rank_rel, refine, max
     return StepResult(state=new, success=True, message="ok", residual=res, rank=mn.rank,
                       nit=total_it, displacement=X - state.X, refactorized=refactorized,
                       time=time.perf_counter() - t0)
+
+
+def _translation_pattern(d0):
+    """(key, w, v) when the displacement is a weighted translation d0 = w vᵀ (one vertex, or
+    the drag panel's fall-off weights times one vector), else None. ``w`` is scaled so that its
+    largest-motion vertex has weight 1; ``key`` identifies w (the support and the weights)."""
+    rows = np.flatnonzero(np.any(d0 != 0, axis=1))
+    if len(rows) == 0:
+        return None
+    i = int(rows[np.argmax(np.abs(d0[rows]).max(axis=1))])
+    v = d0[i].copy()
+    w = d0 @ v / float(v @ v)
+    if np.abs(d0 - np.outer(w, v)).max() > tol.DRAG_PATTERN_REL * np.abs(v).max():
+        return None
+    key = (rows.tobytes(), np.round(w[rows], 12).tobytes())
+    return key, w, v
+
+
+#: polynomial extrapolation of the next value from the last 1, 2, 3 (newest first)
+_EXTRAPOLATION = {1: (1.0,), 2: (2.0, -1.0), 3: (3.0, -3.0, 1.0)}
+
+
+class _DragPath:
+    """What a cached :class:`MinNormSolver` keeps for the drag of one selection.
+
+    *Projection*: for a weighted translation Δ₀ = (w ⊗ v)/ℓ the projection is linear in the
+    3-vector v: (I − C⁺C) Δ₀ = Σ_c v_c (b_c − Cᵀ Y_c) with b_c = (w ⊗ e_c)/ℓ and
+    Y = K⁻¹ C [b₀ b₁ b₂]. When two consecutive steps drag with the same weights w (the drag
+    panel's moves, a path), Y is made by one 3-column solve and every later projection of that
+    w costs two sparse products instead of a solve (the same numbers to rounding).
+
+    *Secant predictor*: with the factor unchanged, steps of one w in nearly the same direction
+    (cos ≥ :data:`~freecad_origami.tolerances.DRAG_SECANT_COS`) have the same tangent step up
+    to scale, and the corrector's total correction c (the second-order term of the
+    constraint set, ≈ −½ C⁺ D²r[Δ, Δ]) changes little from one step to the next. The
+    corrector starts at the projected point + s² c_prev (s the ratio of the step lengths)
+    instead of the projected point: c lies in the range of Cᵀ, so the iterates stay in the
+    same affine subspace and converge to the same point, from a residual ≈ |Δ|³ instead of
+    |Δ|². If that start does not converge the plain one is tried."""
+
+    attr = "_drag_path"
+    KEEP = 4
+
+    @classmethod
+    def _store(cls, mn):
+        st = getattr(mn, cls.attr, None)
+        if st is None:
+            st = {"last": None, "Y": {}, "secant": None}
+            setattr(mn, cls.attr, st)
+        return st
+
+    @classmethod
+    def predict(cls, mn, delta0, pattern, ref_length):
+        """(projected step Δ, Δ + s² c_prev or None): the corrector's starts minus ζ₀."""
+        if pattern is None or not isinstance(mn, MinNormSolver) or mn.m == 0:
+            return mn.project(delta0, refine=_PROJECTION_REFINE), None
+        key, w, v = pattern
+        st = cls._store(mn)
+        Y = st["Y"].get(key)
+        if Y is None and st["last"] == key:
+            V3 = 3 * len(w)
+            B = np.zeros((mn.C.shape[1], 3))
+            for c in range(3):
+                B[c:V3:3, c] = w / ref_length
+            Y = (B, mn.factor.solve(np.asarray(mn.C @ B)))
+            st["Y"][key] = Y
+            while len(st["Y"]) > cls.KEEP:
+                st["Y"].pop(next(iter(st["Y"])))
+        st["last"] = key
+        if Y is None:
+            return mn.project(delta0, refine=_PROJECTION_REFINE), None
+        B, KY = Y
+        # (the caller adds ζ₀ to both)
+        step = delta0 - mn.CT @ (KY @ v)
+        sec = st["secant"]
+        if sec is None or sec[0] != key:
+            return step, None
+        v_prev, hist = sec[1], sec[2]
+        cos = float(v @ v_prev) / (np.linalg.norm(v) * np.linalg.norm(v_prev))
+        if cos < tol.DRAG_SECANT_COS:
+            return step, None
+        if np.abs(v - v_prev).max() <= tol.DRAG_SECANT_SAME_STEP * np.abs(v).max():
+            # equal steps: the correction changes smoothly with the factor's age (the chord
+            # term (C(ζ₀) − C_f) Δ grows with it): extrapolate the last ≤ 3 polynomially
+            coef = _EXTRAPOLATION[len(hist)]
+            return step, step + sum(c * h for c, h in zip(coef, hist))
+        return step, step + (float(v @ v) / float(v_prev @ v_prev)) * hist[0]
+
+    @classmethod
+    def remember(cls, mn, pattern, correction):
+        """Keep the corrector's total correction of an accepted step for the next one."""
+        if pattern is None or not isinstance(mn, MinNormSolver) or mn.m == 0:
+            return
+        st = cls._store(mn)
+        sec = st["secant"]
+        hist = [correction]
+        if sec is not None and sec[0] == pattern[0]:
+            v0, v1 = sec[1], pattern[2]
+            if np.abs(v1 - v0).max() <= tol.DRAG_SECANT_SAME_STEP * np.abs(v1).max():
+                hist += sec[2][:len(_EXTRAPOLATION) - 1]
+        st["secant"] = (pattern[0], pattern[2].copy(), hist)
 
 
 def _step_guards(state, z, V3, min_edge_rel):

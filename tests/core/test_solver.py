@@ -504,10 +504,12 @@ def test_drag_guard_rejects_a_dihedral_through_180():
 
 def test_large_gui_steps_and_the_chord_limit():
     """Issue 16: the drag panel takes steps of up to 0.25 mean edge lengths while the cursor
-    runs ahead of the vertex. With the default limit of chord iterations nearly every such
-    step refactorises K; with ``max_chord_iterations=10`` the cached factor is kept (a fresh
-    one does not make such a step converge in fewer than about 5 iterations), and every step
-    still ends on the constraint set."""
+    runs ahead of the vertex. Without a predictor (session 5) the default limit of chord
+    iterations refactorised K for nearly every such step (10 of 12 here) and
+    ``max_chord_iterations=10`` kept the factor (a fresh one does not make such a step
+    converge in fewer than about 5 iterations). Equal steps of one vertex now start the
+    corrector at the secant prediction (core/drag.py ``_DragPath``): 7 of 12 with the limit
+    4, none with 10; every step still ends on the constraint set."""
     from freecad_origami.core.generators import miura
     from freecad_origami.core.solver import MAX_CHORD_ITERATIONS
     s = miura(7, 7, H=0.5)
@@ -528,5 +530,5 @@ def test_large_gui_steps_and_the_chord_limit():
             st = r.state
         assert np.linalg.norm(st.X[v] - X0[v]) > 0.2 * st.ref_length   # it did move
         counts[limit] = n
-    assert MAX_CHORD_ITERATIONS == 4 and counts[None] >= 9
-    assert counts[10] <= 3
+    assert MAX_CHORD_ITERATIONS == 4 and counts[None] <= 8
+    assert counts[10] <= 1

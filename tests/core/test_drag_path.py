@@ -1,0 +1,130 @@
+"""A drag along a path (the task panel's mouse drag): the projection block and the secant
+predictor of core/drag.py (``_DragPath``) — exact projections, the same end points, one solve
+per step, and a fallback when the prediction is bad."""
+import numpy as np
+import pytest
+
+from freecad_origami.core import drag as dg
+from freecad_origami.core.design import DesignState
+from freecad_origami.core.generators import miura
+from freecad_origami.core.solver import drag_step, initial_solution, translation
+
+TOL = 1e-10
+
+
+@pytest.fixture(scope="module")
+def solved():
+    res = initial_solution(DesignState(miura(11, 11, H=0.5)))
+    assert res.success, res.message
+    return res.state
+
+
+def _cached(st):
+    return [v for k, v in st._model.items() if isinstance(k, tuple) and k[0] == "drag solver"][0]
+
+
+def _delta0(st, d):
+    out = np.zeros(len(st.z))
+    out[:3 * st.n_vertices] = d.ravel() / st.ref_length
+    return out
+
+
+def test_translation_pattern():
+    d = np.zeros((6, 3))
+    assert dg._translation_pattern(d) is None
+    d[2] = [0.1, -0.2, 0.3]
+    d[4] = 0.5 * d[2]
+    key, w, v = dg._translation_pattern(d)
+    assert np.allclose(w, [0, 0, 1, 0, 0.5, 0]) and np.allclose(v, d[2])
+    d[5] = [1e-3, 0, 0]                       # not a multiple of one vector
+    assert dg._translation_pattern(d) is None
+
+
+@pytest.mark.parametrize("weighted", [False, True])
+def test_projection_block_equals_the_solve(solved, weighted):
+    st = solved
+    drag_step(st, np.zeros((st.n_vertices, 3)))          # a cached factor at st
+    mn = _cached(st)
+    v = st.n_vertices // 2 + 3
+    weights = {v: 1.0, v + 1: 0.5, v - 1: 0.25} if weighted else {v: 1.0}
+    rng = np.random.default_rng(0)
+    for k in range(4):
+        d = translation(st, 0.01 * st.ref_length * rng.standard_normal(3), weights)
+        pattern = dg._translation_pattern(d)
+        step, _ = dg._DragPath.predict(mn, _delta0(st, d), pattern, st.ref_length)
+        ref = mn.project(_delta0(st, d), refine=1)
+        assert np.abs(step - ref).max() <= 1e-12 * np.abs(ref).max()
+        # from the second step with these weights on, the block is there
+        assert (pattern[0] in mn._drag_path["Y"]) == (k >= 1)
+
+
+def test_path_drag_one_solve_per_step(solved):
+    """Equal steps of one vertex: from the fourth on, the corrector starts at the secant
+    prediction and needs at most one solve; the projection needs none. (Before: 2–4 solves after
+    a projection solve.) Every state on the constraint set, the vertex follows the drag."""
+    st = solved
+    v = st.n_vertices // 2 + 3
+    d = np.zeros((st.n_vertices, 3))
+    d[v] = 0.01 * st.ref_length * np.array([0.4, -0.7, 0.9])
+    x0 = st.X[v].copy()
+    nits = []
+    for _ in range(20):
+        r = drag_step(st, d)
+        assert r.success, r.message
+        assert r.residual <= TOL and r.state.max_residual() <= TOL
+        assert not r.refactorized
+        nits.append(r.nit)
+        st = r.state
+    assert all(n <= 1 for n in nits[3:]), nits
+    moved = st.X[v] - x0
+    # the projected motion follows the request to first order: mostly along d[v]
+    assert moved @ d[v] > 0.5 * np.linalg.norm(moved) * np.linalg.norm(d[v])
+    assert np.linalg.norm(moved) > 2 * np.linalg.norm(d[v])    # more than one request
+
+
+def test_secant_start_reaches_the_plain_starts_point(solved):
+    """The secant correction lies in the range of Cᵀ: both starts lie in the same affine
+    subspace and the chord iteration ends at the same point of the constraint set."""
+    st = solved
+    v = st.n_vertices // 2 - 4
+    d = np.zeros((st.n_vertices, 3))
+    d[v] = 0.01 * st.ref_length * np.array([-0.5, 0.3, 0.8])
+    for _ in range(5):
+        st = drag_step(st, d).state
+    mn = _cached(st)
+    D = st.variable_scale
+    fun = lambda q: dg._stacked_residual(st.constraints, q * D)
+    zeta0 = st.z / D
+    plain, secant = dg._DragPath.predict(mn, _delta0(st, d), dg._translation_pattern(d),
+                                         st.ref_length)
+    assert secant is not None
+    r_plain, r_sec = np.abs(fun(zeta0 + plain)).max(), np.abs(fun(zeta0 + secant)).max()
+    assert r_sec < 1e-2 * r_plain                  # the prediction is much better
+    a = dg._newton(fun, zeta0 + plain, mn, tol_r=1e-13, max_iter=20)
+    b = dg._newton(fun, zeta0 + secant, mn, tol_r=1e-13, max_iter=20)
+    assert a[3] and b[3] and b[2] < a[2]
+    assert np.abs(a[0] - b[0]).max() <= 1e-9
+
+
+def test_bad_prediction_falls_back(solved):
+    """A direction change turns the predictor off; a poisoned prediction is tried, found
+    worse than the projected start, and the step is made from the projected start."""
+    st = solved
+    v = st.n_vertices // 2 + 7
+    d = np.zeros((st.n_vertices, 3))
+    d[v] = 0.01 * st.ref_length * np.array([0.2, 0.9, -0.4])
+    for _ in range(4):
+        st = drag_step(st, d).state
+    mn = _cached(st)
+    d2 = np.zeros_like(d)
+    d2[v] = 0.01 * st.ref_length * np.array([0.9, -0.2, 0.4])    # another direction
+    _, secant = dg._DragPath.predict(mn, _delta0(st, d2), dg._translation_pattern(d2),
+                                     st.ref_length)
+    assert secant is None
+    for _ in range(3):
+        st = drag_step(st, d).state
+    store = mn._drag_path["secant"]
+    mn._drag_path["secant"] = (store[0], store[1], [h + 1e-2 for h in store[2]])
+    r = drag_step(st, d)
+    assert r.success and r.residual <= TOL and not r.refactorized
+    assert 2 <= r.nit <= 4                         # the projected start's usual count
