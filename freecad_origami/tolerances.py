@@ -554,9 +554,6 @@ DRAG_PATTERN_REL = 1e-12
 #: previous step's (cosine ≥ 0.99): beyond, the previous correction predicts the new one
 #: worse than the projection alone
 DRAG_SECANT_COS = 0.99
-#: two drag steps of one selection are "equal" (the secant predictor then extrapolates the
-#: correction linearly over the last two) when their vectors differ by at most 1 %
-DRAG_SECANT_SAME_STEP = 1e-2
 #: a drag path's secant start with a residual under this times the step's tolerance is taken
 #: without evaluating the plain (projected) start: one chord correction (≈ 10⁻²–10⁻³
 #: contraction) brings it under the tolerance

@@ -497,8 +497,10 @@ def _translation_pattern(d0):
     return key, w, v
 
 
-#: polynomial extrapolation of the next value from the last 1, 2, 3 (newest first)
-_EXTRAPOLATION = {1: (1.0,), 2: (2.0, -1.0), 3: (3.0, -3.0, 1.0)}
+#: corrections of the last steps a drag path's secant predictor extrapolates from
+_HISTORY = 3
+#: larger extrapolation weights mean nodes too close together: use fewer
+_MAX_WEIGHT = 50.0
 
 
 class _DragPath:
@@ -556,30 +558,54 @@ class _DragPath:
         sec = st["secant"]
         if sec is None or sec[0] != key:
             return step, None
-        v_prev, hist = sec[1], sec[2]
+        v_prev, t_next, hist = sec[1], sec[2], sec[3]
         cos = float(v @ v_prev) / (np.linalg.norm(v) * np.linalg.norm(v_prev))
         if cos < tol.DRAG_SECANT_COS:
             return step, None
-        if np.abs(v - v_prev).max() <= tol.DRAG_SECANT_SAME_STEP * np.abs(v).max():
-            # equal steps: the correction changes smoothly with the factor's age (the chord
-            # term (C(ζ₀) − C_f) Δ grows with it): extrapolate the last ≤ 3 polynomially
-            coef = _EXTRAPOLATION[len(hist)]
-            return step, step + sum(c * h for c, h in zip(coef, hist))
-        return step, step + (float(v @ v) / float(v_prev @ v_prev)) * hist[0]
+        lam = _extrapolation_weights([(t, sl) for t, sl, _ in hist], t_next,
+                                     float(np.linalg.norm(v)))
+        return step, step + sum(c * h[2] for c, h in zip(lam, hist))
 
     @classmethod
     def remember(cls, mn, pattern, correction):
-        """Keep the corrector's total correction of an accepted step for the next one."""
+        """Keep the corrector's total correction of an accepted step for the next ones."""
         if pattern is None or not isinstance(mn, MinNormSolver) or mn.m == 0:
             return
         st = cls._store(mn)
         sec = st["secant"]
-        hist = [correction]
+        v = pattern[2]
+        s_now = float(np.linalg.norm(v))
+        hist, t = [], 0.0
         if sec is not None and sec[0] == pattern[0]:
-            v0, v1 = sec[1], pattern[2]
-            if np.abs(v1 - v0).max() <= tol.DRAG_SECANT_SAME_STEP * np.abs(v1).max():
-                hist += sec[2][:len(_EXTRAPOLATION) - 1]
-        st["secant"] = (pattern[0], pattern[2].copy(), hist)
+            cos = float(v @ sec[1]) / (s_now * np.linalg.norm(sec[1]))
+            if cos >= tol.DRAG_SECANT_COS:
+                hist, t = sec[3][:_HISTORY - 1], sec[2]
+        st["secant"] = (pattern[0], v.copy(), t + s_now, [(t, s_now, correction)] + hist)
+
+
+def _extrapolation_weights(nodes, t_next, s_next):
+    """Weights λ_i (newest first): Σ λ_i c_i predicts the next step's correction from the
+    last ones, c_i made at drag distance t_i (the start of step i along the path) with step
+    length s_i. Model: c = s · p(t) with p the polynomial of degree n − 1 through the n ≥ 2
+    last steps (the chord term (C(ζ₀) − C_f) Δ is proportional to the step and grows with the
+    distance from the factor's state); from one step c = (s/s₁)² c₁ (the second-order term
+    alone). Equal steps give the usual extrapolation weights (2, −1) and (3, −3, 1). Falls
+    back to fewer steps when the weights come out large (nodes too close together)."""
+    n = len(nodes)
+    while n >= 2:
+        tau = np.array([(t - t_next) / s_next for t, _ in nodes[:n]])
+        sig = np.array([sl / s_next for _, sl in nodes[:n]])
+        Phi = np.array([sig * tau ** j for j in range(n)])
+        rhs = np.zeros(n)
+        rhs[0] = 1.0                       # at the next step: σ = 1, τ = 0
+        try:
+            lam = np.linalg.solve(Phi, rhs)
+        except np.linalg.LinAlgError:
+            lam = None
+        if lam is not None and np.all(np.isfinite(lam)) and np.abs(lam).max() <= _MAX_WEIGHT:
+            return lam
+        n -= 1
+    return np.array([(s_next / nodes[0][1]) ** 2])
 
 
 def _step_guards(state, z, V3, min_edge_rel):

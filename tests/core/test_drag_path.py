@@ -29,6 +29,20 @@ def _delta0(st, d):
     return out
 
 
+def test_extrapolation_weights():
+    # equal steps: the usual polynomial extrapolation; one step: the squared step ratio
+    assert np.allclose(dg._extrapolation_weights([(2, 1), (1, 1), (0, 1)], 3, 1), [3, -3, 1])
+    assert np.allclose(dg._extrapolation_weights([(1, 1), (0, 1)], 2, 1), [2, -1])
+    assert np.allclose(dg._extrapolation_weights([(0, 1)], 1, 2), [4])
+    # c = s·p(t) is reproduced exactly for p of degree ≤ n − 1 on unequal steps
+    nodes = [(1.7, 0.9), (0.6, 1.1), (0.0, 0.6)]
+    p = lambda t: 0.3 - 1.2 * t + 0.5 * t * t
+    lam = dg._extrapolation_weights(nodes, 2.6, 1.3)
+    assert abs(sum(l * s * p(t) for l, (t, s) in zip(lam, nodes)) - 1.3 * p(2.6)) < 1e-12
+    # nodes nearly on top of each other: fewer of them
+    assert len(dg._extrapolation_weights([(1.0, 1.0), (1.0 - 1e-9, 1.0)], 2.0, 1.0)) == 1
+
+
 def test_translation_pattern():
     d = np.zeros((6, 3))
     assert dg._translation_pattern(d) is None
@@ -123,8 +137,8 @@ def test_bad_prediction_falls_back(solved):
     assert secant is None
     for _ in range(3):
         st = drag_step(st, d).state
-    store = mn._drag_path["secant"]
-    mn._drag_path["secant"] = (store[0], store[1], [h + 1e-2 for h in store[2]])
+    key, v_prev, t_next, hist = mn._drag_path["secant"]
+    mn._drag_path["secant"] = (key, v_prev, t_next, [(t, s, c + 1e-2) for t, s, c in hist])
     r = drag_step(st, d)
     assert r.success and r.residual <= TOL and not r.refactorized
     assert 2 <= r.nit <= 4                         # the projected start's usual count
