@@ -80,6 +80,7 @@ PLAN = {
     "drag_first": (["miura-folded"], ["snub", "sphere@100"], True),
     "drag_step": (["miura-folded"], ["snub", "sphere@100"], True),
     "drag_path": (["miura-folded"], [], True),
+    "mode_count": (["miura-folded"], ["snub"], True),
     "analysis_modes": (["miura-folded", "sphere"], ["snub"], True),
     "analysis": (["miura-folded", "sphere"], ["snub", "BoxPleatPyramid", "BoxPleatTessellation"],
                  True),
@@ -228,6 +229,31 @@ class Measure:
         return {}
 
 
+class ModeCount(Measure):
+    """The first-order mode count a design's Solve and every drag commit store
+    (``FirstOrderModes``): ``core/weight_nullity.py`` (sparse, with a dense path for small
+    models) at a solved state; the dense reference is ``solver.weight_modes`` (a dense SVD of
+    the normalised ∂F/∂W). The record carries both counts' agreement through ``modes``."""
+
+    def setup(self, surface, load, impl):
+        return {"state": _solved(surface, load), "impl": impl}
+
+    def run(self, ctx):
+        t = time.perf_counter()
+        if ctx["impl"] == "dense":
+            from freecad_origami.core.solver import weight_modes
+            k = int(weight_modes(ctx["state"], dense_limit=10 ** 9)[0])
+        else:
+            from freecad_origami.core.weight_nullity import weight_nullity
+            k = int(weight_nullity(ctx["state"])[0])
+        dt = time.perf_counter() - t
+        ctx["modes"] = k
+        return dt
+
+    def info(self, ctx):
+        return {"modes": ctx.get("modes")}
+
+
 class InitialSolution(Measure):
     def setup(self, surface, load, impl):
         return {"surface": surface, "load": load, "impl": impl}
@@ -307,8 +333,9 @@ class DragStep(DragFirst):
     def setup(self, surface, load, impl):
         ctx = super().setup(surface, load, impl)
         ctx["rng"] = _rng(2)
+        ctx["path"] = _drag_displacement(ctx["state"], _rng(3))   # (drag_path's vector)
         # warm-up: establishes the cached factorisation at a solved state
-        r = self._step(ctx, ctx["state"], _drag_displacement(ctx["state"], ctx["rng"]))
+        r = self._step(ctx, ctx["state"], self._displacement(ctx, ctx["state"]))
         if r.success:
             ctx["state"] = r.state
         ctx["n_ok"] = ctx["n"] = ctx["n_refact"] = 0
@@ -357,17 +384,6 @@ class DragPath(DragStep):
     last one reached, reusing the cached factorisation, and with it the projection block
     and the secant predictor of ``core/drag.py`` (``_DragPath``) where the library has them.
     Median over the path after one warm-up step."""
-
-    def setup(self, surface, load, impl):
-        ctx = DragFirst.setup(self, surface, load, impl)
-        ctx["path"] = _drag_displacement(ctx["state"], _rng(3))
-        r = self._step(ctx, ctx["state"], ctx["path"])
-        if r.success:
-            ctx["state"] = r.state
-        ctx["n_ok"] = ctx["n"] = ctx["n_refact"] = 0
-        ctx["floor"] = []
-        ctx["max_residual"] = 0.0
-        return ctx
 
     def _displacement(self, ctx, st):
         return ctx["path"]
@@ -666,6 +682,7 @@ MEASURES = {
     "drag_first": DragFirst(),
     "drag_step": DragStep(),
     "drag_path": DragPath(),
+    "mode_count": ModeCount(),
     "analysis": Analysis(),
     "analysis_modes": AnalysisModes(),
     "analysis_cpu": AnalysisCPU(),

@@ -300,7 +300,9 @@ class TestPanelDragCost(_DocCase):
             else:
                 ses.cancel()
         self.assertLessEqual(counts[None], 3)   # the panel's limit: the factor is kept
-        self.assertGreaterEqual(counts[4], 6)   # the solver's default refactorises often
+        # the solver's default refactorises more often (≥ 6 of 12 before the drag path's
+        # secant predictor, core/drag.py _DragPath; 4 with it)
+        self.assertGreater(counts[4], counts[None])
 
 
 GOLDEN = os.path.join(os.path.dirname(os.path.abspath(__file__)), "golden_design")
