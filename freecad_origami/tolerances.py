@@ -551,8 +551,8 @@ DRAG_PANEL_CHORD_ITERATIONS = 10
 #: product by at most this times |v|: rounding of the weights only (core/drag.py _DragPath)
 DRAG_PATTERN_REL = 1e-12
 #: the secant predictor of a drag path is used when the step direction is within ≈ 8° of the
-#: previous step's (cosine ≥ 0.99): beyond, the previous correction predicts the new one
-#: worse than the projection alone
+#: previous step's (cosine ≥ 0.99); a choice, not tuned: the corrections are extrapolated
+#: along the path's length only, so a turn starts the history again
 DRAG_SECANT_COS = 0.99
 #: a drag path's secant start with a residual under this times the step's tolerance is taken
 #: without evaluating the plain (projected) start: one chord correction (≈ 10⁻²–10⁻³
