@@ -16,6 +16,7 @@ the largest mismatch over all foldlines.
 from __future__ import annotations
 
 from collections import deque
+from weakref import WeakKeyDictionary
 
 import numpy as np
 
@@ -118,37 +119,80 @@ def reciprocal_figure(surface_or_state, W=None, *, root=0, origin=(0.0, 0.0, 0.0
     uv = surface.foldline_vertices
     fg = surface.foldline_panels
     vec = W[:, None] * (X[uv[:, 0]] - X[uv[:, 1]])
-    F = surface.n_panels
-    # adjacency lists of the dual graph (panel → (neighbour, foldline))
-    order = np.argsort(np.r_[fg[:, 0], fg[:, 1]], kind="stable")
-    src = np.r_[fg[:, 0], fg[:, 1]][order]
-    dst = np.r_[fg[:, 1], fg[:, 0]][order]
-    eid = np.r_[np.arange(len(fl)), np.arange(len(fl))][order]
-    start = np.searchsorted(src, np.arange(F + 1))
-    nodes = np.full((F, 3), np.nan)
-    tree = np.zeros(len(fl), dtype=bool)
-    nodes[root] = np.asarray(origin, dtype=float)
-    queue = deque([root])
-    seen = np.zeros(F, dtype=bool)
-    seen[root] = True
-    while queue:
-        f = queue.popleft()
-        for k in range(start[f], start[f + 1]):
-            g, e = int(dst[k]), int(eid[k])
-            if seen[g]:
-                continue
-            # x'_left − x'_right = vec[e]
-            if fg[e, 0] == f:
-                nodes[g] = nodes[f] - vec[e]
-            else:
-                nodes[g] = nodes[f] + vec[e]
-            seen[g] = True
-            tree[e] = True
-            queue.append(g)
-    if not seen.all():
-        raise InvalidSurfaceError(f"reciprocal_figure: panel {int(np.flatnonzero(~seen)[0])} is "
-                                  f"not connected to panel {root} across foldlines")
+    tree = _dual_tree(surface, int(root))
+    nodes = np.asarray(origin, dtype=float) + tree.offsets(vec)
     segments = np.stack([nodes[fg[:, 0]], nodes[fg[:, 1]]], axis=1)
     mismatch = np.sqrt(((segments[:, 0] - segments[:, 1] - vec) ** 2).sum(axis=1))
-    return ReciprocalFigure(nodes, segments, vec, mismatch, tree, surface)
+    return ReciprocalFigure(nodes, segments, vec, mismatch, tree.in_tree.copy(), surface)
 
+
+
+class _DualTree:
+    """The breadth-first spanning tree of the dual graph from ``root``: topology only, so it
+    is made once per surface (a drag moves X and W, never the panels) and every figure of
+    that surface is then a few vectorised sums.
+
+    Panel g's node is x'_root + the signed foldline vectors along its tree path; the sums
+    are formed by pointer jumping: ``jumps[k][f]`` is the 2^k-th ancestor of f (the root is
+    its own ancestor), so ⌈log₂ depth⌉ passes over all panels give every path sum."""
+
+    def __init__(self, surface, root):
+        fg = surface.foldline_panels
+        E = len(fg)
+        F = surface.n_panels
+        # adjacency lists of the dual graph (panel → (neighbour, foldline))
+        order = np.argsort(np.r_[fg[:, 0], fg[:, 1]], kind="stable")
+        src = np.r_[fg[:, 0], fg[:, 1]][order]
+        dst = np.r_[fg[:, 1], fg[:, 0]][order]
+        eid = np.r_[np.arange(E), np.arange(E)][order]
+        start = np.searchsorted(src, np.arange(F + 1))
+        parent = np.full(F, root, dtype=np.int64)
+        edge = np.zeros(F, dtype=np.int64)
+        sign = np.zeros(F)  # 0 at the root: its offset is zero
+        in_tree = np.zeros(E, dtype=bool)
+        seen = np.zeros(F, dtype=bool)
+        seen[root] = True
+        queue = deque([root])
+        while queue:
+            f = queue.popleft()
+            for k in range(start[f], start[f + 1]):
+                g, e = int(dst[k]), int(eid[k])
+                if seen[g]:
+                    continue
+                # x'_left − x'_right = vec[e]: g is right of e when f is left of it
+                parent[g], edge[g] = f, e
+                sign[g] = -1.0 if fg[e, 0] == f else 1.0
+                seen[g] = True
+                in_tree[e] = True
+                queue.append(g)
+        if not seen.all():
+            raise InvalidSurfaceError(
+                f"reciprocal_figure: panel {int(np.flatnonzero(~seen)[0])} is not connected "
+                f"to panel {root} across foldlines")
+        self.edge, self.sign, self.in_tree = edge, sign, in_tree
+        jumps = []
+        anc = parent
+        while (anc != root).any():
+            jumps.append(anc)
+            anc = anc[anc]
+        self.jumps = jumps
+
+    def offsets(self, vec):
+        """(F, 3) x'_f − x'_root for the foldline vectors ``vec`` (E, 3)."""
+        acc = self.sign[:, None] * vec[self.edge] if len(vec) else \
+            np.zeros((len(self.sign), 3))
+        for anc in self.jumps:
+            acc = acc + acc[anc]
+        return acc
+
+
+#: surface → {root: _DualTree}; dropped with the surface
+_TREES = WeakKeyDictionary()
+
+
+def _dual_tree(surface, root):
+    per_root = _TREES.setdefault(surface, {})
+    tree = per_root.get(root)
+    if tree is None:
+        tree = per_root[root] = _DualTree(surface, root)
+    return tree

@@ -108,3 +108,62 @@ def test_snub_reciprocal_closes():
     rf = reciprocal_figure(res.state)
     assert rf.relative_closure_error <= 1e-10
     assert len(rf.nodes) == 92
+
+
+def _walked_nodes(surface, X, W, root=0):
+    """The figure's nodes by the definition, one panel at a time: a breadth-first walk of
+    the dual graph from ``root`` (placed at 0) sets x'_g = x'_f ∓ w_e (x_u − x_v) across
+    each foldline e it crosses first (x'_left − x'_right = w_e (x_u − x_v)). Also returns
+    the foldlines the walk crossed."""
+    uv, fg = surface.foldline_vertices, surface.foldline_panels
+    vec = np.asarray(W, float)[:, None] * (X[uv[:, 0]] - X[uv[:, 1]])
+    nbr = {f: [] for f in range(surface.n_panels)}
+    for e, (f, g) in enumerate(fg):
+        nbr[int(f)].append((int(g), e))
+        nbr[int(g)].append((int(f), e))
+    nodes = {root: np.zeros(3)}
+    crossed = set()
+    todo = [root]
+    while todo:
+        f = todo.pop(0)
+        for g, e in sorted(nbr[f], key=lambda t: t[1]):
+            if g not in nodes:
+                nodes[g] = nodes[f] - vec[e] if fg[e, 0] == f else nodes[f] + vec[e]
+                crossed.add(e)
+                todo.append(g)
+    return np.array([nodes[f] for f in range(surface.n_panels)]), crossed
+
+
+@pytest.mark.parametrize("nx, ny, root", [(3, 3, 0), (9, 6, 17), (31, 31, 480)])
+def test_nodes_equal_the_panel_by_panel_walk(nx, ny, root):
+    """The figure's path sums (computed once per surface topology, then vectorised: the
+    drag panel redraws it at every mouse move) give the nodes of the walk by definition,
+    on and off a solution, for any root; the spanning tree is a tree of the dual graph."""
+    s = miura_surface(nx, ny)
+    rng = np.random.default_rng(nx)
+    for trial in range(2):
+        X = s.vertices + 0.05 * rng.standard_normal(s.vertices.shape)
+        W = rng.standard_normal(len(s.foldlines))
+        rf = reciprocal_figure(s.with_vertices(X), W, root=root, origin=(1.0, -2.0, 0.5))
+        ref, crossed = _walked_nodes(s, X, W, root)
+        scale = np.abs(ref).max()
+        np.testing.assert_allclose(rf.nodes, ref + [1.0, -2.0, 0.5], atol=1e-12 * scale)
+        assert set(np.flatnonzero(rf.tree)) == crossed
+        assert rf.tree.sum() == s.n_panels - 1
+        # on the tree foldlines the segment is the foldline's vector (to rounding)
+        seg = rf.segments[:, 0] - rf.segments[:, 1]
+        assert np.abs(seg - rf.vectors)[rf.tree].max() <= 1e-12 * scale
+        assert rf.mismatch[~rf.tree].max() > 1e-3  # random W: the loops do not close
+
+
+def test_same_surface_same_tree_new_weights():
+    """The second figure of a surface reuses its spanning tree and still follows the new
+    X and W (a cached figure would not)."""
+    s = miura_surface(4, 4)
+    W = np.ones(len(s.foldlines))
+    a = reciprocal_figure(s, W)
+    b = reciprocal_figure(s, 2.0 * W)
+    np.testing.assert_allclose(b.nodes, 2.0 * a.nodes, atol=1e-12)
+    c = reciprocal_figure(s.with_vertices(1.5 * s.vertices), W)
+    np.testing.assert_allclose(c.nodes, 1.5 * a.nodes, atol=1e-12)
+    assert not np.shares_memory(a.tree, b.tree)
