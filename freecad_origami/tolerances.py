@@ -545,3 +545,8 @@ NULLITY_AMBIGUOUS = 100.0
 #: 5–9 Newton iterations with the cached factor of K; the solver's default limit (4) would
 #: refactorise K for nearly every one (1,024 V: 127 ms against 31 ms CPU per step)
 DRAG_PANEL_CHORD_ITERATIONS = 10
+
+# ---- GUI DRAG AT THE SCREEN'S RATE (guidrag)
+#: Coin stores points as float32: a point read back from an SoMFVec3f equals the float64
+#: one written to this relative precision (float32's 2⁻²⁴ ≈ 6e-8, with room)
+COIN_FLOAT_REL = 1e-6

@@ -518,11 +518,18 @@ class DragSession:
         return float(state.max_residual()) <= self.residual_threshold
 
     @staticmethod
-    def reciprocal_segments(state):
-        """The reciprocal figure of ``state`` (Tachi, Theorem 1) as segment end points
-        (2E, 3): what a live display of the drag draws beside the surface."""
+    def reciprocal(state):
+        """The reciprocal figure of ``state`` (Tachi, Theorem 1): one node per panel, one
+        segment per foldline (panels ``surface.foldline_panels``). Its dual spanning tree
+        is made once per surface, so a live display redraws it at every step for little."""
         from ..core.reciprocal import reciprocal_figure
-        return np.asarray(reciprocal_figure(state).segments, dtype=float).reshape(-1, 3)
+        return reciprocal_figure(state)
+
+    @staticmethod
+    def reciprocal_segments(state):
+        """The reciprocal figure of ``state`` as segment end points (2E, 3)."""
+        return np.asarray(DragSession.reciprocal(state).segments,
+                          dtype=float).reshape(-1, 3)
 
     @property
     def active(self):

@@ -7,7 +7,9 @@
   never inside a Coin callback.
 * :class:`ViewInteraction` — event callbacks (mouse button, mouse move, keyboard) registered
   with ``addEventCallbackPivy``; motion events are coalesced by a single-shot ``QTimer(0)``
-  that keeps only the latest position; every handled event gets ``setHandled()``.
+  that keeps only the latest position (the moves that arrive while a step runs are queued by
+  Qt and delivered together before the timer fires: only the last is handled); every handled
+  event gets ``setHandled()``.
 * helpers: :func:`screen_points` (3D → Coin pixels, bottom-left origin), :func:`nearest_vertex`,
   :func:`view_ray`, :func:`ray_plane`, :func:`ray_line`.
 """
@@ -117,6 +119,12 @@ class MeshOverlay:
         from pivy import coin
         self.root = coin.SoSeparator()
         self.root.setName("OrigamiOverlay")
+        # never hit by Coin's ray picks: the 3D view's preselection picks at every mouse
+        # move (about 3 ms through this overlay at 1,024 vertices); the tools pick vertices
+        # on screen (:func:`nearest_vertex`)
+        unpickable = coin.SoPickStyle()
+        unpickable.style = coin.SoPickStyle.UNPICKABLE
+        self.root.addChild(unpickable)
         self.coords = coin.SoCoordinate3()
         self.root.addChild(self.coords)
         # panels
@@ -175,14 +183,17 @@ class MeshOverlay:
                 s.addChild(ls)
                 group.addChild(s)
             self.line_sets[kind] = ls
-        # all vertices as small markers
+        # all vertices as small dots: GL points (an SoMarkerSet draws one bitmap per point,
+        # which a software OpenGL renders at about 0.1 ms a marker: 1,024 vertices, over
+        # 30 ms of every frame of the drag)
         msep = coin.SoSeparator()
         m = coin.SoMaterial()
         m.diffuseColor.setValue(*marker_rgb)
-        self.markers = coin.SoMarkerSet()
-        self.markers.markerIndex = _marker("CIRCLE_FILLED", 7)
-        msep.addChild(m)
-        msep.addChild(self.markers)
+        dots = coin.SoDrawStyle()
+        dots.pointSize = 5.0
+        self.markers = coin.SoPointSet()
+        for n in (m, dots, self.markers):
+            msep.addChild(n)
         lsep.addChild(msep)
         self.root.addChild(lsep)
         # picked and fixed vertices, drawn on top
@@ -195,20 +206,24 @@ class MeshOverlay:
         self.fixed_coords, self.fixed_markers = _marker_group(top, (0.0, 0.0, 0.0),
                                                               "SQUARE_FILLED")
         self.root.addChild(top)
-        # optional second figure (e.g. the reciprocal figure) with its own coordinates
+        # optional second figure (e.g. the reciprocal figure) with its own coordinates:
+        # segments (two points each, ``set_figure``) or nodes joined by index pairs
+        # (``set_figure_nodes``, a quarter of the points for a reciprocal figure)
         self.figure_coords = None
-        self._figure_lines = -1  # line count last written into figure_lines
+        self._figure_index = None  # the (pairs) index last written into figure_lines
         if figure_rgb is not None:
             gsep = coin.SoSeparator()
             gl = coin.SoLightModel()
             gl.model = coin.SoLightModel.BASE_COLOR
-            gm = coin.SoMaterial()
-            gm.diffuseColor.setValue(*figure_rgb)
+            self.figure_material = coin.SoMaterial()
+            self._figure_rgb = tuple(float(c) for c in figure_rgb)
+            self.figure_material.diffuseColor.setValue(*self._figure_rgb)
+            self.figure_stale = False
             gs = coin.SoDrawStyle()
             gs.lineWidth = max(0.5 * float(line_width), 1.0)
             self.figure_coords = coin.SoCoordinate3()
-            self.figure_lines = coin.SoLineSet()
-            for n in (gl, gm, gs, self.figure_coords, self.figure_lines):
+            self.figure_lines = coin.SoIndexedLineSet()
+            for n in (gl, self.figure_material, gs, self.figure_coords, self.figure_lines):
                 gsep.addChild(n)
             self.root.addChild(gsep)
         self.view = None
@@ -238,13 +253,45 @@ class MeshOverlay:
         if self.figure_coords is None:
             return
         seg = np.asarray(segments, dtype=float).reshape(-1, 3)
-        _set_points(self.figure_coords, seg)
         n = len(seg) // 2
-        if n != self._figure_lines:  # same count during a drag: the line set stays as it is
-            self.figure_lines.numVertices.setNum(n)
-            if n:
-                self.figure_lines.numVertices.setValues(0, n, [2] * n)
-            self._figure_lines = n
+        self._set_figure_index(("segments", n), lambda: np.arange(2 * n).reshape(n, 2))
+        _set_points(self.figure_coords, seg)
+
+    def set_figure_nodes(self, nodes, pairs):
+        """Draw the second figure as (m, 3) ``nodes`` joined by the (k, 2) node index
+        ``pairs``: a moving figure of fixed topology rewrites only its m points."""
+        if self.figure_coords is None:
+            return
+        pairs = np.asarray(pairs, dtype=np.int64).reshape(-1, 2)
+        self._set_figure_index(("nodes", id(pairs), len(pairs)), lambda: pairs, keep=pairs)
+        _set_points(self.figure_coords, nodes)
+
+    def _set_figure_index(self, key, make, keep=None):
+        """Write the line index [a, b, -1, …] when it differs from the last one written
+        (during a drag it stays: only the coordinates change)."""
+        if self._figure_index is not None and self._figure_index[0] == key:
+            return
+        pairs = make()
+        idx = np.column_stack([pairs, np.full(len(pairs), -1)]).ravel().tolist()
+        self.figure_lines.coordIndex.setNum(len(idx))
+        if idx:
+            self.figure_lines.coordIndex.setValues(0, len(idx), idx)
+        self._figure_index = (key, keep)  # keep: the pairs array whose id is in the key
+
+    @property
+    def figure_line_count(self):
+        """Number of lines the second figure draws."""
+        return 0 if self.figure_coords is None else self.figure_lines.coordIndex.getNum() // 3
+
+    def set_figure_stale(self, stale):
+        """Draw the second figure pale (``stale``: it shows an earlier state) or in its
+        colour."""
+        if self.figure_coords is None or bool(stale) == self.figure_stale:
+            return
+        self.figure_stale = bool(stale)
+        c = self._figure_rgb
+        self.figure_material.diffuseColor.setValue(
+            *([0.3 * x + 0.7 for x in c] if stale else c))
 
     # ------------------------------------------------- scene graph (deferred)
     def show(self, view, now=False):
@@ -288,13 +335,34 @@ class MeshOverlay:
 
 
 def _set_points(coords, P):
-    """Write the (n, 3) points ``P`` into the SoCoordinate3 ``coords``: one list conversion
-    (``tolist``, about 8× cheaper than a tuple per point at 1,024 points) and nothing else of
-    the scene graph changes."""
-    P = np.asarray(P, dtype=float).reshape(-1, 3)
-    coords.point.setNum(len(P))
-    if len(P):
-        coords.point.setValues(0, len(P), P.tolist())
+    """Write the (n, 3) points ``P`` into the SoCoordinate3 ``coords`` and change nothing
+    else of the scene graph: the number of points only when it changes, the values straight
+    from the numpy array where pivy takes one (no list of tuples), else from one ``tolist``."""
+    global _NUMPY_FIELDS
+    P = np.ascontiguousarray(P, dtype=float).reshape(-1, 3)
+    field = coords.point
+    if field.getNum() != len(P):
+        field.setNum(len(P))
+    if not len(P):
+        return
+    if _NUMPY_FIELDS:
+        field.setValues(0, len(P), P)
+        return
+    if _NUMPY_FIELDS is None:  # first use: does this pivy read the array right?
+        try:
+            field.setValues(0, len(P), P)
+            back = np.array([tuple(field[i].getValue()) for i in (0, len(P) - 1)])
+            _NUMPY_FIELDS = bool(np.allclose(back, P[[0, -1]], rtol=tol.COIN_FLOAT_REL,
+                                             atol=tol.COIN_FLOAT_REL * np.abs(P).max()))
+        except Exception:  # a pivy without numpy typemaps: the list below
+            _NUMPY_FIELDS = False
+        if _NUMPY_FIELDS:
+            return
+    field.setValues(0, len(P), P.tolist())
+
+
+#: does this pivy take numpy arrays in ``setValues``? (None: not tried yet)
+_NUMPY_FIELDS = None
 
 
 def _marker_group(parent, rgb, kind, size=9):
@@ -341,6 +409,13 @@ class ViewInteraction:
         self.on_release, self.on_escape = on_release, on_escape
         self.dragging = False
         self._latest = None
+        #: motion events received during drags, and how many reached ``on_drag``: the
+        #: difference was dropped (a newer position arrived before the older was handled)
+        self.motion_events = 0
+        self.moves_handled = 0
+        #: positions handled again through :meth:`repeat` (no motion event)
+        self.repeats = 0
+        self._repeat = False  # the queued position is a repeat
         self._timer = QtCore.QTimer()
         self._timer.setSingleShot(True)
         self._timer.setInterval(0)
@@ -421,6 +496,8 @@ class ViewInteraction:
             return
         x, y = cb.getEvent().getPosition().getValue()
         self._latest = (x, y)
+        self._repeat = False
+        self.motion_events += 1
         cb.setHandled()
         if not self._timer.isActive():
             self._timer.start()
@@ -438,7 +515,22 @@ class ViewInteraction:
     def _flush(self):
         pos, self._latest = self._latest, None
         if pos is not None and self.dragging:
+            if self._repeat:
+                self.repeats += 1
+            else:
+                self.moves_handled += 1
+            self._repeat = False
             self.on_drag(*pos)
+
+    def repeat(self, x, y):
+        """Handle Coin pixel (x, y) once more from the event loop, unless a newer position
+        arrives first: a tool that moved only part of the way towards the cursor goes on
+        when the pointer stops."""
+        if self.dragging and self._latest is None:
+            self._latest = (x, y)
+            self._repeat = True
+            if not self._timer.isActive():
+                self._timer.start()
 
     def end_drag(self):
         """End the drag now (the button went up somewhere): the last motion counts, then

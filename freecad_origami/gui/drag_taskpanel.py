@@ -24,6 +24,7 @@ The logic lives in :class:`DragTaskPanel` methods that tests can call (``press``
 """
 from __future__ import annotations
 
+import collections
 import time
 import traceback
 
@@ -50,8 +51,18 @@ HELP_TEXT = (
 PLANES = ("View plane", "X axis", "Y axis", "Z axis", "XY plane", "XZ plane", "YZ plane")
 _AXES = {"X axis": (1, 0, 0), "Y axis": (0, 1, 0), "Z axis": (0, 0, 1)}
 _NORMALS = {"XY plane": (0, 0, 1), "XZ plane": (0, 1, 0), "YZ plane": (1, 0, 0)}
-#: largest model (panels) whose reciprocal figure is redrawn at every drag step
+#: largest model (panels) whose reciprocal figure is redrawn at every drag step; above it the
+#: figure is redrawn at most every :data:`RECIPROCAL_REDRAW_SECONDS` during a drag (drawn
+#: pale, "stale", in between) and from the document on release
 LIVE_RECIPROCAL_PANELS = 3000
+RECIPROCAL_REDRAW_SECONDS = 0.25
+#: a step cut to the session's largest step is followed by another towards the same cursor
+#: position (the pointer may have stopped) while each moves the vertex at least this part
+#: of that largest step, at most :data:`CATCH_UP_STEPS` times per position
+CATCH_UP_PROGRESS = 0.5
+CATCH_UP_STEPS = 40
+#: the phases of one mouse move, in order (see :attr:`DragTaskPanel.move_log`)
+MOVE_PHASES = ("target", "step", "surface", "reciprocal", "readout")
 
 #: the open panel (one at a time), for macros and tests
 ACTIVE = None
@@ -77,6 +88,11 @@ class DragTaskPanel:
         self.selection = []
         #: seconds of the last mouse move's whole handling (step + overlay), None before one
         self.last_move_seconds = None
+        #: the recent mouse moves: {phase: (wall s, CPU s of this thread)} per move, phases
+        #: :data:`MOVE_PHASES` and "move" (all of them)
+        self.move_log = collections.deque(maxlen=4096)
+        self._figure_time = None  # perf_counter of the last live figure redraw in this drag
+        self._catch_up = (None, 0)  # (cursor position, steps taken again towards it)
         self.committed = []  # transaction titles this panel committed (Cancel undoes them)
         self._undo0 = int(self.doc.UndoCount)  # Cancel undoes back to here
         self._writing = False  # the panel itself writes to the document
@@ -205,8 +221,10 @@ class DragTaskPanel:
         lay.addStretch(1)
 
     def _update_readout(self, state, res=None):
-        r = state.max_residual()
-        ok = self.session.satisfied(state)
+        # the step's own residual is the state's (a rejected step reports the unchanged
+        # state's): no second evaluation of every constraint row per mouse move
+        r = float(res.residual) if res is not None else float(state.max_residual())
+        ok = r <= self.session.residual_threshold
         self.residual_label.setText(
             f"{r:.1e} {'✓' if ok else f'(> {self.session.residual_threshold:.0e})'}")
         rank = getattr(res, "rank", None) if res is not None else None
@@ -236,18 +254,32 @@ class DragTaskPanel:
             "Selected: " + (", ".join(str(v) for v in self.selection) if self.selection
                             else "none") + f"   Locked: {len(self.session.fixed)}")
 
-    def _show(self, X, state=None):
+    def _show(self, X, state=None, clock=None):
+        """Show the shape X; with ``state`` (a drag in progress) also its reciprocal figure
+        (every move up to :data:`LIVE_RECIPROCAL_PANELS` panels, else at most every
+        :data:`RECIPROCAL_REDRAW_SECONDS`), without it the document's figure."""
         self.overlay.set_points(X)
         self.overlay.set_selection(self.selection, self.session.fixed)
-        if self.overlay.figure_coords is not None and self._rec_placement is not None:
-            if state is not None and self._live_rec:
-                P = self.session.reciprocal_segments(state)
-            elif state is None:
-                P = np.array([(v.x, v.y, v.z) for v in self.obj.ReciprocalSegments])
-            else:
-                return
-            s, off = self._rec_placement
+        if clock is not None:
+            clock.lap("surface")
+        if self.overlay.figure_coords is None or self._rec_placement is None:
+            return
+        s, off = self._rec_placement
+        if state is None:  # what the document holds
+            P = np.array([(v.x, v.y, v.z) for v in self.obj.ReciprocalSegments])
             self.overlay.set_figure(s * P + off)
+            self.overlay.set_figure_stale(False)
+            self._figure_time = None
+        elif self._live_rec or self._figure_time is None or \
+                time.perf_counter() - self._figure_time >= RECIPROCAL_REDRAW_SECONDS:
+            fig = self.session.reciprocal(state)
+            self.overlay.set_figure_nodes(s * fig.nodes + off, fig.surface.foldline_panels)
+            self.overlay.set_figure_stale(False)
+            self._figure_time = time.perf_counter()
+        else:
+            self.overlay.set_figure_stale(True)
+        if clock is not None:
+            clock.lap("reciprocal")
 
     # --------------------------------------------------------------- options
     def set_locked(self, vertices, locked):
@@ -360,30 +392,67 @@ class DragTaskPanel:
         if not self.session.active:
             return None
         try:
-            t0 = time.perf_counter()
+            clock = _Clock()
             self.last_move_seconds = None
             t = self.target_for(x, y)
+            clock.lap("target")
             if t is None:
                 return None
             res = self.session.step(t)
+            clock.lap("step")
             if res is None:
                 return None
             if res.success:
-                self._show(res.state.X, res.state)
+                self._show(res.state.X, res.state, clock)
             # the whole handling of this move: target, constrained step, overlay update
-            self.last_move_seconds = time.perf_counter() - t0
+            self.last_move_seconds = clock.total()[0]
             self._update_readout(self.session.state, res)
+            clock.lap("readout")
+            self.move_log.append(clock.phases())
+            self._follow(x, y, res)
             return res
         except Exception as exc:
             self._error("drag", exc)
             return None
+
+    def _follow(self, x, y, res):
+        """After a step cut to the largest step: go on towards the same cursor position
+        from the event loop (a newer mouse position replaces it), while the steps make
+        progress."""
+        pos, n = self._catch_up
+        n = n + 1 if pos == (x, y) else 0
+        self._catch_up = ((x, y), n)
+        if not (res.success and self.session.limited) or n >= CATCH_UP_STEPS:
+            return
+        v = self.session.picked[0]
+        moved = float(np.linalg.norm(res.displacement[v]))
+        if moved >= CATCH_UP_PROGRESS * self.session.max_step_rel * res.state.ref_length:
+            self.interaction.repeat(x, y)
+
+    @property
+    def catching_up(self):
+        """True while a repeated step towards the cursor is queued."""
+        return self.session.active and self.interaction._latest is not None \
+            and self.interaction._repeat
+
+    def move_medians(self, skip=1):
+        """{phase: (median wall ms, median CPU ms)} over the logged moves after the first
+        ``skip`` (a drag's first move factorises K); a phase a move skipped counts 0."""
+        log = list(self.move_log)[skip:]
+        out = {}
+        for name in MOVE_PHASES + ("move",):
+            w = [m.get(name, (0.0, 0.0)) for m in log]
+            if w:
+                a = 1e3 * np.array(w)
+                out[name] = (float(np.median(a[:, 0])), float(np.median(a[:, 1])))
+        return out
 
     def release(self, x=None, y=None):
         """Mouse released: commit the drag (deferred out of the Coin callback)."""
         co.defer(self._commit)
 
     def _commit(self):
-        if not self.session.active:
+        if not self.session.active or self._closed:  # (a release deferred past OK/Cancel)
             return
         self._writing = True
         try:
@@ -528,6 +597,29 @@ class DragTaskPanel:
             self._gate = None
         if ACTIVE is self:
             ACTIVE = None
+
+
+class _Clock:
+    """Wall (``perf_counter``) and CPU time of this thread (``thread_time``: what the move
+    costs, whatever else the machine runs) of the phases of one mouse move."""
+
+    def __init__(self):
+        self._w0 = self._w = time.perf_counter()
+        self._c0 = self._c = time.thread_time()
+        self._phases = {}
+
+    def lap(self, name):
+        w, c = time.perf_counter(), time.thread_time()
+        self._phases[name] = (w - self._w, c - self._c)
+        self._w, self._c = w, c
+
+    def total(self):
+        return self._w - self._w0, self._c - self._c0
+
+    def phases(self):
+        out = dict(self._phases)
+        out["move"] = self.total()
+        return out
 
 
 class _NoSelection:

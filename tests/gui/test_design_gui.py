@@ -481,15 +481,27 @@ if __name__ == "__main__":
     unittest.main()
 
 
+@unittest.skipUnless(shutil.which("xdotool") and os.environ.get("DISPLAY"),
+                     "xdotool or DISPLAY missing")
 class TestDragTiming(unittest.TestCase):
     """Issue 16: the drag panel's read-out shows the step time, and the whole handling of a
-    mouse move (target, constrained step, overlay update) on a 1,024-vertex folded Miura is
-    measured here through real mouse events and printed — not asserted: the GUI tier runs on
-    a shared machine, and a timed assertion would test the machine's load."""
+    mouse move (target, constrained step, overlay update, read-out) on a 1,024-vertex folded
+    Miura is measured here through real pointer input (xdotool: the X server sends the
+    motion events, 60 a second, as a user's mouse does) and printed per phase — not
+    asserted: the GUI tier runs on a shared machine, and a timed assertion would test the
+    machine's load. What is asserted: moves that arrive while a step runs are dropped (only
+    the latest is handled), the overlay shows the session's state and its reciprocal
+    figure after every move, the document is not touched during the drag, and the release
+    is one undo step after which the screen shows the document."""
+
+    BATCH = 60        # pointer moves per xdotool run (one second at 60 a second)
+    MAX_BATCHES = 8
+    MIN_MOVES = 12    # handled moves wanted for the medians
 
     def setUp(self):
-        FreeCADGui.activateWorkbench("OrigamiWorkbench")
-        _settle()
+        import test_workflow_gui as wf
+        self.wf = wf
+        wf._open_workbench_window()
         self.doc = FreeCAD.newDocument("OrigamiDragTiming")
         from freecad_origami.app import api, design_object as do
         from freecad_origami.core.design import DesignState
@@ -507,14 +519,20 @@ class TestDragTiming(unittest.TestCase):
         _settle(5)
 
     def tearDown(self):
+        from freecad_origami.gui import drag_taskpanel
+        panel = drag_taskpanel.ACTIVE
+        if panel is not None and panel.session.active:  # a failed test left the button down
+            self.wf._xdo("mouseup", 1)
+            self.wf._until(lambda: not panel.session.active, 100)
         if FreeCADGui.Control.activeDialog():
             FreeCADGui.Control.closeDialog()
         _settle()
         FreeCAD.closeDocument(self.doc.Name)
 
     def test_mouse_move_time_at_1024_vertices(self):
+        import time
         from freecad_origami.gui import drag_taskpanel
-        obj = self.obj
+        wf, obj = self.wf, self.obj
         self.assertEqual(len(obj.Vertices), 1024)
         self.assertLessEqual(obj.Residual, TOL)
         FreeCADGui.Selection.clearSelection()
@@ -527,45 +545,116 @@ class TestDragTiming(unittest.TestCase):
         view = FreeCADGui.getDocument(self.doc.Name).ActiveView
         view.viewIsometric()
         view.fitAll()
-        _settle(10)
+        wf._pump(10)
         gl = _gl_widget()
         picked = _pick_vertex(obj, view, candidates=64)
         self.assertIsNotNone(picked, "no vertex in the middle of the view")
         v, (sx, sy) = picked
-        qx, qy = _to_widget(view, gl, sx, sy)
-        _mouse(gl, "press", qx, qy)
-        _settle(3)
-        self.assertTrue(panel.session.active, "the press did not pick a vertex")
-        moves = []
-        for k in range(1, 21):
-            _mouse(gl, "move", qx + 2 * k, qy - k)
-            _settle(1)
-            if panel.last_move_seconds is not None:
-                moves.append(panel.last_move_seconds)
-                text = panel.time_label.text()
-        self.assertGreaterEqual(len(moves), 10, "too few mouse moves reached the panel")
+        x0, y0 = wf._global(gl, *_to_widget(view, gl, sx, sy))
+        X_doc, n_undo = _X(obj), self.doc.UndoCount
+        rec_doc = np.array([(p.x, p.y, p.z) for p in obj.ReciprocalSegments])
+        wf._xdo("mousemove", "--sync", x0, y0)
+        wf._pump(5)
+        wf._xdo("mousedown", 1)
+        self.assertTrue(wf._until(lambda: panel.session.active, 200),
+                        "the press did not pick a vertex")
+        inter = panel.interaction
+        events0, handled0, repeats0 = inter.motion_events, inter.moves_handled, inter.repeats
+        # the pointer moves 60 times a second, to and fro along a short line, whatever
+        # FreeCAD does meanwhile (xdotool sleeps between the moves; FreeCAD runs its event
+        # loop here), in batches until enough moves were handled (a loaded machine handles
+        # fewer a second)
+        t_start = time.perf_counter()
+        k = 0
+        for batch in range(self.MAX_BATCHES):
+            chain = []
+            for _ in range(self.BATCH):
+                k += 1
+                a = k % 80 if k % 160 < 80 else 80 - k % 80  # 0 … 80 … 0 px
+                chain += ["mousemove", x0 + 2 * a, y0 - a, "sleep", "0.016"]
+            mover = subprocess.Popen([shutil.which("xdotool")] + [str(c) for c in chain],
+                                     stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            while mover.poll() is None:
+                _settle(1)
+                time.sleep(0.001)
+            self.assertEqual(mover.returncode, 0)
+            if len(panel.move_log) >= self.MIN_MOVES:
+                break
+        wf._pump(20)
+        # a step cut to the largest step goes on towards the pointer after it stopped
+        self.assertTrue(wf._until(lambda: not panel.catching_up, 400), "no end of catch-up")
+        seconds = time.perf_counter() - t_start
+        events = inter.motion_events - events0
+        handled = inter.moves_handled - handled0
+        repeats = inter.repeats - repeats0
+        moves = [m["move"][0] for m in panel.move_log]
+        text = panel.time_label.text()
+        phases = panel.move_medians()
+        ms = 1e3 * np.array(moves)
+        per = ", ".join(f"{name} {w:.2f}/{c:.2f}" for name, (w, c) in phases.items())
+        print(f"\ndrag at 1,024 vertices, xdotool at 60 Hz, {k} pointer moves in "
+              f"{seconds:.2f} s: {events} "
+              f"motion events reached the view (Qt merges those queued while FreeCAD is "
+              f"busy), {handled} handled ({events - handled} dropped while a step "
+              f"ran) and {repeats} steps more towards a pointer that had stopped, "
+              f"{(handled + repeats) / seconds:.0f} steps/s; first move {ms[0]:.0f} ms, then "
+              f"whole move median {np.median(ms[1:]):.1f} ms (min {ms[1:].min():.1f}, max "
+              f"{ms[1:].max():.1f}); per-phase medians, wall/CPU ms: {per}; read-out of the "
+              f"last: {text!r}; load average {os.getloadavg()[0]:.1f}", flush=True)
+        self.assertGreaterEqual(len(moves), self.MIN_MOVES, "too few mouse moves reached the "
+                                                              "panel")
+        # every handled position was a motion event; the others were dropped as newer ones
+        # arrived, and the last position was handled (the vertex follows to the end)
+        self.assertLessEqual(handled, events)
+        self.assertEqual(len(panel.move_log), handled + repeats)
+        self.assertIsNone(inter._latest, "a motion event was left unhandled")
         # the read-out shows this move's step time and the whole move's, in ms
         self.assertIn("ms (whole move", text)
         shown_step, shown_move = (float(t.split()[0]) for t in
                                   text.replace("(whole move", "|").split("|"))
         self.assertLessEqual(shown_step, shown_move + 0.05)   # the step is part of the move
-        self.assertAlmostEqual(shown_move, 1e3 * moves[-1], delta=0.051)
-        self.assertLessEqual(panel.session.state.max_residual(), TOL)
+        self.assertAlmostEqual(shown_move, 1e3 * panel.last_move_seconds, delta=0.051)
+        st = panel.session.state
+        self.assertLessEqual(st.max_residual(), TOL)
+        self.assertGreater(np.abs(st.X - X_doc).max(), 0.0, "the drag did not move")
         # the overlay shows the session's state: its coordinates, and the reciprocal figure
-        # of that state with one two-point line per foldline
+        # of that state, one line per foldline between the nodes of its two panels
         ov = panel.overlay
         P = np.array([tuple(p) for p in ov.coords.point.getValues()])
-        np.testing.assert_allclose(P, panel.session.state.X, atol=1e-5)  # (Coin's float32)
-        if panel._live_rec and ov.figure_coords is not None:
-            n_fold = len(panel.session.state.surface.foldlines)
-            self.assertEqual(ov.figure_lines.numVertices.getNum(), n_fold)
-            self.assertEqual(ov.figure_coords.point.getNum(), 2 * n_fold)
-        panel.escape()   # the shape before the drag back, nothing written (no commit)
-        _settle(5)
-        self.assertFalse(panel.session.active)
-        ms = 1e3 * np.array(moves)
-        # the first move of a drag factorises K (a new drag session starts a new state)
-        print(f"\ndrag at 1,024 vertices, {len(ms)} mouse moves: first {ms[0]:.0f} ms, then "
-              f"whole move median {np.median(ms[1:]):.1f} ms (min {ms[1:].min():.1f}, max "
-              f"{ms[1:].max():.1f}); read-out of the last: {text!r}; load average "
-              f"{os.getloadavg()[0]:.1f}")
+        np.testing.assert_allclose(P, st.X, atol=1e-5)  # (Coin's float32)
+        self.assertTrue(panel._live_rec)
+        n_fold = len(st.surface.foldlines)
+        self.assertEqual(ov.figure_line_count, n_fold)
+        nodes = np.array([tuple(p) for p in ov.figure_coords.point.getValues()])
+        idx = np.array(ov.figure_lines.coordIndex.getValues()).reshape(-1, 3)
+        from freecad_origami.core.reciprocal import reciprocal_figure
+        s_, off = panel._rec_placement
+        want = s_ * reciprocal_figure(st).segments + off
+        scale = np.abs(want).max()
+        np.testing.assert_allclose(nodes[idx[:, :2]], want, atol=1e-5 * scale)
+        self.assertFalse(ov.figure_stale)
+        # nothing reached the document during the drag
+        np.testing.assert_array_equal(_X(obj), X_doc)
+        self.assertEqual(self.doc.UndoCount, n_undo)
+        X_drag = st.X.copy()
+        wf._xdo("mouseup", 1)
+        self.assertTrue(wf._until(lambda: not panel.session.active, 200), "no release")
+        wf._pump(5)
+        # the release: one undo step, the document holds the dragged shape, the overlay
+        # shows the document (its vertices and its stored reciprocal figure)
+        self.assertEqual(self.doc.UndoCount, n_undo + 1)
+        np.testing.assert_allclose(_X(obj), X_drag, atol=1e-9)
+        np.testing.assert_allclose(np.array([tuple(p) for p in ov.coords.point.getValues()]),
+                                   _X(obj), atol=1e-5)
+        rec = np.array([(p.x, p.y, p.z) for p in obj.ReciprocalSegments])
+        fig = np.array([tuple(p) for p in ov.figure_coords.point.getValues()])
+        np.testing.assert_allclose(fig, s_ * rec + off, atol=1e-5 * scale)
+        self.assertGreater(np.abs(rec - rec_doc).max(), 0.0)
+        # Undo: the document and the screen hold the shape before the drag again
+        self.doc.undo()
+        wf._pump(10)
+        np.testing.assert_allclose(_X(obj), X_doc, atol=1e-12)
+        np.testing.assert_allclose(np.array([tuple(p) for p in ov.coords.point.getValues()]),
+                                   X_doc, atol=1e-5)
+        fig = np.array([tuple(p) for p in ov.figure_coords.point.getValues()])
+        np.testing.assert_allclose(fig, s_ * rec_doc + off, atol=1e-5 * scale)
