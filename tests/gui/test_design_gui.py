@@ -477,6 +477,74 @@ class TestDesignGui(unittest.TestCase):
         self.assertFalse(FreeCADGui.Control.activeDialog())
 
 
+    def test_8_reciprocal_figure_above_the_live_limit_is_stale_until_redrawn(self):
+        """A model above LIVE_RECIPROCAL_PANELS redraws its reciprocal figure at most every
+        RECIPROCAL_REDRAW_SECONDS during a drag: in between the figure shows an earlier
+        state, drawn pale; the release shows the document's figure in its colour."""
+        from freecad_origami.core.reciprocal import reciprocal_figure
+        from freecad_origami.gui import drag_taskpanel
+        obj, panel = self._open_panel()
+        every = drag_taskpanel.RECIPROCAL_REDRAW_SECONDS
+        ov = panel.overlay
+
+        def figure():
+            nodes = np.array([tuple(p) for p in ov.figure_coords.point.getValues()])
+            idx = np.array(ov.figure_lines.coordIndex.getValues()).reshape(-1, 3)
+            return nodes[idx[:, :2]]
+
+        try:
+            panel._live_rec = False  # this snub's 92 panels stand for a large model
+            drag_taskpanel.RECIPROCAL_REDRAW_SECONDS = 3600.0
+            view = FreeCADGui.getDocument(self.doc.Name).ActiveView
+            view.viewIsometric()
+            view.fitAll()
+            _settle(5)
+            v, (sx, sy) = self._pick_vertex(obj, view)
+            self.assertTrue(panel.press(sx, sy))
+            s_, off = panel._rec_placement
+            pos = [sx, sy]
+
+            def move():
+                """One successful drag step a few pixels on (whichever way the snub
+                lets the vertex go: earlier tests fold some hinges close to 180°)."""
+                for dx, dy in ((6, 4), (-6, -4), (6, -4), (-6, 4), (3, 2), (-3, -2)):
+                    res = panel.drag(pos[0] + dx, pos[1] + dy)
+                    if res is not None and res.success:
+                        pos[:] = [pos[0] + dx, pos[1] + dy]
+                        return res
+                self.fail(f"no drag step succeeded from {pos}: {panel.message_label.text()}")
+
+            res = move()  # the first move draws the figure
+            first = s_ * reciprocal_figure(res.state).segments + off
+            scale = np.abs(first).max()
+            np.testing.assert_allclose(figure(), first, atol=1e-5 * scale)
+            self.assertFalse(ov.figure_stale)
+            res2 = move()  # within the interval: stale, pale
+            self.assertGreater(np.abs(res2.state.X - res.state.X).max(), 0.0)
+            np.testing.assert_allclose(figure(), first, atol=1e-5 * scale)
+            self.assertTrue(ov.figure_stale)
+            drag_taskpanel.RECIPROCAL_REDRAW_SECONDS = 0.0  # the interval is over
+            res3 = move()
+            np.testing.assert_allclose(
+                figure(), s_ * reciprocal_figure(res3.state).segments + off,
+                atol=1e-5 * scale)
+            self.assertFalse(ov.figure_stale)
+            drag_taskpanel.RECIPROCAL_REDRAW_SECONDS = 3600.0
+            move()
+            self.assertTrue(ov.figure_stale)
+            panel._commit()  # the release: the document's figure, in its colour
+            rec = np.array([(p.x, p.y, p.z) for p in obj.ReciprocalSegments]).reshape(-1, 2, 3)
+            np.testing.assert_allclose(figure(), s_ * rec + off, atol=1e-5 * scale)
+            self.assertFalse(ov.figure_stale)
+            self.doc.undo()
+            _settle(5)
+        finally:
+            drag_taskpanel.RECIPROCAL_REDRAW_SECONDS = every
+            panel.accept()
+            _settle(5)
+        self.assertFalse(FreeCADGui.Control.activeDialog())
+
+
 if __name__ == "__main__":
     unittest.main()
 
