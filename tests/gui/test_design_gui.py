@@ -2,7 +2,8 @@
 
 Run by ``tests/gui/run.sh`` (the driver runs ``test_gui`` and this module). Real mouse events
 (QMouseEvent via QApplication.sendEvent to the 3D view's OpenGL widget) drag a vertex of the
-shaky snub dodecahedron. Screenshots: ``shaky_snub.png`` (the design and its reciprocal
+shaky snub dodecahedron; ``TestDragTiming`` drags a 1,024-vertex Miura with real pointer input
+through the X server (xdotool) and prints the per-phase times of the mouse moves. Screenshots: ``shaky_snub.png`` (the design and its reciprocal
 figure), ``drag_window.png`` (the whole window with the drag task panel open).
 """
 import os
