@@ -262,8 +262,11 @@ class MeshOverlay:
         ``pairs``: a moving figure of fixed topology rewrites only its m points."""
         if self.figure_coords is None:
             return
-        pairs = np.asarray(pairs, dtype=np.int64).reshape(-1, 2)
-        self._set_figure_index(("nodes", id(pairs), len(pairs)), lambda: pairs, keep=pairs)
+        # the same pairs object (a surface's cached foldline_panels) means the same index:
+        # the key holds its id, and the object is kept so the id stays its own
+        self._set_figure_index(
+            ("nodes", id(pairs), len(pairs)),
+            lambda: np.asarray(pairs, dtype=np.int64).reshape(-1, 2), keep=pairs)
         _set_points(self.figure_coords, nodes)
 
     def _set_figure_index(self, key, make, keep=None):

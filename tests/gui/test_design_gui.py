@@ -629,6 +629,13 @@ class TestDragTiming(unittest.TestCase):
                         "the press did not pick a vertex")
         inter = panel.interaction
         events0, handled0, repeats0 = inter.motion_events, inter.moves_handled, inter.repeats
+        # the figure's line index is written once (document segments → the nodes of the
+        # moving figure), never again while the drag runs: a sensor counts its changes
+        from pivy import coin
+        index_writes = []
+        sensor = coin.SoFieldSensor(lambda data, sensor: index_writes.append(1), None)
+        sensor.setPriority(0)  # immediate: every write counts, not one per event loop round
+        sensor.attach(panel.overlay.figure_lines.coordIndex)
         # the pointer moves 60 times a second, to and fro along a short line, whatever
         # FreeCAD does meanwhile (xdotool sleeps between the moves; FreeCAD runs its event
         # loop here), in batches until enough moves were handled (a loaded machine handles
@@ -702,6 +709,9 @@ class TestDragTiming(unittest.TestCase):
         scale = np.abs(want).max()
         np.testing.assert_allclose(nodes[idx[:, :2]], want, atol=1e-5 * scale)
         self.assertFalse(ov.figure_stale)
+        sensor.detach()
+        self.assertLessEqual(len(index_writes), 2, "the figure's index was rewritten "
+                                                   "during the drag")  # (setNum, setValues)
         # nothing reached the document during the drag
         np.testing.assert_array_equal(_X(obj), X_doc)
         self.assertEqual(self.doc.UndoCount, n_undo)
