@@ -558,3 +558,8 @@ DRAG_SECANT_COS = 0.99
 #: without evaluating the plain (projected) start: one chord correction (≈ 10⁻²–10⁻³
 #: contraction) brings it under the tolerance
 DRAG_SECANT_GOOD = 100.0
+
+# ---- GUI DRAG AT THE SCREEN'S RATE (guidrag)
+#: Coin stores points as float32: a point read back from an SoMFVec3f equals the float64
+#: one written to this relative precision (float32's 2⁻²⁴ ≈ 6e-8, with room)
+COIN_FLOAT_REL = 1e-6
