@@ -12,6 +12,7 @@ analyze FILE [--json] [--snap] [--max-seconds S]  modes, self-stresses, classifi
 fold FILE --to DEG --frames N [--out OUT.fold] [--gif M.gif]   rigid folding: file_frames, GIF
 pattern KIND [--PARAM VALUE …] --out F.fold    a parametric pattern; pattern --list: the kinds
 render FILE --out PIC.png                  a picture with M/V colours (+ reciprocal figure)
+       [--target FACE.step [--target-face N]]
 export FILE [--dxf D] [--svg S] [--step P] [--fit MM] [--thickness T] …  crease patterns, solids
 demo [--out DIR]                           the main job: every built-in example and shared file
 
@@ -720,8 +721,16 @@ def _add_pattern_parser(sub, parameters=True):
 # --------------------------------------------------------- pictures (issue #17)
 def _cmd_render(args):
     from .io.render import render_file
-    render_file(args.file, args.out, frame=args.frame)
-    print(f"rendered {args.file} -> {args.out}")
+    target = None
+    if args.target is None and args.target_face is not None:
+        raise OrigamiError("--target-face needs --target FACE.step")
+    if args.target is not None:
+        from .io.target import read_target
+        target = read_target(args.target, face=args.target_face)   # bad target: no picture
+    render_file(args.file, args.out, frame=args.frame,
+                target=None if target is None else (target.vertices, target.triangles))
+    print(f"rendered {args.file}" + (f" with {target.name}" if target is not None else "")
+          + f" -> {args.out}")
     return 0
 
 
@@ -731,6 +740,11 @@ def _add_render_parser(sub):
     s.add_argument("file")
     s.add_argument("--out", required=True, help="the picture (.png)")
     s.add_argument("--frame", type=int, default=None)
+    s.add_argument("--target", default=None,
+                   help="draw the face(s) of a STEP or BREP file faintly behind the surface "
+                        "(the target of a fit: design --target)")
+    s.add_argument("--target-face", dest="target_face", type=int, default=None, metavar="N",
+                   help="with --target: only face N (0-based) of the file")
     s.set_defaults(func=_cmd_render)
     _OUTPUTS["render"] = [("--out", "out", (".png",))]
     _INPUTS["render"] = "file"

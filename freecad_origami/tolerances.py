@@ -545,3 +545,9 @@ NULLITY_AMBIGUOUS = 100.0
 #: 5–9 Newton iterations with the cached factor of K; the solver's default limit (4) would
 #: refactorise K for nearly every one (1,024 V: 127 ms against 31 ms CPU per step)
 DRAG_PANEL_CHORD_ITERATIONS = 10
+
+# ---- FIT TIME LIMIT (mendcore)
+#: mesh targets: most (point, sample) or (point, triangle) pairs handled at once by
+#: closest_points; 100 points near the centre of a 32,000-triangle sphere made 19 M pairs
+#: in one go (3.2 CPU s and 300 MB per call); in chunks of this the memory stays ~100 MB
+TARGET_PAIRS_CHUNK = 1_000_000

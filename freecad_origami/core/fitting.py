@@ -45,9 +45,10 @@ from ..results import Result
 from .constraints import DesignError
 from .design import DesignState
 from .recipes import Design, recipe_options
-from .solver import drag_step, initial_solution, weight_modes
+from .solver import drag_step, initial_solution
 from .surface import Surface
 from .targets import check_target
+from .weight_nullity import weight_nullity
 
 __all__ = ["FitResult", "fit_to_target", "is_quad_mesh", "fitting_state", "fitting_options",
            "design_for_fitting", "fitted_design", "target_distances"]
@@ -157,10 +158,8 @@ def fitting_options(surface):
     return recipe_options(surface)
 
 
-def design_for_fitting(surface, *, name=None, **solve_kw):
-    """A :class:`~freecad_origami.core.recipes.Design` of the folded ``surface`` with the
-    constraints a fit keeps (:func:`fitting_state`), solved by the initial solution."""
-    label = name or surface.name or "the surface"
+def _solve_for_fitting(surface, label, solve_kw):
+    """(options, SolveResult) of the initial solution of ``surface`` with the fit's constraints."""
     if surface.is_flat:
         raise DesignError(f"{label} is flat: a flat state cannot bend onto a target; fold it "
                           f"first (e.g. the pattern's fold parameter or `fold FILE --to DEG`)")
@@ -171,10 +170,18 @@ def design_for_fitting(surface, *, name=None, **solve_kw):
         raise SolverError(f"fitting {label}: its constraints "
                           f"({', '.join(state.constraint_dict())}) cannot be met near it: "
                           f"{res.message}")
+    return opts, res
+
+
+def design_for_fitting(surface, *, name=None, **solve_kw):
+    """A :class:`~freecad_origami.core.recipes.Design` of the folded ``surface`` with the
+    constraints a fit keeps (:func:`fitting_state`), solved by the initial solution, with its
+    first-order mode count."""
+    opts, res = _solve_for_fitting(surface, name or surface.name or "the surface", solve_kw)
     d = Design(name=name or surface.name or "design", source=surface, state=res.state,
                result=res, options=opts)
     if surface.n_vertices <= TOL.FIT_MODES_MAX_VERTICES:
-        k, _, _, gap = weight_modes(res.state)
+        k, gap = weight_nullity(res.state)       # weight_modes' count, no dense SVD
         d.first_order_modes, d.mode_gap = int(k), float(gap)
     return d
 
@@ -186,8 +193,9 @@ def fitting_state(surface, **solve_kw):
     4): Eq. 11 + planarity + developability + flat-foldability at every interior vertex (paper
     §5). Any other surface: its recipe's constraints. Raises
     :class:`~freecad_origami.errors.DesignError` for a flat surface and
-    :class:`~freecad_origami.errors.SolverError` when the constraints cannot be met near it."""
-    return design_for_fitting(surface, **solve_kw).state
+    :class:`~freecad_origami.errors.SolverError` when the constraints cannot be met near it.
+    The first-order modes are not counted (:func:`design_for_fitting` does)."""
+    return _solve_for_fitting(surface, surface.name or "the surface", solve_kw)[1].state
 
 
 def fitted_design(design, fit):
@@ -196,7 +204,7 @@ def fitted_design(design, fit):
     out = Design(name=design.name, source=design.source, state=fit.state,
                  result=design.result, options=dict(design.options))
     if fit.state.n_vertices <= TOL.FIT_MODES_MAX_VERTICES:
-        k, _, _, gap = weight_modes(fit.state)
+        k, gap = weight_nullity(fit.state)
         out.first_order_modes, out.mode_gap = int(k), float(gap)
     return out
 
@@ -235,14 +243,19 @@ def _kabsch(P, Q):
     return R, cq - R @ cp
 
 
-def _rigid_align(state, target, fp, iterations=TOL.FIT_ALIGN_ITERATIONS):
-    """The state moved rigidly by iterated closest points (of the fit points ``fp``), or
-    ``state`` when that does not help or would break a constraint that is not rigid-motion
-    invariant."""
+def _rigid_align(state, target, fp, iterations=TOL.FIT_ALIGN_ITERATIONS, deadline=None):
+    """(state, aligned, out of time): the state moved rigidly by iterated closest points (of
+    the fit points ``fp``), or ``state`` when that does not help or would break a constraint
+    that is not rigid-motion invariant. Stops at the CPU time ``deadline``
+    (``time.process_time()``) with the best alignment so far."""
     X = state.X.copy()
     rms0 = target_distances(target, fp.points(X))[1]
     best, best_rms = None, rms0
+    late = False
     for _ in range(iterations):
+        if deadline is not None and time.process_time() > deadline:
+            late = True
+            break
         P = fp.points(X)
         Q, _ = target.closest_points(P)
         R, t = _kabsch(P, Q)
@@ -255,11 +268,11 @@ def _rigid_align(state, target, fp, iterations=TOL.FIT_ALIGN_ITERATIONS):
                 continue
         break
     if best is None:
-        return state, False
+        return state, False, late
     moved = state.with_X(best)
     if not moved.max_residual() <= TOL.RESIDUAL_REL:
-        return state, False
-    return moved, True
+        return state, False, late
+    return moved, True, late
 
 
 def _polish(state):
@@ -270,6 +283,10 @@ def _polish(state):
     step = drag_step(state, np.zeros((state.n_vertices, 3)),
                      tol_residual=TOL.FIT_POLISH_RESIDUAL, reuse=False)
     return step.state if step.success else state
+
+
+def _out_of_time(max_seconds, where):
+    return f"the time budget of {max_seconds:g} CPU s (spent during {where})"
 
 
 def fit_to_target(design_or_state, target, *, max_seconds=TOL.FIT_MAX_SECONDS,
@@ -317,9 +334,10 @@ def fit_to_target(design_or_state, target, *, max_seconds=TOL.FIT_MAX_SECONDS,
     if points not in ("vertices", "panels"):
         raise DesignError(f"points must be 'auto', 'vertices' or 'panels', not {points!r}")
     fp = _FitPoints(state.surface, points)
-    aligned = False
+    aligned = late = False
+    deadline = t0 + float(max_seconds)
     if align:
-        state, aligned = _rigid_align(state, target, fp)
+        state, aligned, late = _rigid_align(state, target, fp, deadline=deadline)
     mx, rms = target_distances(target, fp.points(state.X))
     initial = (mx, rms)
     best = (mx, rms, state)
@@ -337,8 +355,9 @@ def fit_to_target(design_or_state, target, *, max_seconds=TOL.FIT_MAX_SECONDS,
         if it >= max_iterations:
             stopped = f"{max_iterations} steps"
             break
-        if time.process_time() - t0 > max_seconds:
-            stopped = f"the time budget of {max_seconds:g} s"
+        if late or time.process_time() > deadline:
+            stopped = _out_of_time(max_seconds, "the rigid alignment" if late and not it
+                                   else "the drag steps")
             break
         if since_better >= patience:
             stopped = f"the RMS distance stopped improving ({patience} steps)"
@@ -349,6 +368,9 @@ def fit_to_target(design_or_state, target, *, max_seconds=TOL.FIT_MAX_SECONDS,
         it += 1
         P = fp.points(state.X)
         Q, N = target.closest_points(P)
+        if time.process_time() > deadline:      # a slow closest-point search: no step more
+            stopped = _out_of_time(max_seconds, "the closest-point search")
+            break
         d = Q - P
         if normal_only:
             d = np.einsum("ij,ij->i", d, N)[:, None] * N

@@ -21,8 +21,9 @@ import numpy as np
 from ..errors import OrigamiError, SolverError
 from ..results import Result, jsonable
 from .design import DesignState
-from .solver import initial_solution, drag_step, weight_modes
+from .solver import initial_solution, drag_step
 from .surface import Surface
+from .weight_nullity import weight_nullity
 
 
 @dataclass(kw_only=True)
@@ -132,7 +133,7 @@ def design_surface(surface, *, name=None, preset=None, options=None, **solve_kw)
         raise SolverError(f"design of {d.name!r} did not converge: {res.message} "
                           f"(U = {res.U:.3g} after {res.iterations} iterations)")
     if surface.n_vertices <= 3000:
-        k, _, _, gap = weight_modes(res.state)
+        k, gap = weight_nullity(res.state)      # weight_modes' count, no dense SVD
         d.first_order_modes, d.mode_gap = int(k), float(gap)
         if k == 0:
             raise SolverError(f"design of {d.name!r}: no flexible form found (0 first-order "
@@ -201,7 +202,7 @@ def freeform_variation(design, *, steps=40, amplitude=0.02, seed=3):
     out = Design(name=design.name + "-freeform", source=design.source, state=st, result=res,
                  options=dict(design.options, drag_steps=accepted))
     if st.n_vertices <= 3000:
-        k, _, _, gap = weight_modes(st)
+        k, gap = weight_nullity(st)
         out.first_order_modes, out.mode_gap = int(k), float(gap)
     return out
 

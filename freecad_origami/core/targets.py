@@ -9,7 +9,7 @@ A *target* is any object with
 
 :class:`MeshTarget` is a triangulated face (a CAD face's tessellation: :mod:`freecad_origami.io.target`
 reads STEP/BREP files into one, the workbench builds one from a FreeCAD face).
-:class:`CylinderTarget` and :class:`SaddleTarget` are analytic patches with exact closest points,
+:class:`CylinderTarget`, :class:`SaddleTarget` and :class:`SphereTarget` are analytic surfaces with exact closest points,
 used to measure a fit independently of any tessellation; their ``mesh()`` gives the
 triangulated patch.
 """
@@ -21,8 +21,8 @@ from scipy.spatial import cKDTree
 from .. import tolerances as tol
 from ..errors import InvalidSurfaceError
 
-__all__ = ["MeshTarget", "CylinderTarget", "SaddleTarget", "check_target", "cylinder_over",
-           "saddle_over"]
+__all__ = ["MeshTarget", "CylinderTarget", "SaddleTarget", "SphereTarget", "check_target",
+           "cylinder_over", "saddle_over"]
 
 
 def check_target(target):
@@ -136,6 +136,13 @@ class MeshTarget:
         self.vertex_normals = _unit(vn)
         self.face_normals = _unit(fn)
         self._A, self._B, self._C = V[T[:, 0]], V[T[:, 1]], V[T[:, 2]]
+        # each triangle's bounding sphere (centroid, farthest corner): a lower bound of the
+        # distance to it, |p − centroid| − reach
+        self._centroid = (self._A + self._B + self._C) / 3.0
+        self._reach = np.max(np.stack([np.linalg.norm(X - self._centroid, axis=1)
+                                       for X in (self._A, self._B, self._C)]), axis=0)
+        # and its plane's distance |n · p − offset|, another lower bound
+        self._offset = np.einsum("ij,ij->i", self.face_normals, self._A)
         self._build_samples()
 
     def _build_samples(self):
@@ -178,11 +185,19 @@ class MeshTarget:
                                           axis=1).sum())
 
     def closest_points(self, P):
-        """(Q, N): the closest points on the triangles to P (k, 3) and the unit normals."""
+        """(Q, N): the closest points on the triangles to P (k, 3) and the unit normals.
+
+        A first guess from the 8 nearest samples bounds each point's distance by d0; every
+        triangle that may be closer has a sample within d0 + spacing. A point far inside a
+        closed target (near a sphere's centre) has most samples in that ball: for it, and
+        whenever the ball holds more samples than there are triangles, the candidates are the
+        triangles whose bounding sphere and plane both come within d0 + spacing instead. The pairs are processed in
+        chunks of at most ``tolerances.TARGET_PAIRS_CHUNK`` (bounded memory)."""
         P = np.asarray(P, dtype=float).reshape(-1, 3)
         k = len(P)
         if k == 0:
             return np.zeros((0, 3)), np.zeros((0, 3))
+        m = self.n_triangles
         nn = min(8, len(self._samples))
         _, first = self._tree.query(P, k=nn)
         first = self._owner[np.asarray(first).reshape(k, nn)]
@@ -190,24 +205,49 @@ class MeshTarget:
         ti = first.ravel()
         Q0, _ = _closest_on_triangles(P[pi], self._A[ti], self._B[ti], self._C[ti])
         d0 = np.linalg.norm(Q0 - P[pi], axis=1).reshape(k, nn).min(axis=1)
-        # a closer triangle has a sample within d0 + spacing: gather them all
-        near = self._tree.query_ball_point(P, d0 + self._spacing)
-        pi = np.concatenate([np.full(len(c), i) for i, c in enumerate(near)]).astype(np.int64)
-        ti = self._owner[np.concatenate([np.asarray(c, dtype=np.int64) for c in near])]
-        pair = np.unique(pi * self.n_triangles + ti)
-        pi, ti = pair // self.n_triangles, pair % self.n_triangles
-        Q, bary = _closest_on_triangles(P[pi], self._A[ti], self._B[ti], self._C[ti])
-        d = np.linalg.norm(Q - P[pi], axis=1)
-        order = np.lexsort((d, pi))                 # by point, then distance
-        first_of = np.flatnonzero(np.r_[True, pi[order][1:] != pi[order][:-1]])
-        best = order[first_of]
-        Qb, bb, tb = Q[best], bary[best], ti[best]
+        radius = d0 + self._spacing
+        counts = np.asarray(self._tree.query_ball_point(P, radius, return_length=True))
+        heavy = counts > m
+        Qb, bb, tb = np.zeros((k, 3)), np.zeros((k, 3)), np.zeros(k, dtype=np.int64)
+        light = np.flatnonzero(~heavy)
+        start = 0
+        while start < len(light):            # chunks of at most TARGET_PAIRS_CHUNK samples
+            total = np.cumsum(counts[light[start:]])
+            stop = start + max(1, int(np.searchsorted(total, tol.TARGET_PAIRS_CHUNK, "right")))
+            idx = light[start:stop]
+            near = self._tree.query_ball_point(P[idx], radius[idx])
+            pi = np.concatenate([np.full(len(c), i) for i, c in zip(idx, near)]).astype(np.int64)
+            ti = self._owner[np.concatenate([np.asarray(c, dtype=np.int64) for c in near])]
+            self._nearest(P, pi, ti, Qb, bb, tb)
+            start = stop
+        heavy = np.flatnonzero(heavy)
+        step = max(1, tol.TARGET_PAIRS_CHUNK // m)
+        for s in range(0, len(heavy), step):
+            idx = heavy[s:s + step]
+            lower = np.maximum(np.linalg.norm(P[idx, None, :] - self._centroid[None], axis=2)
+                               - self._reach[None],
+                               np.abs(P[idx] @ self.face_normals.T - self._offset[None]))
+            pi, ti = np.nonzero(lower <= radius[idx, None])
+            self._nearest(P, idx[pi], ti, Qb, bb, tb)
         T = self.triangles[tb]
         N = (bb[:, :1] * self.vertex_normals[T[:, 0]] + bb[:, 1:2] * self.vertex_normals[T[:, 1]]
              + bb[:, 2:] * self.vertex_normals[T[:, 2]])
         bad = np.linalg.norm(N, axis=1) < tol.TARGET_SLIVER_REL
         N[bad] = self.face_normals[tb[bad]]
         return Qb, _unit(N)
+
+    def _nearest(self, P, pi, ti, Qb, bb, tb):
+        """For the candidate pairs (point pi, triangle ti), write the closest point of each
+        point's nearest candidate into Qb, its barycentric coordinates into bb and the
+        triangle into tb."""
+        pair = np.unique(pi * self.n_triangles + ti)
+        pi, ti = pair // self.n_triangles, pair % self.n_triangles
+        Q, bary = _closest_on_triangles(P[pi], self._A[ti], self._B[ti], self._C[ti])
+        d = np.linalg.norm(Q - P[pi], axis=1)
+        order = np.lexsort((d, pi))                 # by point, then distance
+        best = order[np.flatnonzero(np.r_[True, pi[order][1:] != pi[order][:-1]])]
+        p = pi[best]
+        Qb[p], bb[p], tb[p] = Q[best], bary[best], ti[best]
 
     def distances(self, P):
         Q, _ = self.closest_points(P)
@@ -336,6 +376,43 @@ class SaddleTarget:
                            np.linspace(-self.half, self.half, n + 1), indexing="ij")
         return MeshTarget(self.point(u, v).reshape(-1, 3), _grid_triangles(n, n),
                           name="saddle")
+
+
+class SphereTarget:
+    """The sphere of ``radius`` about ``center`` (a Part sphere's face). Exact closest points
+    (the centre itself is as close to every point: it gets the axis frame's +z);
+    ``size`` is the bounding box's diagonal 2√3 r; normals point outwards."""
+
+    def __init__(self, radius, center=(0.0, 0.0, 0.0)):
+        self.radius = float(radius)
+        if not (np.isfinite(self.radius) and self.radius > 0):
+            raise InvalidSurfaceError(f"sphere radius must be positive, got {radius!r}")
+        self.center = np.asarray(center, dtype=float).reshape(3)
+        if not np.isfinite(self.center).all():
+            raise InvalidSurfaceError("the sphere's centre must be finite")
+        self.size = float(2.0 * np.sqrt(3.0) * self.radius)
+
+    def closest_points(self, P):
+        P = np.asarray(P, dtype=float).reshape(-1, 3)
+        Y = P - self.center
+        N = _unit(Y)
+        N[np.linalg.norm(Y, axis=1) == 0] = (0.0, 0.0, 1.0)
+        return self.center + self.radius * N, N
+
+    def distances(self, P):
+        Q, _ = self.closest_points(P)
+        return np.linalg.norm(np.asarray(P, float).reshape(-1, 3) - Q, axis=1)
+
+    def mesh(self, n_longitude=96, n_latitude=48):
+        """The sphere as a :class:`MeshTarget` tessellated like a CAD kernel's UV sphere:
+        a longitude × latitude grid whose rows at the poles are slivers (dropped)."""
+        lon, lat = np.meshgrid(np.linspace(0.0, 2 * np.pi, n_longitude + 1),
+                               np.linspace(-np.pi / 2, np.pi / 2, n_latitude + 1),
+                               indexing="ij")
+        X = self.center + self.radius * np.stack([np.cos(lat) * np.cos(lon),
+                                                  np.cos(lat) * np.sin(lon), np.sin(lat)], -1)
+        return MeshTarget(X.reshape(-1, 3), _grid_triangles(n_longitude, n_latitude),
+                          name="sphere")
 
 
 def _box(surface):

@@ -289,13 +289,14 @@ def reciprocal_of_file(path):
     return None
 
 
-def render_file(path, out, *, frame=None, title=None, view=None):
+def render_file(path, out, *, frame=None, title=None, view=None, target=None):
     """Render the surface of a FOLD/OBJ/SVG file (with its reciprocal figure when the FOLD
-    file has one) to the PNG ``out``."""
+    file has one) to the PNG ``out``; ``target``: ``(vertices, triangles)`` drawn faintly
+    behind it (:func:`render_surface`)."""
     from . import read
     surface = read(path, frame=frame)
     rec = reciprocal_of_file(path)
-    return render_surface(surface, out, reciprocal=rec, title=title, view=view)
+    return render_surface(surface, out, reciprocal=rec, title=title, view=view, target=target)
 
 
 def motion_gif(surface, frames, path, *, title=None, view=None, seconds=3.0,

@@ -87,6 +87,31 @@ def _merged_faces(P, eps):
     return X, faces
 
 
+def _open_edge(P):
+    """None when the faces of ``P`` form a closed, consistently oriented shell once vertices
+    closer than the data's precision (``tolerances.COINCIDENT_REL`` × its size: duplicates
+    from rounding) are one; else a description of the first edge without its opposite face.
+
+    The sewing tolerances and the vertex merge of :data:`SEW_ATTEMPTS` are larger than that
+    precision (they let OpenCASCADE keep a tapered panel's tiny edges): on a shell with a gap
+    they would sew the gap shut and write an open solid as a closed one, so a shell is checked
+    here first, on its own topology."""
+    _, faces = _merged_faces(P, tol.COINCIDENT_REL * P.scale)
+    directed = {}
+    for i, f in enumerate(faces):
+        for a, b in zip(f, f[1:] + f[:1]):
+            if (a, b) in directed:
+                return (f"its edge ({a}, {b}) is used twice in the same direction (faces "
+                        f"{directed[(a, b)]} and {i}: non-manifold or misoriented)")
+            directed[(a, b)] = i
+    for (a, b), i in directed.items():
+        if (b, a) not in directed:
+            X = np.asarray(P.vertices, dtype=float)
+            return (f"its edge ({a}, {b}) of face {i} has no opposite face: the shell is open "
+                    f"(length {float(np.linalg.norm(X[a] - X[b])):.3g})")
+    return None
+
+
 # ------------------------------------------------------------------- cadquery
 def _import_cadquery():
     try:
@@ -140,6 +165,10 @@ def polyhedra_to_cadquery(solids):
     out = []
     for k, P in enumerate(_solid_list(solids)):
         label = P.name or f"solid {k}"
+        gap = _open_edge(P)
+        if gap is not None:
+            raise OrigamiError(f"{label}: its faces do not form a closed shell ({gap}); "
+                               f"not sewn shut")
         reasons = []
         for merge_rel, sew_rel in SEW_ATTEMPTS:
             solid, why = attempt(P, label, merge_rel, sew_rel)

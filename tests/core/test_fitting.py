@@ -7,6 +7,7 @@ from freecad_origami.core.patterns import make_pattern
 from freecad_origami.core.targets import (CylinderTarget, MeshTarget, SaddleTarget,
                                           _closest_on_triangles, cylinder_over, saddle_over)
 from freecad_origami.errors import DesignError, InvalidSurfaceError
+from surface_checks import congruence_error   # the pattern claims' own measure
 
 
 def _brute_force(target, P):
@@ -185,7 +186,6 @@ def test_acceptance_still_rigid_foldable_by_the_independent_oracle(acceptance_fi
 
     from freecad_origami.core.folding import simulate_folding
     from freecad_origami.core.rigidity import first_order_analysis
-    from test_patterns import _congruence_error      # the pattern claims' own measure
     kind, s, exact, mesh, r = acceptance_fit
     f = r.surface
     report = first_order_analysis(f)
@@ -197,7 +197,7 @@ def test_acceptance_still_rigid_foldable_by_the_independent_oracle(acceptance_fi
     peak = [float(np.abs(np.radians(a)).max()) for a in res.fold_angles]
     assert len(res.frames) == 5 and peak[-1] >= peak[0] + np.radians(30.0), \
         (res.message, np.degrees(peak))
-    assert _congruence_error(f, res.frames) <= 1e-9
+    assert congruence_error(f, res.frames) <= 1e-9
 
 
 def test_an_unreachable_target_is_reported_not_claimed():

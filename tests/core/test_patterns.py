@@ -13,6 +13,7 @@ from freecad_origami.core import patterns as P
 from freecad_origami.core.folding import simulate_folding
 from freecad_origami.core.rigidity import first_order_analysis
 from freecad_origami.errors import InvalidSurfaceError, OrigamiError
+from surface_checks import congruence_error as _congruence_error   # also imported from here
 
 #: a second valid parameter set per kind, so no claim holds only for the defaults
 OTHER = {
@@ -43,19 +44,6 @@ def _cases():
 def test_every_kind_has_a_second_parameter_set():
     assert set(OTHER) == set(P.pattern_names())
     assert len(P.pattern_names()) == 9
-
-
-def _congruence_error(reference, frames):
-    """Largest relative change of a distance between two vertices of one panel."""
-    X0 = reference.vertices
-    worst = 0.0
-    for p in reference.panels:
-        pairs = np.array(list(itertools.combinations(p, 2)))
-        d0 = np.linalg.norm(X0[pairs[:, 0]] - X0[pairs[:, 1]], axis=1)
-        for X in frames:
-            d = np.linalg.norm(X[pairs[:, 0]] - X[pairs[:, 1]], axis=1)
-            worst = max(worst, float(np.abs(d - d0).max() / d0.max()))
-    return worst
 
 
 def _crease_vertices(s):
