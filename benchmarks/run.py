@@ -115,13 +115,6 @@ KNOWN_VERTICES = {"snub": 60, "BoxPleatPyramid": 2704, "BoxPleatTessellation": 5
                   "sphere@100": 92, "miura-flat@100": 100, "miura-folded@100": 100,
                   "miura-folded@121": 121}
 
-#: targets reported in the table (never asserted)
-TARGETS = {
-    ("drag_step", 1000): ("seconds", 0.016),
-    ("drag_step", 10000): ("seconds", 0.150),
-    ("rigidity", 10000): ("seconds", 5.0),
-}
-
 MIB = 1024.0 * 1024.0
 
 #: BLAS threads of the workers (``--threads``; 0 = leave the environment alone). One thread by

@@ -3,7 +3,6 @@ finitely rigid-foldable by imposing Eq. 10 with developability and flat-foldabil
 simulation from flat to beyond 120°; the input before the condition does not (Fig. 8a vs 8b).
 The panel congruence along the motion is measured independently (pairwise distances)."""
 import os
-import itertools
 
 import numpy as np
 import pytest
@@ -13,23 +12,11 @@ from freecad_origami.core import generators as gen
 from freecad_origami.core.analysis import analyze
 from freecad_origami.core.folding import simulate_folding
 from freecad_origami.core.recipes import design_surface
+from surface_checks import congruence_error as _max_congruence_error
 
 SHARED = os.environ.get("ORIGAMI_SHARED", os.path.join(
     os.path.dirname(os.path.abspath(__file__)), "..", "..", "..", "shared"))
 MIURA_SVG = os.path.join(SHARED, "data", "external", "origami-simulator", "miura-ori.svg")
-
-
-def _max_congruence_error(reference, frames):
-    """Largest relative change of any distance between two vertices of one panel."""
-    X0 = reference.vertices
-    worst = 0.0
-    for p in reference.panels:
-        pairs = np.array(list(itertools.combinations(p, 2)))
-        d0 = np.linalg.norm(X0[pairs[:, 0]] - X0[pairs[:, 1]], axis=1)
-        for X in frames:
-            d = np.linalg.norm(X[pairs[:, 0]] - X[pairs[:, 1]], axis=1)
-            worst = max(worst, float(np.abs(d - d0).max() / d0.max()))
-    return worst
 
 
 def _fold_check(designed, min_degrees=120.0):

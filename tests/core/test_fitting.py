@@ -325,3 +325,50 @@ def test_cli_unreadable_step_one_line_even_from_the_kernel(cli_files):
     lines = p.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("error: ") and "cannot read STEP" in lines[0]
     assert not out.exists()
+
+
+# ------------------------------------------------------------- render --target
+def _pale_target_pixels(path):
+    """Pixels within 12 levels of the target's translucent blue over the white background."""
+    from PIL import Image
+
+    from freecad_origami.io.render import _TARGET_FACE
+    r, g, b, a = _TARGET_FACE
+    want = np.array([255 * (1 - a * (1 - c)) for c in (r, g, b)])
+    img = np.asarray(Image.open(path).convert("RGB"), dtype=float)
+    return int((np.abs(img - want).max(axis=2) <= 12).sum())
+
+
+def test_cli_render_target_draws_the_face_faintly(cli_files, capsys):
+    pytest.importorskip("PIL")
+    from freecad_origami.cli import main
+    plain, faint = cli_files / "plain.png", cli_files / "with-target.png"
+    assert main(["render", str(cli_files / "miura.fold"), "--out", str(plain)]) == 0
+    assert main(["render", str(cli_files / "miura.fold"), "--out", str(faint), "--target",
+                 str(cli_files / "saddle.step"), "--target-face", "0"]) == 0
+    out = capsys.readouterr().out
+    assert "with saddle.step face 0" in out
+    assert plain.read_bytes() != faint.read_bytes()
+    n_plain, n_faint = _pale_target_pixels(plain), _pale_target_pixels(faint)
+    assert n_faint > 2000 and n_faint > 10 * max(n_plain, 1), (n_plain, n_faint)
+
+
+@pytest.mark.parametrize("args,expect", [
+    (["--target", "nothere.step"], "no such file"),
+    (["--target", "junk.step"], "cannot read STEP"),
+    (["--target", "box.step", "--target-face", "9"], "face 9 asked for"),
+    (["--target", "miura.fold"], "must be a STEP or BREP file"),
+    (["--target-face", "0"], "--target-face needs --target"),
+])
+def test_cli_render_bad_target_one_error_no_picture(cli_files, capsys, args, expect):
+    from freecad_origami.cli import main
+    out = cli_files / "never.png"
+    argv = ["render", str(cli_files / "miura.fold"), "--out", str(out)]
+    argv += [str(cli_files / a) if a.endswith((".step", ".fold")) else a for a in args]
+    rc = main(argv)
+    cap = capsys.readouterr()
+    lines = cap.err.strip().splitlines()
+    assert rc == 2 and len(lines) == 1 and lines[0].startswith("error: ") \
+        and expect in lines[0], cap.err
+    assert "Traceback" not in cap.err and cap.out == ""
+    assert not out.exists()

@@ -3,7 +3,6 @@ checked here by computations that do not use the generators' formulas: sector an
 letters of the built surface (Kawasaki, Maekawa, developability), the bar-and-joint rigidity
 matrix (core/rigidity.py) and the rigid-folding simulation (core/folding.py), whose frames
 are measured for panel congruence by pairwise distances."""
-import itertools
 import warnings
 
 import numpy as np

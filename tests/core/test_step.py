@@ -173,3 +173,41 @@ def test_cadquery_file_reimports_in_freecad(tmp_path):
         assert len(info) == len(want[p])
         assert all(valid and closed for _, valid, closed in info)
         assert sum(v for v, _, _ in info) == pytest.approx(sum(want[p]), rel=1e-6)
+
+
+def _box_with_a_gap(gap):
+    """A unit cube whose top face uses its own copy of corner 4, moved by ``gap``: the edges
+    at that corner have no opposite face (an open shell with a crack ``gap`` wide)."""
+    from freecad_origami.fabrication.polyhedron import Polyhedron
+    X = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0],
+                  [0, 0, 1], [1, 0, 1], [1, 1, 1], [0, 1, 1]], dtype=float)
+    faces = [[0, 3, 2, 1], [4, 5, 6, 7], [0, 1, 5, 4], [1, 2, 6, 5], [2, 3, 7, 6],
+             [3, 0, 4, 7]]
+    X = np.vstack([X, X[4] + [gap, 0.0, 0.0]])
+    faces[1] = [8, 5, 6, 7]
+    return Polyhedron(X, faces, name="box with a gap")
+
+
+@pytest.mark.parametrize("gap", [1e-7, 1e-6, 1e-3])
+def test_cadquery_refuses_a_shell_with_a_gap_the_sewing_would_close(gap, tmp_path):
+    """The sewing tolerances (1e-7, 1e-5 of the size) and the vertex merge (1e-6) used to
+    close a crack of that width and write the open box as a closed solid."""
+    _cadquery()
+    from freecad_origami.errors import OrigamiError
+    from freecad_origami.io.step import write_step
+    path = tmp_path / "open-box.step"
+    with pytest.raises(OrigamiError, match=r"box with a gap: .*not form a closed shell.*"
+                                           r"no opposite face"):
+        write_step([_box_with_a_gap(gap)], path)
+    assert not path.exists()
+
+
+def test_cadquery_duplicate_vertices_at_rounding_are_one(tmp_path):
+    """A copy of a corner within the data's precision (1e-9 of the size: rounding) is the
+    same vertex: the box is closed and written, with the cube's volume."""
+    _cadquery()
+    from freecad_origami.io.step import write_step, read_step_solids
+    path = tmp_path / "box.step"
+    assert write_step([_box_with_a_gap(1e-12)], path) == 1
+    (vol, valid, closed), = read_step_solids(path)
+    assert valid and closed and vol == pytest.approx(1.0, rel=1e-9)
