@@ -563,3 +563,9 @@ DRAG_SECANT_GOOD = 100.0
 #: Coin stores points as float32: a point read back from an SoMFVec3f equals the float64
 #: one written to this relative precision (float32's 2⁻²⁴ ≈ 6e-8, with room)
 COIN_FLOAT_REL = 1e-6
+
+# ---- FIT TIME LIMIT (mendcore)
+#: mesh targets: most (point, sample) or (point, triangle) pairs handled at once by
+#: closest_points; 100 points near the centre of a 32,000-triangle sphere made 19 M pairs
+#: in one go (3.2 CPU s and 300 MB per call); in chunks of this the memory stays ~100 MB
+TARGET_PAIRS_CHUNK = 1_000_000
