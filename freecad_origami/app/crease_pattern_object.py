@@ -36,7 +36,8 @@ import numpy as np
 import FreeCAD
 
 from ..errors import OrigamiError, FileFormatError
-from .feature import Feature, Prop, output_prop, HIDDEN
+from .feature import (AUTO_MM, HIDDEN, LENGTH, Feature, Prop, check_domains, check_number,
+                      output_prop)
 
 SCHEMA_VERSION = 1
 TYPE = "OrigamiCreasePattern"
@@ -53,7 +54,7 @@ _PROPERTIES = (
          "unfold: isometric crease pattern of a developable disk; net: islands with cuts "
          "(any surface)", items=MODES, default="unfold"),
     Prop("App::PropertyBool", "Tabs", _GROUP, "Net mode: add glue tabs on the cut pairs"),
-    Prop("App::PropertyLength", "TabWidth", _GROUP, "Height of the glue tabs; 0 = automatic"),
+    Prop(LENGTH, "TabWidth", _GROUP, "Height of the glue tabs; 0 = automatic", domain=AUTO_MM),
     output_prop("App::PropertyInteger", "NumSegments", "Summary", "Number of line segments"),
     output_prop("App::PropertyInteger", "NumIslands", "Summary", "Number of separate pieces"),
     output_prop("App::PropertyInteger", "NumCutPairs", "Summary",
@@ -87,18 +88,11 @@ class OrigamiCreasePattern(Feature):
     def _compute(self, obj):
         return build(obj)
 
-    CHECKS = {"TabWidth": lambda o: _tab_width_problem(o)}
-
     def _write(self, obj, result):
         shape, values = result
         for k, v in values.items():
             setattr(obj, k, v)
         obj.Shape = shape  # last: the view provider redraws on "Shape" from the data above
-
-
-def _tab_width_problem(obj):
-    from .thick_object import _check_length
-    return _check_length(obj.TabWidth, "TabWidth")
 
 
 #: bring a restored object to :data:`SCHEMA_VERSION` (idempotent)
@@ -122,6 +116,7 @@ def pattern_of(obj, surface=None):
             return unfold(surface)
         if mode == "net":
             from ..fabrication.nets import net
+            check_domains(obj, _PROPERTIES, ("TabWidth",), _where(obj))
             w = float(obj.TabWidth.Value)
             return net(surface, tabs=bool(obj.Tabs), tab_width=(w if w > 0 else None))
     except OrigamiError as exc:
@@ -238,9 +233,9 @@ def make_crease_pattern(doc, source, mode=None, tabs=False, tab_width=0.0,
     message on FreeCAD's console saying so. ``"unfold"`` asked of a surface that does not
     develop is an error. The pattern is computed before the object is kept; on any failure
     the object is removed again and the error raised."""
-    from .thick_object import check_number, surface_of
+    from .thick_object import surface_of
     surface = surface_of(source)
-    tab_width = check_number(tab_width, "tab_width", minimum=0.0)
+    tab_width = check_number(tab_width, "tab_width", AUTO_MM)
     if mode is None:
         mode, why = choose_mode(surface)
         if why:

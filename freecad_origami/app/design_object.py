@@ -58,7 +58,7 @@ import FreeCAD
 from ..errors import InvalidSurfaceError, OrigamiError, SolverError
 from ..core.surface import Surface
 from .. import tolerances as tol
-from .feature import Feature, Prop, output_prop, vec, READ_ONLY, HIDDEN
+from .feature import Domain, Feature, Prop, output_prop, vec, READ_ONLY, HIDDEN
 from .feature import transaction as _transaction, STATUS_MAX
 from .topology import panels_of, write_topology as _write_topology
 
@@ -94,7 +94,7 @@ _PROPERTIES = (
          "Vertices pinned at their current position"),
     Prop("App::PropertyFloat", "Rate", "Constraints",
          "Reference fold rate c; the weight margin is alpha = c / mean edge length",
-         default=1.0),
+         default=1.0, domain=Domain(0.0, above=True, note="the reference fold rate c")),
     output_prop("App::PropertyPrecision", "Residual", "Result",
                 "Largest constraint residual (dimensionless, relative to the model size)"),
     output_prop("App::PropertyPrecision", "U", "Result", "Objective U of the initial solution"),
@@ -130,9 +130,6 @@ class OrigamiDesign(Feature):
     SCHEMA_VERSION = SCHEMA_VERSION
     PROPERTIES = _PROPERTIES
     Error = InvalidSurfaceError
-
-    CHECKS = {"Rate": lambda o: (None if math.isfinite(o.Rate) and o.Rate > 0 else
-                                 "Rate (the reference fold rate c) must be > 0")}
 
     def surface(self, obj):
         """The design's Surface (:func:`~freecad_origami.app.topology.surface_of` asks)."""

@@ -23,8 +23,11 @@ files. This module imports FreeCAD but nothing from the GUI.
 from __future__ import annotations
 
 import contextlib
+import math
 import sys
 from typing import NamedTuple
+
+import numpy as np
 
 import FreeCAD
 
@@ -34,6 +37,92 @@ from ..errors import OrigamiError, RecomputeError
 NORMAL, READ_ONLY, HIDDEN = 0, 1, 2
 #: Prop_Output: writing such a property in execute() does not touch the object again
 PROP_OUTPUT = 8
+
+
+class Domain(NamedTuple):
+    """The values a number accepts: finite, at least / above ``minimum``, at most / below
+    ``maximum`` (None: no bound). The ONE place a numeric property's or an API argument's
+    range is stated: :meth:`problem` gives the refusal, naming the property and the value."""
+
+    minimum: float = None
+    maximum: float = None
+    #: the minimum itself is refused (> minimum)
+    above: bool = False
+    #: the maximum itself is refused (< maximum)
+    below: bool = False
+    #: shown with the bounds and the value ("mm", "°", "s", "")
+    unit: str = ""
+    #: what a special value means, shown in the message ("0: automatic")
+    note: str = ""
+
+    def shown(self, v):
+        """``v`` with the unit, as messages show it."""
+        if self.unit in ("", "°"):
+            return f"{v:g}{self.unit}"
+        return f"{v:g} {self.unit}"
+
+    def range_text(self):
+        """"> 0 mm", ">= 0 mm", "in [0°, 180°)", …"""
+        lo, hi = self.minimum, self.maximum
+        if lo is not None and hi is not None:
+            return (f"in {'(' if self.above else '['}{self.shown(lo)}, {self.shown(hi)}"
+                    f"{')' if self.below else ']'}")
+        if lo is not None:
+            return f"{'>' if self.above else '>='} {self.shown(lo)}"
+        if hi is not None:
+            return f"{'<' if self.below else '<='} {self.shown(hi)}"
+        return "finite"
+
+    def contains(self, v):
+        if not math.isfinite(v):
+            return False
+        lo, hi = self.minimum, self.maximum
+        if lo is not None and (v <= lo if self.above else v < lo):
+            return False
+        if hi is not None and (v >= hi if self.below else v > hi):
+            return False
+        return True
+
+    def problem(self, name, value):
+        """The refusal of ``value`` for ``name`` ("Kerf must be >= 0 mm, got -1 mm"), or
+        None when it is in the domain."""
+        v = float(getattr(value, "Value", value))
+        if self.contains(v):
+            return None
+        note = f" ({self.note})" if self.note else ""
+        if not math.isfinite(v):
+            return f"{name} must be finite{note}, got {v}"
+        return f"{name} must be {self.range_text()}{note}, got {self.shown(v)}"
+
+
+def check_number(value, name, domain=None, *, positive=False, minimum=None, maximum=None,
+                 unit="mm"):
+    """``float(value)`` of an argument of the Python API, checked against ``domain`` (or a
+    :class:`Domain` made of ``positive`` (> 0), ``minimum`` (>=) and ``maximum`` (<)): a
+    clear :class:`~freecad_origami.errors.OrigamiError` naming ``name`` for the wrong type,
+    NaN, inf or a value outside it."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise OrigamiError(f"{name} must be a number, got {type(value).__name__} {value!r}")
+    if domain is None:
+        if positive:
+            minimum = 0.0
+        domain = Domain(minimum, maximum, above=positive, below=maximum is not None,
+                        unit=unit)
+    msg = domain.problem(name, value)
+    if msg:
+        raise OrigamiError(msg)
+    return float(value)
+
+
+#: the property type of an input length: App::PropertyDistance keeps the sign of what is
+#: typed, so a negative value reaches the property's :class:`Domain` and is refused with a
+#: message (App::PropertyLength turns it into 0 without a word)
+LENGTH = "App::PropertyDistance"
+#: the domains the objects' tables share
+POSITIVE_MM = Domain(0.0, above=True, unit="mm")
+NON_NEGATIVE_MM = Domain(0.0, unit="mm")
+AUTO_MM = Domain(0.0, unit="mm", note="0: automatic")
+POSITIVE_S = Domain(0.0, above=True, unit="s")
 
 
 class Prop(NamedTuple):
@@ -51,11 +140,33 @@ class Prop(NamedTuple):
     default: object = None
     #: the items of an ``App::PropertyEnumeration``
     items: tuple = ()
+    #: the values a number property accepts (:class:`Domain`): a value outside is refused
+    #: in the property editor (see :meth:`Feature.refuse_bad_value`)
+    domain: Domain = None
 
 
 def output_prop(type, name, group, tooltip, mode=READ_ONLY):
     """A result property (Prop_Output, read-only unless ``mode`` says otherwise)."""
     return Prop(type, name, group, tooltip, mode, output=True)
+
+
+def check_domains(obj, table, names, where):
+    """Raise :class:`~freecad_origami.errors.OrigamiError` ("<where>: Kerf must be >= 0 mm,
+    got -1 mm") for the first property of ``names`` whose value is outside its domain in
+    ``table`` (a recompute's check of the same rules the property editor applies)."""
+    rows = {p.name: p for p in table}
+    for name in names:
+        msg = rows[name].domain.problem(name, getattr(obj, name))
+        if msg:
+            raise OrigamiError(f"{where}: {msg}")
+
+
+def domain_checks(table):
+    """{name: check(obj)} of the rows of ``table`` with a :class:`Domain`: the check gives
+    the refusal naming the property and the value (None when the value is in the domain)."""
+    def check(p):
+        return lambda obj: p.domain.problem(p.name, getattr(obj, p.name))
+    return {p.name: check(p) for p in table if p.domain is not None}
 
 
 SCHEMA_PROPERTY = Prop("App::PropertyInteger", "SchemaVersion", "Base",
@@ -234,6 +345,7 @@ class Feature(Stateless):
     def execute(self, obj):
         # compute everything first, then write: a failure leaves the object unchanged
         restore_tracebacks()
+        self.__dict__.pop("_printed", None)
         try:
             result = self._compute(obj)
         except OrigamiError as exc:
@@ -260,11 +372,24 @@ class Feature(Stateless):
 
     # ------------------------------------------------------ refused inputs
     #: property name → ``check(obj) -> message or None`` for the inputs a user edits in the
-    #: property editor; a value the check refuses is put back (see :meth:`onChanged`)
+    #: property editor whose rule is more than a range (the ranges are the ``domain`` of the
+    #: properties' :class:`Prop` rows); a value a check refuses is put back (see
+    #: :meth:`onChanged`)
     CHECKS = {}
 
+    @classmethod
+    def checks(cls):
+        """{property: check(obj)}: one per property with a :class:`Domain` in the table,
+        then :attr:`CHECKS` (which may add to or replace them)."""
+        cached = cls.__dict__.get("_checks")
+        if cached is None:
+            cached = domain_checks(cls.properties())
+            cached.update(cls.CHECKS)
+            cls._checks = cached
+        return cached
+
     def onBeforeChange(self, obj, prop):
-        if prop in self.CHECKS:
+        if prop in self.checks():
             try:
                 old = getattr(obj, prop)
             except Exception:
@@ -272,7 +397,7 @@ class Feature(Stateless):
             self.__dict__.setdefault("_before", {})[prop] = old
 
     def onChanged(self, obj, prop):
-        if prop in self.CHECKS:
+        if prop in self.checks():
             self.refuse_bad_value(obj, prop)
 
     def refuse_bad_value(self, obj, prop):
@@ -280,8 +405,11 @@ class Feature(Stateless):
         change, with ONE line in the report view (no traceback, no failed recompute): the
         property editor then shows what the object really uses. Returns the message or None.
 
-        Nothing is checked while the document is restoring or undoing, nor when the previous
-        value was refused too (a property being filled in for the first time)."""
+        The property editor commits a typed value more than once (on the change, again on
+        Return or when it closes): the same refusal again, with nothing accepted in between,
+        is not printed again. Nothing is checked while the document is restoring or undoing,
+        nor when the previous value was refused too (a property being filled in for the
+        first time)."""
         before = self.__dict__.get("_before", {})
         if prop not in before:
             return None
@@ -291,14 +419,16 @@ class Feature(Stateless):
             return None
         if getattr(self, "_refusing", False):
             return None
-        msg = self.CHECKS[prop](obj)
+        check = self.checks()[prop]
+        msg = check(obj)
         if not msg:
+            self.__dict__.pop("_printed", None)   # accepted: a later refusal is news
             return None
         self._refusing = True
         try:
             new = getattr(obj, prop)
             setattr(obj, prop, old)
-            if self.CHECKS[prop](obj):  # the old value was not valid either: keep the new one
+            if check(obj):  # the old value was not valid either: keep the new one
                 setattr(obj, prop, new)
                 return None
         except Exception:
@@ -306,7 +436,9 @@ class Feature(Stateless):
         finally:
             self._refusing = False
         text = f"{self.where(obj)}: {msg}; {prop} stays {_shown(getattr(obj, prop))}"
-        FreeCAD.Console.PrintError(f"Origami: {text}\n")
+        if self.__dict__.get("_printed") != text:
+            FreeCAD.Console.PrintError(f"Origami: {text}\n")
+            self.__dict__["_printed"] = text
         self.__dict__["last_refusal"] = text
         return text
 

@@ -22,14 +22,18 @@ crease patterns and fold states take it as their ``Source`` like a design
 The fitted vertices are in the design's coordinates; the fit's ``Placement`` puts them where
 the design is in the document (its global placement, so a design or a face inside a moved
 App::Part is fitted where it is shown; the face is brought into the design's coordinates
-before fitting). Moving a container does not by itself recompute the fit (it links the
-design and the face, not their containers): recompute the fit after moving one.
+before fitting). Moving a container of the face or of the design touches the fit (a document
+observer, :class:`_ContainerObserver`: the fit links the face and the design, not their
+containers), so the next recompute fits again. A recompute whose inputs are those of the last
+fit (the design's state, the face's mesh in the design's coordinates, the parameters: a
+fingerprint in the hidden ``InputHash``) reuses the last fit and only places it anew.
 
 Properties
 ----------
 Group "Fit" (inputs)
     ``Design``, ``Target``; ``Tolerance`` (length: the tessellation's chord tolerance; 0 =
-    automatic, :data:`~freecad_origami.tolerances.TARGET_TESSELLATION_REL` of the face's size);
+    auto, :data:`~freecad_origami.tolerances.TARGET_TESSELLATION_REL` of the face's size, the
+    value used named in ``Status``);
     ``MaxSeconds`` (CPU time limit of one fit); ``Points`` (what is pulled onto the face:
     ``panels`` — the panel centroids, the mid-surface of a corrugated sheet such as a folded
     Miura-ori, whose two layers of vertices cannot both lie on one surface —, ``vertices``, or
@@ -51,6 +55,7 @@ so in ``Status``. This module imports FreeCAD (and Part lazily) but nothing from
 """
 from __future__ import annotations
 
+import hashlib
 import time
 
 import numpy as np
@@ -60,7 +65,8 @@ import FreeCAD
 from .. import tolerances as tol
 from ..errors import InvalidSurfaceError, OrigamiError
 from ..core.fitting import is_quad_mesh
-from .feature import Feature, Prop, output_prop, vec, READ_ONLY, STATUS_MAX
+from .feature import (AUTO_MM, HIDDEN, LENGTH, POSITIVE_S, READ_ONLY, STATUS_MAX, Feature,
+                      Prop, check_domains, check_number, output_prop, vec)
 from .topology import SourceView, read_surface, topology_values
 
 SCHEMA_VERSION = 1
@@ -74,11 +80,12 @@ _PROPERTIES = (
     Prop("App::PropertyLinkGlobal", "Design", "Fit", "The OrigamiDesign that is fitted"),
     Prop("App::PropertyLinkSubGlobal", "Target", "Fit",
          "The face the design is fitted to (an object and one of its faces, e.g. Face1)"),
-    Prop("App::PropertyLength", "Tolerance", "Fit",
-         "Chord tolerance of the face's triangle mesh (0: automatic, a small fraction of "
-         "the face's size)", default=0.0),
+    Prop(LENGTH, "Tolerance", "Fit",
+         f"Chord tolerance of the face's triangle mesh; 0 = auto: "
+         f"{tol.TARGET_TESSELLATION_REL:g} × the face's size (bounding-box diagonal), the "
+         f"value used is given in Status", default=0.0, domain=AUTO_MM),
     Prop("App::PropertyFloat", "MaxSeconds", "Fit", "Time limit of one fit (CPU seconds)",
-         default=MAX_SECONDS),
+         default=MAX_SECONDS, domain=POSITIVE_S),
     Prop("App::PropertyEnumeration", "Points", "Fit",
          "What is pulled onto the face: the panel centroids (the mid-surface of a corrugated "
          "sheet such as a folded Miura-ori, which keeps its fold), the vertices, or auto "
@@ -120,6 +127,10 @@ _PROPERTIES = (
                 "One FOLD letter per edge of EdgeVertices"),
     output_prop("App::PropertyFloatList", "Weights", _SURFACE,
                 "Fitted foldline weights W (fold rate / length), one per foldline"),
+    output_prop("App::PropertyString", "InputHash", "Result",
+                "Fingerprint of the inputs of the last fit (design, face mesh in the design's "
+                "coordinates, parameters): a recompute with the same inputs reuses the fit",
+                HIDDEN),
 )
 
 
@@ -132,11 +143,13 @@ class OrigamiFit(Feature):
     PROPERTIES = _PROPERTIES
     Error = InvalidSurfaceError
 
-    CHECKS = {
-        "MaxSeconds": lambda o: None if o.MaxSeconds > 0 else "MaxSeconds must be > 0",
-        "Tolerance": lambda o: (None if float(o.Tolerance.Value) >= 0
-                                else "Tolerance must be >= 0 (0: automatic)"),
-    }
+    def __init__(self, obj):
+        super().__init__(obj)
+        watch_containers()
+
+    def onDocumentRestored(self, obj):
+        super().onDocumentRestored(obj)
+        watch_containers()
 
     def surface(self, obj):
         """The fitted Surface (:func:`~freecad_origami.app.topology.surface_of` asks)."""
@@ -229,15 +242,29 @@ def face_of(src, sub, where):
                               f"{len(shape.Faces)} faces)")
 
 
+def mesh_tolerance(face, tolerance=0.0):
+    """The chord tolerance a face is meshed with: ``tolerance``, or for 0 (auto)
+    :data:`~freecad_origami.tolerances.TARGET_TESSELLATION_REL` of the face's bounding-box
+    diagonal."""
+    size = float(face.BoundBox.DiagonalLength)
+    if not size > 0:
+        raise InvalidSurfaceError("the target face has zero size")
+    return float(tolerance) if tolerance and tolerance > 0 else tol.TARGET_TESSELLATION_REL * size
+
+
+def tolerance_text(obj, used):
+    """How Status names the mesh tolerance: "mesh tolerance 0.5 mm", or for 0
+    "mesh tolerance auto (0.0347 mm)"."""
+    if float(obj.Tolerance.Value) > 0:
+        return f"mesh tolerance {used:.3g} mm"
+    return f"mesh tolerance auto ({used:.3g} mm)"
+
+
 def face_mesh(face, tolerance=0.0):
     """``(vertices (n, 3), triangles (m, 3))`` of ``face.tessellate`` (global coordinates);
     ``tolerance`` 0: :data:`~freecad_origami.tolerances.TARGET_TESSELLATION_REL` of the face's
     bounding-box diagonal."""
-    size = float(face.BoundBox.DiagonalLength)
-    if not size > 0:
-        raise InvalidSurfaceError("the target face has zero size")
-    t = float(tolerance) if tolerance and tolerance > 0 else tol.TARGET_TESSELLATION_REL * size
-    points, triangles = face.tessellate(t)
+    points, triangles = face.tessellate(mesh_tolerance(face, tolerance))
     V = np.array([(p.x, p.y, p.z) for p in points], dtype=float).reshape(-1, 3)
     T = np.array(triangles, dtype=np.int64).reshape(-1, 3)
     if not len(T):
@@ -246,19 +273,21 @@ def face_mesh(face, tolerance=0.0):
 
 
 def target_in(obj, design):
-    """The linked face as a :class:`~freecad_origami.core.targets.MeshTarget` in the
-    design's coordinates."""
+    """``(target, tolerance)``: the linked face as a
+    :class:`~freecad_origami.core.targets.MeshTarget` in the design's coordinates, and the
+    chord tolerance it was meshed with (mm)."""
     from ..core.targets import MeshTarget
     face = target_face(obj)
     try:
         V, T = face_mesh(face, float(obj.Tolerance.Value))
+        used = mesh_tolerance(face, float(obj.Tolerance.Value))
     except InvalidSurfaceError as exc:
         raise InvalidSurfaceError(f"{_where(obj)}: Target: {exc}") from None
     # the face's shape is in its container's coordinates; the design's vertices in its own
     M = np.linalg.inv(_placement_matrix(global_placement(design))) @ _placement_matrix(
         container_placement(obj.Target[0]))
     V = V @ M[:3, :3].T + M[:3, 3]
-    return MeshTarget(V, T)
+    return MeshTarget(V, T), used
 
 
 # ------------------------------------------------------------------------ the fit
@@ -292,11 +321,19 @@ def compute(obj):
     """Everything ``execute`` writes (the fit is run here; nothing is written)."""
     from ..core.fitting import fit_to_target
     from .surface_object import surface_to_shape
+    try:
+        check_domains(obj, _PROPERTIES, ("Tolerance", "MaxSeconds"), _where(obj))
+    except OrigamiError as exc:
+        raise InvalidSurfaceError(str(exc)) from None
     design, state = design_state(obj)
-    target = target_in(obj, design)
-    if not obj.MaxSeconds > 0:
-        raise InvalidSurfaceError(f"{_where(obj)}: MaxSeconds must be > 0")
+    target, used = target_in(obj, design)
+    key = input_hash(obj, design, target)
+    # where the design is in the document, wherever the fit itself lies
+    placement = container_placement(obj).inverse().multiply(global_placement(design))
+    if key == obj.InputHash and len(obj.Vertices) and not obj.Status.startswith("fit failed"):
+        return _reused(obj, placement)
     t0 = time.perf_counter()
+    FITS_RUN[0] += 1
     try:
         res = fit_to_target(state, target, max_seconds=float(obj.MaxSeconds),
                             points=str(obj.Points))
@@ -322,7 +359,8 @@ def compute(obj):
     status = (f"{head}: max distance {res.max_distance:.3g} mm ({100 * rel:.2g} % of the face) "
               f"of the {'panel centroids' if which == 'panels' else 'vertices'}, "
               f"RMS {res.rms_distance:.3g} mm, residual {residual:.2e}, "
-              f"{res.iterations} iterations, {dt:.2f} s")
+              f"{res.iterations} iterations, {dt:.2f} s, "
+              f"{tolerance_text(obj, used)}")
     if not res.reached_tol:       # one warning line in the report view, the numbers with it
         FreeCAD.Console.PrintWarning(f"Origami: {_where(obj)}: {status}\n")
     out = {"Vertices": [vec(p) for p in surface.vertices],
@@ -332,12 +370,94 @@ def compute(obj):
            "TargetSize": size, "RelativeMaxDistance": rel, "Residual": residual,
            "Iterations": int(res.iterations), "Triangles": int(len(target.triangles)),
            "FitTime": float(dt), "Status": status[:STATUS_MAX],
-           "Shape": surface_to_shape(surface),
-           # where the design is in the document, wherever the fit itself lies
-           "Placement": container_placement(obj).inverse().multiply(
-               global_placement(design))}
+           "Shape": surface_to_shape(surface), "Placement": placement, "InputHash": key}
     out.update(topology_values(surface))
     return out
+
+
+def input_hash(obj, design, target):
+    """Fingerprint of everything a fit depends on: the design's stored state and constraint
+    switches, the face's mesh in the design's coordinates (its geometry, its placement and
+    its containers', relative to the design) and the fit's parameters."""
+    h = hashlib.sha256()
+    for name in _DESIGN_INPUTS:
+        if name in design.PropertiesList:
+            v = getattr(design, name)
+            if name == "Vertices":
+                v = [(p.x, p.y, p.z) for p in v]
+            h.update(f"{name}={list(v) if isinstance(v, (list, tuple)) else v!r};".encode())
+    for a in (target.vertices, target.triangles):
+        a = np.ascontiguousarray(a)
+        h.update(repr((a.shape, a.dtype.str)).encode())
+        h.update(a.tobytes())
+    h.update(repr((float(obj.Tolerance.Value), float(obj.MaxSeconds), str(obj.Points),
+                   bool(obj.RigidFoldable))).encode())
+    return h.hexdigest()
+
+
+#: the design's properties a fit depends on (see :func:`input_hash`)
+_DESIGN_INPUTS = ("Vertices", "PanelSizes", "PanelIndices", "EdgeVertices", "Assignment",
+                  "FoldAngles", "Weights", "FixedVertices", "Rate", "Reference",
+                  "HoleClosure", "FlatSecondOrder", "Planarity", "Developability",
+                  "FlatFoldability")
+
+
+def _reused(obj, placement):
+    """What ``execute`` writes when the inputs are those of the last fit: the stored fit,
+    placed where the design now is (nothing is fitted again)."""
+    from .surface_object import surface_to_shape
+    surface = read_surface(SourceView(obj), _where(obj))
+    return {"Shape": surface_to_shape(surface), "Placement": placement}
+
+
+#: fits that run (not reused): a counter the tests read
+FITS_RUN = [0]
+
+
+# ------------------------------------------------------------------ containers
+class _ContainerObserver:
+    """Touches the fits whose face or design lies in a container (App::Part) whose
+    Placement changed: the fit links the face and the design, not their containers, so
+    FreeCAD alone would not recompute it (and linking the container could make a cycle
+    when the fit lies in it)."""
+
+    def slotChangedObject(self, obj, prop):
+        if prop != "Placement" or not hasattr(obj, "Group"):
+            return
+        doc = getattr(obj, "Document", None)
+        if doc is None or getattr(doc, "Restoring", False):
+            return
+        try:
+            fits = [o for o in doc.Objects if is_fit_object(o)]
+        except Exception:
+            return
+        for fit in fits:
+            linked = [fit.Design] + ([fit.Target[0]] if fit.Target else [])
+            if any(x is not None and _inside(x, obj) for x in linked):
+                fit.touch()
+
+
+def _inside(x, container):
+    """True when ``x`` lies (at any depth) in the container ``container``."""
+    seen = set()
+    parent = x.getParentGeoFeatureGroup() if hasattr(x, "getParentGeoFeatureGroup") else None
+    while parent is not None and parent.Name not in seen:
+        if parent == container:
+            return True
+        seen.add(parent.Name)
+        parent = (parent.getParentGeoFeatureGroup()
+                  if hasattr(parent, "getParentGeoFeatureGroup") else None)
+    return False
+
+
+_OBSERVER = []
+
+
+def watch_containers():
+    """Register the container observer once (a fit is made or restored)."""
+    if not _OBSERVER:
+        _OBSERVER.append(_ContainerObserver())
+        FreeCAD.addDocumentObserver(_OBSERVER[0])
 
 
 def fitted_state(obj):
@@ -370,10 +490,13 @@ def make_fit_object(doc, design, target, sub=None, name="Fit", label=None, toler
         raise InvalidSurfaceError(f"{where}: '{getattr(design, 'Label', design)}' is not an "
                                   f"Origami design")
     face_of(target, sub, where)
-    if max_seconds is not None and not float(max_seconds) > 0:
-        raise InvalidSurfaceError(f"{where}: max_seconds must be > 0, got {max_seconds!r}")
-    if tolerance is not None and not float(tolerance) >= 0:
-        raise InvalidSurfaceError(f"{where}: tolerance must be >= 0, got {tolerance!r}")
+    try:
+        if max_seconds is not None:
+            max_seconds = check_number(max_seconds, "max_seconds", POSITIVE_S)
+        if tolerance is not None:
+            tolerance = check_number(tolerance, "tolerance", AUTO_MM)
+    except OrigamiError as exc:
+        raise InvalidSurfaceError(f"{where}: {exc}") from None
     proxy = None
     try:
         with OrigamiFit.new_object(doc, name, check=_check_links) as obj:

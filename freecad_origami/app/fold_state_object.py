@@ -261,7 +261,7 @@ def make_fold_state(doc, source, fold_angle=None, name="FoldState", label=None):
     """Add an ``OrigamiFoldState`` of ``source`` (surface or design) to ``doc``, recompute it
     and return it. ``fold_angle`` None: the source's own driver angle. On failure the object
     is removed again and the error raised."""
-    from .thick_object import check_number
+    from .feature import check_number
     surface_of(source)  # a clear error before anything is added
     if fold_angle is not None:
         fold_angle = check_number(fold_angle, "fold_angle", unit="deg")

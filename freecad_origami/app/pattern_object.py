@@ -32,7 +32,7 @@ import FreeCAD
 
 from ..core import patterns as P
 from ..errors import InvalidSurfaceError, OrigamiError
-from .feature import READ_ONLY, Prop, add_properties, output_prop
+from .feature import LENGTH, READ_ONLY, Prop, add_properties, output_prop, retype_numbers
 from .surface_object import _PROPERTIES as _SURFACE_PROPERTIES
 from .surface_object import OrigamiSurface, surface_to_shape, write_surface
 
@@ -41,6 +41,7 @@ __all__ = ["OrigamiPattern", "make_pattern_object", "is_pattern_object", "parame
 
 _TYPES = {"int": "App::PropertyInteger", "float": "App::PropertyFloat",
           "floats": "App::PropertyFloatList"}
+ANGLE = "App::PropertyAngle"
 
 #: the surface's data, written by execute (Prop_Output, read-only)
 _RESULTS = tuple(p._replace(output=True, mode=READ_ONLY) if p.group == "Origami" else p
@@ -49,7 +50,7 @@ _RESULTS = tuple(p._replace(output=True, mode=READ_ONLY) if p.group == "Origami"
 _PROPERTIES = (
     Prop("App::PropertyEnumeration", "PatternKind", "Pattern", "The kind of pattern",
          items=tuple(P.pattern_names()), default="miura"),
-    Prop("App::PropertyLength", "Scale", "Pattern",
+    Prop(LENGTH, "Scale", "Pattern",
          "Model length of one pattern unit (the lengths below are in these units)",
          default=10.0),
     output_prop("App::PropertyBool", "FlatFoldable", "Claim",
@@ -69,10 +70,35 @@ def parameter_property(name):
     return "".join(part[:1].upper() + part[1:] for part in name.split("_"))
 
 
+def _is_degrees(param):
+    return param.kind == "float" and "(degrees" in param.doc
+
+
+#: parameter properties that are an angle in degrees for every kind that has them: typed
+#: App::PropertyAngle (the editor shows °). ``Fold`` is not among them: a fraction of the
+#: fold for the Miura-ori and the tube, degrees for others. Lengths (``A``, ``B``, …) are in
+#: pattern units (multiples of ``Scale``), not mm: plain numbers.
+_ANGLE_PROPERTIES = frozenset(
+    name for name in {parameter_property(p.name) for k in P.pattern_names()
+                      for p in P.pattern_kind(k).params}
+    if all(_is_degrees(p) for k in P.pattern_names() for p in P.pattern_kind(k).params
+           if parameter_property(p.name) == name))
+
+
+def _param_type(param):
+    prop = parameter_property(param.name)
+    return ANGLE if prop in _ANGLE_PROPERTIES else _TYPES[param.kind]
+
+
 def _param_props(kind):
-    return [Prop(_TYPES[p.kind], parameter_property(p.name), "Pattern", p.doc,
+    return [Prop(_param_type(p), parameter_property(p.name), "Pattern", p.doc,
                  default=list(p.default) if p.kind == "floats" else p.default)
             for p in P.pattern_kind(kind).params]
+
+
+def _number(v):
+    """A property's value as the generators take it (a Quantity's number)."""
+    return float(v.Value) if hasattr(v, "Value") else v
 
 
 _ALL_PARAMETER_PROPERTIES = tuple(dict.fromkeys(
@@ -88,7 +114,7 @@ def pattern_values(obj):
         prop = parameter_property(p.name)
         if prop in obj.PropertiesList:
             v = getattr(obj, prop)
-            given[p.name] = tuple(v) if p.kind == "floats" else v
+            given[p.name] = tuple(v) if p.kind == "floats" else _number(v)
     try:
         return kind.values(given)
     except InvalidSurfaceError as exc:
@@ -155,11 +181,12 @@ class OrigamiPattern(OrigamiSurface):
         """Add the current kind's parameter properties (defaults), show them, hide the rest."""
         kind = obj.PatternKind
         mine = _param_props(kind)
+        retype_numbers(obj, mine)     # a file of an older layout: Angle was a float
         add_properties(obj, mine)
         # a value kept from another kind that this kind refuses (e.g. Fold, a fraction for
         # the Miura-ori, degrees for the waterbomb) goes back to this kind's default
         for p, prop in zip(P.pattern_kind(kind).params, mine):
-            value = getattr(obj, prop.name)
+            value = _number(getattr(obj, prop.name))
             try:
                 p.check(tuple(value) if p.kind == "floats" else value)
             except InvalidSurfaceError:

@@ -47,7 +47,9 @@ import FreeCAD
 
 from ..errors import OrigamiError, InvalidSurfaceError, FoldRangeError
 from .. import tolerances as tol
-from .feature import Feature, Prop, output_prop
+from .feature import (AUTO_MM, LENGTH, NON_NEGATIVE_MM, POSITIVE_MM, Domain, Feature, Prop,
+                      check_domains, output_prop)
+from .feature import check_number  # noqa: F401  (its old home: callers import it from here)
 # the surface of any origami object: moved to app/topology.py, re-exported for old callers
 from .topology import SOURCE_PROPERTIES, is_surface_like, surface_of  # noqa: F401
 from .topology import SourceView as _SourceView  # noqa: F401
@@ -61,28 +63,33 @@ METHODS = ["tapered", "offset"]
 HINGES = ["none", "knuckle", "membrane"]
 
 _GROUP = "Thick panels"
+#: the fold limit of the bevels: 0 = the design's own fold range
+RHO_MAX = Domain(0.0, 180.0, below=True, unit="°", note="0: the design's fold range")
 #: the properties (Feature appends the hidden SchemaVersion)
 _PROPERTIES = (
     Prop("App::PropertyLink", "Source", _GROUP,
          "The origami surface (or design) the panels are built on; they follow its changes"),
-    Prop("App::PropertyLength", "Thickness", _GROUP,
+    Prop(LENGTH, "Thickness", _GROUP,
          "Total panel thickness (tapered: half on each side of the ideal surface; "
-         "offset: all on one side)"),
+         "offset: all on one side)", domain=POSITIVE_MM),
     Prop("App::PropertyEnumeration", "Method", _GROUP,
          "tapered: bevelled slab centred on the surface; offset: one-sided slab on the side "
          "away from which the panel folds", items=METHODS, default="tapered"),
     Prop("App::PropertyAngle", "RhoMax", _GROUP,
          "Largest fold angle the bevels must allow (below 180 deg); 0 = the design's own fold "
-         "range (current fold angles and target FoldAngles)"),
-    Prop("App::PropertyLength", "HingeGap", _GROUP,
-         "Clear gap between the side faces of neighbouring panels at each crease"),
-    Prop("App::PropertyLength", "Kerf", _GROUP,
-         "Material removed by the cutter: every panel edge is pulled in by Kerf/2"),
+         "range (current fold angles and target FoldAngles)", domain=RHO_MAX),
+    Prop(LENGTH, "HingeGap", _GROUP,
+         "Clear gap between the side faces of neighbouring panels at each crease",
+         domain=NON_NEGATIVE_MM),
+    Prop(LENGTH, "Kerf", _GROUP,
+         "Material removed by the cutter: every panel edge is pulled in by Kerf/2",
+         domain=NON_NEGATIVE_MM),
     Prop("App::PropertyEnumeration", "Hinges", _GROUP,
          "Hinge pieces added as separate solids: none, knuckle (barrel with pin) or membrane "
          "(strip across each crease)", items=HINGES, default="none"),
-    Prop("App::PropertyLength", "HingeSize", _GROUP,
-         "Knuckle radius or membrane width; 0 = automatic from the thickness"),
+    Prop(LENGTH, "HingeSize", _GROUP,
+         "Knuckle radius or membrane width; 0 = automatic from the thickness",
+         domain=AUTO_MM),
     output_prop("App::PropertyInteger", "NumSolids", "Summary",
                 "Number of solids in the shape (panel solids and hinge pieces)"),
     output_prop("App::PropertyInteger", "NumPanelSolids", "Summary",
@@ -108,15 +115,6 @@ class OrigamiThickPanels(Feature):
     def _compute(self, obj):
         return build(obj)
 
-    CHECKS = {
-        "Thickness": lambda o: _check_length(o.Thickness, "Thickness", positive=True),
-        "RhoMax": lambda o: (None if 0.0 <= float(o.RhoMax.Value) < 180.0 else
-                             "RhoMax must be in [0°, 180°) (0 = the design's fold range)"),
-        "HingeGap": lambda o: _check_length(o.HingeGap, "HingeGap"),
-        "Kerf": lambda o: _check_length(o.Kerf, "Kerf"),
-        "HingeSize": lambda o: _check_length(o.HingeSize, "HingeSize"),
-    }
-
     def _write(self, obj, result):
         shape, summary, placement = result
         if placement is not None and not _same_placement(obj.Placement, placement):
@@ -127,36 +125,6 @@ class OrigamiThickPanels(Feature):
             cur = getattr(cur, "Value", cur)
             if cur != v:
                 setattr(obj, k, v)
-
-
-def _check_length(q, name, positive=False):
-    """The message refusing length ``q`` of property ``name`` (None if it is fine)."""
-    v = float(getattr(q, "Value", q))
-    if not math.isfinite(v):
-        return f"{name} must be a finite length"
-    if positive and v <= 0:
-        return f"{name} must be > 0 mm"
-    if v < 0:
-        return f"{name} must be >= 0 mm"
-    return None
-
-
-def check_number(value, name, *, positive=False, minimum=None, maximum=None, unit="mm"):
-    """``float(value)`` of an argument of the Python API, or a clear
-    :class:`~freecad_origami.errors.OrigamiError` naming ``name`` (wrong type, NaN, inf,
-    zero or negative when ``positive``, below ``minimum`` / not below ``maximum``)."""
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise OrigamiError(f"{name} must be a number, got {type(value).__name__} {value!r}")
-    v = float(value)
-    if not math.isfinite(v):
-        raise OrigamiError(f"{name} must be finite, got {v}")
-    if positive and v <= 0:
-        raise OrigamiError(f"{name} must be > 0 {unit}, got {v:g}")
-    if minimum is not None and v < minimum:
-        raise OrigamiError(f"{name} must be >= {minimum:g} {unit}, got {v:g}")
-    if maximum is not None and v >= maximum:
-        raise OrigamiError(f"{name} must be < {maximum:g} {unit}, got {v:g}")
-    return v
 
 
 #: bring a restored object to :data:`SCHEMA_VERSION` (idempotent): missing properties are
@@ -184,17 +152,12 @@ def source_surface(obj):
 def parameters(obj):
     """The keyword arguments of :func:`thick_panels` this object stands for, checked:
     ``(thickness, dict(method=, rho_max=, hinge_gap=, kerf=, side=))``."""
+    check_domains(obj, _PROPERTIES, ("Thickness", "RhoMax", "HingeGap", "Kerf", "HingeSize"),
+                  _where(obj))
     where = _where(obj)
     T = float(obj.Thickness.Value)
-    if not (T > 0 and math.isfinite(T)):
-        raise OrigamiError(f"{where}: Thickness must be > 0, got {T:g} mm")
     rho = float(obj.RhoMax.Value)
-    if not (0.0 <= rho < 180.0):
-        raise OrigamiError(f"{where}: RhoMax must be in [0, 180) degrees (0 = the design's "
-                           f"fold range), got {rho:g} deg")
     gap, kerf = float(obj.HingeGap.Value), float(obj.Kerf.Value)
-    if gap < 0 or kerf < 0:
-        raise OrigamiError(f"{where}: HingeGap and Kerf must be >= 0")
     method = str(obj.Method)
     if method not in METHODS:
         raise OrigamiError(f"{where}: unknown Method {method!r}")
@@ -331,12 +294,12 @@ def make_thick_panels(doc, source, thickness=None, method="tapered", rho_max=0.0
     """
     surface = surface_of(source)  # a clear error before anything is added
     if thickness is not None:
-        thickness = check_number(thickness, "thickness", positive=True)
-    rho_max = check_number(rho_max or 0.0, "rho_max", minimum=0.0, maximum=180.0, unit="deg")
+        thickness = check_number(thickness, "thickness", POSITIVE_MM)
+    rho_max = check_number(rho_max or 0.0, "rho_max", RHO_MAX)
     if hinge_gap is not None:
-        hinge_gap = check_number(hinge_gap, "hinge_gap", minimum=0.0)
-    kerf = check_number(kerf, "kerf", minimum=0.0)
-    hinge_size = check_number(hinge_size, "hinge_size", minimum=0.0)
+        hinge_gap = check_number(hinge_gap, "hinge_gap", NON_NEGATIVE_MM)
+    kerf = check_number(kerf, "kerf", NON_NEGATIVE_MM)
+    hinge_size = check_number(hinge_size, "hinge_size", AUTO_MM)
     if method not in METHODS:
         raise OrigamiError(f"unknown thick-panel method {method!r} ({', '.join(METHODS)})")
     if hinges not in HINGES:

@@ -8,6 +8,11 @@ the property editor does: the value is refused (put back) with one line, the obj
 valid. Run with ``ORIGAMI_APP_TESTS=test_bad_values_app tests/app/run.sh``.
 """
 import math
+import os
+import shutil
+import subprocess
+import tempfile
+import textwrap
 import unittest
 
 try:
@@ -49,8 +54,9 @@ class TestBadApiValues(unittest.TestCase):
         ("make_thick_panels", {"kerf": NAN}, "kerf must be finite"),
         ("make_thick_panels", {"hinge_gap": -0.5}, "hinge_gap must be >= 0"),
         ("make_thick_panels", {"hinge_size": INF}, "hinge_size must be finite"),
-        ("make_thick_panels", {"rho_max": 200.0}, "rho_max must be < 180"),
-        ("make_thick_panels", {"rho_max": -5.0}, "rho_max must be >= 0"),
+        ("make_thick_panels", {"rho_max": 200.0}, "rho_max must be in [0°, 180°)"),
+        ("make_thick_panels", {"rho_max": -5.0}, "got -5°"),
+        ("make_thick_panels", {"hinge_size": -1.0}, "hinge_size must be >= 0 mm (0: automatic)"),
         ("make_thick_panels", {"rho_max": NAN}, "rho_max must be finite"),
         ("make_thick_panels", {"method": "round"}, "unknown thick-panel method"),
         ("make_crease_pattern", {"tab_width": NAN}, "tab_width must be finite"),
@@ -102,11 +108,11 @@ class TestBadApiValues(unittest.TestCase):
         thick = api.make_thick_panels(self.design, thickness=1.0, rho_max=150.0)
         rows = [
             (thick, "Thickness", 0.0, "Thickness must be > 0 mm"),
-            (thick, "Thickness", NAN, "Thickness must be a finite length"),
+            (thick, "Thickness", NAN, "Thickness must be finite, got nan"),
             (thick, "RhoMax", 180.0, "RhoMax must be in [0°, 180°)"),
-            (self.design, "Rate", -1.0, "Rate (the reference fold rate c) must be > 0"),
+            (self.design, "Rate", -1.0, "Rate must be > 0 (the reference fold rate c), got -1"),
             (self.design, "Rate", 0.0, "must be > 0"),
-            (self.design, "Rate", NAN, "must be > 0"),
+            (self.design, "Rate", NAN, "Rate must be finite"),
         ]
         for obj, prop, bad, words in rows:
             with self.subTest(prop=prop, bad=bad):
@@ -119,6 +125,118 @@ class TestBadApiValues(unittest.TestCase):
                 self.doc.recompute()
                 self.assertTrue(obj.isValid(), obj.State)
         self.assertTrue(math.isfinite(thick.Volume.Value) and thick.Volume.Value > 0)
+
+    def test_every_property_domain_refuses_naming_property_and_value(self):
+        """One row per numeric input property with a domain: a value outside it (negative,
+        zero where it must be positive, NaN, past the maximum) is refused at once, the
+        message names the property AND the value, the last good value stays and the object
+        recomputes valid. A negative length is not turned into 0 in silence."""
+        from freecad_origami.app.feature import LENGTH
+        thick = api.make_thick_panels(self.design, thickness=1.0, rho_max=150.0)
+        cp = api.make_crease_pattern(self.design, mode="net", tabs=True)
+        pattern = api.make_pattern(self.doc, "miura", rows=2, columns=2)
+        rows = [
+            (thick, "Thickness", -1.0, "Thickness must be > 0 mm, got -1 mm"),
+            (thick, "Thickness", INF, "Thickness must be finite"),
+            (thick, "Kerf", -1.0, "Kerf must be >= 0 mm, got -1 mm"),
+            (thick, "Kerf", NAN, "Kerf must be finite, got nan"),
+            (thick, "HingeGap", -0.5, "HingeGap must be >= 0 mm, got -0.5 mm"),
+            (thick, "HingeSize", -2.0, "HingeSize must be >= 0 mm (0: automatic), got -2 mm"),
+            (thick, "RhoMax", -5.0, "RhoMax must be in [0°, 180°) (0: the design's fold "
+                                    "range), got -5°"),
+            (thick, "RhoMax", 200.0, "got 200°"),
+            (cp, "TabWidth", -2.0, "TabWidth must be >= 0 mm (0: automatic), got -2 mm"),
+            (cp, "TabWidth", NAN, "TabWidth must be finite"),
+            (pattern, "Scale", -1.0, "Scale must be > 0, got -1 mm"),
+            (self.design, "Rate", 0.0, "Rate must be > 0 (the reference fold rate c), got 0"),
+        ]
+        for obj, prop, bad, words in rows:
+            with self.subTest(prop=prop, bad=bad):
+                good = getattr(obj, prop)
+                good = getattr(good, "Value", good)
+                obj.Proxy.__dict__.pop("last_refusal", None)
+                setattr(obj, prop, bad)
+                now = getattr(obj, prop)
+                self.assertEqual(getattr(now, "Value", now), good)
+                self.assertIn(words, obj.Proxy.__dict__.get("last_refusal", ""))
+                self.assertIn(f"; {prop} stays", obj.Proxy.last_refusal)
+                self.doc.recompute()
+                self.assertTrue(obj.isValid(), obj.State)
+        # the input lengths keep their sign (App::PropertyLength would clamp -1 to 0)
+        for obj, prop in ((thick, "Thickness"), (thick, "Kerf"), (thick, "HingeGap"),
+                          (thick, "HingeSize"), (cp, "TabWidth"), (pattern, "Scale")):
+            self.assertEqual(obj.getTypeIdOfProperty(prop), LENGTH, prop)
+
+    def test_fit_domains(self):
+        """The fit's Tolerance and MaxSeconds: refused outside their domains (the fit object
+        itself, without a fit: its Target is left empty)."""
+        from freecad_origami.app.fit_object import OrigamiFit
+        obj = self.doc.addObject("Part::FeaturePython", "BadFit")
+        try:
+            OrigamiFit(obj)
+            for prop, bad, words in (("Tolerance", -0.1, "Tolerance must be >= 0 mm "
+                                      "(0: automatic), got -0.1 mm"),
+                                     ("MaxSeconds", 0.0, "MaxSeconds must be > 0 s, got 0 s"),
+                                     ("MaxSeconds", NAN, "MaxSeconds must be finite")):
+                with self.subTest(prop=prop, bad=bad):
+                    good = getattr(obj, prop)
+                    good = getattr(good, "Value", good)
+                    setattr(obj, prop, bad)
+                    now = getattr(obj, prop)
+                    self.assertEqual(getattr(now, "Value", now), good)
+                    self.assertIn(words, obj.Proxy.last_refusal)
+            self.assertIn("0 = auto", obj.getDocumentationOfProperty("Tolerance"))
+        finally:
+            self.doc.removeObject(obj.Name)
+
+
+class TestRefusalPrintedOnce(unittest.TestCase):
+    """The property editor commits a typed value twice (on the change and on Return): the
+    refusal is one line, not two; a later refusal after an accepted value is printed again.
+    Run in a fresh freecadcmd, whose output is the report (one stream, in order)."""
+
+    SCRIPT = textwrap.dedent("""
+        import sys
+        sys.path.insert(0, {root!r})
+        import FreeCAD
+        from freecad_origami.app import api
+        doc = FreeCAD.newDocument("Once")
+        design = api.make_design(doc, "miura-folded")
+        thick = api.make_thick_panels(design, thickness=1.0, rho_max=150.0)
+        print("BEGIN", flush=True)
+        thick.Thickness = -1.0
+        thick.Thickness = -1.0      # the editor's second commit of the same text
+        print("MIDDLE", flush=True)
+        thick.Thickness = 2.0       # accepted
+        thick.Thickness = -1.0      # news again
+        print("END", thick.Thickness.Value, flush=True)
+        import os
+        os._exit(0)
+    """)
+
+    def test_refusal_printed_once(self):
+        import freecad_origami
+        exe = shutil.which("freecadcmd") or shutil.which("FreeCADCmd")
+        tmp = tempfile.mkdtemp(prefix="origami-once-")
+        try:
+            script = os.path.join(tmp, "once.py")
+            with open(script, "w") as fh:
+                fh.write(self.SCRIPT.format(root=os.path.dirname(os.path.dirname(
+                    os.path.abspath(freecad_origami.__file__)))))
+            res = subprocess.run([exe, script], stdout=subprocess.PIPE,
+                                 stderr=subprocess.STDOUT, text=True, timeout=300, cwd=tmp)
+        finally:
+            shutil.rmtree(tmp, ignore_errors=True)
+        out = res.stdout
+        self.assertIn("END 2.0", out, out[-2000:])
+        first = out.split("BEGIN", 1)[1].split("MIDDLE", 1)[0]
+        second = out.split("MIDDLE", 1)[1].split("END", 1)[0]
+        line = "Thickness must be > 0 mm, got -1 mm"
+        self.assertEqual(first.count(line), 1, first)
+        self.assertEqual(second.count(line), 1, second)
+        self.assertIn("Thickness stays 1.00 mm", first)
+        self.assertIn("Thickness stays 2.00 mm", second)
+        self.assertNotIn("Traceback", out)
 
 
 if __name__ == "__main__":

@@ -536,8 +536,8 @@ class TestRecomputeFailureInFreeCAD(unittest.TestCase):
         self.assertFalse(r["valid"])
         self.assertTrue(r["same"], "a failed recompute changed the shape")
         self.assertEqual(r["solids"], 16)
-        self.assertIn("Origami: OrigamiThickPanels 'Miura-ori thick': Thickness must be > 0 mm;"
-                      " Thickness stays 2", out)
+        self.assertIn("Origami: OrigamiThickPanels 'Miura-ori thick': Thickness must be > 0 mm,"
+                      " got 0 mm; Thickness stays 2", out)
         before = out.split("REFUSED ", 1)[0]
         self.assertNotIn("Traceback", before)  # a refused value prints one line only
         self.assertNotIn("Recompute failed", before)

@@ -295,6 +295,72 @@ class TestFitDetails(FitCase):
         self.assertNotEqual(fit.Placement, self.design.Placement)
 
 
+class TestFitFollowsItsContainersAndReuses(FitCase):
+    """Finding 5: moving only the App::Part that holds the face refits; finding 6: a
+    recompute with the inputs of the last fit reuses it (``fo.FITS_RUN`` counts the fits
+    that run; the distances are measured on the exact cylinder, not by the fit)."""
+
+    def test_moving_only_the_container_of_the_face_refits(self):
+        part = self.doc.addObject("App::Part", "Holder")
+        part.addObject(self.cyl)
+        self.doc.recompute()
+        fit = api.fit_to_face(self.design, (self.cyl, "Face1"))
+        self.assertOnCylinder(fit)
+        before = _global(fit, _X(fit))
+        runs = fo.FITS_RUN[0]
+        part.Placement = FreeCAD.Placement(FreeCAD.Vector(0, 0, 3.0), FreeCAD.Rotation())
+        self.assertIn("Touched", fit.State)           # the container's move touched the fit
+        self.doc.recompute()
+        self.assertEqual(fo.FITS_RUN[0], runs + 1)
+        self.assertOnCylinder(fit)                   # on the cylinder where it now is
+        shift = (_global(fit, _X(fit)) - before)[:, 2].mean()
+        self.assertGreater(shift, 2.0)
+        self.assertLess(shift, 4.0)
+
+    def test_unchanged_inputs_reuse_the_last_fit(self):
+        fit = api.fit_to_face(self.design, (self.cyl, "Face1"))
+        runs, X, status = fo.FITS_RUN[0], _X(fit), fit.Status
+        self.assertEqual(len(fit.InputHash), 64)
+        fit.touch()
+        self.doc.recompute()
+        self.assertEqual(fo.FITS_RUN[0], runs, "the same inputs were fitted again")
+        np.testing.assert_array_equal(_X(fit), X)
+        self.assertEqual(fit.Status, status)
+        self.assertTrue(fit.isValid())
+        # design and face moved together (one container): the same inputs in the design's
+        # coordinates, so the fit is reused and only placed where the design now is
+        part = self.doc.addObject("App::Part", "Both")
+        part.addObject(self.design)
+        part.addObject(self.cyl)
+        self.doc.recompute()
+        runs = fo.FITS_RUN[0]
+        P = np.eye(3)
+        part.Placement = FreeCAD.Placement(FreeCAD.Vector(7.0, 0, 0), FreeCAD.Rotation())
+        self.doc.recompute()
+        self.assertEqual(fo.FITS_RUN[0], runs)
+        np.testing.assert_allclose(_global(fit, P), _global(self.design, P), atol=1e-9)
+        self.assertOnCylinder(fit)
+        # each input that changes fits again: a parameter, the face's geometry
+        fit.MaxSeconds = float(fit.MaxSeconds) + 1.0
+        self.doc.recompute()
+        self.assertEqual(fo.FITS_RUN[0], runs + 1)
+        self.cyl.Radius = 0.8 * float(self.cyl.Radius.Value)
+        self.doc.recompute()
+        self.assertEqual(fo.FITS_RUN[0], runs + 2)
+        self.assertOnCylinder(fit)
+
+    def test_auto_tolerance_is_named_in_status(self):
+        fit = api.fit_to_face(self.design, (self.cyl, "Face1"))
+        used = tol.TARGET_TESSELLATION_REL * float(
+            self.cyl.Shape.Faces[0].BoundBox.DiagonalLength)
+        self.assertEqual(float(fit.Tolerance.Value), 0.0)
+        self.assertIn(f"mesh tolerance auto ({used:.3g} mm)", fit.Status)
+        fit.Tolerance = 0.5
+        self.doc.recompute()
+        self.assertIn("mesh tolerance 0.5 mm", fit.Status)
+        self.assertNotIn("auto", fit.Status)
+
+
 GOLDEN = os.path.join(os.path.dirname(os.path.abspath(__file__)), "golden_fit")
 
 
@@ -333,6 +399,11 @@ class TestFitGolden(unittest.TestCase):
                 self.assertTrue(fo.is_fit_object(fit), fn)
                 self.assertEqual(fit.SchemaVersion, fo.SCHEMA_VERSION, fn)
                 self.assertEqual(fit.MaxSeconds, 20.0, fn)
+                # an input length saved as App::PropertyLength is now a signed length
+                from freecad_origami.app.feature import LENGTH
+                self.assertEqual(fit.getTypeIdOfProperty("Tolerance"), LENGTH, fn)
+                self.assertEqual(float(fit.Tolerance.Value), 0.0, fn)
+                self.assertIn("InputHash", fit.PropertiesList, fn)
                 self.assertEqual(fit.Design, doc.getObject("Design"), fn)
                 self.assertEqual((fit.Target[0], list(fit.Target[1])), (cyl, ["Face1"]), fn)
                 self.assertTrue(fit.Status.startswith("fitted:"), (fn, fit.Status))

@@ -17,6 +17,8 @@ import tempfile
 import types
 import unittest
 
+import numpy as np
+
 try:
     import FreeCAD
     import FreeCADGui
@@ -36,7 +38,8 @@ from freecad_origami.gui.commands.base import fit_view
 #: the dialog's remembered values (reset after each class, so runs do not depend on order)
 KIT_PARAMS = (("String", "LastKitDir"), ("String", "KitMaterial"), ("Float", "KitSheetWidth"),
               ("Float", "KitSheetHeight"), ("Bool", "KitNet"), ("Bool", "KitFit"),
-              ("Float", "KitFoldLimit"), ("Float", "KitScale"), ("String", "KitMaterialsFile"))
+              ("Float", "KitFoldLimit"), ("Float", "KitScale"), ("String", "KitMaterialsFile"),
+              ("Float", "KitFitMM"))
 
 
 def _forget_kit_params():
@@ -308,10 +311,11 @@ class TestKitDialogRealInput(_KitCase):
         _pump(5)
 
     def _run_with_input(self, material, width, height, folder, net=False, shot=None,
-                        rho=None, scale=None):
+                        rho=None, scale=None, fit_mm=None):
         """Origami_ExportKit with the real dialog: choose ``material`` with the keyboard in
         the open list, type the sheet size and the folder, tick Net, type the fold limit
-        ``rho`` (0: each crease's own), untick Fit and type ``scale`` when given, click OK;
+        ``rho`` (0: each crease's own), untick Fit and type ``scale`` (or the largest extent
+        ``fit_mm``) when given, click OK;
         then click OK on the message box that follows. Returns (dialog values seen,
         [(class, text)])."""
         QtCore, _, QtWidgets = _widgets()
@@ -336,8 +340,10 @@ class TestKitDialogRealInput(_KitCase):
             if rho is not None:
                 self._type_into(dlg.findChild(QtWidgets.QDoubleSpinBox, "FoldLimit"), str(rho))
             fit_box = dlg.findChild(QtWidgets.QCheckBox, "FitSheet")
-            if fit_box.isChecked() != (scale is None):
+            if fit_box.isChecked() != (scale is None and fit_mm is None):
                 _click_check(fit_box)
+            if fit_mm is not None:
+                self._type_into(dlg.findChild(QtWidgets.QDoubleSpinBox, "FitMM"), str(fit_mm))
             if scale is not None:
                 self._type_into(dlg.findChild(QtWidgets.QDoubleSpinBox, "Scale"), str(scale))
             self._type_into(dlg.findChild(QtWidgets.QLineEdit, "Folder"), folder)
@@ -348,6 +354,9 @@ class TestKitDialogRealInput(_KitCase):
                         rho=dlg.findChild(QtWidgets.QDoubleSpinBox, "FoldLimit").value(),
                         fit=fit_box.isChecked(),
                         scale=dlg.findChild(QtWidgets.QDoubleSpinBox, "Scale").value(),
+                        fit_mm=dlg.findChild(QtWidgets.QDoubleSpinBox, "FitMM").value(),
+                        scale_enabled=dlg.findChild(QtWidgets.QDoubleSpinBox,
+                                                    "Scale").isEnabled(),
                         info=dlg.findChild(QtWidgets.QLabel, "MaterialInfo").text())
             if shot:
                 _shot(shot)
@@ -468,6 +477,30 @@ class TestKitDialogRealInput(_KitCase):
         self.assertEqual(len(data["parts"]), 16)
         self.assertTrue(all(min(abs(g - a) for a in allowed) < 1e-9 for g in gaps), gaps)
         self.assertAlmostEqual(max(gaps), allowed[2], places=9)
+
+    def test_6_fit_largest_extent_typed_scales_the_kit_and_is_remembered(self):
+        """``--fit MM`` in the dialog: 250 typed into "Fit largest extent" (Fill the sheet
+        unticked) writes a kit whose scale makes the flat pattern's longest side 250 mm
+        (computed here from the unfolded pattern's points); the next dialog shows 250."""
+        from freecad_origami.app.topology import surface_of
+        from freecad_origami.fabrication.unfold import unfold
+        out = os.path.join(self.tmp, "fit250")
+        seen, boxes = self._run_with_input("cardstock", 600, 400, out, fit_mm=250)
+        self.assertEqual((seen["fit"], seen["fit_mm"], seen["scale_enabled"]),
+                         (False, 250.0, False))
+        self.assertEqual(len(boxes), 1, boxes)
+        _, _, QtWidgets = _widgets()
+        self.assertEqual(boxes[0][0], QtWidgets.QMessageBox.Information, boxes)
+        data = self._check_kit_folder(out, "cardstock", (600.0, 400.0))
+        P = unfold(surface_of(self.src)).points2d
+        extent = float(max(np.ptp(P[:, 0]), np.ptp(P[:, 1])))
+        self.assertAlmostEqual(data["summary"]["scale"], 250.0 / extent, places=9)
+        self.assertIn(f"scale {250.0 / extent:.4g} mm per model unit", boxes[0][1])
+        # remembered: the next dialog opens with 250 (then filling the sheet, as before)
+        out2 = os.path.join(self.tmp, "fit-again")
+        seen, boxes = self._run_with_input("cardstock", 600, 400, out2)
+        self.assertEqual((seen["fit"], seen["fit_mm"]), (True, 250.0))
+        self.assertEqual(len(boxes), 1, boxes)
 
 
 if __name__ == "__main__":

@@ -164,7 +164,7 @@ class TestPatternGui(unittest.TestCase):
         rows = _property_rows()
         for name, type_id in (("Rows", "App::PropertyInteger"),
                               ("Columns", "App::PropertyInteger"),
-                              ("Angle", "App::PropertyFloat"), ("Fold", "App::PropertyFloat"),
+                              ("Angle", "App::PropertyAngle"), ("Fold", "App::PropertyFloat"),
                               ("PatternKind", "App::PropertyEnumeration")):
             self.assertEqual(pat.getTypeIdOfProperty(name), type_id, name)
             self.assertIn(name, rows)

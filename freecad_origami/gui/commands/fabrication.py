@@ -162,13 +162,16 @@ KIT_MIN_SCALE, KIT_MAX_SCALE = 0.0001, 10000.0
 
 
 def export_kit_object(obj, directory, material=KIT_DEFAULT_MATERIAL, sheet=KIT_DEFAULT_SHEET,
-                      net=False, fit_sheet=True, rho=None, scale=1.0, materials_file=None):
+                      net=False, fit_sheet=True, rho=None, scale=1.0, materials_file=None,
+                      fit_mm=None):
     """Write the laser-cut kit of ``obj`` (a surface, design or fold state) into
     ``directory`` through :func:`freecad_origami.app.api.export_kit`; returns the
     :class:`~freecad_origami.fabrication.kit.Kit` (with ``removed``: the sheet files of an
     earlier kit there that this one replaced). ``net`` True: always a net; False: one
     piece when the surface develops, else a net. ``fit_sheet``: the largest part fills the
-    sheet, else ``scale`` mm per model unit. ``rho`` (degrees, None or 0: each crease's own
+    sheet, else ``fit_mm`` (when > 0: the design scaled so that its flat pattern's largest
+    extent is ``fit_mm`` mm, as ``export --kit --fit MM``) or ``scale`` mm per model unit.
+    ``rho`` (degrees, None or 0: each crease's own
     fold): the fold every crease is made for. ``materials_file``: a JSON file of materials
     beside the presets. Every file or none is written; a fold the material cannot reach
     is one :class:`~freecad_origami.errors.FoldRangeError` saying which fold limit to set."""
@@ -182,6 +185,11 @@ def export_kit_object(obj, directory, material=KIT_DEFAULT_MATERIAL, sheet=KIT_D
     if rho is not None and not (math.isfinite(rho) and 0 < rho <= 180):
         raise OrigamiError(f"fold limit {rho:g}°: must be in (0, 180] degrees")
     scale = float(scale)
+    fit_mm = float(fit_mm) if fit_mm else None
+    if fit_mm is not None and not (math.isfinite(fit_mm) and fit_mm > 0):
+        raise OrigamiError(f"fit {fit_mm:g} mm: the largest extent must be > 0 mm")
+    if not fit_sheet and fit_mm is not None:
+        scale = fit_scale(obj, fit_mm, net)
     if not fit_sheet and not (math.isfinite(scale) and scale > 0):
         raise OrigamiError(f"scale {scale:g} mm per model unit: must be > 0")
     try:
@@ -197,6 +205,26 @@ def export_kit_object(obj, directory, material=KIT_DEFAULT_MATERIAL, sheet=KIT_D
         else:
             hint = "set a lower Fold limit, or make the panels larger (Scale)"
         raise FoldRangeError(f"{exc} — {hint}", max_fold_degrees=limit) from None
+
+
+def fit_scale(obj, fit_mm, net=False):
+    """mm per model unit that make the largest extent of ``obj``'s flat pattern ``fit_mm``
+    mm (the longest side of its drawing, as ``export --kit --fit MM`` measures it): the net
+    with tabs when ``net`` or when the surface does not unfold in one piece."""
+    from ...app.topology import surface_of
+    from ...fabrication.nets import net as make_net
+    from ...fabrication.unfold import NotDevelopableError, as_drawing, drawing_extent, \
+        sheet_scale
+    surface = surface_of(obj)
+    drawing = None
+    if not net:
+        try:
+            drawing = as_drawing(surface)
+        except NotDevelopableError:
+            drawing = None
+    if drawing is None:
+        drawing = as_drawing(make_net(surface, tabs=True))
+    return float(sheet_scale(drawing_extent(drawing), fit=fit_mm))
 
 
 def kit_message(kit, directory):
@@ -226,7 +254,7 @@ class KitDialog:
 
     def __init__(self, QtWidgets, parent=None, folder="", material=KIT_DEFAULT_MATERIAL,
                  sheet=KIT_DEFAULT_SHEET, net=False, fit_sheet=True, rho=0.0, scale=1.0,
-                 materials_file=""):
+                 materials_file="", fit_mm=0.0):
         from ...fabrication.kit.kit import MAX_SHEET
         self.QtWidgets = W = QtWidgets
         self.dialog = d = W.QDialog(parent)
@@ -279,6 +307,16 @@ class KitDialog:
         self.scale.setDecimals(4)
         self.scale.setSuffix(" mm per model unit")
         self.scale.setValue(float(scale or 1.0))
+        self.fit_mm = W.QDoubleSpinBox(d)
+        self.fit_mm.setObjectName("FitMM")
+        self.fit_mm.setRange(0.0, MAX_SHEET)
+        self.fit_mm.setDecimals(1)
+        self.fit_mm.setSuffix(" mm")
+        self.fit_mm.setSpecialValueText("off: the scale below")
+        self.fit_mm.setToolTip("Scale the design so that its flat pattern's largest extent is "
+                               "this many mm (export --kit --fit MM); 0: the scale below")
+        self.fit_mm.setValue(float(fit_mm or 0.0))
+        form.addRow("Fit largest extent", self.fit_mm)
         form.addRow("Scale", self.scale)
         self.folder, _ = self._path_row(form, "Output folder", "Folder", folder, self._browse)
         buttons = W.QDialogButtonBox(W.QDialogButtonBox.Ok | W.QDialogButtonBox.Cancel, d)
@@ -290,9 +328,17 @@ class KitDialog:
         self._load_materials(material)
         self.material.currentIndexChanged.connect(self._show_material)
         self.materials_file.editingFinished.connect(self._reload_materials)
-        self.fit.toggled.connect(self.scale.setDisabled)
-        self.scale.setDisabled(self.fit.isChecked())
+        self.fit.toggled.connect(self._enable_size)
+        self.fit_mm.valueChanged.connect(self._enable_size)
+        self._enable_size()
         self._show_material()
+
+    def _enable_size(self, *_):
+        """Fill the sheet, else a largest extent in mm, else the scale: only the one in
+        use can be edited."""
+        fill = self.fit.isChecked()
+        self.fit_mm.setDisabled(fill)
+        self.scale.setDisabled(fill or self.fit_mm.value() > 0)
 
     def _path_row(self, form, label, name, text, browse_fn):
         W = self.QtWidgets
@@ -366,6 +412,7 @@ class KitDialog:
                 "sheet": (float(self.width.value()), float(self.height.value())),
                 "net": bool(self.net.isChecked()), "fit_sheet": bool(self.fit.isChecked()),
                 "rho": float(self.rho.value()) or None, "scale": float(self.scale.value()),
+                "fit_mm": float(self.fit_mm.value()) or None,
                 "materials_file": self.materials_file.text().strip() or None}
 
     def ask(self):
@@ -379,8 +426,9 @@ def _kit_options_from_environment():
     """The kit options without dialogs (``ORIGAMI_NO_DIALOGS``, macros' tests):
     ORIGAMI_KIT_DIR, ORIGAMI_KIT_MATERIAL, ORIGAMI_KIT_SHEET (``600x400``), ORIGAMI_KIT_NET
     (1 = always a net), ORIGAMI_KIT_FIT (0 = ORIGAMI_KIT_SCALE mm per model unit, default
-    1), ORIGAMI_KIT_RHO (the fold limit, degrees), ORIGAMI_KIT_MATERIALS (a materials
-    file); None without a folder."""
+    1), ORIGAMI_KIT_FIT_MM (with ORIGAMI_KIT_FIT=0: the largest extent in mm),
+    ORIGAMI_KIT_RHO (the fold limit, degrees), ORIGAMI_KIT_MATERIALS (a materials file);
+    None without a folder."""
     from ...fabrication.kit import parse_sheet
     folder = os.environ.get("ORIGAMI_KIT_DIR")
     if not folder:
@@ -400,6 +448,7 @@ def _kit_options_from_environment():
             "fit_sheet": env("ORIGAMI_KIT_FIT", "1") != "0",
             "rho": number("ORIGAMI_KIT_RHO", "0") or None,
             "scale": number("ORIGAMI_KIT_SCALE", "1"),
+            "fit_mm": number("ORIGAMI_KIT_FIT_MM", "0") or None,
             "materials_file": env("ORIGAMI_KIT_MATERIALS") or None}
 
 
@@ -526,7 +575,8 @@ class ExportKitCommand(_Command):
                 net=params.GetBool("KitNet", False), fit_sheet=params.GetBool("KitFit", True),
                 rho=params.GetFloat("KitFoldLimit", 0.0),
                 scale=params.GetFloat("KitScale", 1.0),
-                materials_file=params.GetString("KitMaterialsFile", ""))
+                materials_file=params.GetString("KitMaterialsFile", ""),
+                fit_mm=params.GetFloat("KitFitMM", 0.0))
             opts = dlg.ask()
             if opts is None:
                 return
@@ -538,6 +588,7 @@ class ExportKitCommand(_Command):
             params.SetBool("KitFit", opts["fit_sheet"])
             params.SetFloat("KitFoldLimit", opts["rho"] or 0.0)
             params.SetFloat("KitScale", opts["scale"])
+            params.SetFloat("KitFitMM", opts["fit_mm"] or 0.0)
             params.SetString("KitMaterialsFile", opts["materials_file"] or "")
         directory = opts.pop("directory")
         kit = export_kit_object(obj, directory, **opts)

@@ -1,0 +1,104 @@
+"""Tier 3: a bad value typed into the property editor, through the REAL window system.
+
+xdotool double-clicks the value of a property in the property editor, types a bad value and
+presses Return, as a user does. The value is refused: the property keeps its last good
+value, the object stays valid, and the report view holds exactly ONE line saying so, which
+names the property and the value typed (the editor commits a typed value more than once:
+on the change and again on Return).
+"""
+import os
+import unittest
+
+import FreeCAD
+import FreeCADGui
+
+from test_gui import _settle
+from test_workflow_gui import (XDOTOOL, _open_workbench_window, _pump, _until, _widgets, _xdo)
+import test_workflow_gui as _wf
+
+
+def report_text():
+    """The report view's text (its QTextEdit; '' when FreeCAD has none)."""
+    _, _, QtWidgets = _widgets()
+    mw = FreeCADGui.getMainWindow()
+    edits = [w for w in mw.findChildren(QtWidgets.QTextEdit)
+             if w.metaObject().className().endswith("ReportOutput")]
+    return edits[0].toPlainText() if edits else ""
+
+
+@unittest.skipUnless(XDOTOOL and os.environ.get("DISPLAY"), "xdotool or DISPLAY missing")
+class TestRefusedValues(unittest.TestCase):
+
+    @classmethod
+    def setUpClass(cls):
+        from freecad_origami.app import api
+        mw = _open_workbench_window(20)
+        cls.doc = FreeCAD.newDocument("OrigamiRefusal")
+        FreeCAD.setActiveDocument(cls.doc.Name)
+        cls.design = api.make_design(cls.doc, "miura-folded")
+        cls.thick = api.make_thick_panels(cls.design, thickness=1.5, rho_max=150.0)
+        cls.pattern = api.make_pattern(cls.doc, "miura", rows=4, columns=4)
+        cls.doc.recompute()
+        _pump(10)
+        _xdo("windowactivate", "--sync", int(mw.winId()))
+        _pump(10)
+
+    @classmethod
+    def tearDownClass(cls):
+        _settle()
+        if cls.doc.Name in FreeCAD.listDocuments():
+            FreeCAD.closeDocument(cls.doc.Name)
+
+    def _type_into(self, obj, prop, text):
+        FreeCADGui.Selection.clearSelection()
+        FreeCADGui.Selection.addSelection(obj)
+        _pump(10)
+        before = report_text()
+        obj.Proxy.__dict__.pop("last_refusal", None)
+        self.assertTrue(_wf.TestWorkflow._edit_property(None, prop, text),
+                        f"{prop} row not found in the property editor")
+        self.assertTrue(_until(lambda: obj.Proxy.__dict__.get("last_refusal")),
+                        f"{prop} {text} was not refused")
+        # the editor closes (focus elsewhere): a pending commit would print again
+        FreeCADGui.Selection.clearSelection()
+        _pump(20)
+        new = report_text()[len(before):]
+        return [line for line in new.splitlines() if f"; {prop} stays" in line]
+
+    def test_0_rows_zero_on_a_pattern_refused_once(self):
+        """The integer editor commits 0 on the key and again on Return: one line."""
+        lines = self._type_into(self.pattern, "Rows", "0")
+        self.assertEqual(len(lines), 1, lines)
+        self.assertIn("0 is outside [1, 200]; Rows stays 4", lines[0])
+        self.assertEqual(self.pattern.Rows, 4)
+        self.doc.recompute()
+        self.assertTrue(self.pattern.isValid(), self.pattern.State)
+        self.assertEqual(self.pattern.NumPanels, 16)
+
+    def test_1_negative_thickness_refused_once_naming_the_value(self):
+        vol = self.thick.Volume.Value
+        lines = self._type_into(self.thick, "Thickness", "-1")
+        self.assertEqual(len(lines), 1, lines)
+        self.assertIn("Thickness must be > 0 mm, got -1", lines[0])
+        self.assertIn("Thickness stays 1.50 mm", lines[0])
+        self.assertAlmostEqual(self.thick.Thickness.Value, 1.5)
+        self.doc.recompute()
+        self.assertTrue(self.thick.isValid(), self.thick.State)
+        self.assertAlmostEqual(self.thick.Volume.Value, vol, places=9)
+
+    def test_2_zero_thickness_refused_once(self):
+        lines = self._type_into(self.thick, "Thickness", "0")
+        self.assertEqual(len(lines), 1, lines)
+        self.assertIn("Thickness must be > 0 mm, got 0 mm", lines[0])
+        self.assertAlmostEqual(self.thick.Thickness.Value, 1.5)
+
+    def test_3_negative_kerf_refused_once(self):
+        lines = self._type_into(self.thick, "Kerf", "-0.5")
+        self.assertEqual(len(lines), 1, lines)
+        self.assertIn("Kerf must be >= 0 mm, got -0.5", lines[0])
+        self.assertEqual(self.thick.Kerf.Value, 0.0)
+        self.assertTrue(self.thick.isValid(), self.thick.State)
+
+
+if __name__ == "__main__":
+    unittest.main()
