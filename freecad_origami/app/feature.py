@@ -150,6 +150,24 @@ def output_prop(type, name, group, tooltip, mode=READ_ONLY):
     return Prop(type, name, group, tooltip, mode, output=True)
 
 
+def surface_outputs(group, vertices_tooltip, mode=READ_ONLY):
+    """The surface properties as results of ``group`` (Vertices, PanelSizes, PanelIndices,
+    EdgeVertices, Assignment; :data:`~freecad_origami.app.topology.SOURCE_PROPERTIES`): what
+    an object carries to be the ``Source`` of thick panels, crease patterns and fold states.
+    One table for every object that computes a surface (the fit, the fold state)."""
+    return (
+        output_prop("App::PropertyVectorList", "Vertices", group, vertices_tooltip, mode),
+        output_prop("App::PropertyIntegerList", "PanelSizes", group,
+                    "Number of vertices of each panel", mode),
+        output_prop("App::PropertyIntegerList", "PanelIndices", group,
+                    "Vertex indices of all panels, concatenated, counter-clockwise", mode),
+        output_prop("App::PropertyIntegerList", "EdgeVertices", group,
+                    "Edges as flattened vertex pairs (u < v), aligned with Assignment", mode),
+        output_prop("App::PropertyString", "Assignment", group,
+                    "One FOLD letter per edge of EdgeVertices", mode),
+    )
+
+
 def check_domains(obj, table, names, where):
     """Raise :class:`~freecad_origami.errors.OrigamiError` ("<where>: Kerf must be >= 0 mm,
     got -1 mm") for the first property of ``names`` whose value is outside its domain in

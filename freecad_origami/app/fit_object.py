@@ -66,7 +66,7 @@ from .. import tolerances as tol
 from ..errors import InvalidSurfaceError, OrigamiError
 from ..core.fitting import is_quad_mesh
 from .feature import (AUTO_MM, HIDDEN, LENGTH, POSITIVE_S, READ_ONLY, STATUS_MAX, Feature,
-                      Prop, check_domains, check_number, output_prop, vec)
+                      Prop, check_domains, check_number, output_prop, surface_outputs, vec)
 from .topology import SourceView, read_surface, topology_values
 
 SCHEMA_VERSION = 1
@@ -115,16 +115,7 @@ _PROPERTIES = (
                 "Duration of the last fit in seconds (wall clock)"),
     Prop("App::PropertyString", "Status", "Result", "Outcome of the last fit", READ_ONLY,
          output=True, default="not fitted"),
-    output_prop("App::PropertyVectorList", "Vertices", _SURFACE,
-                "Fitted vertex coordinates (in the design's coordinates)"),
-    output_prop("App::PropertyIntegerList", "PanelSizes", _SURFACE,
-                "Number of vertices of each panel"),
-    output_prop("App::PropertyIntegerList", "PanelIndices", _SURFACE,
-                "Vertex indices of all panels, concatenated, counter-clockwise"),
-    output_prop("App::PropertyIntegerList", "EdgeVertices", _SURFACE,
-                "Edges as flattened vertex pairs (u < v), aligned with Assignment"),
-    output_prop("App::PropertyString", "Assignment", _SURFACE,
-                "One FOLD letter per edge of EdgeVertices"),
+    *surface_outputs(_SURFACE, "Fitted vertex coordinates (in the design's coordinates)"),
     output_prop("App::PropertyFloatList", "Weights", _SURFACE,
                 "Fitted foldline weights W (fold rate / length), one per foldline"),
     output_prop("App::PropertyString", "InputHash", "Result",

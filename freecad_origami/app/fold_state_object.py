@@ -40,7 +40,7 @@ import FreeCAD
 
 from ..errors import FoldingSimulationError, OrigamiError, InvalidSurfaceError
 from .. import tolerances as tol
-from .feature import Feature, Prop, output_prop, vec, HIDDEN
+from .feature import HIDDEN, Feature, Prop, output_prop, surface_outputs, vec
 from .topology import SourceView, read_surface, surface_of, topology_values
 
 SCHEMA_VERSION = 1
@@ -60,12 +60,7 @@ _PROPERTIES = (
     output_prop("App::PropertyInteger", "DriverEdge", "Result",
                 "Edge index of the driving foldline"),
     output_prop("App::PropertyString", "Status", "Result", "Outcome of the last simulation"),
-    output_prop("App::PropertyVectorList", "Vertices", "Shown", "Vertices of the shown state"),
-    output_prop("App::PropertyIntegerList", "PanelSizes", "Shown", "Panel sizes (CSR)"),
-    output_prop("App::PropertyIntegerList", "PanelIndices", "Shown",
-                "Panel vertex indices (CSR)"),
-    output_prop("App::PropertyIntegerList", "EdgeVertices", "Shown", "Edges as flattened pairs"),
-    output_prop("App::PropertyString", "Assignment", "Shown", "One FOLD letter per edge"),
+    *surface_outputs("Shown", "Vertices of the shown state"),
     output_prop("App::PropertyString", "SourceHash", "Cache",
                 "Hash of the source the motion was simulated from", HIDDEN),
     output_prop("App::PropertyVectorList", "MotionVertices", "Cache",

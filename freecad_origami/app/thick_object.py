@@ -28,7 +28,9 @@ Group "Summary" (read-only, written by ``execute``): ``NumSolids`` (all solids o
 compound, hinge pieces included), ``NumPanelSolids``, ``Volume`` (all solids),
 ``MinClearance`` (signed: the smallest clearance between two panel solids that share no
 vertex of the surface in its current state; negative = they interpenetrate by that depth;
-panels sharing a crease or a vertex touch by construction and are not counted).
+panels sharing a crease or a vertex touch by construction and are not counted), ``Status``
+(what was built and the fold limit used: for ``RhoMax`` 0 "auto" with the largest fold of the
+design's range).
 Hidden: ``SchemaVersion``.
 
 Bad parameters (no source, thickness ≤ 0, a fold range a tapered bevel cannot reach, ...)
@@ -76,8 +78,9 @@ _PROPERTIES = (
          "tapered: bevelled slab centred on the surface; offset: one-sided slab on the side "
          "away from which the panel folds", items=METHODS, default="tapered"),
     Prop("App::PropertyAngle", "RhoMax", _GROUP,
-         "Largest fold angle the bevels must allow (below 180 deg); 0 = the design's own fold "
-         "range (current fold angles and target FoldAngles)", domain=RHO_MAX),
+         "Largest fold angle the bevels must allow (below 180 deg); 0 = auto: the design's own "
+         "fold range (current fold angles and target FoldAngles), the limit used is given in "
+         "Status", domain=RHO_MAX),
     Prop(LENGTH, "HingeGap", _GROUP,
          "Clear gap between the side faces of neighbouring panels at each crease",
          domain=NON_NEGATIVE_MM),
@@ -98,6 +101,9 @@ _PROPERTIES = (
     output_prop("App::PropertyDistance", "MinClearance", "Summary",
                 "Smallest signed clearance between panel solids that share no vertex, in the "
                 "current state (negative: interpenetration depth)"),
+    output_prop("App::PropertyString", "Status", "Summary",
+                "What was built, with the fold limit used (RhoMax 0: auto, the design's fold "
+                "range, and the largest fold it allows)"),
 )
 
 
@@ -259,6 +265,7 @@ def build(obj):
     shape = Part.makeCompound(solids + hinge_solids)
     clearance = min_clearance(tp, surface)
     summary = {
+        "Status": status_text(obj, tp, len(solids), len(hinge_solids)),
         "NumSolids": len(solids) + len(hinge_solids),
         "NumPanelSolids": len(solids),
         "Volume": float(sum(s.Volume for s in solids + hinge_solids)),
@@ -268,6 +275,19 @@ def build(obj):
     placement = getattr(src, "Placement", None)
     placement = FreeCAD.Placement(placement) if placement is not None else None
     return shape, summary, placement
+
+
+def status_text(obj, tp, n_panels, n_hinges):
+    """"16 panel solids, fold limit 150°" or, for RhoMax 0, "…, fold limit auto (the
+    design's fold range: up to 120°)" — the largest fold the bevels allow."""
+    rho = np.asarray(tp.rho_max, dtype=float)
+    used = float(np.degrees(np.nanmax(rho))) if np.isfinite(rho).any() else 0.0
+    if float(obj.RhoMax.Value) > 0:
+        limit = f"fold limit {float(obj.RhoMax.Value):g}°"
+    else:
+        limit = f"fold limit auto (the design's fold range: up to {used:.4g}°)"
+    hinges = f", {n_hinges} hinge pieces" if n_hinges else ""
+    return f"{n_panels} panel solids{hinges}, {limit}"
 
 
 # ------------------------------------------------------------------- factory

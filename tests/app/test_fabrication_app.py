@@ -225,6 +225,57 @@ class TestThickPanelsObject(_DocCase):
                 assignment=_miura(0.7).assignment,
                 fold_angle=np.full(len(_miura(0.7).edges), np.nan)), 1.0).solids), atol=2e-6)
 
+    def test_status_names_the_fold_limit_used(self):
+        """RhoMax 0 means auto (the design's fold range): Status says so and gives the
+        largest fold the bevels allow, the current dihedral fold of the Miura-ori measured
+        here from its vertices (the Miura folded at 0.5 has no target fold angles)."""
+        m = _miura(0.5)
+        surface = m.with_edge_data(assignment=m.assignment,
+                                   fold_angle=np.full(len(m.edges), np.nan))  # no targets
+        src = so.make_surface_object(self.doc, surface, name="NoTargets")
+        auto = to.make_thick_panels(self.doc, src, thickness=1.0, rho_max=0.0)
+        self.assertIn("0 = auto", auto.getDocumentationOfProperty("RhoMax"))
+        self.assertTrue(auto.Status.startswith("16 panel solids, fold limit auto (the "
+                                               "design's fold range: up to "), auto.Status)
+        used = float(auto.Status.rsplit("up to ", 1)[1].rstrip("°)"))
+        X = surface.vertices
+        folds = []
+        for f, g in surface.foldline_panels:
+            n = [np.cross(X[p[1]] - X[p[0]], X[p[2]] - X[p[0]]) for p in
+                 (surface.panels[f], surface.panels[g])]
+            c = np.dot(n[0], n[1]) / np.linalg.norm(n[0]) / np.linalg.norm(n[1])
+            folds.append(math.degrees(math.acos(max(-1.0, min(1.0, c)))))
+        self.assertAlmostEqual(used, max(folds), delta=0.01)
+        fixed = to.make_thick_panels(self.doc, src, thickness=1.0, rho_max=150.0)
+        self.assertEqual(fixed.Status, "16 panel solids, fold limit 150°")
+
+    def test_old_length_properties_migrate_to_signed_lengths(self):
+        """A file of the earlier layout (Thickness, Kerf, … as App::PropertyLength) opens with
+        the signed-length type and the same values, and then refuses a negative Kerf."""
+        from freecad_origami.app.feature import LENGTH
+        obj = to.make_thick_panels(self.doc, self.surface(0.5), thickness=2.0, rho_max=120,
+                                   kerf=0.25)
+        for name in ("Thickness", "Kerf", "HingeGap", "HingeSize"):
+            v = float(getattr(obj, name).Value)
+            obj.removeProperty(name)
+            obj.addProperty("App::PropertyLength", name, "Thick panels", "old layout")
+            setattr(obj, name, v)
+        path = os.path.join(self.tmp, "OrigamiFabTestOld.FCStd")   # closed by tearDown
+        self.doc.saveAs(path)
+        name = obj.Name
+        FreeCAD.closeDocument(self.doc.Name)
+        self.doc = FreeCAD.openDocument(path)
+        obj = self.doc.getObject(name)
+        for prop, want in (("Thickness", 2.0), ("Kerf", 0.25)):
+            self.assertEqual(obj.getTypeIdOfProperty(prop), LENGTH, prop)
+            self.assertAlmostEqual(float(getattr(obj, prop).Value), want, msg=prop)
+        obj.Kerf = -1.0
+        self.assertAlmostEqual(float(obj.Kerf.Value), 0.25)
+        self.assertIn("Kerf must be >= 0 mm, got -1 mm", obj.Proxy.last_refusal)
+        obj.touch()
+        self.doc.recompute()
+        self.assertTrue(obj.isValid(), obj.State)
+
     def test_bad_parameters_raise_clear_errors(self):
         src = self.surface(0.5)
         obj = to.make_thick_panels(self.doc, src, thickness=2.0, rho_max=120, hinge_gap=0.0)

@@ -18,11 +18,11 @@ import numpy as np
 import FreeCAD
 import FreeCADGui
 
-from test_gui import _settle, image_stats
+from test_gui import image_stats
 from test_pattern_gui import _widen_docks
-from test_workflow_gui import (XDOTOOL, _click_widget, _open_workbench_window, _property_rows,
-                               _pump, _screen_of_point, _shot, _show_model_panel, _until,
-                               _widgets, _xdo)
+from test_workflow_gui import (XDOTOOL, _click_widget, _property_rows, _pump,
+                               _screen_of_point, _shot, _show_model_panel, _until, _widgets,
+                               _xdo, close_document, open_workbench_document)
 
 # the cylinder helpers of the app tier (the same scene, the same exact-distance check)
 _APP = os.path.join(os.path.dirname(os.path.abspath(__file__)), os.pardir, "app")
@@ -64,26 +64,23 @@ class TestFitGui(unittest.TestCase):
 
     @classmethod
     def setUpClass(cls):
+        _, cls.doc = open_workbench_document("OrigamiFitGui", build=cls._build)
+
+    @classmethod
+    def _build(cls, doc):
         from freecad_origami.app import api
-        mw = _open_workbench_window(20)
-        cls.doc = FreeCAD.newDocument("OrigamiFitGui")
-        FreeCAD.setActiveDocument(cls.doc.Name)
-        cls.pattern = api.make_pattern(cls.doc, "miura", rows=6, columns=6, fold=0.4)
-        cls.design = api.make_design(cls.doc, cls.pattern)
-        cls.cyl = add_cylinder_under(cls.doc, cls.design, radius_factor=0.7, angle=100.0)
+        cls.pattern = api.make_pattern(doc, "miura", rows=6, columns=6, fold=0.4)
+        cls.design = api.make_design(doc, cls.pattern)
+        cls.cyl = add_cylinder_under(doc, cls.design, radius_factor=0.7, angle=100.0)
         cls.pattern.ViewObject.Visibility = False
-        cls.view = FreeCADGui.getDocument(cls.doc.Name).ActiveView
+        cls.view = FreeCADGui.getDocument(doc.Name).ActiveView
         cls.view.viewIsometric()
         cls.view.fitAll()
-        _pump(20)
-        _xdo("windowactivate", "--sync", int(mw.winId()))
         _pump(10)
 
     @classmethod
     def tearDownClass(cls):
-        _settle()
-        if cls.doc.Name in FreeCAD.listDocuments():
-            FreeCAD.closeDocument(cls.doc.Name)
+        close_document(cls.doc)
 
     def _fits(self):
         from freecad_origami.app.fit_object import is_fit_object

@@ -29,8 +29,8 @@ except ImportError:  # collected by pytest outside FreeCAD: not this tier
     raise
 
 from test_gui import _settle
-from test_workflow_gui import (XDOTOOL, _click_widget, _global, _open_workbench_window,
-                               _pump, _shot, _widgets, _xdo)
+from test_workflow_gui import (XDOTOOL, _click_widget, _global, _pump, _shot, _widgets, _xdo,
+                               close_document, open_workbench_document)
 from test_fabrication_gui import _miura_object, _select
 from freecad_origami.gui.commands.base import fit_view
 
@@ -286,22 +286,20 @@ class TestKitDialogRealInput(_KitCase):
 
     @classmethod
     def setUpClass(cls):
-        mw = _open_workbench_window(10)
         cls.tmp = tempfile.mkdtemp(prefix="origami-kitgui-x-")
-        cls.doc = FreeCAD.newDocument("OrigamiKitGuiX")
-        FreeCAD.setActiveDocument(cls.doc.Name)
-        cls.src = _miura_object(cls.doc)
+        _, cls.doc = open_workbench_document("OrigamiKitGuiX", 10, build=cls._build)
+
+    @classmethod
+    def _build(cls, doc):
+        cls.src = _miura_object(doc)
         _pump(5)
-        fit_view(cls.doc, isometric=True)         # the whole surface in the screenshots
-        _xdo("windowactivate", "--sync", int(mw.winId()))
-        _pump(10)
+        fit_view(doc, isometric=True)             # the whole surface in the screenshots
 
     @classmethod
     def tearDownClass(cls):
         _forget_kit_params()
         FreeCADGui.Selection.clearSelection()
-        if cls.doc.Name in FreeCAD.listDocuments():
-            FreeCAD.closeDocument(cls.doc.Name)
+        close_document(cls.doc)
         shutil.rmtree(cls.tmp, ignore_errors=True)
 
     def _type_into(self, widget, text):

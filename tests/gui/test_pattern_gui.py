@@ -13,9 +13,9 @@ import FreeCAD
 import FreeCADGui
 
 import test_workflow_gui as _wf
-from test_gui import _settle
-from test_workflow_gui import (XDOTOOL, _click_widget, _open_workbench_window, _property_rows,
-                               _pump, _shot, _show_model_panel, _until, _widgets, _xdo)
+from test_workflow_gui import (XDOTOOL, _click_widget, _property_rows, _pump, _shot,
+                               _show_model_panel, _until, _widgets, _xdo, close_document,
+                               open_workbench_document)
 
 #: the kind chosen in the picker, and the Rows typed into the property editor
 KIND = "miura"
@@ -123,18 +123,11 @@ class TestPatternGui(unittest.TestCase):
 
     @classmethod
     def setUpClass(cls):
-        mw = _open_workbench_window(20)
-        cls.doc = FreeCAD.newDocument("OrigamiPatternGui")
-        FreeCAD.setActiveDocument(cls.doc.Name)
-        _pump(10)
-        _xdo("windowactivate", "--sync", int(mw.winId()))
-        _pump(10)
+        _, cls.doc = open_workbench_document("OrigamiPatternGui")
 
     @classmethod
     def tearDownClass(cls):
-        _settle()
-        if cls.doc.Name in FreeCAD.listDocuments():
-            FreeCAD.closeDocument(cls.doc.Name)
+        close_document(cls.doc)
 
     def _patterns(self):
         from freecad_origami.app.pattern_object import is_pattern_object

@@ -12,8 +12,8 @@ import unittest
 import FreeCAD
 import FreeCADGui
 
-from test_gui import _settle
-from test_workflow_gui import (XDOTOOL, _open_workbench_window, _pump, _until, _widgets, _xdo)
+from test_workflow_gui import (XDOTOOL, _pump, _until, _widgets, close_document,
+                               open_workbench_document)
 import test_workflow_gui as _wf
 
 
@@ -31,23 +31,19 @@ class TestRefusedValues(unittest.TestCase):
 
     @classmethod
     def setUpClass(cls):
+        _, cls.doc = open_workbench_document("OrigamiRefusal", build=cls._build)
+
+    @classmethod
+    def _build(cls, doc):
         from freecad_origami.app import api
-        mw = _open_workbench_window(20)
-        cls.doc = FreeCAD.newDocument("OrigamiRefusal")
-        FreeCAD.setActiveDocument(cls.doc.Name)
-        cls.design = api.make_design(cls.doc, "miura-folded")
+        cls.design = api.make_design(doc, "miura-folded")
         cls.thick = api.make_thick_panels(cls.design, thickness=1.5, rho_max=150.0)
-        cls.pattern = api.make_pattern(cls.doc, "miura", rows=4, columns=4)
-        cls.doc.recompute()
-        _pump(10)
-        _xdo("windowactivate", "--sync", int(mw.winId()))
-        _pump(10)
+        cls.pattern = api.make_pattern(doc, "miura", rows=4, columns=4)
+        doc.recompute()
 
     @classmethod
     def tearDownClass(cls):
-        _settle()
-        if cls.doc.Name in FreeCAD.listDocuments():
-            FreeCAD.closeDocument(cls.doc.Name)
+        close_document(cls.doc)
 
     def _type_into(self, obj, prop, text):
         FreeCADGui.Selection.clearSelection()

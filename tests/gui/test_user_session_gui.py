@@ -25,7 +25,7 @@ from test_gui import _settle
 import test_kit_gui as _kit   # a module: its TestCase classes must not run again here
 from test_pattern_gui import _Picker
 from test_workflow_gui import (XDOTOOL, _click_widget, _coin, _focus_view,
-                               _open_workbench_window, _property_rows, _pump, _shot,
+                               _property_rows, _pump, _shot,
                                _show_model_panel, _until, _widgets, _X, _xdo)
 
 # the cylinder of the app tier's fit tests (the same scene, the same exact-distance check)
@@ -74,14 +74,9 @@ class TestUserSession(unittest.TestCase):
 
     @classmethod
     def setUpClass(cls):
-        cls.mw = _open_workbench_window(20)
-        cls.doc = FreeCAD.newDocument("OrigamiUserSession")
-        FreeCAD.setActiveDocument(cls.doc.Name)
+        cls.mw, cls.doc = _wf.open_workbench_document("OrigamiUserSession")
         cls.tmp = tempfile.mkdtemp(prefix="origami-session-")
         cls.path = os.path.join(cls.tmp, "session.FCStd")
-        _pump(10)
-        _xdo("windowactivate", "--sync", int(cls.mw.winId()))
-        _pump(10)
 
     @classmethod
     def tearDownClass(cls):

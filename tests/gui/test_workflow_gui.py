@@ -62,6 +62,30 @@ def _open_workbench_window(pump=20):
     _pump(pump)
     return mw
 
+def open_workbench_document(name, pump=20, build=None):
+    """The set-up every real-input test class shares: the workbench window
+    (:func:`_open_workbench_window`), a new document ``name`` made the active one,
+    ``build(doc)`` (the class's objects, optional), and the X focus on FreeCAD's window (a
+    window manager's job on a desktop). Returns ``(main window, document)``."""
+    mw = _open_workbench_window(pump)
+    doc = FreeCAD.newDocument(name)
+    FreeCAD.setActiveDocument(doc.Name)
+    if build is not None:
+        build(doc)
+    _pump(10)
+    _xdo("windowactivate", "--sync", int(mw.winId()))
+    _pump(10)
+    return mw, doc
+
+
+def close_document(doc):
+    """The tear-down that goes with :func:`open_workbench_document` (the document may have
+    been closed or reopened by the test)."""
+    _settle()
+    if doc is not None and doc.Name in FreeCAD.listDocuments():
+        FreeCAD.closeDocument(doc.Name)
+
+
 def _until(cond, rounds=400):
     for _ in range(rounds):
         if cond():
@@ -182,22 +206,21 @@ class TestWorkflow(unittest.TestCase):
 
     @classmethod
     def setUpClass(cls):
-        mw = _open_workbench_window(20)
-        cls.doc = FreeCAD.newDocument("OrigamiWorkflow")
+        _, cls.doc = open_workbench_document("OrigamiWorkflow", build=cls._build)
+
+    @classmethod
+    def _build(cls, doc):
         from freecad_origami.gui import commands
         from freecad_origami.app.reciprocal_object import make_reciprocal_object
-        surface = commands.add_example("snub-dodecahedron", cls.doc)
+        surface = commands.add_example("snub-dodecahedron", doc)
         cls.design = commands.make_and_solve(surface)
-        cls.doc.openTransaction("Reciprocal figure")
-        cls.figure = make_reciprocal_object(cls.doc, cls.design)
-        cls.doc.commitTransaction()
-        cls.gdoc = FreeCADGui.getDocument(cls.doc.Name)
+        doc.openTransaction("Reciprocal figure")
+        cls.figure = make_reciprocal_object(doc, cls.design)
+        doc.commitTransaction()
+        cls.gdoc = FreeCADGui.getDocument(doc.Name)
         cls.view = cls.gdoc.ActiveView
         cls.view.viewIsometric()
         cls.view.fitAll()
-        _pump(20)
-        # the X window of FreeCAD gets the focus (the window manager's job on a desktop)
-        _xdo("windowactivate", "--sync", int(mw.winId()))
         _pump(10)
 
     @classmethod
@@ -207,9 +230,7 @@ class TestWorkflow(unittest.TestCase):
             drag_taskpanel.ACTIVE.accept()
         if FreeCADGui.Control.activeDialog():
             FreeCADGui.Control.closeDialog()
-        _settle()
-        if cls.doc.Name in FreeCAD.listDocuments():
-            FreeCAD.closeDocument(cls.doc.Name)
+        close_document(cls.doc)
 
     # ----------------------------------------------------------- helpers
     def _open_panel(self):
