@@ -116,15 +116,23 @@ class TestBadApiValues(unittest.TestCase):
         ]
         for obj, prop, bad, words in rows:
             with self.subTest(prop=prop, bad=bad):
-                good = getattr(obj, prop)
-                good = getattr(good, "Value", good)
-                setattr(obj, prop, bad)
-                now = getattr(obj, prop)
-                self.assertEqual(getattr(now, "Value", now), good)
-                self.assertIn(words, obj.Proxy.last_refusal)
-                self.doc.recompute()
-                self.assertTrue(obj.isValid(), obj.State)
+                self.assertRefused(obj, prop, bad, words)
         self.assertTrue(math.isfinite(thick.Volume.Value) and thick.Volume.Value > 0)
+
+    def assertRefused(self, obj, prop, bad, words, recompute=True):
+        """``obj.prop = bad`` as the property editor does it: put back to the last good
+        value, the refusal holds ``words``; the object then recomputes valid."""
+        good = getattr(obj, prop)
+        good = getattr(good, "Value", good)
+        obj.Proxy.__dict__.pop("last_refusal", None)
+        setattr(obj, prop, bad)
+        now = getattr(obj, prop)
+        self.assertEqual(getattr(now, "Value", now), good)
+        self.assertIn(words, obj.Proxy.__dict__.get("last_refusal", ""))
+        self.assertIn(f"; {prop} stays", obj.Proxy.last_refusal)
+        if recompute:
+            self.doc.recompute()
+            self.assertTrue(obj.isValid(), obj.State)
 
     def test_every_property_domain_refuses_naming_property_and_value(self):
         """One row per numeric input property with a domain: a value outside it (negative,
@@ -152,16 +160,7 @@ class TestBadApiValues(unittest.TestCase):
         ]
         for obj, prop, bad, words in rows:
             with self.subTest(prop=prop, bad=bad):
-                good = getattr(obj, prop)
-                good = getattr(good, "Value", good)
-                obj.Proxy.__dict__.pop("last_refusal", None)
-                setattr(obj, prop, bad)
-                now = getattr(obj, prop)
-                self.assertEqual(getattr(now, "Value", now), good)
-                self.assertIn(words, obj.Proxy.__dict__.get("last_refusal", ""))
-                self.assertIn(f"; {prop} stays", obj.Proxy.last_refusal)
-                self.doc.recompute()
-                self.assertTrue(obj.isValid(), obj.State)
+                self.assertRefused(obj, prop, bad, words)
         # the input lengths keep their sign (App::PropertyLength would clamp -1 to 0)
         for obj, prop in ((thick, "Thickness"), (thick, "Kerf"), (thick, "HingeGap"),
                           (thick, "HingeSize"), (cp, "TabWidth"), (pattern, "Scale")):
@@ -179,12 +178,7 @@ class TestBadApiValues(unittest.TestCase):
                                      ("MaxSeconds", 0.0, "MaxSeconds must be > 0 s, got 0 s"),
                                      ("MaxSeconds", NAN, "MaxSeconds must be finite")):
                 with self.subTest(prop=prop, bad=bad):
-                    good = getattr(obj, prop)
-                    good = getattr(good, "Value", good)
-                    setattr(obj, prop, bad)
-                    now = getattr(obj, prop)
-                    self.assertEqual(getattr(now, "Value", now), good)
-                    self.assertIn(words, obj.Proxy.last_refusal)
+                    self.assertRefused(obj, prop, bad, words, recompute=False)
             self.assertIn("0 = auto", obj.getDocumentationOfProperty("Tolerance"))
         finally:
             self.doc.removeObject(obj.Name)
