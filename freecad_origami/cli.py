@@ -750,6 +750,16 @@ class _Unsuccessful(Exception):
         self.rc = rc
 
 
+def _show_warning(message, category, filename, lineno, file=None, line=None):
+    """The library's warnings as one ``warning: …`` line on stderr, like the ``error:``
+    lines (Python's own format shows a source file and a code line to the user)."""
+    from .errors import OrigamiWarning
+    if issubclass(category, OrigamiWarning):
+        print(f"warning: {message}", file=sys.stderr if file is None else file)
+    else:
+        sys.stderr.write(warnings.formatwarning(message, category, filename, lineno, line))
+
+
 def main(argv=None):
     from .io.atomic import transaction
     words = sys.argv[1:] if argv is None else list(argv)
@@ -758,6 +768,7 @@ def main(argv=None):
         _validate_args(args)
         with warnings.catch_warnings():
             warnings.simplefilter("default")
+            warnings.showwarning = _show_warning     # restored when the block ends
             # every output of the command appears, or none; the demo is a pipeline of
             # independent stages that keeps what each finished stage wrote
             with transaction() if args.command != "demo" else contextlib.nullcontext():

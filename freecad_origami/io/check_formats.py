@@ -87,7 +87,7 @@ def _check_surface_geometry(s, label, fmt, opts, nulls_ok):
 def _check_svg(path, opts):
     """Origami Simulator's reading of an SVG: line-level checks on the drawing, then the
     surface (faces, angles, flat foldability) when the lines form one."""
-    from .svg import read_svg, read_svg_segments
+    from .svg import SVG_MERGE_REL, read_svg, read_svg_segments
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         segs, letters, opac, where, _info = read_svg_segments(path)
@@ -103,10 +103,12 @@ def _check_svg(path, opts):
     pts = np.asarray(segs, float).reshape(-1, 2)
     if len(pts) > 1:
         span = float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0))) or 1.0
-        # end points meant to coincide (drawing round-off) are one vertex
+        # end points meant to coincide (drawing round-off) are one vertex: grouped with the
+        # reader's own merge distance, so that a pair read_svg takes for one vertex (and
+        # Origami Simulator too) is not reported as two that Origami Simulator would merge
         tree = cKDTree(pts)
         lab = np.arange(len(pts))
-        for a, b in tree.query_pairs(tolerances.MERGE_REL * span, output_type="ndarray"):
+        for a, b in tree.query_pairs(SVG_MERGE_REL * span, output_type="ndarray"):
             ra, rb = a, b
             while lab[ra] != ra:
                 ra = lab[ra]
@@ -120,8 +122,9 @@ def _check_svg(path, opts):
             d = float(np.linalg.norm(U[a] - U[b]))
             sink.add("os-merge", f"line end points ({U[a][0]:.6g}, {U[a][1]:.6g}) and "
                      f"({U[b][0]:.6g}, {U[b][1]:.6g}) are {d:.3g} user units apart: Origami "
-                     f"Simulator merges vertices closer than {OS_MERGE_UNITS:g} units and "
-                     f"loses one (write finer user units)", kind="vertex")
+                     f"Simulator merges vertices closer than {OS_MERGE_UNITS:g} units into "
+                     f"one, this program reads two (draw them as one point, or at least "
+                     f"{OS_MERGE_UNITS:g} units apart, e.g. in finer user units)", kind="vertex")
         if len(pairs) > 20:
             sink.add("os-merge", f"… and {len(pairs) - 20} more pairs of vertices closer than "
                      f"{OS_MERGE_UNITS:g} user units", kind="vertex")
@@ -229,7 +232,9 @@ def _check_step(path, touch_rel=tolerances.MERGE_REL):
     try:
         if not os.path.isfile(path):
             raise OSError("no such file")
-        solids = cq.importers.importStep(str(path)).solids().vals()
+        from .target import _quiet_kernel     # OCP prints parse errors on fd 1
+        with _quiet_kernel():
+            solids = cq.importers.importStep(str(path)).solids().vals()
     except Exception as exc:        # noqa: BLE001 - OCP raises plain exceptions
         raise FileFormatError(f"{path}: not a readable STEP file: {exc}") from None
     rep = CheckReport(path=path, format="STEP")

@@ -59,7 +59,10 @@ def meaningful_edge_data(surface):
 
     * A folded (non-flat) state: letters and angles are the geometry's — every foldline's
       angle is its dihedral (valley +), its letter M or V by the sign (F when flat within
-      :data:`FLAT_EDGE_RAD`; C and J letters are kept), the border B with 0.
+      :data:`FLAT_EDGE_RAD`; C and J letters are kept), the border B with 0. Panels folded
+      onto each other (±180°) keep their given letter, which the geometry cannot judge —
+      flipped when the letters of every crease it can judge are the opposite of the
+      geometry's (a file whose M and V are seen from the other side of its panels).
     * A flat crease pattern: angles are targets. An M or V crease without a target (NaN or
       0) gets ±180° when every interior end vertex folds flat (Kawasaki and Maekawa),
       a target of the wrong sign takes the letter's sign; B, F, U, C, J without a value
@@ -83,8 +86,15 @@ def meaningful_edge_data(surface):
         # folded flat onto each other (|ρ| = 180°): the geometry cannot tell M from V,
         # the given letter decides
         stacked = (np.pi - np.abs(rho[fl]) <= FLAT_EDGE_RAD) & np.isin(a[fl], ("M", "V"))
-        letters = np.where(stacked, a[fl], letters)
-        r = np.where(stacked, np.where(a[fl] == "V", np.pi, -np.pi), rho[fl])
+        given = a[fl]
+        told = ~stacked & np.isin(given, ("M", "V")) & np.isin(letters, ("M", "V"))
+        if told.any() and np.all(given[told] != letters[told]):
+            # every crease the geometry can judge has the other letter: the file names M and
+            # V as seen from the other side of its panels, so its stacked letters are read
+            # from that side too (else the written pattern would mix the two sides)
+            given = np.where(given == "M", "V", np.where(given == "V", "M", given))
+        letters = np.where(stacked, given, letters)
+        r = np.where(stacked, np.where(given == "V", np.pi, -np.pi), rho[fl])
         a[fl] = np.where(keep, a[fl], letters)
         ang[:] = 0.0
         ang[fl] = np.where(np.abs(r) > FLAT_EDGE_RAD, np.degrees(r), 0.0)

@@ -57,7 +57,8 @@ warning. Edges of the kept piece with one panel are ``B`` (or ``C`` if drawn as
 cuts), whatever their drawn colour; an edge drawn ``B`` that ends up between two
 panels (a black slit ending inside the sheet) becomes ``U``; an edge drawn ``C``
 between two panels keeps ``C`` (a Surface cannot open a slit). Dangling lines
-bound no panel and are dropped (counted in ``metadata["svg:dropped_edges"]``).
+bound no panel and are dropped (counted in ``metadata["svg:dropped_edges"]``), with one
+warning that names the first and how far its free end is from the nearest vertex.
 
 Limitations: a hole (or any closed outline) not connected by any line to the
 rest of the pattern lies inside a panel that would cover it; this raises
@@ -614,6 +615,43 @@ def read_svg_segments(path, *, colour_tol=0.3, curve_segments=1):
         np.asarray(wheres, dtype=object), info
 
 
+_LETTER_WORD = {"M": "mountain", "V": "valley", "C": "cut", "U": "undriven", "F": "flat",
+                "B": "boundary"}
+
+
+def _warn_dangling(name, points, edges, face_edges, eletter, esrc, wheres):
+    """One warning for the line pieces that bound no face at all (a crease ending short of
+    the line it should meet, a stray stroke): they are left out of the surface, and a
+    designer should hear which one, since Origami Simulator joins ends closer than 3 user
+    units and would fold that crease."""
+    in_face = np.zeros(len(edges), dtype=bool)
+    if face_edges:
+        in_face[np.concatenate(face_edges)] = True
+    loose = np.flatnonzero(~in_face)
+    if not len(loose):
+        return
+    deg = np.bincount(edges.ravel(), minlength=len(points))
+    e = int(loose[0])
+    a, b = points[edges[e]]
+    ends = f"({a[0]:.6g}, {-a[1]:.6g}) to ({b[0]:.6g}, {-b[1]:.6g})"   # SVG's y points down
+    hint = ""
+    free = [v for v in edges[e] if deg[v] == 1]
+    if free and len(points) > 2:
+        p = points[free[0]]
+        d = np.hypot(*(points - p).T)
+        d[free[0]] = np.inf
+        d[edges[e]] = np.inf
+        k = int(np.argmin(d))
+        hint = (f"; its end ({p[0]:.6g}, {-p[1]:.6g}) is {d[k]:.3g} user units from the "
+                f"vertex ({points[k][0]:.6g}, {-points[k][1]:.6g})")
+    warnings.warn(f"{name}: {len(loose)} line piece(s) bound no panel and are left out, e.g. "
+                  f"the {_LETTER_WORD.get(str(eletter[e]), 'line')} line {wheres[esrc[e]]} "
+                  f"from {ends}{hint}: if it is a crease, draw it to end on the line it "
+                  f"should meet (Origami Simulator joins ends closer than 3 user units and "
+                  f"folds it)",
+                  OrigamiWarning, stacklevel=3)
+
+
 def read_svg(path, *, merge_tol_rel=None, colour_tol=0.3, curve_segments=1, snap=False):
     """Read an Origami Simulator crease-pattern SVG into a flat :class:`Surface` (z = 0).
 
@@ -784,6 +822,7 @@ def read_svg(path, *, merge_tol_rel=None, colour_tol=0.3, curve_segments=1, snap
     all_edges_used = np.zeros(len(edges), dtype=bool)
     all_edges_used[eid] = True
     surf.metadata["svg:dropped_edges"] = int((~all_edges_used).sum())
+    _warn_dangling(name, points, edges, fe, eletter, esrc, wheres)
     surf.metadata["svg:interior_boundary_edges"] = int(slit.sum())
     if slit.any():
         warnings.warn(f"{name}: {int(slit.sum())} edge(s) drawn as boundary lie between two "

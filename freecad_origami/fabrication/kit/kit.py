@@ -241,7 +241,7 @@ def _side_neighbours(surface, f, adj):
     return out
 
 
-def _flat_parts(surface, use_net, tabs, fits=None, room=None):
+def _flat_parts(surface, use_net, tabs, fits=None, room=None, *, mm_per_unit=1.0):
     """(drawing, panel polygons, panel→part, outline→part, segment→part, n_parts, mode,
     split hinges). With ``fits`` (a model-unit outline → fits the sheet), a developable
     piece too large for the sheet becomes a net (unless ``use_net`` is False) and a net's
@@ -272,7 +272,7 @@ def _flat_parts(surface, use_net, tabs, fits=None, room=None):
     seg_part = np.full(len(dr.segments), -1, int)
     if fits is not None and not all(fits(L) for L in n.outlines if polygon_area(L) > 0):
         from .split import split_islands
-        sp = split_islands(surface, n, fits, room)
+        sp = split_islands(surface, n, fits, room, mm_per_unit=mm_per_unit)
         seg_part[:S] = sp.segment_piece
         dr = _with_tabs(dr, sp)
         return (dr, list(n.polygons), np.asarray(sp.panel_piece, int),
@@ -314,7 +314,7 @@ def _sheet_parts(surface, m, k, use_net, tabs, rho, usable=None):
             return fits_sheet(Q, *usable)
         room = (max(usable) / k, min(usable) / k)
     dr, polys, p_part, o_part, s_part, n_parts, mode, hinges = _flat_parts(
-        surface, use_net, tabs, fits, room)
+        surface, use_net, tabs, fits, room, mm_per_unit=k)
     adj = _neighbours(surface)
     parts = []
     for i in range(n_parts):

@@ -74,10 +74,11 @@ def _size(points):
     return sorted(np.ptp(Q, axis=0))[::-1]
 
 
-def split_islands(surface, n, fits, room):
+def split_islands(surface, n, fits, room, *, mm_per_unit=1.0):
     """Split the islands of net ``n`` of ``surface`` that do not ``fits(loop)`` (a closed
     outline in model units → bool). ``room`` = (long, short) usable sheet sides in model
-    units, to compare piece sizes while choosing where to cut."""
+    units, to compare piece sizes while choosing where to cut; ``mm_per_unit`` (the kit's
+    scale) gives the sizes in an error in millimetres."""
     F = surface.n_panels
     off = surface.panel_offsets
     he_edge, he_twin = surface.halfedge_edge, surface.halfedge_twin
@@ -163,9 +164,9 @@ def split_islands(surface, n, fits, room):
             pieces.append(members)
             return
         if len(members) == 1:
-            L, s = _size(loops[0])
+            L, s = (mm_per_unit * x for x in _size(loops[0]))
             raise OrigamiError(
-                f"panel {members[0]} ({L:.3g} × {s:.3g} model units, with its tabs) does not "
+                f"panel {members[0]} ({L:.4g} × {s:.4g} mm, with its tabs) does not "
                 f"fit on the sheet even alone: give a larger --sheet or a smaller --fit/--scale")
         mem = set(members)
         best = None
