@@ -119,18 +119,14 @@ def test_hypar_dangling_line_is_named():
 
 # ------------------------------------------------- FOLD writer: letters from the other side
 def _letters_vs_geometry(frame):
-    """(given letter, sign of the dihedral from the file's own numbers) per two-panel edge;
-    computed here with Newell normals, not with the package."""
+    """(given letter, dihedral in degrees from the file's own numbers, valley +) per two-panel
+    edge; computed here, not with the package (the panels are convex: the normal of a panel
+    is that of its first three corners)."""
     X = np.array([list(p) + [0.0] * (3 - len(p)) for p in frame["vertices_coords"]], float)
     faces = frame["faces_vertices"]
 
     def normal(f):
-        P = X[f]
-        n = np.zeros(3)
-        for i in range(len(P)):
-            p, q = P[i], P[(i + 1) % len(P)]
-            n += np.array([(p[1] - q[1]) * (p[2] + q[2]), (p[2] - q[2]) * (p[0] + q[0]),
-                           (p[0] - q[0]) * (p[1] + q[1])])
+        n = np.cross(X[f[1]] - X[f[0]], X[f[2]] - X[f[0]])
         return n / np.linalg.norm(n)
 
     side = {}
