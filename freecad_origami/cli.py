@@ -146,12 +146,24 @@ def _cmd_analyze(args):
     from .core.patterns import claim_verdict, pattern_info
     from .errors import AnalysisGaveUp
     surface = io.read(args.file, frame=args.frame, snap=args.snap)
+    from .errors import OrigamiWarning
     try:
-        rep = analyze_file_report(surface, max_seconds=args.max_seconds)
+        # the report carries the analysis' warnings (printed below, or in the JSON): the
+        # same text is not repeated on stderr, whatever warnings an earlier call left shown
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", OrigamiWarning)
+            rep = analyze_file_report(surface, max_seconds=args.max_seconds)
     except AnalysisGaveUp as exc:
         # not bad input: the analysis decided nothing within its time limit
         print(f"undetermined: {args.file}: {exc}", file=sys.stderr)
         return EXIT_UNDETERMINED
+    reported = {str(w) for w in rep.get("warnings") or []} | {
+        str(rep.get(k)) for k in ("reason", "message") if rep.get(k)}
+    for w in caught:
+        if not issubclass(w.category, OrigamiWarning):
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+        elif str(w.message) not in reported:
+            print(f"warning: {w.message}", file=sys.stderr)
     rep["file"] = args.file
     record = pattern_info(surface)
     if record is not None:                   # a pattern file: its claim beside the verdict
