@@ -45,6 +45,14 @@ __all__ = ["RigidPanelModel", "FoldingResult", "simulate_folding", "panel_distan
 #: time, the ordering 0.46 s once; at BoxPleatPyramid's 8,100 the two are even
 FOLD_ND_MIN = 10000
 
+#: from this many free coordinates on, the corrector's 'auto' factorisation is the sparse
+#: LDLᵀ, below it :class:`SPDFactor`'s own choice (a dense Cholesky up to its DENSE_MAX): the
+#: normal matrix of a rigid-panel model has about 11 entries per row, and at 963 unknowns
+#: (miura_sharpangle.svg) the sparse factorisation takes 3.0 ms against 13.7 ms dense (one
+#: solve 0.07 against 0.68 ms), at 576 (the waterbomb) 1.1 against 2.7 ms; small models keep
+#: the dense factor (and the motions computed with it to the last bit)
+FOLD_SPARSE_MIN = 400
+
 #: values of :attr:`FoldingResult.stopped_because`
 STOP_REASONS = ("target", "flat-folded", "bifurcation", "interpenetration", "failure",
                 "stopped")
@@ -87,12 +95,8 @@ def _ls_solver(A, damping=tol.FOLD_LS_DAMPING, perm=None, method="auto"):
     (:func:`_normal_ordering`; None: :class:`SPDFactor` chooses), the general LU of
     ``spsolve`` being the fallback. ``method`` is :class:`SPDFactor`'s ('dense': a dense
     Cholesky at any order, the benchmark's reference; the ordering is then not used), except
-    that 'auto' is 'sparse' here at every order: the normal matrix of a rigid-panel model has
-    about 11 entries per row, and its sparse LDLᵀ beats the dense Cholesky that
-    :class:`SPDFactor` chooses up to 1,000 unknowns (963 unknowns, miura_sharpangle.svg: 3.0 ms
-    against 13.7 ms per factorisation, one solve 0.07 ms against 0.68 ms; 576 unknowns, the
-    waterbomb: 1.1 ms against 2.7 ms)."""
-    if method == "auto":
+    that 'auto' is 'sparse' here from :data:`FOLD_SPARSE_MIN` unknowns on."""
+    if method == "auto" and A.shape[1] >= FOLD_SPARSE_MIN:
         method = "sparse"
     A = sp.csr_matrix(A)
     M = (A.T @ A).tocsc()

@@ -64,10 +64,11 @@ def test_one_fold_angle_is_the_one_of_all():
 
 
 def test_the_corrector_factorises_sparsely_and_solves_as_dense(monkeypatch):
-    surf = G.miura(5, 5, H=0.5)
+    surf = G.miura(12, 12, H=0.5)
     model = RigidPanelModel(surf, pin_panel=0)
     A, _ = F._augmented(model, surf.vertices, 0, None)
-    assert A.shape[1] <= sparse_spd.DENSE_MAX          # SPDFactor's 'auto' would go dense
+    # SPDFactor's 'auto' would go dense
+    assert F.FOLD_SPARSE_MIN <= A.shape[1] <= sparse_spd.DENSE_MAX
     made = []
     real = sparse_spd.SPDFactor.__init__
 
@@ -81,6 +82,13 @@ def test_the_corrector_factorises_sparsely_and_solves_as_dense(monkeypatch):
     x_dense = F._ls_solver(A, method="dense")(rhs)
     assert made == ["sparse", "dense"]
     assert np.max(np.abs(x_auto - x_dense)) <= 1e-9 * np.max(np.abs(x_dense))
+    # a small model keeps the dense factor
+    small = RigidPanelModel(G.miura(3, 3, H=0.5), pin_panel=0)
+    As, _ = F._augmented(small, small.surface.vertices, 0, None)
+    assert As.shape[1] < F.FOLD_SPARSE_MIN
+    made.clear()
+    F._ls_solver(As)
+    assert made == ["dense"]
 
 
 def test_the_vertex_graph_ordering_keeps_each_vertex_together(monkeypatch):
