@@ -558,3 +558,10 @@ DRAG_SECANT_COS = 0.99
 #: without evaluating the plain (projected) start: one chord correction (≈ 10⁻²–10⁻³
 #: contraction) brings it under the tolerance
 DRAG_SECANT_GOOD = 100.0
+
+# ---- DRAG RESCALE (dragfix)
+#: after the Eq. 12 rescaling of W has pushed a drag step's residual over its tolerance (the
+#: homogeneous rows grow by the factor k, or k²), the chord corrector is run again to this
+#: fraction of the tolerance: well under it, so that the second rescaling (a factor
+#: 1 + O(residual)) cannot push it back over
+DRAG_RESCALE_TARGET = 0.1

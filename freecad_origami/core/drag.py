@@ -37,7 +37,10 @@ back onto the constraint set. Both need a pseudo-inverse *truncated at the numer
   is ≈ |Δ|³ instead of |Δ|²: one solve per step, or none, instead of three or four.
 * Eq. 12 is kept exactly by exploiting homogeneity: every hard constraint is homogeneous in W
   (Eq. 11 and hole rows linear, Eq. 10 area rows quadratic, G constraints independent of W), so
-  after the corrector W is rescaled by max(1, α / min_e s_e w_e). A step that would flip the
+  after the corrector W is rescaled by k = max(1, α / min_e s_e w_e). That multiplies the
+  residual of the W-dependent rows by k (k² for the area rows): a corrector that stopped just
+  under the tolerance can end just over it, and then the chord corrector runs again, to a
+  tenth of the tolerance (:func:`_correct_after_rescale`). A step that would flip the
   sign of a constrained w (a mountain becoming a valley) is rejected, as is one that carries
   a dihedral through ±180° (two panels folding through each other), or one that makes an
   edge shorter than ``min_edge_rel`` × the mean edge length.
@@ -462,23 +465,49 @@ def _drag_step(state, displacement, weights, tol_residual, rank_rel, refine, max
         refactorized = True
     if reuse and solver is None:
         state._model[key] = mn
-    if ok and not why:
-        _DragPath.remember(mn, pattern, zeta - plain)
     if not ok:
         return reject(f"Newton–Raphson did not reach the constraint set (residual {res:.3g} "
                       f"after {it} iterations); try a smaller displacement", mn.rank, total_it)
     if why:
         return reject(why, mn.rank, total_it)
-    rescaled = W is not None and np.any(W != z[V3:])
+    if W is not None and np.any(W != z[V3:]):
+        # the homogeneous rows scale with W (by k, or k² for the area rows): a corrector that
+        # stopped just under the tolerance can end just over it here
+        z = np.concatenate([z[:V3], W])
+        r = _stacked_residual(hard, z)             # (what the new state's max_residual is)
+        res = float(np.abs(r).max()) if len(r) else 0.0
+        if res > tol_residual:
+            why, z, res, W, X, rho_new, it = _correct_after_rescale(
+                state, fun, z / D, r, mn, D, V3, tol_residual, max_newton, min_edge_rel)
+            total_it += it
+            if why:
+                return reject(why, mn.rank, total_it)
+    # (only an accepted step extrapolates the next one)
+    _DragPath.remember(mn, pattern, zeta - plain)
     new = state.with_z(np.concatenate([z[:V3], W]))
     _FOLD_ANGLES.cache(new, rho_new)
-    if rescaled:  # the homogeneous rows scale with W: check again
-        res = new.max_residual()
-        if res > tol_residual:
-            return reject(f"residual {res:.3g} after the margin rescaling", mn.rank, total_it)
     return StepResult(state=new, success=True, message="ok", residual=res, rank=mn.rank,
                       nit=total_it, displacement=X - state.X, refactorized=refactorized,
                       time=time.perf_counter() - t0)
+
+
+def _correct_after_rescale(state, fun, zeta, r, mn, D, V3, tol_residual, max_newton,
+                           min_edge_rel):
+    """Chord corrections with the cached factor from the margin-rescaled point ζ (residual r
+    over ``tol_residual``) to :data:`~freecad_origami.tolerances.DRAG_RESCALE_TARGET` ×
+    ``tol_residual``, then the guards and the Eq. 12 rescaling again (a factor 1 + O(residual)
+    now). Returns (why it fails or "", z, residual, W, X, ρ at X, iterations)."""
+    zeta, res, it, ok, _ = _newton(fun, zeta, mn, tol_r=tol.DRAG_RESCALE_TARGET * tol_residual,
+                                   max_iter=max_newton, r0=r)
+    z = zeta * D
+    why, W, X, rho = _step_guards(state, z, V3, min_edge_rel)
+    if not why and ok:
+        z = np.concatenate([z[:V3], W])
+        r = _stacked_residual(state.constraints, z)
+        res = float(np.abs(r).max()) if len(r) else 0.0
+    if not why and (not ok or res > tol_residual):
+        why = f"residual {res:.3g} after the margin rescaling and {it} corrections"
+    return why, z, res, W, X, rho, it
 
 
 def _translation_pattern(d0):
