@@ -14,11 +14,16 @@ from freecad_origami.core.generators import miura
 from freecad_origami.core.solver import drag_step, initial_solution
 
 
-@pytest.fixture(scope="module")
-def solved():
-    res = initial_solution(DesignState(miura(9, 9, H=0.5)))
+def _solved_miura(n):
+    """The n × n folded Miura (H = 0.5) on its constraint set."""
+    res = initial_solution(DesignState(miura(n, n, H=0.5)))
     assert res.success, res.message
     return res.state
+
+
+@pytest.fixture(scope="module")
+def solved():
+    return _solved_miura(9)
 
 
 def _drag(st):
@@ -92,7 +97,7 @@ def test_path_drag_is_not_stuck_after_the_rescale():
     """The default tolerance, a path drag (the cached factor and the secant predictor) of one
     vertex of a 144-vertex Miura by 10 % of a mean edge per step: before, steps 8–10 (and on)
     were rejected with "residual 1e-10 after the margin rescaling"; now every step is made."""
-    st = initial_solution(DesignState(miura(11, 11, H=0.5))).state
+    st = _solved_miura(11)
     rng = np.random.default_rng(9)
     v = int(rng.integers(st.n_vertices))
     d = np.zeros((st.n_vertices, 3))
