@@ -569,3 +569,10 @@ COIN_FLOAT_REL = 1e-6
 #: closest_points; 100 points near the centre of a 32,000-triangle sphere made 19 M pairs
 #: in one go (3.2 CPU s and 300 MB per call); in chunks of this the memory stays ~100 MB
 TARGET_PAIRS_CHUNK = 1_000_000
+
+# ---- DRAG RESCALE (dragfix)
+#: after the Eq. 12 rescaling of W has pushed a drag step's residual over its tolerance (the
+#: homogeneous rows grow by the factor k, or k²), the chord corrector is run again to this
+#: fraction of the tolerance: well under it, so that the second rescaling (a factor
+#: 1 + O(residual)) cannot push it back over
+DRAG_RESCALE_TARGET = 0.1
