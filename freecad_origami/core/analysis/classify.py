@@ -227,7 +227,7 @@ def _analyze(surface, *, frames=None, rank_tol=None, continuation=True, bar_join
             if flat:
                 rep.first_order_modes = int(max(b.tangent_dim for b in branches))
     else:
-        trivial, stress = second_order_forms(surface, N, W, rel_flat=flat_rel)
+        trivial, stress = second_order_forms(surface, N, W, rel_flat=flat_rel, factored=True)
         so = {"locally_flat_vertices": int(len(flat_idx)), "stress_forms": int(len(stress)),
               "tolerance": float(q_rel)}
         rep.second_order = so
@@ -249,9 +249,9 @@ def _analyze(surface, *, frames=None, rank_tol=None, continuation=True, bar_join
             rep.first_order_modes = int(max(b.tangent_dim for b in br.branches))
             # the flat search's solutions already satisfy Eq. 9: start there
             warm = [N.T @ b.rates for b in br.branches]
-        active_stress = len(stress) and float(np.max(np.abs(stress))) > q_rel
+        active_stress = len(stress) and stress.max_abs_exceeds(q_rel)
         if not (flat and not active_stress):   # else: the same system as above
-            Q = np.concatenate([trivial, stress]) if singular else stress
+            Q = trivial.stack(stress) if singular else stress
             budget.check("second-order stress test")
             br = quadratic_cone_branches(Q, N, guide=signs, seed=seed, rel=q_rel,
                                          budget=budget, step="second-order stress test",
