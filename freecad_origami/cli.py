@@ -750,38 +750,43 @@ class _Unsuccessful(Exception):
         self.rc = rc
 
 
-def _show_warning(message, category, filename, lineno, file=None, line=None):
-    """The library's warnings as one ``warning: …`` line on stderr, like the ``error:``
-    lines (Python's own format shows a source file and a code line to the user)."""
+def _print_warnings(caught, error=""):
+    """The library's warnings of a command as ``warning: …`` lines on stderr, like the
+    ``error:`` line (Python's own format shows a source file and a code line), each once, and
+    none that only repeats the error the command ends with."""
     from .errors import OrigamiWarning
-    if issubclass(category, OrigamiWarning):
-        print(f"warning: {message}", file=sys.stderr if file is None else file)
-    else:
-        sys.stderr.write(warnings.formatwarning(message, category, filename, lineno, line))
+    seen = set()
+    for w in caught:
+        text = str(w.message)
+        if not issubclass(w.category, OrigamiWarning):
+            sys.stderr.write(warnings.formatwarning(w.message, w.category, w.filename, w.lineno))
+        elif text not in seen and text not in error:
+            print(f"warning: {text}", file=sys.stderr)
+        seen.add(text)
 
 
 def main(argv=None):
     from .io.atomic import transaction
     words = sys.argv[1:] if argv is None else list(argv)
     args = build_parser(pattern_parameters="pattern" in words).parse_args(words)
+    caught = []
     try:
         _validate_args(args)
-        with warnings.catch_warnings():
+        with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("default")
-            warnings.showwarning = _show_warning     # restored when the block ends
             # every output of the command appears, or none; the demo is a pipeline of
             # independent stages that keeps what each finished stage wrote
             with transaction() if args.command != "demo" else contextlib.nullcontext():
                 rc = args.func(args)
                 if rc and args.command != "demo":
                     raise _Unsuccessful(rc)      # a command that does not succeed writes nothing
-                return rc
+        _print_warnings(caught)
+        return rc
     except _Unsuccessful as exc:
+        _print_warnings(caught)
         return exc.rc
-    except OrigamiError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    except OSError as exc:
+    except (OrigamiError, OSError) as exc:
+        _print_warnings(caught, str(exc))
         print(f"error: {exc}", file=sys.stderr)
         return 2
 
