@@ -576,3 +576,10 @@ TARGET_PAIRS_CHUNK = 1_000_000
 #: fraction of the tolerance: well under it, so that the second rescaling (a factor
 #: 1 + O(residual)) cannot push it back over
 DRAG_RESCALE_TARGET = 0.1
+
+# ---- KIT NESTING ORDER (coordinator, session 6)
+#: the nesting places parts largest first; areas (mm²) are compared rounded to this many
+#: decimals, so a panel and its mirror image (equal areas up to rounding) keep the parts' own
+#: order: a 4e-14 mm change of a folded Miura had swapped them and put 9 instead of 10 parts
+#: on the first sheet
+KIT_AREA_DIGITS = 6

@@ -455,15 +455,19 @@ def _outline_distance(A, B):
     return d
 
 
-@pytest.mark.parametrize("sheet, top_max, first_min", [((300, 200), 155.0, 16),
-                                                       ((200, 150), 145.0, 10)])
-def test_plywood_miura_parts_pack_at_the_spacing(folded_miura, sheet, top_max, first_min):
+@pytest.mark.parametrize("sheet, top_max, first_min, n_sheets", [((300, 200), 155.0, 16, 1),
+                                                                 ((200, 150), 145.0, 8, 2)])
+def test_plywood_miura_parts_pack_at_the_spacing(folded_miura, sheet, top_max, first_min,
+                                                 n_sheets):
     # the 16 panels are two mirror-image parallelograms (no rotation makes one the other);
-    # round 1's raster fill reached 156.2 mm up the 300 × 200 sheet and put 9 panels on the
-    # first 200 × 150 sheet, each part 3.6–4.1 mm from its nearest neighbour
+    # round 1's raster fill reached 156.2 mm up the 300 × 200 sheet, each part 3.6–4.1 mm
+    # from its nearest neighbour, and boxes took 3 sheets of 200 × 150. How many panels the
+    # greedy fill puts on the first 200 × 150 sheet depends on the order of equal-area
+    # panels (8–10 over orders); that order is now the parts' own (see the next test)
     kit = make_kit(folded_miura, "plywood", sheet)
     sp = kit.material.spacing
     first = [kit.parts[i].cut_loops[0] for i in kit.sheets[0].parts]
+    assert len(kit.sheets) == n_sheets
     assert len(first) >= first_min
     assert max(float(L[:, 1].max()) for L in first) <= top_max
     for s in kit.sheets:
@@ -475,6 +479,20 @@ def test_plywood_miura_parts_pack_at_the_spacing(folded_miura, sheet, top_max, f
         # slid to contact: most parts end exactly the spacing from a neighbour
         assert sum(abs(d - sp) < 1e-4 for d in near) >= 0.75 * len(loops)
 
+
+
+def test_the_layout_does_not_depend_on_rounding_noise(folded_miura):
+    """A change of 4e-14 mm in the folded Miura (a different but equivalent order of floating
+    operations in the second-order search) had swapped two mirror-image panels of equal area
+    in the largest-first order and put 9 instead of 10 panels on the first sheet."""
+    rng = np.random.default_rng(3)
+    X = folded_miura.vertices
+    noisy = folded_miura.with_vertices(X + rng.uniform(-1, 1, X.shape) * 1e-12 * np.abs(X).max())
+    a = make_kit(folded_miura, "plywood", (200, 150))
+    b = make_kit(noisy, "plywood", (200, 150))
+    assert [list(s.parts) for s in a.sheets] == [list(s.parts) for s in b.sheets]
+    for pa, pb in zip(a.parts, b.parts):
+        assert np.abs(pa.cut_loops[0] - pb.cut_loops[0]).max() < 1e-6
 
 def test_offset_acrylic_panels_pick_their_side(folded_miura):
     kit = make_kit(folded_miura, "acrylic", (300, 200))

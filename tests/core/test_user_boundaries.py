@@ -17,6 +17,7 @@ Each test reproduces something the earlier code got wrong:
   line of code.
 """
 import json
+import os
 import subprocess
 import sys
 import warnings
@@ -30,6 +31,9 @@ from freecad_origami.io import check, read, write
 from freecad_origami.io.svg import read_svg
 
 ROOT = Path(__file__).resolve().parents[2]
+# the command line of this checkout, also for an interpreter without the package installed
+# (Debian's python3 in the core-system tier)
+_CLI_ENV = dict(os.environ, PYTHONPATH=str(ROOT))
 EXTERNAL = ROOT.parent / "shared" / "data" / "external"
 OS_FILES = EXTERNAL / "origami-simulator"
 needs_external = pytest.mark.skipif(not EXTERNAL.is_dir(), reason="../shared/data/external missing")
@@ -194,7 +198,7 @@ def test_cli_prints_library_warnings_as_one_warning_line(tmp_path):
     p.write_text(HEAD + SQUARE + scrap +
                  '<line x1="0" y1="0" x2="1000" y2="1000" stroke="#f00"/></svg>')
     r = subprocess.run([sys.executable, "-m", "freecad_origami", "info", str(p)],
-                       capture_output=True, text=True, cwd=tmp_path, timeout=300)
+                       capture_output=True, text=True, cwd=tmp_path, timeout=300, env=_CLI_ENV)
     assert r.returncode == 0
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("warning: ") and "scrap.svg" in lines[0]
@@ -227,7 +231,7 @@ def test_check_of_a_broken_step_prints_one_error_line_and_nothing_else(tmp_path)
     p = tmp_path / "fake.step"
     p.write_text("not a step file\n")
     r = subprocess.run([sys.executable, "-m", "freecad_origami", "check", str(p)],
-                       capture_output=True, text=True, cwd=tmp_path, timeout=300)
+                       capture_output=True, text=True, cwd=tmp_path, timeout=300, env=_CLI_ENV)
     assert r.returncode == 2
     assert r.stdout == ""
     lines = r.stderr.strip().splitlines()
