@@ -9,7 +9,7 @@ design (--example NAME | --from FILE) --out OUT.fold [--reciprocal R.obj] [--ten
                                            a first-order flexible form (paper §3), optionally
                                            fitted to a CAD face
 analyze FILE [--json] [--snap] [--max-seconds S]  modes, self-stresses, classification
-fold FILE --to DEG --frames N [--out OUT.fold] [--gif M.gif]   rigid folding: file_frames, GIF
+fold FILE --to DEG --frames N [--out OUT.fold] [--gif M.gif] [--snap]  rigid folding, GIF
 pattern KIND [--PARAM VALUE …] --out F.fold    a parametric pattern; pattern --list: the kinds
 render FILE --out PIC.png                  a picture with M/V colours (+ reciprocal figure)
        [--target FACE.step [--target-face N]]
@@ -24,6 +24,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
+import re
 import sys
 import warnings
 
@@ -177,7 +178,7 @@ def _cmd_analyze(args):
     else:
         for k in ("classification", "dof", "first_order_modes", "self_stresses", "flat"):
             if k in rep:
-                print(f"{k:>18}: {rep[k]}")
+                print(f"{k:>18}: {rep[k]}{_modes_note(rep) if k == 'first_order_modes' else ''}")
         if "pattern" in rep:
             p = rep["pattern"]
             word = {True: "agrees with the verdict", False: "DISAGREES with the verdict",
@@ -204,6 +205,15 @@ def _cmd_analyze(args):
     return 0
 
 
+def _modes_note(rep):
+    """Beside ``first_order_modes`` when it is not the raw count: which count is which."""
+    raw = rep.get("first_order_modes_raw")
+    if not raw or raw == rep.get("first_order_modes"):
+        return ""
+    return (f" (of the {raw} raw first-order modes of the hinge model: the dimension of the "
+            f"largest second-order branch, Eq. 9 at the flat vertices)")
+
+
 def _cmd_fold(args):
     from . import io
     from .io import fold as fold_io
@@ -212,15 +222,18 @@ def _cmd_fold(args):
     if not (args.out or args.gif):
         raise OrigamiError("fold: the following arguments are required: --out FILE.fold "
                           "(or --gif FILE.gif, or both)")
-    surface = io.read(args.file, frame=args.frame)
+    surface = io.read(args.file, frame=args.frame, snap=args.snap)
+    _refuse_null_fold(surface, args)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", OrigamiWarning)
         res = simulate_folding(surface, to_degrees=args.to, frames=args.frames)
+    res.warnings = [_cli_words(w) for w in res.warnings]
+    res.message = _cli_words(res.message)
     if len(res.frames) <= 1:
         # not one step away from the start: a rigid input (or one that cannot start) is an
         # error, not a one-frame "motion"
         raise SolverError(f"fold: {args.file} does not fold: no motion from its start state "
-                          f"({res.message or res.stopped_because})")
+                          f"({res.message or res.stopped_because}){_fold_hint(args)}")
     for w in caught:                             # the simulation's warnings, once
         if not issubclass(w.category, OrigamiWarning):
             warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
@@ -254,37 +267,104 @@ def _cmd_fold(args):
     return 0
 
 
+def _fold_hint(args):
+    """What to try when a drawing does not fold as drawn: a drawing's few digits leave its
+    vertices nearly (not exactly) flat-foldable, which ``--snap`` repairs; ``design --from``
+    makes a first-order flexible form of it."""
+    if args.snap:
+        return f"; `design --from {args.file} --snap --out F.fold` makes a flexible form of it"
+    return (f"; try `fold {args.file} --snap …` (makes nearly flat-foldable vertices exact) "
+            f"or `design --from {args.file} --out F.fold`")
+
+
+def _cli_words(text):
+    """A folding text in the command line's words (``--to 150``, not ``to_degrees=+150°``);
+    the Python API keeps its own names."""
+    if not text:
+        return text
+    text = re.sub(r"to_degrees=([+-]?[0-9.eE+-]+)°", lambda m: f"--to {float(m.group(1)):g}",
+                  text)
+    return text.replace("(mirror=True folds the mirror image)",
+                        "(the command line follows the file's M/V assignment; the mirror "
+                        "image needs the Python API: simulate_folding(..., mirror=True))")
+
+
+def _refuse_null_fold(surface, args):
+    """``fold --to A`` where the start already is at A (a flat sheet with ``--to 0``): every
+    frame would be the start."""
+    import numpy as np
+    from .tolerances import FOLD_CLI_SAME_ANGLE_DEG
+    if args.to is None:
+        return
+    rho = np.degrees(surface.fold_angles[surface.foldlines])
+    if rho.size and np.all(np.abs(rho - args.to) <= FOLD_CLI_SAME_ANGLE_DEG):
+        raise OrigamiError(f"fold: {args.file} already is at --to {args.to:g}° (every fold "
+                           f"angle is {args.to:g}° at the start): nothing to fold; give a "
+                           f"target angle away from the start, e.g. --to 150")
+
+
 def _export_scale(surface, args, drawing):
-    """The factor from model units to output units (mm): ``--scale``, or ``--fit`` (the
-    longest side of the flat pattern's drawing, or of the surface's box when only STEP is
-    written)."""
+    """The factor from model units to output units (mm) and what it was measured on:
+    ``--scale``, or ``--fit`` — the longest side of the flat pattern's drawing whenever the
+    surface has one (whatever outputs are asked for), else of the surface's box."""
     import numpy as np
     from .fabrication.unfold import drawing_extent, sheet_scale
-    extent = drawing_extent(drawing) if drawing is not None else \
-        float(np.ptp(surface.vertices, axis=0).max())
-    return sheet_scale(extent, fit=args.fit, scale=args.scale)
+    if drawing is not None:
+        extent, basis = drawing_extent(drawing), "the flat pattern's longest side"
+    else:
+        extent, basis = float(np.ptp(surface.vertices, axis=0).max()), "the model's box"
+    k = sheet_scale(extent, fit=args.fit, scale=args.scale)
+    if args.fit is None:
+        return k, "--scale"
+    return k, f"--fit {args.fit:g} mm on {basis}, {extent:.6g} model units"
+
+
+def _flat_pattern(surface, args, needed):
+    """The drawing of the flat pattern (the net's with ``--net``), or None when it is not
+    ``needed`` and the surface has none (``--fit`` with ``--step`` alone on a surface that
+    does not unfold measures the model's box)."""
+    from .errors import InvalidSurfaceError
+    from .fabrication.unfold import as_drawing
+    try:
+        if args.net:
+            from .fabrication.nets import net
+            return as_drawing(net(surface, tabs=args.tabs))
+        return as_drawing(surface)
+    except InvalidSurfaceError:
+        if needed:
+            raise
+        return None
+
+
+def _check_export_options(args):
+    """Options that would change nothing are refused (one error, nothing written)."""
+    if args.tabs and not args.net:
+        raise OrigamiError("export: --tabs needs --net (the tabs are glued on the net's cut "
+                           "edges; a --kit has its tabs always)")
+    if args.kerf and not args.step and not (args.dxf and args.profile == "laser"):
+        raise OrigamiError(f"export: --kerf {args.kerf:g} changes nothing here: the kerf "
+                           f"offsets the cut outlines of --profile laser DXF and the panels "
+                           f"of --step (the {args.profile} DXF profile draws lines, not cuts)")
 
 
 def _cmd_export(args):
     from . import io
     from .errors import FoldRangeError
-    from .fabrication.unfold import as_drawing
     if not (args.dxf or args.svg or args.step or args.kit):
         raise OrigamiError("export: nothing to do (give --dxf, --svg, --step and/or --kit)")
+    _check_export_options(args)
     surface = io.read(args.file, frame=args.frame)
     done = {}
     drawing = None
-    if args.dxf or args.svg or (args.kit and args.fit is not None):  # the flat pattern, once
-        if args.net:
-            from .fabrication.nets import net
-            drawing = as_drawing(net(surface, tabs=args.tabs))
-        else:
-            drawing = as_drawing(surface)
-    k = _export_scale(surface, args, drawing)
+    needed = bool(args.dxf or args.svg)
+    if needed or args.fit is not None:           # the flat pattern, once
+        drawing = _flat_pattern(surface, args, needed)
+    k, basis = _export_scale(surface, args, drawing)
     if k != 1.0:
         surface = surface.with_vertices(surface.vertices * k)
         drawing = drawing.scaled(k) if drawing is not None else None
         done["scale"] = k
+        done["scale_basis"] = basis
     _check_export_values(surface, args)
     if args.dxf:
         done["dxf"] = io.write(drawing, args.dxf, profile=args.profile, kerf=args.kerf)
@@ -308,7 +388,9 @@ def _cmd_export(args):
     else:
         for key in done:
             if key == "scale":
-                print(f"scaled by {done[key]:.6g} (model units → mm)")
+                print(f"scaled by {done[key]:.6g} (model units → mm; {done['scale_basis']})")
+            elif key == "scale_basis":
+                continue
             elif key == "kit":
                 print(_kit_text(done[key]))
             else:
@@ -605,6 +687,7 @@ def build_parser(pattern_parameters=True):
     s.add_argument("--frames", type=int, default=20)
     s.add_argument("--out", help="the motion as FOLD file_frames")
     s.add_argument("--gif", help="the motion as an animated GIF")
+    s.add_argument("--snap", action="store_true", help=SNAP_HELP)
     s.add_argument("--partial", action="store_true",
                    help="when the motion stops before the target (bifurcation, "
                         "interpenetration, corrector failure), write the frames computed so "
@@ -791,6 +874,24 @@ def _print_warnings(caught, error=""):
         seen.add(text)
 
 
+#: exit status when the reader of stdout went away (``… | head -1``): 128 + SIGPIPE, as the
+#: shell reports a Unix tool killed by the signal
+EXIT_BROKEN_PIPE = 141
+
+
+def _broken_pipe():
+    """The reader of stdout closed the pipe: stop quietly, as Unix tools do. Python's recipe
+    (the ``signal`` module's documentation): point stdout at devnull, so that the flush at
+    exit does not raise again."""
+    import os
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):   # stdout is not a file (a test's capture)
+        pass
+    return EXIT_BROKEN_PIPE
+
+
 def main(argv=None):
     from .io.atomic import transaction
     words = sys.argv[1:] if argv is None else list(argv)
@@ -806,8 +907,11 @@ def main(argv=None):
                 rc = args.func(args)
                 if rc and args.command != "demo":
                     raise _Unsuccessful(rc)      # a command that does not succeed writes nothing
+                sys.stdout.flush()               # a closed pipe shows here, not at exit
         _print_warnings(caught)
         return rc
+    except BrokenPipeError:
+        return _broken_pipe()
     except _Unsuccessful as exc:
         _print_warnings(caught)
         return exc.rc

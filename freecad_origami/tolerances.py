@@ -576,3 +576,9 @@ TARGET_PAIRS_CHUNK = 1_000_000
 #: fraction of the tolerance: well under it, so that the second rescaling (a factor
 #: 1 + O(residual)) cannot push it back over
 DRAG_RESCALE_TARGET = 0.1
+
+# ---- COMMAND LINE (cliux)
+#: ``fold --to A`` is refused when every fold angle of the start is within this many degrees
+#: of A (a flat sheet with --to 0): a motion from A to A would be frames equal to the start.
+#: Far above the rounding of a file's coordinates, far below any step a user asks for
+FOLD_CLI_SAME_ANGLE_DEG = 1e-6

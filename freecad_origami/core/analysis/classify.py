@@ -211,8 +211,12 @@ def _analyze(surface, *, frames=None, rank_tol=None, continuation=True, bar_join
                 q_rel = max(q_rel, 10.0 * fo.null_sv)
                 tols["second_order"] = float(q_rel)
             else:
+                which = (" (first_order_modes_raw; first_order_modes is the dimension of "
+                         "the largest second-order branch, Eq. 9 at the flat vertices)"
+                         if flat else "")
                 warn.append(
-                    f"{m_raw} first-order modes: the second order is evaluated vertex by "
+                    f"{m_raw} raw first-order modes of the hinge model{which}: the second "
+                    f"order is evaluated vertex by "
                     f"vertex (Eq. 9 at {len(flat_idx)} flat vertices); the stress test of "
                     f"{rep.self_stresses} non-trivial self-stress(es) and the hole terms "
                     f"are skipped")
