@@ -24,10 +24,11 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
-import re
 import sys
 import warnings
 
+from .cli_words import (EXIT_BROKEN_PIPE, broken_pipe, cli_words, fold_hint,
+                        modes_note, refuse_null_fold)
 from .errors import OrigamiError, SolverError
 from .results import jsonable
 
@@ -178,7 +179,7 @@ def _cmd_analyze(args):
     else:
         for k in ("classification", "dof", "first_order_modes", "self_stresses", "flat"):
             if k in rep:
-                print(f"{k:>18}: {rep[k]}{_modes_note(rep) if k == 'first_order_modes' else ''}")
+                print(f"{k:>18}: {rep[k]}{modes_note(rep) if k == 'first_order_modes' else ''}")
         if "pattern" in rep:
             p = rep["pattern"]
             word = {True: "agrees with the verdict", False: "DISAGREES with the verdict",
@@ -205,15 +206,6 @@ def _cmd_analyze(args):
     return 0
 
 
-def _modes_note(rep):
-    """Beside ``first_order_modes`` when it is not the raw count: which count is which."""
-    raw = rep.get("first_order_modes_raw")
-    if not raw or raw == rep.get("first_order_modes"):
-        return ""
-    return (f" (of the {raw} raw first-order modes of the hinge model: the dimension of the "
-            f"largest second-order branch, Eq. 9 at the flat vertices)")
-
-
 def _cmd_fold(args):
     from . import io
     from .io import fold as fold_io
@@ -223,17 +215,17 @@ def _cmd_fold(args):
         raise OrigamiError("fold: the following arguments are required: --out FILE.fold "
                           "(or --gif FILE.gif, or both)")
     surface = io.read(args.file, frame=args.frame, snap=args.snap)
-    _refuse_null_fold(surface, args)
+    refuse_null_fold(surface, args)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", OrigamiWarning)
         res = simulate_folding(surface, to_degrees=args.to, frames=args.frames)
-    res.warnings = [_cli_words(w) for w in res.warnings]
-    res.message = _cli_words(res.message)
+    res.warnings = [cli_words(w) for w in res.warnings]
+    res.message = cli_words(res.message)
     if len(res.frames) <= 1:
         # not one step away from the start: a rigid input (or one that cannot start) is an
         # error, not a one-frame "motion"
         raise SolverError(f"fold: {args.file} does not fold: no motion from its start state "
-                          f"({res.message or res.stopped_because}){_fold_hint(args)}")
+                          f"({res.message or res.stopped_because}){fold_hint(args)}")
     for w in caught:                             # the simulation's warnings, once
         if not issubclass(w.category, OrigamiWarning):
             warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
@@ -265,42 +257,6 @@ def _cmd_fold(args):
         if not res.success and res.message not in res.warnings:
             print(f"warning: the motion stopped before its target: {res.message}")
     return 0
-
-
-def _fold_hint(args):
-    """What to try when a drawing does not fold as drawn: a drawing's few digits leave its
-    vertices nearly (not exactly) flat-foldable, which ``--snap`` repairs; ``design --from``
-    makes a first-order flexible form of it."""
-    if args.snap:
-        return f"; `design --from {args.file} --snap --out F.fold` makes a flexible form of it"
-    return (f"; try `fold {args.file} --snap …` (makes nearly flat-foldable vertices exact) "
-            f"or `design --from {args.file} --out F.fold`")
-
-
-def _cli_words(text):
-    """A folding text in the command line's words (``--to 150``, not ``to_degrees=+150°``);
-    the Python API keeps its own names."""
-    if not text:
-        return text
-    text = re.sub(r"to_degrees=([+-]?[0-9.eE+-]+)°", lambda m: f"--to {float(m.group(1)):g}",
-                  text)
-    return text.replace("(mirror=True folds the mirror image)",
-                        "(the command line follows the file's M/V assignment; the mirror "
-                        "image needs the Python API: simulate_folding(..., mirror=True))")
-
-
-def _refuse_null_fold(surface, args):
-    """``fold --to A`` where the start already is at A (a flat sheet with ``--to 0``): every
-    frame would be the start."""
-    import numpy as np
-    from .tolerances import FOLD_CLI_SAME_ANGLE_DEG
-    if args.to is None:
-        return
-    rho = np.degrees(surface.fold_angles[surface.foldlines])
-    if rho.size and np.all(np.abs(rho - args.to) <= FOLD_CLI_SAME_ANGLE_DEG):
-        raise OrigamiError(f"fold: {args.file} already is at --to {args.to:g}° (every fold "
-                           f"angle is {args.to:g}° at the start): nothing to fold; give a "
-                           f"target angle away from the start, e.g. --to 150")
 
 
 def _export_scale(surface, args, drawing):
@@ -336,12 +292,14 @@ def _flat_pattern(surface, args, needed):
         return None
 
 
-def _check_export_options(args):
-    """Options that would change nothing are refused (one error, nothing written)."""
+def _check_export_options(args, kerf=False):
+    """Options that would change nothing are refused (one error, nothing written): --tabs
+    before the file is read, a kerf (``kerf=True``) after its width is checked against the
+    panels (a kerf that would remove a panel is the larger mistake)."""
     if args.tabs and not args.net:
         raise OrigamiError("export: --tabs needs --net (the tabs are glued on the net's cut "
                            "edges; a --kit has its tabs always)")
-    if args.kerf and not args.step and not (args.dxf and args.profile == "laser"):
+    if kerf and args.kerf and not args.step and not (args.dxf and args.profile == "laser"):
         raise OrigamiError(f"export: --kerf {args.kerf:g} changes nothing here: the kerf "
                            f"offsets the cut outlines of --profile laser DXF and the panels "
                            f"of --step (the {args.profile} DXF profile draws lines, not cuts)")
@@ -366,6 +324,7 @@ def _cmd_export(args):
         done["scale"] = k
         done["scale_basis"] = basis
     _check_export_values(surface, args)
+    _check_export_options(args, kerf=True)
     if args.dxf:
         done["dxf"] = io.write(drawing, args.dxf, profile=args.profile, kerf=args.kerf)
     if args.svg:
@@ -874,24 +833,6 @@ def _print_warnings(caught, error=""):
         seen.add(text)
 
 
-#: exit status when the reader of stdout went away (``… | head -1``): 128 + SIGPIPE, as the
-#: shell reports a Unix tool killed by the signal
-EXIT_BROKEN_PIPE = 141
-
-
-def _broken_pipe():
-    """The reader of stdout closed the pipe: stop quietly, as Unix tools do. Python's recipe
-    (the ``signal`` module's documentation): point stdout at devnull, so that the flush at
-    exit does not raise again."""
-    import os
-    try:
-        devnull = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(devnull, sys.stdout.fileno())
-    except (OSError, ValueError, AttributeError):   # stdout is not a file (a test's capture)
-        pass
-    return EXIT_BROKEN_PIPE
-
-
 def main(argv=None):
     from .io.atomic import transaction
     words = sys.argv[1:] if argv is None else list(argv)
@@ -911,7 +852,7 @@ def main(argv=None):
         _print_warnings(caught)
         return rc
     except BrokenPipeError:
-        return _broken_pipe()
+        return broken_pipe()
     except _Unsuccessful as exc:
         _print_warnings(caught)
         return exc.rc
