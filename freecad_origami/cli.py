@@ -300,9 +300,11 @@ def _check_export_options(args, kerf=False):
         raise OrigamiError("export: --tabs needs --net (the tabs are glued on the net's cut "
                            "edges; a --kit has its tabs always)")
     if kerf and args.kerf and not args.step and not (args.dxf and args.profile == "laser"):
+        why = (f"the {args.profile} DXF profile draws lines, not cuts" if args.dxf else
+               "SVG and --kit drawings have no kerf")
         raise OrigamiError(f"export: --kerf {args.kerf:g} changes nothing here: the kerf "
                            f"offsets the cut outlines of --profile laser DXF and the panels "
-                           f"of --step (the {args.profile} DXF profile draws lines, not cuts)")
+                           f"of --step ({why})")
 
 
 def _cmd_export(args):

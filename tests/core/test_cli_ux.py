@@ -127,6 +127,14 @@ def test_ignored_export_options_are_refused(tmp_path, opts, words):
     assert not out.exists()
 
 
+def test_kerf_with_an_svg_only_is_refused(tmp_path):
+    needs(BOX)
+    out = tmp_path / "b.svg"
+    line = one_error(run("export", BOX, "--fit", 200, "--svg", out, "--kerf", 0.1))
+    assert "--kerf 0.1 changes nothing" in line and "SVG" in line, line
+    assert not out.exists()
+
+
 def test_kerf_with_the_laser_profile_is_accepted(tmp_path):
     needs(BOX)
     out = tmp_path / "b.dxf"
