@@ -9,7 +9,7 @@ design (--example NAME | --from FILE) --out OUT.fold [--reciprocal R.obj] [--ten
                                            a first-order flexible form (paper §3), optionally
                                            fitted to a CAD face
 analyze FILE [--json] [--snap] [--max-seconds S]  modes, self-stresses, classification
-fold FILE --to DEG --frames N [--out OUT.fold] [--gif M.gif]   rigid folding: file_frames, GIF
+fold FILE --to DEG --frames N [--out OUT.fold] [--gif M.gif] [--snap]  rigid folding, GIF
 pattern KIND [--PARAM VALUE …] --out F.fold    a parametric pattern; pattern --list: the kinds
 render FILE --out PIC.png                  a picture with M/V colours (+ reciprocal figure)
        [--target FACE.step [--target-face N]]
@@ -27,6 +27,8 @@ import json
 import sys
 import warnings
 
+from .cli_words import (EXIT_BROKEN_PIPE, broken_pipe, cli_words, fold_hint,
+                        modes_note, refuse_null_fold)
 from .errors import OrigamiError, SolverError
 from .results import jsonable
 
@@ -177,7 +179,7 @@ def _cmd_analyze(args):
     else:
         for k in ("classification", "dof", "first_order_modes", "self_stresses", "flat"):
             if k in rep:
-                print(f"{k:>18}: {rep[k]}")
+                print(f"{k:>18}: {rep[k]}{modes_note(rep) if k == 'first_order_modes' else ''}")
         if "pattern" in rep:
             p = rep["pattern"]
             word = {True: "agrees with the verdict", False: "DISAGREES with the verdict",
@@ -212,15 +214,18 @@ def _cmd_fold(args):
     if not (args.out or args.gif):
         raise OrigamiError("fold: the following arguments are required: --out FILE.fold "
                           "(or --gif FILE.gif, or both)")
-    surface = io.read(args.file, frame=args.frame)
+    surface = io.read(args.file, frame=args.frame, snap=args.snap)
+    refuse_null_fold(surface, args)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", OrigamiWarning)
         res = simulate_folding(surface, to_degrees=args.to, frames=args.frames)
+    res.warnings = [cli_words(w) for w in res.warnings]
+    res.message = cli_words(res.message)
     if len(res.frames) <= 1:
         # not one step away from the start: a rigid input (or one that cannot start) is an
         # error, not a one-frame "motion"
         raise SolverError(f"fold: {args.file} does not fold: no motion from its start state "
-                          f"({res.message or res.stopped_because})")
+                          f"({res.message or res.stopped_because}){fold_hint(args)}")
     for w in caught:                             # the simulation's warnings, once
         if not issubclass(w.category, OrigamiWarning):
             warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
@@ -255,37 +260,73 @@ def _cmd_fold(args):
 
 
 def _export_scale(surface, args, drawing):
-    """The factor from model units to output units (mm): ``--scale``, or ``--fit`` (the
-    longest side of the flat pattern's drawing, or of the surface's box when only STEP is
-    written)."""
+    """The factor from model units to output units (mm) and what it was measured on:
+    ``--scale``, or ``--fit`` — the longest side of the flat pattern's drawing whenever the
+    surface has one (whatever outputs are asked for), else of the surface's box."""
     import numpy as np
     from .fabrication.unfold import drawing_extent, sheet_scale
-    extent = drawing_extent(drawing) if drawing is not None else \
-        float(np.ptp(surface.vertices, axis=0).max())
-    return sheet_scale(extent, fit=args.fit, scale=args.scale)
+    if drawing is not None:
+        extent, basis = drawing_extent(drawing), "the flat pattern's longest side"
+    else:
+        extent, basis = float(np.ptp(surface.vertices, axis=0).max()), "the model's box"
+    k = sheet_scale(extent, fit=args.fit, scale=args.scale)
+    if args.fit is None:
+        return k, "--scale"
+    return k, f"--fit {args.fit:g} mm on {basis}, {extent:.6g} model units"
+
+
+def _flat_pattern(surface, args, needed):
+    """The drawing of the flat pattern (the net's with ``--net``), or None when it is not
+    ``needed`` and the surface has none (``--fit`` with ``--step`` alone on a surface that
+    does not unfold measures the model's box)."""
+    from .errors import InvalidSurfaceError
+    from .fabrication.unfold import as_drawing
+    try:
+        if args.net:
+            from .fabrication.nets import net
+            return as_drawing(net(surface, tabs=args.tabs))
+        return as_drawing(surface)
+    except InvalidSurfaceError:
+        if needed:
+            raise
+        return None
+
+
+def _check_export_options(args, kerf=False):
+    """Options that would change nothing are refused (one error, nothing written): --tabs
+    before the file is read, a kerf (``kerf=True``) after its width is checked against the
+    panels (a kerf that would remove a panel is the larger mistake)."""
+    if args.tabs and not args.net:
+        raise OrigamiError("export: --tabs needs --net (the tabs are glued on the net's cut "
+                           "edges; a --kit has its tabs always)")
+    if kerf and args.kerf and not args.step and not (args.dxf and args.profile == "laser"):
+        why = (f"the {args.profile} DXF profile draws lines, not cuts" if args.dxf else
+               "SVG and --kit drawings have no kerf")
+        raise OrigamiError(f"export: --kerf {args.kerf:g} changes nothing here: the kerf "
+                           f"offsets the cut outlines of --profile laser DXF and the panels "
+                           f"of --step ({why})")
 
 
 def _cmd_export(args):
     from . import io
     from .errors import FoldRangeError
-    from .fabrication.unfold import as_drawing
     if not (args.dxf or args.svg or args.step or args.kit):
         raise OrigamiError("export: nothing to do (give --dxf, --svg, --step and/or --kit)")
+    _check_export_options(args)
     surface = io.read(args.file, frame=args.frame)
     done = {}
     drawing = None
-    if args.dxf or args.svg or (args.kit and args.fit is not None):  # the flat pattern, once
-        if args.net:
-            from .fabrication.nets import net
-            drawing = as_drawing(net(surface, tabs=args.tabs))
-        else:
-            drawing = as_drawing(surface)
-    k = _export_scale(surface, args, drawing)
+    needed = bool(args.dxf or args.svg)
+    if needed or args.fit is not None:           # the flat pattern, once
+        drawing = _flat_pattern(surface, args, needed)
+    k, basis = _export_scale(surface, args, drawing)
     if k != 1.0:
         surface = surface.with_vertices(surface.vertices * k)
         drawing = drawing.scaled(k) if drawing is not None else None
         done["scale"] = k
+        done["scale_basis"] = basis
     _check_export_values(surface, args)
+    _check_export_options(args, kerf=True)
     if args.dxf:
         done["dxf"] = io.write(drawing, args.dxf, profile=args.profile, kerf=args.kerf)
     if args.svg:
@@ -308,7 +349,9 @@ def _cmd_export(args):
     else:
         for key in done:
             if key == "scale":
-                print(f"scaled by {done[key]:.6g} (model units → mm)")
+                print(f"scaled by {done[key]:.6g} (model units → mm; {done['scale_basis']})")
+            elif key == "scale_basis":
+                continue
             elif key == "kit":
                 print(_kit_text(done[key]))
             else:
@@ -605,6 +648,7 @@ def build_parser(pattern_parameters=True):
     s.add_argument("--frames", type=int, default=20)
     s.add_argument("--out", help="the motion as FOLD file_frames")
     s.add_argument("--gif", help="the motion as an animated GIF")
+    s.add_argument("--snap", action="store_true", help=SNAP_HELP)
     s.add_argument("--partial", action="store_true",
                    help="when the motion stops before the target (bifurcation, "
                         "interpenetration, corrector failure), write the frames computed so "
@@ -806,8 +850,11 @@ def main(argv=None):
                 rc = args.func(args)
                 if rc and args.command != "demo":
                     raise _Unsuccessful(rc)      # a command that does not succeed writes nothing
+                sys.stdout.flush()               # a closed pipe shows here, not at exit
         _print_warnings(caught)
         return rc
+    except BrokenPipeError:
+        return broken_pipe()
     except _Unsuccessful as exc:
         _print_warnings(caught)
         return exc.rc

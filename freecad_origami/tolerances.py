@@ -583,3 +583,9 @@ DRAG_RESCALE_TARGET = 0.1
 #: order: a 4e-14 mm change of a folded Miura had swapped them and put 9 instead of 10 parts
 #: on the first sheet
 KIT_AREA_DIGITS = 6
+
+# ---- COMMAND LINE (cliux)
+#: ``fold --to A`` is refused when every fold angle of the start is within this many degrees
+#: of A (a flat sheet with --to 0): a motion from A to A would be frames equal to the start.
+#: Far above the rounding of a file's coordinates, far below any step a user asks for
+FOLD_CLI_SAME_ANGLE_DEG = 1e-6
