@@ -267,7 +267,6 @@ def _export_scale(surface, args, drawing):
 
 def _cmd_export(args):
     from . import io
-    from .errors import FoldRangeError
     from .fabrication.unfold import as_drawing
     if not (args.dxf or args.svg or args.step or args.kit):
         raise OrigamiError("export: nothing to do (give --dxf, --svg, --step and/or --kit)")
@@ -286,21 +285,14 @@ def _cmd_export(args):
         drawing = drawing.scaled(k) if drawing is not None else None
         done["scale"] = k
     _check_export_values(surface, args)
+    # the STEP first: when its panels touch it is refused before any file is written
+    step = _export_step(surface, args) if args.step else None
     if args.dxf:
         done["dxf"] = io.write(drawing, args.dxf, profile=args.profile, kerf=args.kerf)
     if args.svg:
         done["svg"] = io.write(drawing, args.svg)
-    if args.step:
-        from .fabrication.thick import thick_panels
-        try:
-            tp = thick_panels(surface, args.thickness, method=args.method,
-                              rho_max=args.rho_max, hinge_gap=args.hinge_gap,
-                              kerf=args.kerf, side=args.side)
-        except FoldRangeError as exc:
-            raise FoldRangeError(f"export --step: {exc} -- {_fold_range_hint(surface, args)}",
-                                 max_fold_degrees=exc.max_fold_degrees) from None
-        io.write(tp, args.step)
-        done["step"] = {"solids": len(tp.solids), "volume": float(tp.total_volume)}
+    if step is not None:
+        done["step"] = step
     if args.kit:
         done["kit"] = _export_kit(surface, args, k)
     if args.json:
@@ -314,6 +306,38 @@ def _cmd_export(args):
             else:
                 print(f"wrote {getattr(args, key)}")
     return 0
+
+
+def _export_step(surface, args):
+    """``export --step``: the thick panels, refused (OverlappingSolidsError, no file) when two
+    of them touch or overlap, the test of ``check`` on a STEP file; ``--allow-overlap``
+    writes them with a warning."""
+    import warnings
+    from . import io
+    from .errors import FoldRangeError, OverlappingSolidsError
+    from .fabrication.thick import thick_panels
+    try:
+        tp = thick_panels(surface, args.thickness, method=args.method, rho_max=args.rho_max,
+                          hinge_gap=args.hinge_gap, kerf=args.kerf, side=args.side)
+    except FoldRangeError as exc:
+        raise FoldRangeError(f"export --step: {exc} -- {_fold_range_hint(surface, args)}",
+                             max_fold_degrees=exc.max_fold_degrees) from None
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            io.write(tp, args.step, overlap="warn" if args.allow_overlap else "refuse")
+        except OverlappingSolidsError as exc:
+            raise OverlappingSolidsError(
+                f"export --step: {exc}: a printer or CNC fuses them -- in a less folded "
+                f"state (--frame), with a fold limit (--rho-max), another --method or "
+                f"--side, or a thinner --thickness the panels stay apart (`check` the "
+                f"file); --allow-overlap writes it anyway", pairs=exc.pairs) from None
+    out = {"solids": len(tp.solids), "volume": float(tp.total_volume),
+           "warnings": [str(w.message) for w in caught]}
+    for w in out["warnings"]:
+        if not args.json:
+            print(f"warning: {w}")
+    return out
 
 
 def _export_kit(surface, args, k=1.0):
@@ -639,6 +663,9 @@ def build_parser(pattern_parameters=True):
                         "the fold every crease of the kit is made for)")
     s.add_argument("--hinge-gap", dest="hinge_gap", type=float, default=None,
                    help="clear gap at each crease, mm (default 5 %% of the thickness)")
+    s.add_argument("--allow-overlap", dest="allow_overlap", action="store_true",
+                   help="write the STEP even when panels touch or overlap (e.g. folded "
+                        "flat onto each other; a warning names the first pair)")
     s.add_argument("--json", action="store_true")
     s.add_argument("--kit", metavar="DIR", help="a laser-cut kit: front/back sheets (DXF, SVG), "
                    "cut list, overview (see `materials`)")

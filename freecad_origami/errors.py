@@ -90,3 +90,13 @@ class FoldingSimulationError(SolverError):
     """The rigid folding simulation could not take a step from the given state (its
     corrector did not converge): the state may be flexible to first order only. The Fold
     state command catches this type to say what a designer can do."""
+
+
+class OverlappingSolidsError(OrigamiError):
+    """Two solids to be written (thick panels, e.g. folded flat onto each other) touch or
+    overlap: a printer or CNC would fuse them. ``.pairs`` lists ``(i, j, distance)`` of the
+    solids, the first pair named in the message."""
+
+    def __init__(self, message, pairs=()):
+        super().__init__(message)
+        self.pairs = list(pairs)

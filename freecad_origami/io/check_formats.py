@@ -225,7 +225,7 @@ def _check_step(path, touch_rel=tolerances.MERGE_REL):
     size to compare with the cut sheets)."""
     try:
         import cadquery as cq
-        from OCP.BRepExtrema import BRepExtrema_DistShapeShape
+        import OCP.BRepExtrema  # noqa: F401 - the distance of touching_pairs
     except ImportError:
         raise FileFormatError(f"{path}: checking STEP needs the optional package cadquery "
                               f"(pip install cadquery)") from None
@@ -250,18 +250,10 @@ def _check_step(path, touch_rel=tolerances.MERGE_REL):
         bb = sol.BoundingBox()
         boxes.append((bb.xmin, bb.ymin, bb.zmin, bb.xmax, bb.ymax, bb.zmax))
     if boxes:
+        from .step import touching_pairs
         B = np.array(boxes, float)
         lo, hi = B[:, :3].min(axis=0), B[:, 3:].max(axis=0)
-        size = float(np.linalg.norm(hi - lo)) or 1.0
-        tol = touch_rel * size
-        touching = []
-        for i in range(len(B)):
-            near = np.flatnonzero(np.all(B[i + 1:, :3] <= B[i, 3:] + tol, axis=1) &
-                                  np.all(B[i + 1:, 3:] >= B[i, :3] - tol, axis=1)) + i + 1
-            for j in near:
-                d = BRepExtrema_DistShapeShape(solids[i].wrapped, solids[int(j)].wrapped)
-                if d.IsDone() and d.Value() <= tol:
-                    touching.append((i, int(j)))
+        touching = [(i, j) for i, j, _ in touching_pairs(solids, touch_rel)]
         for i, j in touching[:20]:
             sink.add("step-touch", f"solids {i} and {j} touch or overlap: FreeCAD's shape "
                      f"check calls the compound self-intersecting (leave a hinge gap)",

@@ -21,11 +21,12 @@ them apart.
 """
 from __future__ import annotations
 
+import warnings
 
 import numpy as np
 
 from .atomic import atomic_path
-from ..errors import FileFormatError, OrigamiError
+from ..errors import FileFormatError, OrigamiError, OverlappingSolidsError
 from .. import tolerances as tol
 
 
@@ -184,13 +185,75 @@ def polyhedra_to_cadquery(solids):
     return out
 
 
-def write_step(solids, path):
+def touching_pairs(solids, touch_rel=tol.MERGE_REL, groups=None):
+    """``(i, j, distance)`` of every pair of cadquery solids closer than ``touch_rel`` of
+    their common bounding box's diagonal (touching or overlapping: a printer or CNC fuses
+    them, FreeCAD's shape check calls the compound self-intersecting), with i < j, in order.
+    Bounding boxes first, OpenCASCADE's exact distance (``BRepExtrema_DistShapeShape``) for
+    the pairs whose boxes meet. ``groups[k]`` (optional): solids of one group (the convex
+    pieces of one panel) touch by construction and are not paired. The one test of
+    ``check`` on a STEP file and of :func:`write_step` before it writes."""
+    from OCP.BRepExtrema import BRepExtrema_DistShapeShape
+    if not solids:
+        return []
+    boxes = []
+    for sol in solids:
+        bb = sol.BoundingBox()
+        boxes.append((bb.xmin, bb.ymin, bb.zmin, bb.xmax, bb.ymax, bb.zmax))
+    B = np.array(boxes, float)
+    size = float(np.linalg.norm(B[:, 3:].max(axis=0) - B[:, :3].min(axis=0))) or 1.0
+    near_tol = touch_rel * size
+    out = []
+    for i in range(len(B)):
+        near = np.flatnonzero(np.all(B[i + 1:, :3] <= B[i, 3:] + near_tol, axis=1) &
+                              np.all(B[i + 1:, 3:] >= B[i, :3] - near_tol, axis=1)) + i + 1
+        for j in near:
+            j = int(j)
+            if groups is not None and groups[i] == groups[j]:
+                continue
+            d = BRepExtrema_DistShapeShape(solids[i].wrapped, solids[j].wrapped)
+            if d.IsDone() and d.Value() <= near_tol:
+                out.append((i, j, float(d.Value())))
+    return out
+
+
+#: what ``write_step(..., overlap=)`` does with solids that touch or overlap
+OVERLAP_MODES = ("allow", "refuse", "warn")
+
+
+def _overlap_message(pairs, labels):
+    i, j, d = pairs[0]
+    more = f"; {len(pairs) - 1} more pair(s) of solids" if len(pairs) > 1 else ""
+    return f"{labels[i]} and {labels[j]} touch or overlap (distance {d:.3g}{more})"
+
+
+def write_step(solids, path, *, overlap="allow"):
     """Write the polyhedra as one compound of solids to a STEP file (cadquery/OCP).
+
+    ``overlap``: what to do when two solids touch or overlap (:func:`touching_pairs`, the
+    test of ``check`` on STEP files): ``"allow"`` (the library default: panels built with
+    ``hinge_gap=0`` touch along their hinges by design), ``"refuse"`` (raise
+    :class:`~freecad_origami.errors.OverlappingSolidsError` naming the first pair; no file
+    is written) or ``"warn"`` (write, and warn with that pair). The convex pieces of one
+    panel of a :class:`ThickPanels` touch by construction and are never paired.
 
     Returns the number of solids written.
     """
+    if overlap not in OVERLAP_MODES:
+        raise OrigamiError(f"overlap must be one of {', '.join(OVERLAP_MODES)}, "
+                           f"not {overlap!r}")
     cq = _import_cadquery()
-    cs = polyhedra_to_cadquery(solids)
+    polys = _solid_list(solids)
+    cs = polyhedra_to_cadquery(polys)
+    if overlap != "allow":
+        groups = list(solids.panel_of) if hasattr(solids, "panel_of") else None
+        pairs = touching_pairs(cs, groups=groups)
+        if pairs:
+            labels = [P.name or f"solid {k}" for k, P in enumerate(polys)]
+            msg = _overlap_message(pairs, labels)
+            if overlap == "refuse":
+                raise OverlappingSolidsError(f"{path}: not written: {msg}", pairs=pairs)
+            warnings.warn(f"{path}: {msg}", stacklevel=2)
     comp = cq.Compound.makeCompound(cs)
     try:
         with atomic_path(path) as tmp:
