@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from freecad_origami import io
+from freecad_origami.core.examples import patterns
 from freecad_origami.core.surface import Surface
 from freecad_origami.errors import OverlappingSolidsError
 from freecad_origami.fabrication.thick import thick_panels
@@ -38,17 +39,9 @@ def _box():
     return BOX
 
 
-def miura(H, nx=3, ny=3, a=10.0, b=10.0, gamma=np.radians(60.0)):
-    """A Miura-ori part way folded (height H of the zig-zag; panel sides a, b)."""
-    L = np.sqrt(a * a - H * H)
-    S = a * b * np.cos(gamma) / L
-    W = np.sqrt(b * b - S * S)
-    X = np.array([[i * L + (j % 2) * S, j * W, (i % 2) * H]
-                  for j in range(ny + 1) for i in range(nx + 1)], dtype=float)
-    vid = lambda i, j: j * (nx + 1) + i
-    P = [[vid(i, j), vid(i + 1, j), vid(i + 1, j + 1), vid(i, j + 1)]
-         for j in range(ny) for i in range(nx)]
-    return Surface(X, P, name="miura")
+def miura(H):
+    """A 3 × 3 Miura-ori of 10 mm panels part way folded (height H of the zig-zag)."""
+    return patterns.miura(nx=3, ny=3, a=10.0, b=10.0, H=H)
 
 
 def test_box_folded_flat_is_refused_with_the_first_pair_named(tmp_path):
