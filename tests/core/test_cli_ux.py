@@ -93,7 +93,9 @@ def test_fit_is_the_flat_patterns_side_whatever_outputs(tmp_path):
     needs(BOX)
     scales = []
     for extra in ([], ["--dxf", tmp_path / "b.dxf"]):
-        p = run("export", BOX, "--fit", 200, "--rho-max", 170,
+        # box.fold folds panels flat onto each other: its STEP is refused without
+        # --allow-overlap (tests/core/test_step_overlap.py); here only the scale matters
+        p = run("export", BOX, "--fit", 200, "--rho-max", 170, "--allow-overlap",
                 "--step", tmp_path / f"b{len(extra)}.step", *extra, "--json")
         assert p.returncode == 0, p.stderr
         scales.append(json.loads(p.stdout)["scale"])
