@@ -69,9 +69,18 @@ def test_the_design_route_the_hint_names_folds(tmp_path):
 
 
 # ------------------------------------------------------- 2. the CLI's words in its warnings
+def _flat_miura(tmp_path):
+    """A flat Miura pattern whose driver crease is M: ``--to 150`` would fold its mirror image.
+    (simpleVertex.svg was used first, but which of its two second-order branches, both 3 of 4
+    letters right, is taken first differs between numpy 1.24 and 2.x, and with it the side.)"""
+    flat = tmp_path / "flat.fold"
+    assert run("pattern", "miura", "--fold", 0, "--out", flat).returncode == 0
+    return flat
+
+
 def test_fold_warning_names_the_cli_option_not_the_api(tmp_path):
-    needs(SIM / "simpleVertex.svg")
-    p = run("fold", SIM / "simpleVertex.svg", "--to", 150, "--out", tmp_path / "x.fold")
+    p = run("fold", _flat_miura(tmp_path), "--to", 150, "--frames", 3,
+            "--out", tmp_path / "x.fold")
     assert p.returncode == 0, p.stderr
     text = p.stdout + p.stderr
     assert "--to 150 would fold the mirror image" in text, text
@@ -79,11 +88,10 @@ def test_fold_warning_names_the_cli_option_not_the_api(tmp_path):
     assert "(mirror=True folds" not in text
 
 
-def test_the_python_api_keeps_its_names():
-    needs(SIM / "simpleVertex.svg")
+def test_the_python_api_keeps_its_names(tmp_path):
     from freecad_origami import io
     from freecad_origami.core.folding import simulate_folding
-    res = simulate_folding(io.read(str(SIM / "simpleVertex.svg")), to_degrees=150, frames=3)
+    res = simulate_folding(io.read(str(_flat_miura(tmp_path))), to_degrees=150, frames=3)
     assert any("to_degrees=+150°" in w for w in res.warnings), res.warnings
 
 
