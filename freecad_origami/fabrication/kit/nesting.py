@@ -434,44 +434,40 @@ def nest(outlines, width, height, *, margin=5.0, spacing=2.0, names=None):
     big = [max(o.mask.shape[k] for opts in opts_of for o in opts) for k in (0, 1)]
     shape = tuple(next_fast_len(G[k] + big[k] - 1, real=True) for k in (0, 1))
 
-    def place(order):
-        sheets = []
-        out = [None] * len(outlines)
-        for i in order:
-            for s in list(range(len(sheets))) + [None]:
-                if s is None:
-                    sheets.append(_Sheet(G, shape))
-                    s = len(sheets) - 1
-                best = None
-                for o in opts_of[i]:
-                    ij = np.argwhere(sheets[s].free(o.mask, o.room))
-                    if not len(ij):
-                        continue
-                    # each rotation at its lowest, then leftmost raster place (Q.min lands at
-                    # margin + (i, j)·r), then slid down and left until it touches a placed
-                    # part or the border (the raster's cells give away up to a cell and a
-                    # half per gap); the rotations compare by where the part's bottom, then
-                    # its left side, ended
-                    k = int(np.lexsort((ij[:, 0], ij[:, 1]))[0])
-                    off = grid0 + ij[k] * r - o.corner
-                    off = off + _slide(o.Q + off, sheets[s].polys, spacing, margin)
-                    R = o.Q + off
-                    key = (round(float(R[:, 1].min()), 6), round(float(R[:, 0].min()), 6))
-                    if best is None or key < best[0]:
-                        best = (key, o, off)
-                if best is None:
+    sheets = []
+    out = [None] * len(outlines)
+    for i in order:
+        for s in list(range(len(sheets))) + [None]:
+            if s is None:
+                sheets.append(_Sheet(G, shape))
+                s = len(sheets) - 1
+            best = None
+            for o in opts_of[i]:
+                ij = np.argwhere(sheets[s].free(o.mask, o.room))
+                if not len(ij):
                     continue
-                _key, o, off = best
+                # each rotation at its lowest, then leftmost raster place (Q.min lands at
+                # margin + (i, j)·r), then slid down and left until it touches a placed
+                # part or the border (the raster's cells give away up to a cell and a
+                # half per gap); the rotations compare by where the part's bottom, then
+                # its left side, ended
+                k = int(np.lexsort((ij[:, 0], ij[:, 1]))[0])
+                off = grid0 + ij[k] * r - o.corner
+                off = off + _slide(o.Q + off, sheets[s].polys, spacing, margin)
                 R = o.Q + off
-                # the raster gets the part where it ended (cells aligned to the sheet's grid)
-                lo = grid0 + np.floor((R.min(axis=0) - d - r - grid0) / r) * r
-                M, _ = _mask(R, d, r, lo)
-                ci, cj = (int(round(v)) for v in (lo - grid0) / r)
-                sheets[s].fill(M, ci, cj)
-                sheets[s].polys.append(R)
-                out[i] = Placement(s, o.angle, off)
-                break
-        return out, sheets
-
-    out, sheets = place(order)
+                key = (round(float(R[:, 1].min()), 6), round(float(R[:, 0].min()), 6))
+                if best is None or key < best[0]:
+                    best = (key, o, off)
+            if best is None:
+                continue
+            _key, o, off = best
+            R = o.Q + off
+            # the raster gets the part where it ended (cells aligned to the sheet's grid)
+            lo = grid0 + np.floor((R.min(axis=0) - d - r - grid0) / r) * r
+            M, _ = _mask(R, d, r, lo)
+            ci, cj = (int(round(v)) for v in (lo - grid0) / r)
+            sheets[s].fill(M, ci, cj)
+            sheets[s].polys.append(R)
+            out[i] = Placement(s, o.angle, off)
+            break
     return out, len(sheets)
