@@ -29,7 +29,7 @@ import warnings
 
 from .cli_words import (EXIT_BROKEN_PIPE, broken_pipe, cli_words, fold_hint,
                         modes_note, refuse_null_fold)
-from .errors import OrigamiError, SolverError
+from .errors import OrigamiError, OrigamiWarning, SolverError
 from .results import jsonable
 
 #: exit status of ``analyze`` when the classification is undetermined (a bounded search or the
@@ -58,9 +58,13 @@ def _cmd_convert(args):
         raise OrigamiError(f"{out}: cannot write {ext or 'files without an extension'!r}; "
                            f"writable: {', '.join(io.WRITE_EXTENSIONS)} (crease-pattern "
                            f"SVG/DXF: use export)")
+    from .io.fold_write import letter_rewrites
     surface = io.read(args.input, frame=args.frame, snap=args.snap)
     io.write(surface, args.output)
     print(f"wrote {args.output} ({surface.n_vertices} vertices, {surface.n_panels} panels)")
+    n, why = letter_rewrites(surface)        # the writers' letters are the geometry's
+    if n:
+        print(f"warning: {why}")
     return 0
 
 
@@ -148,24 +152,16 @@ def _cmd_analyze(args):
     from .core.patterns import claim_verdict, pattern_info
     from .errors import AnalysisGaveUp
     surface = io.read(args.file, frame=args.frame, snap=args.snap)
-    from .errors import OrigamiWarning
     try:
-        # the report carries the analysis' warnings (printed below, or in the JSON): the
-        # same text is not repeated on stderr, whatever warnings an earlier call left shown
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always", OrigamiWarning)
-            rep = analyze_file_report(surface, max_seconds=args.max_seconds)
+        rep = analyze_file_report(surface, max_seconds=args.max_seconds)
     except AnalysisGaveUp as exc:
         # not bad input: the analysis decided nothing within its time limit
         print(f"undetermined: {args.file}: {exc}", file=sys.stderr)
         return EXIT_UNDETERMINED
-    reported = {str(w) for w in rep.get("warnings") or []} | {
-        str(rep.get(k)) for k in ("reason", "message") if rep.get(k)}
-    for w in caught:
-        if not issubclass(w.category, OrigamiWarning):
-            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
-        elif str(w.message) not in reported:
-            print(f"warning: {w.message}", file=sys.stderr)
+    # the report carries the analysis' warnings (printed below, or in the JSON) and its
+    # reason: main does not repeat them on stderr
+    args.reported.update(str(w) for w in rep.get("warnings") or [])
+    args.reported.update(str(rep[k]) for k in ("reason", "message") if rep.get(k))
     rep["file"] = args.file
     record = pattern_info(surface)
     if record is not None:                   # a pattern file: its claim beside the verdict
@@ -210,7 +206,6 @@ def _cmd_fold(args):
     from . import io
     from .io import fold as fold_io
     from .core.folding import simulate_folding
-    from .errors import OrigamiWarning
     if not (args.out or args.gif):
         raise OrigamiError("fold: the following arguments are required: --out FILE.fold "
                           "(or --gif FILE.gif, or both)")
@@ -847,17 +842,17 @@ class _Unsuccessful(Exception):
         self.rc = rc
 
 
-def _print_warnings(caught, error=""):
+def _print_warnings(caught, reported=()):
     """The library's warnings of a command as ``warning: …`` lines on stderr, like the
     ``error:`` line (Python's own format shows a source file and a code line), each once, and
-    none that only repeats the error the command ends with."""
-    from .errors import OrigamiWarning
+    none that only repeats a text already ``reported`` (the error the command ends with, the
+    warnings and reason of a report the command printed)."""
     seen = set()
     for w in caught:
         text = str(w.message)
         if not issubclass(w.category, OrigamiWarning):
             sys.stderr.write(warnings.formatwarning(w.message, w.category, w.filename, w.lineno))
-        elif text not in seen and text not in error:
+        elif text not in seen and not any(text in r for r in reported):
             print(f"warning: {text}", file=sys.stderr)
         seen.add(text)
 
@@ -867,10 +862,15 @@ def main(argv=None):
     words = sys.argv[1:] if argv is None else list(argv)
     args = build_parser(pattern_parameters="pattern" in words).parse_args(words)
     caught = []
+    # texts the command itself showed (a report's warning lines): not repeated on stderr
+    args.reported = reported = set()
     try:
         _validate_args(args)
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("default")
+            # the package's warnings each time, whatever an earlier call left in the
+            # warning registry (_print_warnings shows each text once)
+            warnings.simplefilter("always", OrigamiWarning)
             # every output of the command appears, or none; the demo is a pipeline of
             # independent stages that keeps what each finished stage wrote
             with transaction() if args.command != "demo" else contextlib.nullcontext():
@@ -878,15 +878,15 @@ def main(argv=None):
                 if rc and args.command != "demo":
                     raise _Unsuccessful(rc)      # a command that does not succeed writes nothing
                 sys.stdout.flush()               # a closed pipe shows here, not at exit
-        _print_warnings(caught)
+        _print_warnings(caught, reported)
         return rc
     except BrokenPipeError:
         return broken_pipe()
     except _Unsuccessful as exc:
-        _print_warnings(caught)
+        _print_warnings(caught, reported)
         return exc.rc
     except (OrigamiError, OSError) as exc:
-        _print_warnings(caught, str(exc))
+        _print_warnings(caught, reported | {str(exc)})
         print(f"error: {exc}", file=sys.stderr)
         return 2
 

@@ -430,7 +430,8 @@ SADDLE_FOOT_REL = 1e-13
 #: acceptance of issue #17 asks for 2 %; the fit goes on to a tenth of that: beyond, a
 #: 10 × 10 Miura on a saddle creeps, 0.27 % after 12 steps, 0.09 % after 400)
 FIT_DISTANCE_REL = 2e-3
-#: fit: wall-clock budget (s) and most drag steps (the acceptance asks for ≤ 10 s)
+#: fit: budget in CPU seconds (time.process_time: user + system time of all the process'
+#: threads, not wall-clock) and most drag steps (the acceptance asks for ≤ 10 s)
 FIT_MAX_SECONDS = 10.0
 FIT_MAX_ITERATIONS = 400
 #: fit: the largest vertex motion asked for in one drag step, in mean edge lengths (the

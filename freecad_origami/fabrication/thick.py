@@ -365,13 +365,16 @@ def _trims(surface, t, method, rho_max, frames, side):
             if beta >= _HALF_PI - 1e-9:
                 u, v = surface.edges[he[h]]
                 kind = "valley" if s == 0 else "mountain"
-                hint = ("use method='offset' (material away from the fold side) or a "
-                        "smaller rho_max" if method == "tapered" else
-                        "put the material of these panels on the other side (side=) or "
-                        "use a smaller rho_max")
+                # in words of no one interface: the CLI and the FreeCAD object add their
+                # own option and property names
+                hint = ("the offset method (all the material on the side away from the "
+                        "fold) or a smaller maximum fold angle reaches it"
+                        if method == "tapered" else
+                        "a smaller maximum fold angle, or the material of these panels on "
+                        "their other side, reaches it")
                 raise FoldRangeError(
                     f"foldline ({u}, {v}) folds {np.degrees(r):.6g}° to its {kind} side: "
-                    f"a tapered bevel would need {np.degrees(beta):.6g}° from the normal "
+                    f"its bevel would need {np.degrees(beta):.6g}° from the normal "
                     f"(inset d = t·tan β → ∞); {hint}",
                     # β = ρ/2 (material on both panels) or ρ − 90° (on one): 90° at ρ = 180°
                     max_fold_degrees=180.0)

@@ -115,6 +115,33 @@ def meaningful_edge_data(surface):
     return a, ang
 
 
+def letter_rewrites(surface):
+    """What a writer changes in the M/V letters of ``surface`` (:func:`meaningful_edge_data`):
+    ``(n, why)``, the number of edges whose M or V letter is written otherwise (or that get
+    one), and a sentence saying so and why ('' when n is 0)."""
+    given = np.asarray(surface.assignment, dtype="<U1")
+    written = meaningful_edge_data(surface)[0]
+    mv_g, mv_w = np.isin(given, ("M", "V")), np.isin(written, ("M", "V"))
+    changed = (given != written) & (mv_g | mv_w)
+    n = int(changed.sum())
+    if n == 0:
+        return 0, ""
+    swap = changed & mv_g & mv_w
+    head = f"{n} M/V letter{'s' if n > 1 else ''} rewritten"
+    tail = "the letters written are those of the folded geometry (valley: fold angle > 0)"
+    if int(swap.sum()) == n == int((mv_g & mv_w).sum()):
+        return n, (f"{head}, M and V swapped on every crease: the file names mountain and "
+                   f"valley as seen from the other side of its panels; {tail}")
+    parts = []
+    for mask, words in ((swap, "M and V swapped (folded against the letter in this state)"),
+                        (changed & mv_g & (written == "F"), "M/V to F (flat in this state)"),
+                        (changed & mv_g & (written == "B"), "M/V to B (on the border)"),
+                        (changed & ~mv_g, "given no M or V, now the fold's own")):
+        if mask.any():
+            parts.append(f"{int(mask.sum())} {words}")
+    return n, f"{head}: {', '.join(parts)}; {tail}"
+
+
 
 def write_fold(surface, path=None, *, frames=None, extra=None, frame_unit=None):
     """Write a Surface as a FOLD dict (and as a ``.fold`` JSON file when ``path`` is given).

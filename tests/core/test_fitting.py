@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from freecad_origami.core.fitting import FitResult, fit_to_target, fitting_state
+from freecad_origami.core.fitting import FitResult, fit_to_target
 from freecad_origami.core.patterns import make_pattern
 from freecad_origami.core.targets import (CylinderTarget, MeshTarget, SaddleTarget,
                                           _closest_on_triangles, cylinder_over, saddle_over)
