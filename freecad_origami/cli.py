@@ -392,7 +392,10 @@ def _export_kit(surface, args, k=1.0):
                        net=True if args.net else None, tabs=True, rho=args.rho_max,
                        materials_file=args.materials)
     except FoldRangeError as exc:
-        if args.rho_max is not None or exc.max_fold_degrees is None:
+        if exc.max_fold_degrees is None:     # the hinge gaps leave nothing of a panel
+            raise FoldRangeError(f"export --kit: {exc} -- a smaller --rho-max or a larger "
+                                 f"--fit/--scale", max_fold_degrees=None) from None
+        if args.rho_max is not None:
             raise
         raise FoldRangeError(f"export --kit: {exc} -- --rho-max DEG below "
                              f"{exc.max_fold_degrees:g} makes every crease for that fold",

@@ -136,3 +136,28 @@ def test_letter_rewrites_counts_each_kind():
     rho = t.fold_angles[fl[:2]]
     assert list(written[fl[:2]]) == ["V" if r > 0 else "M" for r in rho]
     assert letter_rewrites(s) == (0, "")
+
+
+def test_kit_hinge_gaps_that_eat_a_panel_name_the_change_per_interface(tmp_path, capsys):
+    """Plywood panels of a 3 mm-per-unit Miura folded to 170°: the hinge gaps leave nothing
+    of a panel. The library says what to change in words (the workbench adds its field
+    names); the CLI adds its options and its command, in one error line, no kit written."""
+    from freecad_origami.core.patterns import make_pattern
+    from freecad_origami.errors import FoldRangeError
+    from freecad_origami.fabrication.kit import make_kit
+    s = make_pattern("miura")
+    with pytest.raises(FoldRangeError) as ei:
+        make_kit(s.with_vertices(s.vertices * 3.0), "plywood", (300.0, 200.0),
+                 fit_sheet=False, net=None, tabs=True, rho=170.0)
+    msg = str(ei.value)
+    assert ei.value.max_fold_degrees is None
+    assert "leave nothing of it" in msg and "make the panels larger" in msg, msg
+    assert "--" not in msg, msg
+    src = tmp_path / "miura.fold"
+    io.write(s, src)
+    rc, out, err = _main(["export", src, "--kit", tmp_path / "kit", "--material", "plywood",
+                          "--sheet", "300x200", "--scale", "3", "--rho-max", "170"], capsys)
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert rc == 2 and len(lines) == 1, err
+    assert lines[0].startswith("error: export --kit: panel ") and "--fit/--scale" in lines[0]
+    assert not (tmp_path / "kit").exists()

@@ -419,7 +419,7 @@ def _panel_parts(surface, m, k, rho, frames):
             raise FoldRangeError(
                 f"panel {f}: hinge gaps of up to {max(gaps[f]):.3g} mm per side leave nothing "
                 f"of it ({m.label}, {m.thickness:g} mm): fold less far or make the panels "
-                f"larger (--fit/--scale)", max_fold_degrees=None)
+                f"larger", max_fold_degrees=None)
         face = "" if m.panel_rule == "tapered" else ("back" if sigma[f] > 0 else "front")
         parts.append(KitPart(f, f"P{f}", [f], [Q], [], [], [], {f: Q}, hinge_face=face,
                              gaps=list(map(float, gaps[f]))))
