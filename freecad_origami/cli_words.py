@@ -2,10 +2,16 @@
 (Python API) names into the command's options, and its quiet end on a closed pipe."""
 from __future__ import annotations
 
+import json
 import re
 import sys
 
 from .errors import OrigamiError
+from .results import jsonable
+
+
+def _dump(obj):
+    print(json.dumps(jsonable(obj)))
 
 
 def modes_note(rep):
