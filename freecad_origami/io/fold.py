@@ -81,6 +81,7 @@ import numpy as np
 
 from ..tolerances import FOLD_ANGLE_ZERO_DEG
 from .atomic import read_input_bytes
+from .sniff import HEAD_BYTES, mismatch
 from ..errors import FileFormatError, InvalidSurfaceError, OrigamiWarning
 from ..core.surface import ASSIGNMENTS, Surface
 from .. import tolerances as tol
@@ -181,13 +182,14 @@ def _load(source):
     try:
         text = raw.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
-        raise FileFormatError(f"{label}: not UTF-8 text (bad byte at offset {exc.start})") \
-            from None
+        raise FileFormatError(f"{label}: not UTF-8 text (bad byte at offset {exc.start})"
+                              f"{mismatch(raw[:HEAD_BYTES], 'FOLD')}") from None
     try:
         data = json.loads(text)
     except json.JSONDecodeError as exc:
         raise FileFormatError(f"{label}: invalid JSON at line {exc.lineno}, column "
-                              f"{exc.colno}: {exc.msg}") from None
+                              f"{exc.colno}: {exc.msg}{mismatch(raw[:HEAD_BYTES], 'FOLD')}") \
+            from None
     except RecursionError:
         raise FileFormatError(f"{label}: invalid JSON: arrays or objects nested too deeply "
                               f"(a FOLD file nests at most {MAX_NESTING} levels)") from None

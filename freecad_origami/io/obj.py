@@ -34,6 +34,7 @@ import numpy as np
 from ..errors import FileFormatError, InvalidSurfaceError, NoPanelsError, OrigamiWarning
 from ..core.surface import ASSIGNMENTS, Surface
 from .atomic import atomic_write_text, read_input_bytes
+from .sniff import HEAD_BYTES, mismatch
 from .. import tolerances as tol
 
 #: ``#e`` type → FOLD assignment
@@ -84,7 +85,8 @@ def read_obj(path):
         except UnicodeDecodeError:  # pragma: no cover - latin-1 decodes everything
             raise FileFormatError(f"{label}: not a text file") from None
     if "\x00" in text:
-        raise FileFormatError(f"{label}: not a text file (contains NUL bytes)")
+        raise FileFormatError(f"{label}: not a text file (contains NUL bytes)"
+                              f"{mismatch(raw[:HEAD_BYTES], 'OBJ')}")
 
     verts, texs = [], []
     faces, face_tex, face_lines = [], [], []
@@ -125,7 +127,8 @@ def read_obj(path):
 
     V = len(verts)
     if V == 0:
-        raise FileFormatError(f"{label}: no vertices ('v' lines)")
+        raise FileFormatError(f"{label}: no vertices ('v' lines)"
+                              f"{mismatch(raw[:HEAD_BYTES], 'OBJ')}")
     if not faces:
         raise NoPanelsError(f"{label}: no faces ('f' lines)")
     for fv, ft, ln in zip(faces, face_tex, face_lines):

@@ -81,6 +81,7 @@ from .. import tolerances
 from ..core.planar import arrange_segments, planar_faces, signed_area
 from ..core.surface import Surface
 from .atomic import check_input_file
+from .sniff import head_of, mismatch
 
 try:  # defusedxml protects against entity-expansion attacks; optional
     from defusedxml import ElementTree as _SafeET  # type: ignore
@@ -484,7 +485,8 @@ def read_svg_segments(path, *, colour_tol=0.3, curve_segments=1):
         parser = _SafeET if _SafeET is not None else ET
         tree = parser.parse(name)
     except ET.ParseError as exc:
-        raise FileFormatError(f"{name}: not a well-formed XML file ({exc})") from None
+        raise FileFormatError(f"{name}: not a well-formed XML file ({exc})"
+                              f"{mismatch(head_of(name), 'SVG')}") from None
     except OSError as exc:
         raise FileFormatError(f"{name}: cannot be read ({exc})") from None
     except Exception as exc:  # defusedxml refusals etc.
