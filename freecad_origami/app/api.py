@@ -23,7 +23,7 @@ from typing import Optional
 
 import FreeCAD
 
-from ..errors import OrigamiError, FileFormatError
+from ..errors import OrigamiError, FileFormatError, OverlappingSolidsError
 from ..results import Result
 
 __all__ = ["make_surface", "make_design", "make_reciprocal_figure", "make_thick_panels",
@@ -249,7 +249,11 @@ def export(obj, path, profile="plain", frames=None, fit=None, scale=None, **opti
     * ``.fold`` / ``.obj``: a surface or design (``frames``: an optional motion written as
       FOLD ``file_frames``), or the flat pattern of an unfold-mode crease pattern.
     * ``.step`` / ``.stp``: the shape of any object that has one (thick panels with their
-      hinges, surfaces, patterns), through FreeCAD's Part, atomically.
+      hinges, surfaces, patterns), through FreeCAD's Part, atomically. Thick panels that
+      touch or overlap (folded onto each other) are refused, as by ``export --step``:
+      :class:`~freecad_origami.errors.OverlappingSolidsError` naming the first pair, no
+      file; ``overlap="warn"`` writes them with a warning (``--allow-overlap``),
+      ``"allow"`` without one. Hinge pieces are not checked.
 
     Further keywords go to the writer. Errors are :class:`OrigamiError` (an object that
     cannot be written to that extension: :class:`~freecad_origami.errors.FileFormatError`
@@ -308,9 +312,19 @@ def export(obj, path, profile="plain", frames=None, fit=None, scale=None, **opti
         if shape is None or shape.isNull():
             raise OrigamiError(f"'{label}' has no shape to write as STEP")
         from .thick_object import is_thick_object
-        n = io.write(shape, p, **options)
-        return {"path": p, "format": "step", "solids": int(n),
-                "thick": bool(is_thick_object(obj))}
+        thick = bool(is_thick_object(obj))
+        if thick:
+            options = dict(options, **_panel_overlap_options(obj, options))
+        try:
+            n = io.write(shape, p, **options)
+        except OverlappingSolidsError as exc:
+            raise OverlappingSolidsError(
+                f"'{label}': {exc}: a printer or CNC fuses them -- in a less folded state "
+                f"of the source, with a fold limit (RhoMax), another Method or a thinner "
+                f"Thickness the panels stay apart; export(..., overlap=\"warn\") (in the "
+                f"Export command: Yes to \"write anyway?\") writes it anyway",
+                pairs=exc.pairs) from None
+        return {"path": p, "format": "step", "solids": int(n), "thick": thick}
     raise FileFormatError(f"{p}: unknown export extension {ext or '(none)'!r} "
                           f"(.dxf, .svg, .fold, .obj, .step)")
 
@@ -351,3 +365,22 @@ def fit_to_face(design, face, doc=None, tolerance=None, max_seconds=None, **kw):
 
 
 __all__ += ["fit_to_face"]
+
+
+def _panel_overlap_options(obj, options):
+    """The overlap test of a thick-panel object's STEP export (``write_shape_step``
+    options): refused by default, on the panel solids only (the first ``NumPanelSolids`` of
+    its shape), the convex pieces of one panel never paired, each solid named as in the
+    library ("panel 3", "panel 5 piece 1")."""
+    from .thick_object import thick_panels_of
+    overlap = options.get("overlap", "refuse")
+    if overlap == "allow":
+        return {"overlap": overlap}
+    tp = thick_panels_of(obj)
+    n = int(obj.NumPanelSolids)
+    if len(tp.solids) != n or "Touched" in obj.State:
+        raise OrigamiError(f"'{obj.Label}' is not up to date ({n} panel solids in its "
+                           f"shape, {len(tp.solids)} from its properties): recompute it, "
+                           f"then export")
+    return {"overlap": overlap, "groups": list(tp.panel_of), "checked": n,
+            "labels": [P.name or f"solid {k}" for k, P in enumerate(tp.solids)]}

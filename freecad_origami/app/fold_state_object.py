@@ -142,7 +142,8 @@ def fold_angle_problem(obj, angle, lo=None, hi=None):
         hint = (" (the driving fold is a " + ("mountain: its angles are negative"
                 if hi <= 0 else "valley: its angles are positive")
                 + "; FOLD convention valley +, mountain -)")
-    return f"FoldAngle {_deg(angle)} is outside the motion {_range_text(lo, hi)}{hint}"
+    return (f"FoldAngle must be in the motion {_range_text(lo, hi)}, got "
+            f"{_deg(angle)}{hint}")
 
 
 def surface_hash(surface):

@@ -15,7 +15,9 @@ import sys
 from ..errors import FileFormatError, OrigamiError
 from ..io.atomic import atomic_path
 from ..io.registry import Writer, is_solids, register_writer
-from ..io.step import _solid_list, _sew_tolerance, _volume_tolerance
+from ..io.step import (_solid_list, _sew_tolerance, _volume_tolerance, act_on_overlap,
+                       check_overlap_mode, close_pairs)
+from .. import tolerances as tol
 
 
 def polyhedra_to_part_shapes(solids):
@@ -49,10 +51,37 @@ def polyhedra_to_part_shapes(solids):
     return out
 
 
-def write_step_freecad(solids, path):
-    """Write the polyhedra as one compound to STEP through FreeCAD's Part; returns the count."""
+def part_touching_pairs(shapes, touch_rel=tol.MERGE_REL, groups=None):
+    """``(i, j, distance)`` of the pairs of ``Part`` solids that touch or overlap: the test
+    of :func:`freecad_origami.io.step.touching_pairs` (the same search,
+    :func:`~freecad_origami.io.step.close_pairs`, and OpenCASCADE's same exact distance,
+    here through ``Shape.distToShape``)."""
+    boxes = []
+    for sh in shapes:
+        bb = sh.BoundBox
+        boxes.append((bb.XMin, bb.YMin, bb.ZMin, bb.XMax, bb.YMax, bb.ZMax))
+
+    def distance(i, j):
+        try:
+            return float(shapes[i].distToShape(shapes[j])[0])
+        except Exception:               # OpenCASCADE found no distance: like IsDone() False
+            return None
+    return close_pairs(boxes, distance, touch_rel, groups)
+
+
+def write_step_freecad(solids, path, overlap="allow"):
+    """Write the polyhedra as one compound to STEP through FreeCAD's Part; returns the count.
+    ``overlap`` ("allow", "refuse", "warn"): as in :func:`freecad_origami.io.step.write_step`
+    (the convex pieces of one panel of a ThickPanels are never paired); refused, nothing is
+    written."""
     import Part
-    shapes = polyhedra_to_part_shapes(solids)
+    check_overlap_mode(overlap)
+    polys = _solid_list(solids)
+    shapes = polyhedra_to_part_shapes(polys)
+    if overlap != "allow":
+        groups = list(solids.panel_of) if hasattr(solids, "panel_of") else None
+        act_on_overlap(part_touching_pairs(shapes, groups=groups), path, overlap,
+                       [P.name or f"solid {k}" for k, P in enumerate(polys)])
     try:
         with atomic_path(path) as tmp:
             Part.makeCompound(shapes).exportStep(tmp)
@@ -79,11 +108,20 @@ def _is_part_shape(obj):
     return Part is not None and isinstance(obj, Part.Shape)
 
 
-def write_shape_step(shape, path):
+def write_shape_step(shape, path, overlap="allow", groups=None, checked=None, labels=None):
     """Write a ``Part.Shape`` (e.g. a document object's ``Shape``) to STEP, atomically;
-    returns the number of solids in it."""
+    returns the number of solids in it. ``overlap`` as in :func:`write_step_freecad`, on the
+    first ``checked`` solids of the shape (all when None; e.g. the panels of a thick-panel
+    object, not its hinge pieces), ``groups[k]`` the panel of solid k, ``labels[k]`` its
+    name in the message."""
+    check_overlap_mode(overlap)
     if shape.isNull():
         raise OrigamiError(f"{path}: the shape is empty: nothing to write as STEP")
+    if overlap != "allow":
+        solids = list(shape.Solids)[:checked]
+        if labels is None:
+            labels = [f"solid {k}" for k in range(len(solids))]
+        act_on_overlap(part_touching_pairs(solids, groups=groups), path, overlap, labels)
     try:
         with atomic_path(path) as tmp:
             shape.exportStep(tmp)
@@ -99,10 +137,9 @@ def register():
     polyhedra and thick panels (replacing the cadquery writer) and Part shapes."""
     exts = (".step", ".stp")
     register_writer(exts, Writer("step", "polyhedra or thick panels", is_solids,
-                                 lambda obj, path: write_step_freecad(obj, path)),
-                    replace=True)
+                                 write_step_freecad), replace=True)
     register_writer(exts, Writer("part-shape", "a FreeCAD Part shape", _is_part_shape,
-                                 lambda obj, path: write_shape_step(obj, path)), replace=True)
+                                 write_shape_step), replace=True)
 
 
 if "FreeCAD" in sys.modules:          # inside FreeCAD (or freecadcmd): never cadquery there

@@ -28,11 +28,14 @@ This module imports FreeCAD but nothing from the GUI.
 """
 from __future__ import annotations
 
+import math
+
 import FreeCAD
 
 from ..core import patterns as P
 from ..errors import InvalidSurfaceError, OrigamiError
-from .feature import LENGTH, READ_ONLY, Prop, add_properties, output_prop, retype_numbers
+from .feature import (LENGTH, READ_ONLY, Domain, Prop, add_properties, output_prop,
+                      retype_numbers)
 from .surface_object import _PROPERTIES as _SURFACE_PROPERTIES
 from .surface_object import OrigamiSurface, surface_to_shape, write_surface
 
@@ -106,6 +109,27 @@ _ALL_PARAMETER_PROPERTIES = tuple(dict.fromkeys(
     + ["Scale"]))
 
 
+def _parameter_problem(param, prop, value):
+    """The refusal of ``value`` for the parameter property ``prop`` in the words of every
+    property refusal ("Rows must be an integer in [1, 200], got 0"), or None when the
+    parameter's range takes it (its type and combinations are the pattern's to check)."""
+    lo = param.lo if math.isfinite(param.lo) else None
+    hi = param.hi if math.isfinite(param.hi) else None
+    unit = "°" if parameter_property(param.name) in _ANGLE_PROPERTIES else ""
+    domain = Domain(lo, hi, above=param.open_lo, below=param.open_hi, unit=unit)
+    items = list(enumerate(value)) if param.kind == "floats" else [(None, value)]
+    for i, v in items:
+        try:
+            v = float(v)
+        except (TypeError, ValueError):
+            return None
+        if math.isfinite(v) and not domain.contains(v):
+            name = prop if i is None else f"{prop}[{i}]"
+            kind = "an integer " if param.kind == "int" else ""
+            return f"{name} must be {kind}{domain.range_text()}, got {domain.shown(v)}"
+    return None
+
+
 def pattern_values(obj):
     """The checked parameter values of the object's current kind (InvalidSurfaceError)."""
     kind = P.pattern_kind(obj.PatternKind)
@@ -115,6 +139,9 @@ def pattern_values(obj):
         if prop in obj.PropertiesList:
             v = getattr(obj, prop)
             given[p.name] = tuple(v) if p.kind == "floats" else _number(v)
+            problem = _parameter_problem(p, prop, given[p.name])
+            if problem:
+                raise InvalidSurfaceError(f"{OrigamiPattern.where(obj)}: {problem}")
     try:
         return kind.values(given)
     except InvalidSurfaceError as exc:

@@ -109,7 +109,7 @@ def read_surface(obj, where):
     if len(out):
         i = int(out[0])
         raise InvalidSurfaceError(
-            f"{where}: FoldAngles[{i}] = {angles[i]:g} degrees is outside [-180, 180]")
+            f"{where}: FoldAngles[{i}] must be in [-180°, 180°], got {angles[i]:g}°")
     bad = [i for i, c in enumerate(letters) if c not in ASSIGNMENTS]
     if bad:
         raise InvalidSurfaceError(

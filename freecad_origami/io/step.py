@@ -194,13 +194,26 @@ def touching_pairs(solids, touch_rel=tol.MERGE_REL, groups=None):
     pieces of one panel) touch by construction and are not paired. The one test of
     ``check`` on a STEP file and of :func:`write_step` before it writes."""
     from OCP.BRepExtrema import BRepExtrema_DistShapeShape
-    if not solids:
-        return []
     boxes = []
     for sol in solids:
         bb = sol.BoundingBox()
         boxes.append((bb.xmin, bb.ymin, bb.zmin, bb.xmax, bb.ymax, bb.zmax))
-    B = np.array(boxes, float)
+
+    def distance(i, j):
+        d = BRepExtrema_DistShapeShape(solids[i].wrapped, solids[j].wrapped)
+        return float(d.Value()) if d.IsDone() else None
+    return close_pairs(boxes, distance, touch_rel, groups)
+
+
+def close_pairs(boxes, distance, touch_rel=tol.MERGE_REL, groups=None):
+    """The search of :func:`touching_pairs` for any back end (cadquery here, FreeCAD's Part
+    in :mod:`freecad_origami.app.part_step`): ``boxes[k]`` the bounding box of solid k as
+    ``(xmin, ymin, zmin, xmax, ymax, zmax)``, ``distance(i, j)`` the exact distance of two
+    solids (None: not computed). Returns ``(i, j, distance)`` of the pairs closer than
+    ``touch_rel`` of the boxes' common diagonal, i < j, in order; ``groups`` as there."""
+    if len(boxes) == 0:
+        return []
+    B = np.array(boxes, float).reshape(-1, 6)
     size = float(np.linalg.norm(B[:, 3:].max(axis=0) - B[:, :3].min(axis=0))) or 1.0
     near_tol = touch_rel * size
     out = []
@@ -211,9 +224,9 @@ def touching_pairs(solids, touch_rel=tol.MERGE_REL, groups=None):
             j = int(j)
             if groups is not None and groups[i] == groups[j]:
                 continue
-            d = BRepExtrema_DistShapeShape(solids[i].wrapped, solids[j].wrapped)
-            if d.IsDone() and d.Value() <= near_tol:
-                out.append((i, j, float(d.Value())))
+            d = distance(i, j)
+            if d is not None and d <= near_tol:
+                out.append((i, j, float(d)))
     return out
 
 
@@ -225,6 +238,26 @@ def _overlap_message(pairs, labels):
     i, j, d = pairs[0]
     more = f"; {len(pairs) - 1} more pair(s) of solids" if len(pairs) > 1 else ""
     return f"{labels[i]} and {labels[j]} touch or overlap (distance {d:.3g}{more})"
+
+
+def check_overlap_mode(overlap):
+    """Refuse an ``overlap=`` that is not one of :data:`OVERLAP_MODES`."""
+    if overlap not in OVERLAP_MODES:
+        raise OrigamiError(f"overlap must be one of {', '.join(OVERLAP_MODES)}, "
+                           f"not {overlap!r}")
+
+
+def act_on_overlap(pairs, path, overlap, labels, stacklevel=2):
+    """What ``overlap=`` does with the touching ``pairs`` (``labels[k]`` names solid k):
+    "refuse" raises :class:`~freecad_origami.errors.OverlappingSolidsError` naming the
+    first pair, "warn" warns with it, "allow" (or no pair) does nothing. Shared by both
+    STEP back ends."""
+    if not pairs or overlap == "allow":
+        return
+    msg = _overlap_message(pairs, labels)
+    if overlap == "refuse":
+        raise OverlappingSolidsError(f"{path}: not written: {msg}", pairs=pairs)
+    warnings.warn(f"{path}: {msg}", stacklevel=stacklevel + 1)
 
 
 def write_step(solids, path, *, overlap="allow"):
@@ -239,21 +272,14 @@ def write_step(solids, path, *, overlap="allow"):
 
     Returns the number of solids written.
     """
-    if overlap not in OVERLAP_MODES:
-        raise OrigamiError(f"overlap must be one of {', '.join(OVERLAP_MODES)}, "
-                           f"not {overlap!r}")
+    check_overlap_mode(overlap)
     cq = _import_cadquery()
     polys = _solid_list(solids)
     cs = polyhedra_to_cadquery(polys)
     if overlap != "allow":
         groups = list(solids.panel_of) if hasattr(solids, "panel_of") else None
-        pairs = touching_pairs(cs, groups=groups)
-        if pairs:
-            labels = [P.name or f"solid {k}" for k, P in enumerate(polys)]
-            msg = _overlap_message(pairs, labels)
-            if overlap == "refuse":
-                raise OverlappingSolidsError(f"{path}: not written: {msg}", pairs=pairs)
-            warnings.warn(f"{path}: {msg}", stacklevel=2)
+        act_on_overlap(touching_pairs(cs, groups=groups), path, overlap,
+                       [P.name or f"solid {k}" for k, P in enumerate(polys)])
     comp = cq.Compound.makeCompound(cs)
     try:
         with atomic_path(path) as tmp:

@@ -267,7 +267,7 @@ class TestSurfaceObject(_DocCase):
              "is not an edge of the panels"),
             ("FoldAngles", lambda o: setattr(o, "FoldAngles", [1.0]), "FoldAngles has 1 values"),
             ("FoldAngles", lambda o: setattr(o, "FoldAngles", [200.0] * (len(o.EdgeVertices) // 2)),
-             "FoldAngles[0] = 200 degrees is outside [-180, 180]"),
+             "FoldAngles[0] must be in [-180°, 180°], got 200°"),
             ("EdgeVertices", lambda o: setattr(o, "EdgeVertices", list(o.EdgeVertices)[:2] * 2
                                                + list(o.EdgeVertices)[4:]), "is listed twice"),
         ]

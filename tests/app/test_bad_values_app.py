@@ -66,7 +66,7 @@ class TestBadApiValues(unittest.TestCase):
         ("make_fold_state", {"fold_angle": NAN}, "fold_angle must be finite"),
         ("make_fold_state", {"fold_angle": -INF}, "fold_angle must be finite"),
         ("make_fold_state", {"fold_angle": "90"}, "fold_angle must be a number"),
-        ("make_fold_state", {"fold_angle": 120.0}, "outside the motion"),
+        ("make_fold_state", {"fold_angle": 120.0}, "must be in the motion"),
     ]
 
     def test_bad_arguments_raise_and_leave_the_document_unchanged(self):
@@ -92,8 +92,8 @@ class TestBadApiValues(unittest.TestCase):
     def test_nan_fold_angle_property_is_refused_without_traceback(self):
         fs = api.make_fold_state(self.design)
         a0 = fs.FoldAngle.Value
-        for bad, words in ((NAN, "finite"), (120.0, "outside the motion"),
-                           (fs.MaxAngle.Value + 30.0, "outside the motion")):
+        for bad, words in ((NAN, "finite"), (120.0, "must be in the motion"),
+                           (fs.MaxAngle.Value + 30.0, "must be in the motion")):
             with self.subTest(bad=bad):
                 fs.FoldAngle = bad
                 self.assertEqual(fs.FoldAngle.Value, a0)

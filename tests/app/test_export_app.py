@@ -116,6 +116,71 @@ class TestExport(unittest.TestCase):
         self.assertEqual(sorted(os.listdir(self.tmp)), ["pre.dxf"])
 
 
+    def test_step_of_touching_panels_is_refused_as_by_the_cli(self):
+        """Thick panels that touch (HingeGap 0: along every hinge) are refused by the STEP
+        export inside FreeCAD as by ``export --step``: one OverlappingSolidsError naming
+        the first pair and what to change, no file (an existing one kept); overlap="warn"
+        (the CLI's --allow-overlap, Yes to the Export command's "write anyway?") writes every solid
+        with a warning. The pairs are those of the library's test (the same search)."""
+        import warnings
+        from freecad_origami.errors import OverlappingSolidsError
+        from freecad_origami.tolerances import MERGE_REL
+        thick = to.make_thick_panels(self.doc, self.src, thickness=2.0, rho_max=120,
+                                     hinge_gap=0.0)
+        out = self.p("touch.step")
+        with open(out, "w") as fh:
+            fh.write("existing")
+        with self.assertRaises(OverlappingSolidsError) as ctx:
+            api.export(thick, out)
+        msg = str(ctx.exception)
+        self.assertRegex(msg, r"panel \d+ and panel \d+ touch or overlap")
+        for word in (thick.Label, "RhoMax", "Thickness", 'overlap="warn"'):
+            self.assertIn(word, msg)
+        self.assertEqual(open(out).read(), "existing")
+        self.assertEqual(sorted(os.listdir(self.tmp)), ["touch.step"])
+        pairs = ctx.exception.pairs
+        # with no gap, panels meet along each of the 4 x 4 Miura's 2 * 4 * 3 interior
+        # creases and, diagonally, at each of its 3 * 3 interior vertices (2 pairs each)
+        self.assertEqual(len(pairs), 24 + 18)
+        size = thick.Shape.BoundBox.DiagonalLength
+        self.assertTrue(all(i < j and d <= MERGE_REL * size for i, j, d in pairs))
+        # the same panels, written by the numpy writer with overlap="refuse": same pairs
+        tp = to.thick_panels_of(thick)
+        with self.assertRaises(OverlappingSolidsError) as ctx2:
+            io.write(tp, self.p("np.step"), overlap="refuse")
+        self.assertEqual([(i, j) for i, j, _ in ctx2.exception.pairs],
+                         [(i, j) for i, j, _ in pairs])
+        self.assertFalse(os.path.exists(self.p("np.step")))
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            r = api.export(thick, out, overlap="warn")
+        self.assertEqual(r["solids"], 16)
+        self.assertEqual(len(Part.read(out).Solids), 16)
+        self.assertTrue(any("touch or overlap" in str(w.message) for w in caught))
+        # with the default hinge gap the same panels are apart: written without a word
+        thick.HingeGap = 0.1
+        self.doc.recompute()
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            self.assertEqual(api.export(thick, self.p("gap.step"))["solids"], 16)
+        with self.assertRaises(OrigamiError):
+            api.export(thick, self.p("bad.step"), overlap="maybe")
+        self.assertFalse(os.path.exists(self.p("bad.step")))
+
+    def test_step_pieces_of_one_panel_are_not_a_pair(self):
+        """A non-convex (L-shaped) panel is several touching convex solids: one panel, so its
+        STEP is written; Part's search without the groups does see them touch."""
+        from freecad_origami.app.part_step import part_touching_pairs
+        from freecad_origami.core.surface import Surface
+        X = np.array([[0, 0, 0], [20, 0, 0], [20, 10, 0], [10, 10, 0], [10, 20, 0],
+                      [0, 20, 0.]])
+        src = so.make_surface_object(self.doc, Surface(X, [[0, 1, 2, 3, 4, 5]]), name="L")
+        thick = to.make_thick_panels(self.doc, src, thickness=1.0)
+        n = int(thick.NumPanelSolids)
+        self.assertGreaterEqual(n, 2)
+        self.assertNotEqual(part_touching_pairs(thick.Shape.Solids), [])
+        self.assertEqual(api.export(thick, self.p("l.step"))["solids"], n)
+
     def test_fold_range_error_is_typed_through_the_object(self):
         """The fall-back hint is chosen by the error's type (FoldRangeError), not by "180"
         in its text, and the type and max_fold_degrees survive the object's wrapping."""

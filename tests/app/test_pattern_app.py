@@ -165,8 +165,14 @@ class TestPatternObject(unittest.TestCase):
         X = _X(pat)
         pat.Rows = 0                            # refused: put back, one line in the report
         self.assertEqual(pat.Rows, 3)
+        # in the words of every property refusal: the property, the range, the value, what
+        # the object keeps (not the generator's "parameter rows: 0 is outside [1, 200]")
+        self.assertIn("Rows must be an integer in [1, 200], got 0; Rows stays 3",
+                      pat.Proxy.last_refusal)
         pat.Angle = 120.0
         self.assertEqual(pat.Angle, 60.0)
+        self.assertIn("Angle must be in (0°, 90°), got 120°; Angle stays 60",
+                      pat.Proxy.last_refusal)
         self.doc.recompute()
         self.assertTrue(pat.isValid())
         np.testing.assert_allclose(_X(pat), X)

@@ -10,6 +10,8 @@
 # HOME: a fresh temporary HOME per run (the Mod link is made inside it; the user's FreeCAD
 # configuration is never touched); ORIGAMI_TEST_HOME=/dir uses that directory instead.
 # ORIGAMI_GUI_TESTS="test_gui.TestWorkbench.test_3_example_miura_screenshot" runs a subset.
+# ORIGAMI_GUI_TIMEOUT=seconds: the time limit of the run (default 900 s times the load per core
+# at the start, between 1 and 4 times).
 # ORIGAMI_MOD_INSTALL=copy installs a copy of the checkout in the Mod folder (as the Addon
 # Manager does) instead of the link. FreeCAD's report view goes to freecad-gui.log
 # (--log-file; FreeCAD 1.0 shows Python's stdout only there): a Traceback in it fails too.
@@ -93,7 +95,21 @@ set +e
 # to the terminal: tracebacks of commands are only seen in this file), on 0.20 and 1.x
 FCLOG="$OUT/freecad-gui.log"
 rm -f "$FCLOG"
-timeout "${ORIGAMI_GUI_TIMEOUT:-900}" "$XVFB_RUN" -a -s "-screen 0 1280x1024x24" \
+# the time limit of the whole run: ORIGAMI_GUI_TIMEOUT seconds, else 900 s scaled by the load
+# at the start (the larger of the 1- and 5-minute load averages per core, at least 1), at
+# most 4 x 900 s: on a machine loaded 8-fold (load 16 on 2 cores) the tests take several
+# times their usual wall time, and a hung FreeCAD must still end
+gui_timeout() {
+    local cores load
+    cores="$(nproc 2>/dev/null || echo 1)"
+    load="$(cut -d' ' -f1,2 /proc/loadavg 2>/dev/null || echo "0 0")"
+    awk -v c="$cores" -v l="$load" -v base=900 -v most=4 'BEGIN {
+        split(l, a, " "); x = (a[1] > a[2] ? a[1] : a[2]) / (c > 0 ? c : 1)
+        if (x < 1) x = 1; if (x > most) x = most; printf "%d\n", base * x }'
+}
+GUI_TIMEOUT="${ORIGAMI_GUI_TIMEOUT:-$(gui_timeout)}"
+echo "== gui tier: time limit ${GUI_TIMEOUT} s (load $(cut -d' ' -f1-3 /proc/loadavg 2>/dev/null), $(nproc 2>/dev/null) cores)" >> "$LOG"
+timeout "$GUI_TIMEOUT" "$XVFB_RUN" -a -s "-screen 0 1280x1024x24" \
     sh -c '"$0" "$1" --log-file "$2"; echo "FREECAD_EXIT=$?"' "$FREECAD" "$ROOT/tests/gui/gui_driver.py" \
     "$FCLOG" >> "$LOG" 2>&1
 XRC=$?
@@ -109,7 +125,7 @@ FAILED=$(( ${FAILURES:-0} + ${ERRORS:-0} ))
 PASSED=$(( RAN - FAILED ))
 STATUS=0
 REASONS=()
-if [ -z "$RC" ]; then STATUS=1; REASONS+=("FreeCAD did not finish (xvfb-run/timeout exit $XRC)")
+if [ -z "$RC" ]; then STATUS=1; REASONS+=("FreeCAD did not finish within $GUI_TIMEOUT s (xvfb-run/timeout exit $XRC; ORIGAMI_GUI_TIMEOUT sets the limit)")
 elif [ "$RC" -ne 0 ]; then STATUS=1; REASONS+=("freecad exit code $RC"); fi
 if grep -q "Traceback" "$LOG"; then STATUS=1; REASONS+=("a Traceback in the output"); fi
 if [ -f "$FCLOG" ] && grep -q "Traceback" "$FCLOG"; then

@@ -65,7 +65,7 @@ class TestRefusedValues(unittest.TestCase):
         """The integer editor commits 0 on the key and again on Return: one line."""
         lines = self._type_into(self.pattern, "Rows", "0")
         self.assertEqual(len(lines), 1, lines)
-        self.assertIn("0 is outside [1, 200]; Rows stays 4", lines[0])
+        self.assertIn("Rows must be an integer in [1, 200], got 0; Rows stays 4", lines[0])
         self.assertEqual(self.pattern.Rows, 4)
         self.doc.recompute()
         self.assertTrue(self.pattern.isValid(), self.pattern.State)

@@ -21,7 +21,7 @@ import os
 import FreeCAD
 import FreeCADGui
 
-from ...errors import OrigamiError, FoldRangeError
+from ...errors import OrigamiError, FoldRangeError, OverlappingSolidsError
 from ...app.feature import transaction
 from ...app.topology import is_surface_like as _is_surface_like, surface_of
 from .. import thick_viewprovider  # noqa: F401  (registers the view-provider factories)
@@ -140,15 +140,34 @@ def make_crease_pattern(source=None, doc=None, mode=None, tabs=False, tab_width=
 
 
 # -------------------------------------------------------------------- export
-def export_object(obj, path, profile="plain", frames=None, fit=None, scale=None):
+def export_object(obj, path, profile="plain", frames=None, fit=None, scale=None,
+                  overlap=None):
     """Export ``obj`` to ``path`` by extension; returns a summary dict. One call of
     :func:`freecad_origami.app.api.export` (the one export path; STEP through FreeCAD's Part,
     atomically): DXF (``profile`` plain / laser / oripa) and SVG crease patterns in mm
     (``fit``: the longest side in mm, the preference ``SheetSize`` in the Export command;
     ``scale``: a factor; neither: 1 model unit = 1 mm), FOLD (``frames``: an optional motion)
-    and STEP."""
+    and STEP (``overlap``: None refuses thick panels that touch or overlap, "warn" writes
+    them, see :func:`freecad_origami.app.api.export`)."""
     from ...app.api import export
-    return export(obj, path, profile=profile, frames=frames, fit=fit, scale=scale)
+    extra = {} if overlap is None else {"overlap": overlap}
+    return export(obj, path, profile=profile, frames=frames, fit=fit, scale=scale, **extra)
+
+
+def _write_anyway(exc):
+    """The Export command's choice on panels that touch or overlap (``exc``, an
+    OverlappingSolidsError): with dialogs, a question ("Write anyway" or not, default not);
+    without, the environment variable ``ORIGAMI_EXPORT_ALLOW_OVERLAP=1``. False: the refusal
+    is reported as it is and nothing is written."""
+    if not base._dialogs():
+        return os.environ.get("ORIGAMI_EXPORT_ALLOW_OVERLAP", "") not in ("", "0")
+    _, _, QtWidgets = base._qt()
+    box = QtWidgets.QMessageBox
+    text = (f"{exc}\n\nA printer or CNC would fuse these panels. Write the STEP file "
+            f"anyway?")
+    answer = box.question(FreeCADGui.getMainWindow(), "Origami: Export", text,
+                          box.Yes | box.No, box.No)
+    return answer == box.Yes
 
 
 # ----------------------------------------------------------------------- kit
@@ -540,8 +559,16 @@ class ExportCommand(_Command):
                 if not ok:
                     return
         ext = os.path.splitext(path)[1].lower()
-        res = export_object(obj, path, profile=profile,
-                            fit=fit if fit > 0 and ext in (".dxf", ".svg") else None)
+        fit = fit if fit > 0 and ext in (".dxf", ".svg") else None
+        try:
+            res = export_object(obj, path, profile=profile, fit=fit)
+        except OverlappingSolidsError as exc:
+            if not _write_anyway(exc):
+                raise
+            res = export_object(obj, path, profile=profile, fit=fit, overlap="warn")
+            FreeCAD.Console.PrintWarning(f"Origami: Export: written although "
+                                         f"{len(exc.pairs)} pair(s) of panels touch or "
+                                         f"overlap\n")
         note = f" (scale {res['scale']:.4g} mm per unit)" if res.get("scale", 1.0) != 1.0 else ""
         FreeCAD.Console.PrintMessage(f"Origami: exported '{obj.Label}' to {res['path']}"
                                      f"{note}\n")
