@@ -288,6 +288,91 @@ class TestFabricationCommands(unittest.TestCase):
         types = [e.dxftype() for e in ezdxf.readfile(p("dialog.dxf")).modelspace()]
         self.assertEqual(types.count("LWPOLYLINE"), 1)  # the laser profile's cut outline
 
+    def test_4b_export_command_refuses_touching_panels(self):
+        """The Export command on thick panels that touch (HingeGap 0): refused as by
+        ``export --step`` (no file, one report line naming a pair, no traceback), unless
+        the user answers Yes to "write anyway?" (without dialogs:
+        ORIGAMI_EXPORT_ALLOW_OVERLAP=1), as ``--allow-overlap``."""
+        from freecad_origami.app.thick_object import make_thick_panels
+        from freecad_origami.gui.commands import base as command_base
+        from test_refusal_gui import report_text
+        thick = make_thick_panels(self.doc, _miura_object(self.doc), thickness=2.0,
+                                  rho_max=120, hinge_gap=0.0)
+        path = os.path.join(self.tmp, "touch.step")
+        _select(thick)
+
+        def run(env=None):
+            before = report_text()
+            os.environ["ORIGAMI_EXPORT_PATH"] = path
+            os.environ.update(env or {})
+            try:
+                FreeCADGui.runCommand("Origami_Export")
+                _settle()
+            finally:
+                for k in ["ORIGAMI_EXPORT_PATH"] + list(env or {}):
+                    os.environ.pop(k, None)
+            for _ in range(200):               # the report view shows the line soon after
+                lines = [l for l in report_text()[len(before):].splitlines()
+                         if "Origami: Export" in l]
+                if lines:
+                    break
+                _settle(1)
+            return lines
+
+        lines = run()
+        self.assertFalse(os.path.exists(path), "a STEP of touching panels was written")
+        refusals = [l for l in lines if "touch or overlap" in l]
+        self.assertEqual(len(refusals), 1, lines)
+        self.assertRegex(refusals[0], r"Export: .*panel \d+ and panel \d+ touch or overlap")
+        self.assertNotIn("unexpected error", "\n".join(lines))
+        lines = run({"ORIGAMI_EXPORT_ALLOW_OVERLAP": "1"})
+        self.assertEqual(len(Part.read(path).Solids), 16)
+        self.assertTrue(any("written although" in l for l in lines), lines)
+        os.remove(path)
+        # with dialogs: a question, No (the default) writes nothing, Yes writes
+        QtCore, QtGui, QtWidgets = command_base._qt()
+        asked = []
+
+        class FakeBox:
+            Yes, No = 1, 2
+            answer = 2
+
+            @classmethod
+            def question(cls, parent, title, text, buttons, default):
+                asked.append((text, default))
+                return cls.answer
+
+            @staticmethod
+            def warning(parent, title, text):
+                asked.append(("warning", text))
+
+        class FakeFileDialog:
+            @staticmethod
+            def getSaveFileName(parent, caption, start, filters):
+                return path, filters.split(";;")[-1]
+
+        class FakeWidgets:
+            QFileDialog = FakeFileDialog
+            QMessageBox = FakeBox
+
+        real_qt, real_dialogs = command_base._qt, command_base._dialogs
+        command_base._qt = lambda: (QtCore, QtGui, FakeWidgets)
+        command_base._dialogs = lambda: True
+        try:
+            FreeCADGui.runCommand("Origami_Export")
+            _settle()
+            self.assertFalse(os.path.exists(path))
+            self.assertEqual(len(asked), 2, asked)         # the question, then the refusal
+            self.assertIn("write the step file anyway", asked[0][0].lower())
+            self.assertEqual(asked[0][1], FakeBox.No)
+            self.assertEqual(asked[1][0], "warning")
+            FakeBox.answer = FakeBox.Yes
+            FreeCADGui.runCommand("Origami_Export")
+            _settle()
+        finally:
+            command_base._qt, command_base._dialogs = real_qt, real_dialogs
+        self.assertEqual(len(Part.read(path).Solids), 16)
+
     def test_5_fold_panel_changes_only_the_display(self):
         try:
             import freecad_origami.core.folding  # noqa: F401

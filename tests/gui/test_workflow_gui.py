@@ -17,6 +17,7 @@ Screenshots: ``drag_panel.png``, ``preferences.png``, ``property_error.png``.
 import os
 import shutil
 import subprocess
+import sys
 import time
 import unittest
 
@@ -214,6 +215,9 @@ class TestWorkflow(unittest.TestCase):
         from freecad_origami.app.reciprocal_object import make_reciprocal_object
         surface = commands.add_example("snub-dodecahedron", doc)
         cls.design = commands.make_and_solve(surface)
+        # the solved state: tests that need a known starting shape go back to it (the shape
+        # earlier drags leave depends on how many steps ran, so on the machine's load)
+        cls.solved = {p: getattr(cls.design, p) for p in ("Vertices", "Weights", "Reference")}
         doc.openTransaction("Reciprocal figure")
         cls.figure = make_reciprocal_object(doc, cls.design)
         doc.commitTransaction()
@@ -286,6 +290,41 @@ class TestWorkflow(unittest.TestCase):
             _xdo("mouseup", 1)
             _pump(10)
         return v, (x1, y1)
+
+    def _back_to_solved(self):
+        """The design back to its solved state (one undoable step, recomputed) when earlier
+        tests' drags moved it. Those drags end wherever their steps got to, which depends on
+        the load: at load 16 they once left two panels folded flat (179.9°) onto each other,
+        and the next drag's every step was rightly refused (a fold through ±180°), so the
+        document did not change and a test that expected a moved design failed."""
+        X0 = np.array([(v.x, v.y, v.z) for v in self.solved["Vertices"]], float)
+        moved = float(np.abs(_X(self.design) - X0).max())
+        if moved == 0.0:
+            return
+        from freecad_origami.app.topology import surface_of
+        rho = np.degrees(np.abs(np.asarray(surface_of(self.design).fold_angles, float)))
+        print(f"note: the design had moved {moved:.3g} from its solved state (largest fold "
+              f"{rho.max():.4g}°, load {os.getloadavg()[0]:.1f}); back to the solved state",
+              file=sys.__stdout__, flush=True)
+        doc = self.design.Document
+        doc.openTransaction("Back to the solved state")
+        for p, value in self.solved.items():
+            setattr(self.design, p, value)
+        self.design.touch()
+        doc.recompute()
+        doc.commitTransaction()
+        self.assertTrue(_until(lambda: "Touched" not in self.design.State))
+        _pump(10)
+        self.assertEqual(np.abs(_X(self.design) - X0).max(), 0.0)
+
+    def _drag_facts(self, panel):
+        """What the panel saw of the last drag (the message of a failed drag assertion)."""
+        it = panel.interaction
+        s = panel.session
+        return (f"motion events {it.motion_events}, handled {it.moves_handled}, repeats "
+                f"{it.repeats}, steps ok {getattr(s, 'steps_ok', '?')}, rejected "
+                f"{getattr(s, 'steps_rejected', '?')}, committed {panel.committed}, message "
+                f"{panel.message_label.text()!r}, load {os.getloadavg()[0]:.1f}")
 
     def _assert_overlay_is_document(self, panel):
         # Coin stores float32: 1e-5 mm on a 30 mm model (a stale view is off by millimetres)
@@ -405,11 +444,13 @@ class TestWorkflow(unittest.TestCase):
         if drag_taskpanel.ACTIVE is not None:  # a fresh panel: Cancel undoes only its drags
             drag_taskpanel.ACTIVE.accept()
             _pump(10)
+        self._back_to_solved()
         panel = self._open_panel()
         X_start = _X(self.design)
         self._drag(panel, steps=6)
         self.assertTrue(_until(lambda: not panel.session.active))
-        self.assertGreater(np.abs(_X(self.design) - X_start).max(), 1e-3)
+        self.assertGreater(np.abs(_X(self.design) - X_start).max(), 1e-3,
+                           self._drag_facts(panel))
         # Cancel: a real click on the dialog's Cancel button
         _, _, QtWidgets = _widgets()
         mw = FreeCADGui.getMainWindow()
@@ -429,7 +470,7 @@ class TestWorkflow(unittest.TestCase):
         self._drag(panel, steps=6, dx=-40, dy=30)
         self.assertTrue(_until(lambda: not panel.session.active))
         X_drag = _X(self.design)
-        self.assertGreater(np.abs(X_drag - X_start).max(), 1e-3)
+        self.assertGreater(np.abs(X_drag - X_start).max(), 1e-3, self._drag_facts(panel))
         ok = [b for b in mw.findChildren(QtWidgets.QPushButton)
               if b.isVisible() and b.text().replace("&", "") == "OK"]
         self.assertTrue(ok, "no OK button")
@@ -456,6 +497,7 @@ class TestWorkflow(unittest.TestCase):
         if drag_taskpanel.ACTIVE is not None:
             drag_taskpanel.ACTIVE.accept()
             _pump(5)
+        self._back_to_solved()
         cls = type(self)
         saved = cls.doc, cls.design, cls.figure, cls.gdoc, cls.view
         tmp = tempfile.mkdtemp(prefix="origami-reopen-")
@@ -476,7 +518,8 @@ class TestWorkflow(unittest.TestCase):
             panel = self._open_panel()
             self._drag(panel, steps=6)
             self.assertTrue(_until(lambda: not panel.session.active))
-            self.assertGreater(np.abs(_X(self.design) - X0).max(), 1e-3)
+            self.assertGreater(np.abs(_X(self.design) - X0).max(), 1e-3,
+                               self._drag_facts(panel))
             panel.accept()
             _pump(10)
             _focus_view(self.view)
@@ -811,6 +854,7 @@ class TestWorkflow(unittest.TestCase):
         if drag_taskpanel.ACTIVE is not None:
             drag_taskpanel.ACTIVE.accept()
             _pump(5)
+        self._back_to_solved()
         cls = type(self)
         saved = cls.doc, cls.design, cls.gdoc, cls.view
         doc = FreeCAD.newDocument("OrigamiDragPanel")

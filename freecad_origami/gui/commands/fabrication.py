@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 import os
+import warnings
 
 import FreeCAD
 import FreeCADGui
@@ -565,7 +566,9 @@ class ExportCommand(_Command):
         except OverlappingSolidsError as exc:
             if not _write_anyway(exc):
                 raise
-            res = export_object(obj, path, profile=profile, fit=fit, overlap="warn")
+            with warnings.catch_warnings():           # said once, here, in the report view
+                warnings.simplefilter("ignore")
+                res = export_object(obj, path, profile=profile, fit=fit, overlap="warn")
             FreeCAD.Console.PrintWarning(f"Origami: Export: written although "
                                          f"{len(exc.pairs)} pair(s) of panels touch or "
                                          f"overlap\n")
