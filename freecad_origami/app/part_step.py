@@ -16,7 +16,7 @@ from ..errors import FileFormatError, OrigamiError
 from ..io.atomic import atomic_path
 from ..io.registry import Writer, is_solids, register_writer
 from ..io.step import (_solid_list, _sew_tolerance, _volume_tolerance, act_on_overlap,
-                       check_overlap_mode, close_pairs)
+                       check_overlap_mode, close_pairs, overlap_of_solids)
 from .. import tolerances as tol
 
 
@@ -78,10 +78,7 @@ def write_step_freecad(solids, path, overlap="allow"):
     check_overlap_mode(overlap)
     polys = _solid_list(solids)
     shapes = polyhedra_to_part_shapes(polys)
-    if overlap != "allow":
-        groups = list(solids.panel_of) if hasattr(solids, "panel_of") else None
-        act_on_overlap(part_touching_pairs(shapes, groups=groups), path, overlap,
-                       [P.name or f"solid {k}" for k, P in enumerate(polys)])
+    overlap_of_solids(solids, polys, shapes, part_touching_pairs, path, overlap)
     try:
         with atomic_path(path) as tmp:
             Part.makeCompound(shapes).exportStep(tmp)

@@ -260,6 +260,18 @@ def act_on_overlap(pairs, path, overlap, labels, stacklevel=2):
     warnings.warn(f"{path}: {msg}", stacklevel=stacklevel + 1)
 
 
+def overlap_of_solids(solids, polys, shapes, pairs_of, path, overlap):
+    """The overlap test of a STEP writer before it writes: ``shapes`` (its back end's
+    solids of the polyhedra ``polys``, from ``solids``, e.g. a ThickPanels whose convex
+    pieces of one panel are one group) searched by ``pairs_of(shapes, groups=)``, then
+    :func:`act_on_overlap`."""
+    if overlap == "allow":
+        return
+    groups = list(solids.panel_of) if hasattr(solids, "panel_of") else None
+    act_on_overlap(pairs_of(shapes, groups=groups), path, overlap,
+                   [P.name or f"solid {k}" for k, P in enumerate(polys)], stacklevel=3)
+
+
 def write_step(solids, path, *, overlap="allow"):
     """Write the polyhedra as one compound of solids to a STEP file (cadquery/OCP).
 
@@ -276,10 +288,7 @@ def write_step(solids, path, *, overlap="allow"):
     cq = _import_cadquery()
     polys = _solid_list(solids)
     cs = polyhedra_to_cadquery(polys)
-    if overlap != "allow":
-        groups = list(solids.panel_of) if hasattr(solids, "panel_of") else None
-        act_on_overlap(touching_pairs(cs, groups=groups), path, overlap,
-                       [P.name or f"solid {k}" for k, P in enumerate(polys)])
+    overlap_of_solids(solids, polys, cs, touching_pairs, path, overlap)
     comp = cq.Compound.makeCompound(cs)
     try:
         with atomic_path(path) as tmp:
