@@ -109,6 +109,9 @@ class Constraint:
 
     #: short identifier used in reports
     name = "constraint"
+    #: degree of homogeneity of every row in W (r(X, k W) = k^d r(X, W)), or None when the
+    #: rows are not homogeneous in W or it is not known (:meth:`w_degrees`)
+    W_DEGREE = None
 
     def __init__(self, surface):
         self.n_vertices = int(surface.n_vertices)
@@ -125,6 +128,14 @@ class Constraint:
     def describe_row(self, i):
         """A human-readable name of row ``i`` (for error messages)."""
         return f"{self.name} row {i}"
+
+    def w_degrees(self):
+        """(n_rows,) degree of homogeneity of each row in W, or None (not homogeneous): the
+        drag step's Eq. 12 rescaling W ← k W then scales the residual by k^d instead of
+        evaluating it again."""
+        if self.W_DEGREE is None:
+            return None
+        return np.full(self.n_rows, self.W_DEGREE, dtype=np.int64)
 
     def __repr__(self):
         return f"<{type(self).__name__} rows={self.n_rows}>"
@@ -169,6 +180,7 @@ class Equilibrium(Constraint):
     """
 
     name = "equilibrium"
+    W_DEGREE = 1
 
     def __init__(self, surface, rate=1.0):
         super().__init__(surface)
@@ -278,6 +290,7 @@ class HoleClosure(Constraint):
     """
 
     name = "hole closure"
+    W_DEGREE = 1
 
     def __init__(self, surface, rate=1.0, length=1.0, origin=(0.0, 0.0, 0.0), holes=None):
         super().__init__(surface)
@@ -456,6 +469,10 @@ class FlatSecondOrder(Constraint):
         jw = np.einsum("nij,nj->ni", G, diff)
         return self._pattern.matrix(np.concatenate([jx_o.ravel(), jx_v.ravel(), jw.ravel()]))
 
+    def w_degrees(self):
+        """Per vertex: the two force rows are linear in W, the area row quadratic."""
+        return np.tile(np.array([1, 1, 2], dtype=np.int64), self.n_rows // 3)
+
     def describe_row(self, i):
         what = ("in-plane equilibrium e1", "in-plane equilibrium e2", "zero signed area (Eq. 9)")
         return f"flat condition (Eq. 10) at vertex {int(self.vertices[i // 3])}: {what[i % 3]}"
@@ -531,6 +548,7 @@ class Planarity(Constraint):
     """
 
     name = "planarity"
+    W_DEGREE = 0
 
     def __init__(self, surface, length=1.0, panels=None):
         super().__init__(surface)
@@ -609,6 +627,8 @@ class _AngleSums(Constraint):
     """Σ_corners c_i θ_i − target per vertex (developability / Kawasaki). Convex corners
     (θ < π) are assumed: θ = atan2(|a × b|, a·b)."""
 
+    W_DEGREE = 0
+
     def __init__(self, surface, vertices, coefficient_fn, target):
         super().__init__(surface)
         self.vertices = np.asarray(vertices, dtype=np.int64)
@@ -686,6 +706,7 @@ class FixedCoordinates(Constraint):
     """
 
     name = "fixed"
+    W_DEGREE = 0
 
     def __init__(self, surface, fixed, length=1.0):
         super().__init__(surface)
@@ -723,6 +744,7 @@ class ScaleFix(Constraint):
     Eq. 11 is homogeneous in X; without this the optimiser may shrink the model."""
 
     name = "scale"
+    W_DEGREE = 0
 
     def __init__(self, surface, length=1.0):
         super().__init__(surface)
@@ -758,6 +780,7 @@ class KeepInPlane(Constraint):
     n·(x_v − origin)/ℓ_ref = 0 (used with :class:`FlatSecondOrder`)."""
 
     name = "keep flat"
+    W_DEGREE = 0
 
     def __init__(self, surface, normal, origin, length=1.0):
         super().__init__(surface)
@@ -789,6 +812,7 @@ class Closeness(Constraint):
     may move freely, larger for ones to keep)."""
 
     name = "closeness"
+    W_DEGREE = 0
 
     def __init__(self, surface, X0, weight=1.0, length=1.0):
         super().__init__(surface)

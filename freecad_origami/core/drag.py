@@ -140,6 +140,8 @@ class MinNormSolver:
         self.pivots = self.factor.pivots
         self.K = K
         self._rank = None
+        #: what a drag along a path reuses of this factorisation (:class:`_DragPath`)
+        self.drag_path = _DragPath()
 
     @property
     def rank(self):
@@ -207,14 +209,22 @@ def _stacked_residual(constraints, z):
 
 
 def _newton(fun, zeta, mn, jac=None, *, tol_r, max_iter=10, refresh=False,
-            rank_rel=tol.DRAG_RANK_REL, refine=3, linear_solver="auto", r0=None):
+            rank_rel=tol.DRAG_RANK_REL, refine=3, linear_solver="auto", r0=None,
+            with_residual=False):
     """Chord Newton with minimum-norm rank-truncated steps: ζ ← ζ − C⁺ r(ζ).
 
     ``mn`` is a :class:`MinNormSolver` for the Jacobian at a solved point near ζ (one LU solve
     per iteration: the outer iteration itself does the Tikhonov refinement). With ``refresh``
     and ``jac``, the Jacobian is re-factorised once if the contraction is poor.
     ``r0``: r(ζ) when the caller has it. Returns (ζ, residual, iterations, converged,
-    solver)."""
+    solver), and r(ζ) as a sixth item with ``with_residual``."""
+    out = _chord_iterations(fun, zeta, mn, jac, tol_r, max_iter, refresh, rank_rel, refine,
+                            linear_solver, r0)
+    return out if with_residual else out[:5]
+
+
+def _chord_iterations(fun, zeta, mn, jac, tol_r, max_iter, refresh, rank_rel, refine,
+                      linear_solver, r0):
     r = fun(zeta) if r0 is None else r0
     res = float(np.abs(r).max()) if len(r) else 0.0
     first = res
@@ -223,12 +233,12 @@ def _newton(fun, zeta, mn, jac=None, *, tol_r, max_iter=10, refresh=False,
     slow = 0
     for it in range(1, max_iter + 1):
         if res <= tol_r:
-            return zeta, res, it - 1, True, mn
+            return zeta, res, it - 1, True, mn, r
         zeta = zeta - mn.solve(r, refine=1)
         r = fun(zeta)
         new = float(np.abs(r).max()) if len(r) else 0.0
         if not np.isfinite(new) or new > tol.NEWTON_BLOWUP * max(first, tol_r):
-            return zeta, new, it, False, mn
+            return zeta, new, it, False, mn, r
         if new > 0.5 * res and new > tol_r:
             if refresh and jac is not None and not refreshed:
                 mn = MinNormSolver(jac(zeta), rank_rel=rank_rel, refine=refine,
@@ -237,17 +247,24 @@ def _newton(fun, zeta, mn, jac=None, *, tol_r, max_iter=10, refresh=False,
             else:
                 slow += 1
                 if slow >= 3:
-                    return zeta, new, it, False, mn
+                    return zeta, new, it, False, mn, r
         res = new
-    return zeta, res, it, res <= tol_r, mn
+    return zeta, res, it, res <= tol_r, mn, r
 
 
 # --------------------------------------------------------------------- margin helpers
 def _margin_rescale(state, W):
     """Rescale W so that every constrained foldline has s_e w_e ≥ α. Returns (W, ok, msg)."""
+    k, ok, msg = _margin_factor(state, W)
+    return (W * k if k > 1.0 else W), ok, msg
+
+
+def _margin_factor(state, W):
+    """(k ≥ 1, ok, msg): the factor W ← k W that gives every constrained foldline
+    s_e w_e ≥ α (1 when it already holds; not ok, with why, when a sign is lost)."""
     m = state.margin
     if m.n_rows == 0:
-        return W, True, ""
+        return 1.0, True, ""
     w = W[m.edges]
     s = m.signs
     nan = np.isnan(s)
@@ -256,25 +273,69 @@ def _margin_rescale(state, W):
     if len(bad):
         e = int(m.edges[bad[0]])
         want = "valley" if s[bad[0]] > 0 else ("mountain" if s[bad[0]] < 0 else "nonzero")
-        return W, False, (f"foldline {e} (edge {int(state.surface.foldlines[e])}) would lose "
-                          f"its {want} sign (w = {W[e]:.3g})")
-    k = state.alpha / float(sw.min())
-    if k > 1.0:
-        W = W * k
-    return W, True, ""
+        return 1.0, False, (f"foldline {e} (edge {int(state.surface.foldlines[e])}) would "
+                            f"lose its {want} sign (w = {W[e]:.3g})")
+    return max(1.0, state.alpha / float(sw.min())), True, ""
+
+
+def _rescaled_residual(state, r, k):
+    """The hard rows' residual after W ← k W, from r (before): every hard row is homogeneous
+    in W (:meth:`~freecad_origami.core.constraints.Constraint.w_degrees`), so it is r · k^d —
+    no new evaluation. None when a constraint does not say its degree."""
+    model = getattr(state, "_model", None)
+    deg = None if model is None else model.get("w degrees")
+    if deg is None:
+        parts = [c.w_degrees() for c in state.constraints]
+        if any(p is None for p in parts):
+            return None
+        deg = np.concatenate(parts) if parts else np.zeros(0, dtype=np.int64)
+        if model is not None:
+            model["w degrees"] = deg
+    if len(deg) != len(r):
+        return None
+    return r * np.power(float(k), deg)
 
 
 def _min_edge_ok(state, X, min_edge_rel):
+    return _min_edge_check(state, X, min_edge_rel)[:2]
+
+
+def _min_edge_check(state, X, min_edge_rel):
+    """(ok, why not, (shortest, mean) edge length at X)."""
     E = state.surface.edges
     d = X[E[:, 1]] - X[E[:, 0]]
     L = np.sqrt(np.einsum("ij,ij->i", d, d))
     if not len(L):
-        return True, ""
+        return True, "", (np.inf, 0.0)
     i = int(np.argmin(L))
-    if L[i] < min_edge_rel * L.mean():
+    mean = float(L.mean())
+    if L[i] < min_edge_rel * mean:
         return False, (f"edge {i} ({int(E[i, 0])}, {int(E[i, 1])}) would shrink to "
-                       f"{L[i] / L.mean():.3g} of the mean edge length")
-    return True, ""
+                       f"{L[i] / mean:.3g} of the mean edge length"), (float(L[i]), mean)
+    return True, "", (float(L[i]), mean)
+
+
+#: attribute of a state holding (a lower bound of its shortest edge, an upper bound of its
+#: mean edge length): exact when computed, widened by the motion when passed on
+_EDGE_BOUNDS = "_edge_length_bounds"
+
+
+def _min_edge_guard(state, X, min_edge_rel):
+    """:func:`_min_edge_ok` of the step from ``state.X`` to X, and the bounds to keep on the
+    new state. No vertex moves farther than m = max_v |x_v − x_v⁰|, so no edge changes its
+    length by more than 2m: when the old state's bounds widened by 2m already pass (the
+    shortest edge ≥ ``min_edge_rel`` × the mean), the edges need not be measured — a drag step
+    of 1 % of an edge passes that way for dozens of steps; otherwise they are measured."""
+    b = getattr(state, _EDGE_BOUNDS, None)
+    if b is None:
+        b = _min_edge_check(state, state.X, min_edge_rel)[2]
+        setattr(state, _EDGE_BOUNDS, b)
+    dX = X - state.X
+    m = 2.0 * float(np.sqrt(np.einsum("ij,ij->i", dX, dX).max())) if len(dX) else 0.0
+    lo, hi = b[0] - m, b[1] + m
+    if lo >= min_edge_rel * hi:
+        return True, "", (lo, hi)
+    return _min_edge_check(state, X, min_edge_rel)
 
 
 # --------------------------------------------------------------------- drag step
@@ -433,7 +494,9 @@ def _drag_step(state, displacement, weights, tol_residual, rank_rel, refine, max
     total_it = 0
     pattern = _translation_pattern(d0)
     while True:
-        plain, secant = _DragPath.predict(mn, delta0, pattern, state.ref_length)
+        path = _DragPath.of(mn)
+        plain, secant = (path.predict(mn, delta0, pattern, state.ref_length) if path else
+                         (mn.project(delta0, refine=_PROJECTION_REFINE), None))
         plain = zeta0 + plain
         starts = [(plain, None)]
         if secant is not None:
@@ -446,8 +509,9 @@ def _drag_step(state, displacement, weights, tol_residual, rank_rel, refine, max
                 if np.abs(r_plain).max() < np.abs(r_sec).max():
                     starts.reverse()
         for start, r_start in starts:
-            zeta, res, it, ok, _ = _newton(fun, start, mn, tol_r=tol_residual,
-                                           max_iter=max_newton, r0=r_start)
+            zeta, res, it, ok, _, r = _newton(fun, start, mn, tol_r=tol_residual,
+                                              max_iter=max_newton, r0=r_start,
+                                              with_residual=True)
             total_it += it
             if ok:
                 break
@@ -455,7 +519,7 @@ def _drag_step(state, displacement, weights, tol_residual, rank_rel, refine, max
         why = ""
         if ok and (it <= max_chord_iterations or final):
             z = zeta * D
-            why, W, X, rho_new = _step_guards(state, z, V3, min_edge_rel)
+            why, k, W, X, facts = _step_guards(state, z, V3, min_edge_rel)
             if not why or final or it <= _CHORD_TRUSTED:
                 break
         elif final:
@@ -470,22 +534,24 @@ def _drag_step(state, displacement, weights, tol_residual, rank_rel, refine, max
                       f"after {it} iterations); try a smaller displacement", mn.rank, total_it)
     if why:
         return reject(why, mn.rank, total_it)
-    if W is not None and np.any(W != z[V3:]):
+    if k > 1.0:
         # the homogeneous rows scale with W (by k, or k² for the area rows): a corrector that
         # stopped just under the tolerance can end just over it here
         z = np.concatenate([z[:V3], W])
-        r = _stacked_residual(hard, z)             # (what the new state's max_residual is)
+        r = _residual_after_rescale(state, hard, z, r, k)
         res = float(np.abs(r).max()) if len(r) else 0.0
         if res > tol_residual:
-            why, z, res, W, X, rho_new, it = _correct_after_rescale(
+            why, z, res, W, X, facts, it = _correct_after_rescale(
                 state, fun, z / D, r, mn, D, V3, tol_residual, max_newton, min_edge_rel)
             total_it += it
             if why:
                 return reject(why, mn.rank, total_it)
     # (only an accepted step extrapolates the next one)
-    _DragPath.remember(mn, pattern, zeta - plain)
+    path = _DragPath.of(mn)
+    if path is not None:
+        path.remember(pattern, zeta - plain)
     new = state.with_z(np.concatenate([z[:V3], W]))
-    _FOLD_ANGLES.cache(new, rho_new)
+    _keep_geometry(new, facts)
     return StepResult(state=new, success=True, message="ok", residual=res, rank=mn.rank,
                       nit=total_it, displacement=X - state.X, refactorized=refactorized,
                       time=time.perf_counter() - t0)
@@ -496,18 +562,21 @@ def _correct_after_rescale(state, fun, zeta, r, mn, D, V3, tol_residual, max_new
     """Chord corrections with the cached factor from the margin-rescaled point ζ (residual r
     over ``tol_residual``) to :data:`~freecad_origami.tolerances.DRAG_RESCALE_TARGET` ×
     ``tol_residual``, then the guards and the Eq. 12 rescaling again (a factor 1 + O(residual)
-    now). Returns (why it fails or "", z, residual, W, X, ρ at X, iterations)."""
-    zeta, res, it, ok, _ = _newton(fun, zeta, mn, tol_r=tol.DRAG_RESCALE_TARGET * tol_residual,
-                                   max_iter=max_newton, r0=r)
+    now). Returns (why it fails or "", z, residual, W, X, what the guards learnt of X
+    (:func:`_step_guards`), iterations)."""
+    zeta, res, it, ok, _, r = _newton(fun, zeta, mn,
+                                      tol_r=tol.DRAG_RESCALE_TARGET * tol_residual,
+                                      max_iter=max_newton, r0=r, with_residual=True)
     z = zeta * D
-    why, W, X, rho = _step_guards(state, z, V3, min_edge_rel)
+    why, k, W, X, facts = _step_guards(state, z, V3, min_edge_rel)
     if not why and ok:
         z = np.concatenate([z[:V3], W])
-        r = _stacked_residual(state.constraints, z)
+        if k > 1.0:
+            r = _residual_after_rescale(state, state.constraints, z, r, k)
         res = float(np.abs(r).max()) if len(r) else 0.0
     if not why and (not ok or res > tol_residual):
         why = f"residual {res:.3g} after the margin rescaling and {it} corrections"
-    return why, z, res, W, X, rho, it
+    return why, z, res, W, X, facts, it
 
 
 def _translation_pattern(d0):
@@ -533,7 +602,8 @@ _MAX_WEIGHT = 50.0
 
 
 class _DragPath:
-    """What a cached :class:`MinNormSolver` keeps for the drag of one selection.
+    """What a cached :class:`MinNormSolver` keeps for the drag of one selection (its
+    ``drag_path``; a new factorisation starts a new one).
 
     *Projection*: for a weighted translation Δ₀ = (w ⊗ v)/ℓ the projection is linear in the
     3-vector v: (I − C⁺C) Δ₀ = Σ_c v_c (b_c − Cᵀ Y_c) with b_c = (w ⊗ e_c)/ℓ and
@@ -548,68 +618,73 @@ class _DragPath:
     corrector starts at the projected point + s² c_prev (s the ratio of the step lengths)
     instead of the projected point: c lies in the range of Cᵀ, so the iterates stay in the
     same affine subspace and converge to the same point, from a residual ≈ |Δ|³ instead of
-    |Δ|². If that start does not converge the plain one is tried."""
+    |Δ|². If that start does not converge the plain one is tried.
 
-    attr = "_drag_path"
+    ``last`` (the weights key of the last step), ``blocks`` ({key: (B, Y)}, the newest
+    :attr:`KEEP`), ``secant`` ((key, v, drag distance, [(t, s, correction), …] newest
+    first) of the last accepted step or None)."""
+
     KEEP = 4
 
-    @classmethod
-    def _store(cls, mn):
-        st = getattr(mn, cls.attr, None)
-        if st is None:
-            st = {"last": None, "Y": {}, "secant": None}
-            setattr(mn, cls.attr, st)
-        return st
+    def __init__(self):
+        self.last = None
+        self.blocks = {}
+        self.secant = None
+        self._continues = False     # this step goes on in the last accepted step's direction
 
-    @classmethod
-    def predict(cls, mn, delta0, pattern, ref_length):
-        """(projected step Δ, Δ + s² c_prev or None): the corrector's starts minus ζ₀."""
-        if pattern is None or not isinstance(mn, MinNormSolver) or mn.m == 0:
+    @staticmethod
+    def of(mn):
+        """The solver's drag-path state, or None (no rows, or a solver without one)."""
+        if not isinstance(mn, MinNormSolver) or mn.m == 0:
+            return None
+        return mn.drag_path
+
+    def predict(self, mn, delta0, pattern, ref_length):
+        """(projected step Δ, Δ + the extrapolated correction or None): the corrector's
+        starts minus ζ₀."""
+        self._continues = False
+        if pattern is None:
             return mn.project(delta0, refine=_PROJECTION_REFINE), None
         key, w, v = pattern
-        st = cls._store(mn)
-        Y = st["Y"].get(key)
-        if Y is None and st["last"] == key:
+        sec = self.secant
+        if sec is not None and sec[0] == key:
+            # (computed once per step: remember() continues the history on the same test)
+            cos = float(v @ sec[1]) / (np.linalg.norm(v) * np.linalg.norm(sec[1]))
+            self._continues = cos >= tol.DRAG_SECANT_COS
+        Y = self.blocks.get(key)
+        if Y is None and self.last == key:
             V3 = 3 * len(w)
             B = np.zeros((mn.C.shape[1], 3))
             for c in range(3):
                 B[c:V3:3, c] = w / ref_length
             Y = (B, mn.factor.solve(np.asarray(mn.C @ B)))
-            st["Y"][key] = Y
-            while len(st["Y"]) > cls.KEEP:
-                st["Y"].pop(next(iter(st["Y"])))
-        st["last"] = key
+            self.blocks[key] = Y
+            while len(self.blocks) > self.KEEP:
+                self.blocks.pop(next(iter(self.blocks)))
+        self.last = key
         if Y is None:
             return mn.project(delta0, refine=_PROJECTION_REFINE), None
         B, KY = Y
         # (the caller adds ζ₀ to both)
         step = delta0 - mn.CT @ (KY @ v)
-        sec = st["secant"]
-        if sec is None or sec[0] != key:
+        if not self._continues:
             return step, None
-        v_prev, t_next, hist = sec[1], sec[2], sec[3]
-        cos = float(v @ v_prev) / (np.linalg.norm(v) * np.linalg.norm(v_prev))
-        if cos < tol.DRAG_SECANT_COS:
-            return step, None
+        t_next, hist = sec[2], sec[3]
         lam = _extrapolation_weights([(t, sl) for t, sl, _ in hist], t_next,
                                      float(np.linalg.norm(v)))
         return step, step + sum(c * h[2] for c, h in zip(lam, hist))
 
-    @classmethod
-    def remember(cls, mn, pattern, correction):
-        """Keep the corrector's total correction of an accepted step for the next ones."""
-        if pattern is None or not isinstance(mn, MinNormSolver) or mn.m == 0:
+    def remember(self, pattern, correction):
+        """Keep the corrector's total correction of an accepted step for the next ones (after
+        :meth:`predict` of the same step)."""
+        if pattern is None:
             return
-        st = cls._store(mn)
-        sec = st["secant"]
         v = pattern[2]
         s_now = float(np.linalg.norm(v))
         hist, t = [], 0.0
-        if sec is not None and sec[0] == pattern[0]:
-            cos = float(v @ sec[1]) / (s_now * np.linalg.norm(sec[1]))
-            if cos >= tol.DRAG_SECANT_COS:
-                hist, t = sec[3][:_HISTORY - 1], sec[2]
-        st["secant"] = (pattern[0], v.copy(), t + s_now, [(t, s_now, correction)] + hist)
+        if self._continues:
+            hist, t = self.secant[3][:_HISTORY - 1], self.secant[2]
+        self.secant = (pattern[0], v.copy(), t + s_now, [(t, s_now, correction)] + hist)
 
 
 def _extrapolation_weights(nodes, t_next, s_next):
@@ -637,18 +712,36 @@ def _extrapolation_weights(nodes, t_next, s_next):
     return np.array([(s_next / nodes[0][1]) ** 2])
 
 
+def _residual_after_rescale(state, hard, z, r, k):
+    """The hard rows' residual at z, whose W is k times that of the point with residual r."""
+    out = _rescaled_residual(state, r, k)
+    return _stacked_residual(hard, z) if out is None else out
+
+
 def _step_guards(state, z, V3, min_edge_rel):
-    """(why the corrected z is rejected or "", W after the Eq. 12 rescaling, X, the
-    foldlines' dihedral angles at X): the sign, edge-length and ±180° guards of a drag step."""
-    W, ok_sign, msg = _margin_rescale(state, z[V3:])
+    """(why the corrected z is rejected or "", the Eq. 12 factor k ≥ 1, W after the
+    rescaling W ← k W, X, what they learnt of X: (the foldlines' dihedral angles, the edge
+    length bounds) or None): the sign, edge-length and ±180° guards of a drag step."""
+    W = z[V3:]
+    k, ok_sign, msg = _margin_factor(state, W)
+    if k > 1.0:
+        W = W * k
     if not ok_sign:
-        return msg, W, None, None
+        return msg, k, W, None, None
     X = z[:V3].reshape(-1, 3)
-    ok_edge, msg = _min_edge_ok(state, X, min_edge_rel)
+    ok_edge, msg, bounds = _min_edge_guard(state, X, min_edge_rel)
     if not ok_edge:
-        return msg, W, X, None
+        return msg, k, W, X, None
     msg, rho_new = _through_180_angles(state, X)
-    return msg, W, X, rho_new
+    return msg, k, W, X, (rho_new, bounds)
+
+
+def _keep_geometry(new, facts):
+    """Keep what the guards computed at the new state's X for its next step."""
+    if facts is not None:
+        rho, bounds = facts
+        _FOLD_ANGLES.cache(new, rho)
+        setattr(new, _EDGE_BOUNDS, bounds)
 
 
 class _FoldAngleGeometry:
@@ -658,15 +751,33 @@ class _FoldAngleGeometry:
     vectors N left unnormalised (both arguments scale by |N_f||N_g|, which atan2 ignores; a
     zero N gives 0 as a zero normal does there) and without building a Surface. It is what
     the ±180° guard evaluates once per drag step: 2.4 ms of a 13 ms step at 1,024 vertices
-    through the Surface, mostly validation and caching that a guard does not need."""
+    through the Surface, mostly validation and caching that a guard does not need.
+
+    Twice the Newell vector, Σ x_i × x_{i+1}, is for a triangle (x₁ − x₀) × (x₂ − x₀) and
+    for a quadrilateral the cross product of its diagonals (x₂ − x₀) × (x₃ − x₁) (the same
+    polynomial): one cross product per panel instead of one per half-edge and three
+    bincounts, for the panels of 3 and 4 corners; larger panels take the half-edge sum."""
 
     key = "fold angle geometry"
 
     def __init__(self, surface):
+        sizes = np.asarray(surface.panel_sizes)
+        off = np.asarray(surface.panel_offsets)
         H = surface.halfedges
-        self.tail, self.head = H[:, 0], H[:, 1]
-        self.panel = surface.halfedge_panel
         self.n_panels = int(surface.n_panels)
+        self.tri = np.flatnonzero(sizes == 3)
+        self.quad = np.flatnonzero(sizes == 4)
+        corner = lambda faces, i: H[off[faces] + i, 0]
+        self.tri_corners = [corner(self.tri, i) for i in range(3)]
+        self.quad_corners = [corner(self.quad, i) for i in range(4)]
+        big = np.flatnonzero(sizes > 4)
+        he = np.flatnonzero(np.isin(surface.halfedge_panel, big))
+        self.big = big
+        self.tail, self.head = H[he, 0], H[he, 1]
+        # the big panels' half-edges summed into rows 0 … len(big) − 1
+        slot = np.zeros(self.n_panels, dtype=np.int64)
+        slot[big] = np.arange(len(big))
+        self.big_slot = slot[surface.halfedge_panel[he]]
         fl = surface.foldlines
         self.f, self.g = surface.edge_panels[fl, 0], surface.edge_panels[fl, 1]
         self.u, self.v = surface.edges[fl, 0], surface.edges[fl, 1]
@@ -681,17 +792,30 @@ class _FoldAngleGeometry:
             geo = model[cls.key] = cls(state.surface)
         return geo
 
+    def newell(self, X):
+        """(F, 3) Σ x_i × x_{i+1} of every panel (twice its Newell vector) at X."""
+        N = np.zeros((self.n_panels, 3))
+        if len(self.tri):
+            a, b, c = (X[i] for i in self.tri_corners)
+            N[self.tri] = cs._cross(b - a, c - a)
+        if len(self.quad):
+            a, b, c, d = (X[i] for i in self.quad_corners)
+            N[self.quad] = cs._cross(c - a, d - b)
+        if len(self.big):
+            m = cs._cross(X[self.tail], X[self.head])
+            for k in range(3):
+                N[self.big, k] = np.bincount(self.big_slot, weights=m[:, k],
+                                             minlength=len(self.big))
+        return N
+
     def angles(self, X):
         """(E_in,) ρ of the foldlines at vertex positions X (V, 3)."""
-        c = cs._cross(X[self.tail], X[self.head])
-        N = np.empty((self.n_panels, 3))
-        for k in range(3):
-            N[:, k] = np.bincount(self.panel, weights=c[:, k], minlength=self.n_panels)
+        N = self.newell(X)
         t = X[self.v] - X[self.u]
-        t /= np.sqrt(np.einsum("ij,ij->i", t, t))[:, None]
         nf, ng = N[self.f], N[self.g]
+        # atan2(−(N_f × N_g)·t/|t|, N_f·N_g), with |t| moved to the second argument
         return np.arctan2(-np.einsum("ij,ij->i", cs._cross(nf, ng), t),
-                          np.einsum("ij,ij->i", nf, ng))
+                          np.einsum("ij,ij->i", nf, ng) * np.sqrt(np.einsum("ij,ij->i", t, t)))
 
 
 class _FoldAngleCache:

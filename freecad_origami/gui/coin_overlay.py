@@ -535,6 +535,12 @@ class ViewInteraction:
             if not self._timer.isActive():
                 self._timer.start()
 
+    @property
+    def repeat_pending(self):
+        """True while a position queued by :meth:`repeat` waits for the event loop (no newer
+        pointer position has replaced it)."""
+        return self._latest is not None and self._repeat
+
     def end_drag(self):
         """End the drag now (the button went up somewhere): the last motion counts, then
         ``on_release``. Nothing happens when no drag runs."""

@@ -432,8 +432,7 @@ class DragTaskPanel:
     @property
     def catching_up(self):
         """True while a repeated step towards the cursor is queued."""
-        return self.session.active and self.interaction._latest is not None \
-            and self.interaction._repeat
+        return self.session.active and self.interaction.repeat_pending
 
     def move_medians(self, skip=1):
         """{phase: (median wall ms, median CPU ms)} over the logged moves after the first

@@ -422,3 +422,45 @@ def test_hole_closure_loop_independence(tri):
     rh, ro = h.residual(z), o.residual(z)
     assert np.abs(rh).max() > 1e-3  # a nontrivial condition
     assert np.allclose(ro, -rh, atol=1e-12)
+
+
+def _every_constraint():
+    """One instance of every constraint class on a surface it applies to."""
+    rng = np.random.default_rng(11)
+    s = grid_surface(4, 4, rng=rng, zamp=0.2, jitter=0.1)
+    sh = grid_surface(5, 5, hole=(2, 3, 2, 4), rng=rng, zamp=0.3)
+    sf = grid_surface(4, 4, rng=rng, jitter=0.2)
+    signs = rng.choice([-1.0, 1.0, 0.0, np.nan], len(s.foldlines))
+    return [(s, cs.Equilibrium(s, rate=1.3)),
+            (sh, cs.HoleClosure(sh, rate=1.3, length=0.8, origin=(0.3, -0.2, 0.1))),
+            (sf, cs.FlatSecondOrder(sf, rate=0.9)),
+            (s, cs.Margin(s, signs, alpha=0.8)),
+            (s, cs.Planarity(s, length=1.7)), (s, cs.Developability(s)),
+            (s, cs.FlatFoldability(s)), (s, cs.FixedCoordinates(s, {0: [0, 0, 0]}, length=2)),
+            (s, cs.ScaleFix(s, length=1.1)),
+            (s, cs.KeepInPlane(s, (0.2, 0.1, 1.0), (0, 0, 0.1), length=1.5)),
+            (s, cs.Closeness(s, s.vertices, weight=0.3, length=1.2))]
+
+
+@pytest.mark.parametrize("k", [1.0037, 1.9])
+def test_w_degrees_are_the_homogeneity_in_W(k):
+    """The drag step scales the residual after its Eq. 12 rescaling W ← k W by k^d instead of
+    evaluating it again (core/drag.py ``_rescaled_residual``): each row's declared degree d is
+    checked here against an evaluation at k W. The margin rows are not homogeneous: None."""
+    rng = np.random.default_rng(3)
+    for s, c in _every_constraint():
+        z = random_z(s, rng)
+        V3 = 3 * s.n_vertices
+        zk = np.concatenate([z[:V3], k * z[V3:]])
+        deg = c.w_degrees()
+        if isinstance(c, cs.Margin):
+            assert deg is None
+            continue
+        assert deg is not None and deg.shape == (c.n_rows,), type(c).__name__
+        r, rk = c.residual(z), c.residual(zk)
+        assert np.abs(r).max() > 1e-3, type(c).__name__        # a test that can fail
+        assert np.allclose(rk, r * k ** deg, rtol=1e-12, atol=1e-14), type(c).__name__
+    degs = {type(c).__name__: set(c.w_degrees().tolist()) for _, c in _every_constraint()
+            if c.w_degrees() is not None}
+    assert degs["Equilibrium"] == {1} and degs["FlatSecondOrder"] == {1, 2}
+    assert degs["Planarity"] == {0} and degs["HoleClosure"] == {1}

@@ -65,11 +65,11 @@ def test_projection_block_equals_the_solve(solved, weighted):
     for k in range(4):
         d = translation(st, 0.01 * st.ref_length * rng.standard_normal(3), weights)
         pattern = dg._translation_pattern(d)
-        step, _ = dg._DragPath.predict(mn, _delta0(st, d), pattern, st.ref_length)
+        step, _ = mn.drag_path.predict(mn, _delta0(st, d), pattern, st.ref_length)
         ref = mn.project(_delta0(st, d), refine=1)
         assert np.abs(step - ref).max() <= 1e-12 * np.abs(ref).max()
         # from the second step with these weights on, the block is there
-        assert (pattern[0] in mn._drag_path["Y"]) == (k >= 1)
+        assert (pattern[0] in mn.drag_path.blocks) == (k >= 1)
 
 
 def test_path_drag_one_solve_per_step(solved):
@@ -86,6 +86,9 @@ def test_path_drag_one_solve_per_step(solved):
         r = drag_step(st, d)
         assert r.success, r.message
         assert r.residual <= TOL and r.state.max_residual() <= TOL
+        # the reported residual (after the Eq. 12 rescaling: scaled by k^d, not evaluated)
+        # is the new state's own
+        assert abs(r.residual - r.state.max_residual()) <= 1e-14
         assert not r.refactorized
         nits.append(r.nit)
         st = r.state
@@ -109,7 +112,7 @@ def test_secant_start_reaches_the_plain_starts_point(solved):
     D = st.variable_scale
     fun = lambda q: dg._stacked_residual(st.constraints, q * D)
     zeta0 = st.z / D
-    plain, secant = dg._DragPath.predict(mn, _delta0(st, d), dg._translation_pattern(d),
+    plain, secant = mn.drag_path.predict(mn, _delta0(st, d), dg._translation_pattern(d),
                                          st.ref_length)
     assert secant is not None
     r_plain, r_sec = np.abs(fun(zeta0 + plain)).max(), np.abs(fun(zeta0 + secant)).max()
@@ -132,13 +135,44 @@ def test_bad_prediction_falls_back(solved):
     mn = _cached(st)
     d2 = np.zeros_like(d)
     d2[v] = 0.01 * st.ref_length * np.array([0.9, -0.2, 0.4])    # another direction
-    _, secant = dg._DragPath.predict(mn, _delta0(st, d2), dg._translation_pattern(d2),
+    _, secant = mn.drag_path.predict(mn, _delta0(st, d2), dg._translation_pattern(d2),
                                      st.ref_length)
     assert secant is None
     for _ in range(3):
         st = drag_step(st, d).state
-    key, v_prev, t_next, hist = mn._drag_path["secant"]
-    mn._drag_path["secant"] = (key, v_prev, t_next, [(t, s, c + 1e-2) for t, s, c in hist])
+    key, v_prev, t_next, hist = mn.drag_path.secant
+    mn.drag_path.secant = (key, v_prev, t_next, [(t, s, c + 1e-2) for t, s, c in hist])
     r = drag_step(st, d)
     assert r.success and r.residual <= TOL and not r.refactorized
     assert 2 <= r.nit <= 4                         # the projected start's usual count
+
+
+def test_min_edge_guard_by_bounds_agrees_with_measuring(solved):
+    """The edge guard of a drag step skips measuring the edges while the last measured
+    lengths widened by twice the largest vertex motion since pass (core/drag.py
+    ``_min_edge_guard``): along a chain of random motions, small and large, its verdict is
+    that of measuring every edge, and its bounds bracket the true shortest and mean edge."""
+    class Stand:                                  # (X and surface: what the guard reads)
+        def __init__(self, X, surface):
+            self.X, self.surface = X, surface
+
+    st = solved
+    E = st.surface.edges
+    rng = np.random.default_rng(4)
+    cur = Stand(st.X.copy(), st.surface)
+    measured = skipped = 0
+    for k in range(60):
+        amp = (0.003 if k % 7 else 0.4) * st.ref_length
+        X = cur.X + amp * rng.standard_normal(cur.X.shape)
+        for rel in (0.3, 0.01):                 # (the bounds kept: 0.01's, the default)
+            ok, _, (lo, hi) = dg._min_edge_guard(cur, X, rel)
+            assert ok == dg._min_edge_ok(cur, X, rel)[0], (k, rel)
+        L = np.linalg.norm(X[E[:, 1]] - X[E[:, 0]], axis=1)
+        assert lo <= L.min() + 1e-12 and hi >= L.mean() - 1e-12
+        exact = abs(lo - L.min()) <= 1e-12
+        measured += exact
+        skipped += not exact
+        nxt = Stand(X, st.surface)
+        setattr(nxt, dg._EDGE_BOUNDS, (lo, hi))
+        cur = nxt
+    assert skipped > 10 and measured > 3, (skipped, measured)

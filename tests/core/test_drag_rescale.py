@@ -40,16 +40,16 @@ def _tight_tolerance(st, d, monkeypatch):
     measured here on the step's own corrected point): the corrector stops at the same iterate
     as with the default tolerance, and the rescaling takes it over the tolerance."""
     seen = []
-    rescale = dg._margin_rescale
+    factor = dg._margin_factor
 
     def record(state, W):
-        out = rescale(state, W)
-        seen.append((W.copy(), out[0].copy()))
+        out = factor(state, W)
+        seen.append((W.copy(), W * out[0] if out[0] > 1.0 else W.copy()))
         return out
 
-    monkeypatch.setattr(dg, "_margin_rescale", record)
+    monkeypatch.setattr(dg, "_margin_factor", record)
     ref = drag_step(st, d, reuse=False)           # a fresh factor: no cache in the iterates
-    monkeypatch.setattr(dg, "_margin_rescale", rescale)
+    monkeypatch.setattr(dg, "_margin_factor", factor)
     assert ref.success, ref.message
     W_in, W_out = seen[-1]
     nz = W_in != 0
