@@ -77,6 +77,13 @@ def _cross(a, b):
     return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=1)
 
 
+def _rows(A, idx):
+    """A[idx] for an (n, 3) array and integer indices: np.take along axis 0, the same copy
+    as the fancy index, which with numpy 2 costs about three times more on the arrays of a
+    residual evaluation (0.04 against 0.012 ms for 2,000 rows)."""
+    return np.take(A, idx, axis=0)
+
+
 def _aggregator(rows, n_rows):
     """Sparse (n_rows × n) 0/1 matrix summing entry values into their rows."""
     rows = np.asarray(rows, dtype=np.int64)
@@ -161,12 +168,12 @@ class _IncidenceSum:
         self.cols = np.concatenate([cx_o.ravel(), cx_r.ravel(), cw.ravel()])
 
     def value(self, X, W):
-        d = X[self.o] - X[self.r]
+        d = _rows(X, self.o) - _rows(X, self.r)
         return self.S @ (W[self.e, None] * d), d
 
     def jac_values(self, X, W, d=None):
         if d is None:
-            d = X[self.o] - X[self.r]
+            d = _rows(X, self.o) - _rows(X, self.r)
         w3 = np.repeat(W[self.e], 3)
         return np.concatenate([w3, -w3, d.ravel()])
 
@@ -221,7 +228,7 @@ class Equilibrium(Constraint):
         """(V_in, 3) unscaled Δf_v of Eq. 11 at the interior vertices."""
         X, W = _split(z, self.n_vertices)
         fv = self._fv
-        return self._incidence @ (W[:, None] * (X[fv[:, 1]] - X[fv[:, 0]]))
+        return self._incidence @ (W[:, None] * (_rows(X, fv[:, 1]) - _rows(X, fv[:, 0])))
 
     def residual(self, z):
         return self.forces(z).ravel() / self.rate
@@ -330,8 +337,8 @@ class HoleClosure(Constraint):
     def residual(self, z):
         X, W = _split(z, self.n_vertices)
         F, _ = self._force.value(X, W)
-        yb = X[self.b] - self.origin
-        ya = X[self.a] - self.origin
+        yb = _rows(X, self.b) - self.origin
+        ya = _rows(X, self.a) - self.origin
         M = self.S @ (W[self.e, None] * _cross(yb, ya))
         out = np.concatenate([F / self.rate, M / (self.rate * self.length)], axis=1)
         return out.ravel()
@@ -339,8 +346,8 @@ class HoleClosure(Constraint):
     def jacobian(self, z):
         X, W = _split(z, self.n_vertices)
         fv = self._force.jac_values(X, W) / self.rate
-        yb = X[self.b] - self.origin
-        ya = X[self.a] - self.origin
+        yb = _rows(X, self.b) - self.origin
+        ya = _rows(X, self.a) - self.origin
         k = W[self.e][:, None, None] / (self.rate * self.length)
         # m = y_b × y_a:  ∂m/∂y_b = −[y_a]×,  ∂m/∂y_a = [y_b]×
         jb = -_cross_matrices(ya) * k
@@ -429,7 +436,7 @@ class FlatSecondOrder(Constraint):
 
     def _parts(self, z):
         X, W = _split(z, self.n_vertices)
-        diff = X[self.o] - X[self.v]                 # (n, 3) world
+        diff = _rows(X, self.o) - _rows(X, self.v)   # (n, 3) world
         d = (W[self.e, None] * diff) @ self.frame.T  # frame coords
         C0 = np.vstack([np.zeros((1, 3)), np.cumsum(d, axis=0)])
         st = self.start[self.seg]
@@ -576,14 +583,14 @@ class Planarity(Constraint):
 
     def residual(self, z):
         X, _ = _split(z, self.n_vertices)
-        xa = X[self.a]
-        u, v, t = X[self.b] - xa, X[self.c] - xa, X[self.i] - xa
+        xa = _rows(X, self.a)
+        u, v, t = _rows(X, self.b) - xa, _rows(X, self.c) - xa, _rows(X, self.i) - xa
         return np.einsum("ij,ij->i", u, _cross(v, t)) / self.length ** 3
 
     def jacobian(self, z):
         X, _ = _split(z, self.n_vertices)
-        xa = X[self.a]
-        u, v, t = X[self.b] - xa, X[self.c] - xa, X[self.i] - xa
+        xa = _rows(X, self.a)
+        u, v, t = _rows(X, self.b) - xa, _rows(X, self.c) - xa, _rows(X, self.i) - xa
         gb = _cross(v, t)
         gc = _cross(t, u)
         gi = _cross(u, v)
@@ -608,8 +615,8 @@ class _CornerAngles:
         self.q = H[prev[corners], 0]
 
     def angles(self, X):
-        a = X[self.p] - X[self.v]
-        b = X[self.q] - X[self.v]
+        a = _rows(X, self.p) - _rows(X, self.v)
+        b = _rows(X, self.q) - _rows(X, self.v)
         c = _cross(a, b)
         cn = np.sqrt(np.einsum("ij,ij->i", c, c))
         dt = np.einsum("ij,ij->i", a, b)
@@ -760,13 +767,13 @@ class ScaleFix(Constraint):
 
     def residual(self, z):
         X, _ = _split(z, self.n_vertices)
-        d = X[self.edges[:, 1]] - X[self.edges[:, 0]]
+        d = _rows(X, self.edges[:, 1]) - _rows(X, self.edges[:, 0])
         L = np.sqrt(np.einsum("ij,ij->i", d, d))
         return np.array([L.mean() / self.length - 1.0])
 
     def jacobian(self, z):
         X, _ = _split(z, self.n_vertices)
-        d = X[self.edges[:, 1]] - X[self.edges[:, 0]]
+        d = _rows(X, self.edges[:, 1]) - _rows(X, self.edges[:, 0])
         L = np.sqrt(np.einsum("ij,ij->i", d, d))
         u = d / np.where(L > 0, L, 1.0)[:, None] / (len(L) * self.length)
         return self._pattern.matrix(np.concatenate([(-u).ravel(), u.ravel()]))
@@ -796,7 +803,7 @@ class KeepInPlane(Constraint):
 
     def residual(self, z):
         X, _ = _split(z, self.n_vertices)
-        return (X[self.vertices] - self.origin) @ self.normal / self.length
+        return (_rows(X, self.vertices) - self.origin) @ self.normal / self.length
 
     def jacobian(self, z):
         return self._pattern.matrix(np.tile(self.normal / self.length, self.n_rows))

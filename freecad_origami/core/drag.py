@@ -303,7 +303,7 @@ def _min_edge_ok(state, X, min_edge_rel):
 def _min_edge_check(state, X, min_edge_rel):
     """(ok, why not, (shortest, mean) edge length at X)."""
     E = state.surface.edges
-    d = X[E[:, 1]] - X[E[:, 0]]
+    d = cs._rows(X, E[:, 1]) - cs._rows(X, E[:, 0])
     L = np.sqrt(np.einsum("ij,ij->i", d, d))
     if not len(L):
         return True, "", (np.inf, 0.0)
@@ -796,13 +796,13 @@ class _FoldAngleGeometry:
         """(F, 3) Σ x_i × x_{i+1} of every panel (twice its Newell vector) at X."""
         N = np.zeros((self.n_panels, 3))
         if len(self.tri):
-            a, b, c = (X[i] for i in self.tri_corners)
+            a, b, c = (cs._rows(X, i) for i in self.tri_corners)
             N[self.tri] = cs._cross(b - a, c - a)
         if len(self.quad):
-            a, b, c, d = (X[i] for i in self.quad_corners)
+            a, b, c, d = (cs._rows(X, i) for i in self.quad_corners)
             N[self.quad] = cs._cross(c - a, d - b)
         if len(self.big):
-            m = cs._cross(X[self.tail], X[self.head])
+            m = cs._cross(cs._rows(X, self.tail), cs._rows(X, self.head))
             for k in range(3):
                 N[self.big, k] = np.bincount(self.big_slot, weights=m[:, k],
                                              minlength=len(self.big))
@@ -811,8 +811,8 @@ class _FoldAngleGeometry:
     def angles(self, X):
         """(E_in,) ρ of the foldlines at vertex positions X (V, 3)."""
         N = self.newell(X)
-        t = X[self.v] - X[self.u]
-        nf, ng = N[self.f], N[self.g]
+        t = cs._rows(X, self.v) - cs._rows(X, self.u)
+        nf, ng = cs._rows(N, self.f), cs._rows(N, self.g)
         # atan2(−(N_f × N_g)·t/|t|, N_f·N_g), with |t| moved to the second argument
         return np.arctan2(-np.einsum("ij,ij->i", cs._cross(nf, ng), t),
                           np.einsum("ij,ij->i", nf, ng) * np.sqrt(np.einsum("ij,ij->i", t, t)))
