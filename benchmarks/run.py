@@ -333,6 +333,7 @@ class DragStep(DragFirst):
             ctx["state"] = r.state
         ctx["n_ok"] = ctx["n"] = ctx["n_refact"] = 0
         ctx["floor"] = []
+        ctx["cpu"], ctx["floor_cpu"] = [], []
         ctx["max_residual"] = 0.0
         return ctx
 
@@ -342,11 +343,13 @@ class DragStep(DragFirst):
     def run(self, ctx):
         st = ctx["state"]
         d = self._displacement(ctx, st)
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         r = self._step(ctx, st, d)
         dt = time.perf_counter() - t
+        ctx["cpu"].append(time.process_time() - c)
         ctx.setdefault("nits", []).append(int(r.nit))
         ctx["floor"].append(_floor_seconds(r.state, ctx["impl"]))
+        ctx["floor_cpu"].append(_floor_seconds(r.state, ctx["impl"], clock=time.process_time))
         ctx["max_residual"] = max(ctx["max_residual"], float(r.residual))
         ctx["n"] += 1
         ctx["n_refact"] += int(bool(r.refactorized))
@@ -363,6 +366,13 @@ class DragStep(DragFirst):
         fl = [f for f in ctx.get("floor", []) if f]
         if fl:
             out["floor_seconds"] = float(np.median(fl))
+        # CPU time (time.process_time) of the step and of its floor: what a loaded machine
+        # does not inflate by pre-empting a 5 ms step more often than a 1 ms solve
+        fc = [f for f in ctx.get("floor_cpu", []) if f]
+        if ctx.get("cpu") and fc:
+            out["cpu_seconds"] = float(np.median(ctx["cpu"]))
+            out["floor_cpu_seconds"] = float(np.median(fc))
+            out["cpu_floor_ratio"] = out["cpu_seconds"] / out["floor_cpu_seconds"]
         if ctx.get("nits"):
             # solves with the cached factor after the projection, per measured step
             out["newton_iterations"] = {str(k): int(c) for k, c in
@@ -390,19 +400,21 @@ def _cached_factor(state, impl="sparse"):
     return None
 
 
-def _floor_seconds(state, impl="sparse"):
+def _floor_seconds(state, impl="sparse", clock=time.perf_counter, repeats=3):
     """The physical floor of a drag step: one forward + back solve with the factor the step
-    used (the cached K = C Cᵀ + ε² I), median of 3, measured right after the step."""
+    used (the cached K = C Cᵀ + ε² I), median of ``repeats``, measured right after the step
+    (wall time, or CPU time with ``clock=time.process_time``, then median of 5: the CPU
+    clock's resolution is coarser)."""
     import numpy as np
     mn = _cached_factor(state, impl)
     if mn is None or getattr(mn, "factor", None) is None:
         return None
     b = _rng(5).standard_normal(mn.m)
     ts = []
-    for _ in range(3):
-        t = time.perf_counter()
+    for _ in range(repeats if clock is time.perf_counter else max(repeats, 5)):
+        t = clock()
         mn.factor.solve(b)
-        ts.append(time.perf_counter() - t)
+        ts.append(clock() - t)
     return float(np.median(ts))
 
 
@@ -833,6 +845,8 @@ def table(records, growth):
         if r.get("floor_ratio"):
             note += (f"; floor {1e3 * r['floor_seconds']:.2f} ms (one solve), "
                      f"ratio {r['floor_ratio']:.2f}")
+        if inf.get("cpu_floor_ratio"):
+            note += f"; CPU ratio {inf['cpu_floor_ratio']:.2f}"
         if r.get("factor_ratio"):
             note += (f"; one factorisation of K {1e3 * r['factor_seconds']:.1f} ms, "
                      f"ratio {r['factor_ratio']:.2f}")

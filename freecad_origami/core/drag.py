@@ -586,12 +586,16 @@ def _translation_pattern(d0):
     rows = np.flatnonzero(np.any(d0 != 0, axis=1))
     if len(rows) == 0:
         return None
-    i = int(rows[np.argmax(np.abs(d0[rows]).max(axis=1))])
-    v = d0[i].copy()
-    w = d0 @ v / float(v @ v)
-    if np.abs(d0 - np.outer(w, v)).max() > tol.DRAG_PATTERN_REL * np.abs(v).max():
+    # (on the moving rows only: the others are 0 in d0 and in w vᵀ alike)
+    dr = d0[rows]
+    i = int(np.argmax(np.abs(dr).max(axis=1)))
+    v = dr[i].copy()
+    wr = dr @ v / float(v @ v)
+    if np.abs(dr - np.outer(wr, v)).max() > tol.DRAG_PATTERN_REL * np.abs(v).max():
         return None
-    key = (rows.tobytes(), np.round(w[rows], 12).tobytes())
+    w = np.zeros(len(d0))
+    w[rows] = wr
+    key = (rows.tobytes(), np.round(wr, 12).tobytes())
     return key, w, v
 
 

@@ -39,6 +39,10 @@ def test_quick_drag_step_json_lines():
     # the floor of a drag step, measured in the same worker: one solve with its factor
     assert r["floor_seconds"] > 0 and r["info"]["max_residual"] <= 1e-10
     assert r["floor_ratio"] == pytest.approx(r["seconds"] / r["floor_seconds"])
+    # and in CPU time (time.process_time), step and floor alike
+    inf = r["info"]
+    assert inf["cpu_seconds"] > 0 and inf["floor_cpu_seconds"] > 0
+    assert inf["cpu_floor_ratio"] == pytest.approx(inf["cpu_seconds"] / inf["floor_cpu_seconds"])
     growth = [o for o in objs if "growth_exponent" in o]
     assert [g["measure"] for g in growth] == ["drag_step"]
     assert growth[0]["growth_exponent"] is None            # one size: no fit
