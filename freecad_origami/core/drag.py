@@ -40,7 +40,9 @@ back onto the constraint set. Both need a pseudo-inverse *truncated at the numer
   after the corrector W is rescaled by k = max(1, α / min_e s_e w_e). That multiplies the
   residual of the W-dependent rows by k (k² for the area rows): a corrector that stopped just
   under the tolerance can end just over it, and then the chord corrector runs again, to a
-  tenth of the tolerance (:func:`_correct_after_rescale`). A step that would flip the
+  tenth of the tolerance (:func:`_correct_after_rescale`). The residual after the rescaling
+  is the corrector's last one times k^d row by row (d the row's degree in W,
+  :meth:`~freecad_origami.core.constraints.Constraint.w_degrees`), not a new evaluation. A step that would flip the
   sign of a constrained w (a mountain becoming a valley) is rejected, as is one that carries
   a dihedral through ±180° (two panels folding through each other), or one that makes an
   edge shorter than ``min_edge_rel`` × the mean edge length.
