@@ -207,6 +207,7 @@ class DragTaskPanel:
         self.rank_label.setWordWrap(True)
         self.newton_label = QtWidgets.QLabel("-")
         self.time_label = QtWidgets.QLabel("-")
+        self.time_label.setWordWrap(True)      # (a long read-out must not widen the dock)
         self.time_label.setToolTip("The constrained step (projection and Newton corrector) "
                                    "and the whole handling of the mouse move: the step and "
                                    "the overlay update")
@@ -250,9 +251,25 @@ class DragTaskPanel:
             else:
                 self.message_label.setText(f"<span style='color:#b00'>Step rejected: "
                                            f"{res.message}</span>")
-        self.selection_label.setText(
-            "Selected: " + (", ".join(str(v) for v in self.selection) if self.selection
-                            else "none") + f"   Locked: {len(self.session.fixed)}")
+        self.selection_label.setText(self._selection_text())
+
+    def _selection_text(self):
+        """The selection line, e.g. "Selected vertex 12 · 0 locked": the selected vertices by
+        number, the locked ones as a count (their numbers are the FixedVertices property)."""
+        sel = self.selection
+        if not sel:
+            what = "Selected: none"
+        else:
+            what = ("Selected vertex " if len(sel) == 1 else "Selected vertices ") + \
+                ", ".join(str(v) for v in sel)
+        n = len(self.session.fixed)
+        return f"{what} · {n} locked"
+
+    def _clear_step_readout(self):
+        """The last step's figures belong to that step: after Undo/Redo or an outside change
+        the panel shows the document, so the step rows read "-"."""
+        self.newton_label.setText("-")
+        self.time_label.setText("-")
 
     def _show(self, X, state=None, clock=None):
         """Show the shape X; with ``state`` (a drag in progress) also its reciprocal figure
@@ -489,6 +506,7 @@ class DragTaskPanel:
             cb.blockSignals(False)
         X = do.vertices_array(self.obj)
         self._show(X)
+        self._clear_step_readout()
         try:
             self._update_readout(self.session.make_state())
         except OrigamiError as exc:

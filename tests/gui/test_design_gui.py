@@ -262,6 +262,10 @@ class TestDesignGui(unittest.TestCase):
         self.assertEqual(self.doc.UndoCount, n_undo)
         self.assertIn("DOF", panel.rank_label.text())
         self.assertNotEqual(panel.newton_label.text(), "-")
+        # the selection by vertex number, the locked vertices as a count
+        self.assertEqual(panel.selection_label.text(),
+                         f"Selected vertex {v} · {len(panel.session.fixed)} locked")
+        self.assertTrue(panel.time_label.wordWrap())  # a long read-out wraps in the dock
         # the whole window with the task panel open, while dragging
         _, _, QtWidgets = _qt()
         mw = FreeCADGui.getMainWindow()
@@ -737,3 +741,6 @@ class TestDragTiming(unittest.TestCase):
                                    X_doc, atol=1e-5)
         fig = np.array([tuple(p) for p in ov.figure_coords.point.getValues()])
         np.testing.assert_allclose(fig, s_ * rec_doc + off, atol=1e-5 * scale)
+        # the last step's read-out went with it: the panel shows the document
+        self.assertEqual(panel.time_label.text(), "-")
+        self.assertEqual(panel.newton_label.text(), "-")
