@@ -589,3 +589,17 @@ KIT_AREA_DIGITS = 6
 #: of A (a flat sheet with --to 0): a motion from A to A would be frames equal to the start.
 #: Far above the rounding of a file's coordinates, far below any step a user asks for
 FOLD_CLI_SAME_ANGLE_DEG = 1e-6
+
+# ---- ANALYSIS TIME AND DETERMINISTIC BRANCHES (ancliff)
+#: weight_nullity's check for a null direction the Lanczos search did not return: this many
+#: random vectors, this many inverse-iteration steps with the shifted factor (each step
+#: amplifies a missed null vector (λ/shift)-fold over the values above the cut)
+NULLITY_CHECK_BLOCK = 4
+NULLITY_CHECK_STEPS = 2
+#: branch rates (max |rate| = 1) that agree to this (relative) are the same number for the
+#: deterministic choices: the driver is the lowest-index foldline within it of the largest
+#: |rate| (core/linalg.py largest_entry), and branches of equal sign agreement are ordered
+#: on their rates rounded to it (core/kinematics/second_order.py branch_order), never on
+#: residuals or signs that rounding decides. Far above round-off (1e-16 × the condition of
+#: the cone's Jacobian), far below any difference of real branches
+BRANCH_TIE_REL = 1e-6

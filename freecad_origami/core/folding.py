@@ -32,7 +32,7 @@ from ..results import Result, jsonable
 from .interpenetration import panels_interpenetrate
 from .kinematics import (Branch, hinge_rates_to_vertex_velocities, locally_flat_vertices,
                          singular_branches)
-from .linalg import numerical_rank
+from .linalg import largest_entry, numerical_rank
 from .rigid_panels import RigidPanelModel, panel_distance_error
 from .sparse_spd import SPDFactor, ordering
 from .. import tolerances as tol
@@ -502,8 +502,7 @@ def simulate_folding(surface, *, to_degrees=None, frames=20, driver=None, branch
             res.warnings.append(
                 f"no second-order branch matches the M/V signs everywhere (best agreement "
                 f"{best.sign_agreement:.2f})")
-        k = _resolve_driver(surface, driver) if driver is not None else \
-            int(np.argmax(np.abs(rate)))
+        k = _resolve_driver(surface, driver) if driver is not None else largest_entry(rate)
         if abs(rate[k]) < tol.BRANCH_ZERO_RATE * np.max(np.abs(rate)):
             raise OrigamiError(f"driver foldline {int(surface.foldlines[k])} does not move on "
                                f"the chosen branch")
@@ -516,8 +515,7 @@ def simulate_folding(surface, *, to_degrees=None, frames=20, driver=None, branch
                                                          root=pin_panel or 0)
         vel = memo[key]
     else:
-        k = _resolve_driver(surface, driver) if driver is not None else \
-            int(np.argmax(np.abs(rho0)))
+        k = _resolve_driver(surface, driver) if driver is not None else largest_entry(rho0)
         if branch is not None and np.any(signs != 0):
             t = _tangent(model, X, k, method=linear_solver)
             # rates of all folds along the tangent: choose the sign matching `signs`
@@ -577,8 +575,13 @@ def simulate_folding(surface, *, to_degrees=None, frames=20, driver=None, branch
         X = Xn
         cur = start + h
         res.newton_iterations.append(it)
+        h_last = h
     else:
-        solve, secant = None, None
+        solve, secant, h_last = None, None, None
+    # economical mode along the secant: the last two secants give the path's curvature,
+    # and the predictor is second order (see the loop)
+    curved = grow_steps and follow_secant
+    secant_prev = h_prev = None
     base_nullity = None
     base_state = None            # economical mode: (X, driver) of the first output frame
     steps = 0
@@ -608,10 +611,20 @@ def simulate_folding(surface, *, to_degrees=None, frames=20, driver=None, branch
                 solve = _ls_solver(_augmented(model, X, k, None)[0],
                                    perm=_normal_ordering(model), method=linear_solver)
             t = _tangent(model, X, k, solve, method=linear_solver)
-            if follow_secant and secant is not None:
+            acc = None
+            if curved and secant_prev is not None:
+                # second-order predictor: the secants (X_k − X_{k−1}) / h_k are the path's
+                # velocity at the steps' midpoints, so their difference over the midpoints'
+                # distance is its second derivative a; the velocity at X is the last secant
+                # plus a·h_k/2, and X + h t + a h²/2 lands O(h³) off the path, where the
+                # tangent alone lands O(h²) off (one Newton iteration fewer per step)
+                acc = (secant - secant_prev) / (0.5 * (h_last + h_prev))
+                t = _keep_direction(model, X, k, solve, secant + 0.5 * h_last * acc,
+                                    linear_solver)
+            elif follow_secant and secant is not None:
                 t = _keep_direction(model, X, k, solve, secant, linear_solver)
             while True:
-                Xp = X + h * t
+                Xp = X + h * t if acc is None else X + h * t + 0.5 * h * h * acc
                 Xn, ok, it, hist, solve_n = _corrector(model, Xp, k, cur + h, tol_abs,
                                                        method=linear_solver,
                                                        chord=grow_steps,
@@ -626,7 +639,9 @@ def simulate_folding(surface, *, to_degrees=None, frames=20, driver=None, branch
                     break
                 h *= 0.5
             steps += 1
-            if ok:
+            if ok and not (abs(h) >= h0 * (1.0 - tol.STEP_SIZE_SLACK) and h0 < h_next):
+                # (a step cut short only to land on the frame's target does not shrink
+                # the next one)
                 h_next = min(h_max, 2.0 * abs(h))
             if not ok:
                 stop = "failure"
@@ -636,7 +651,8 @@ def simulate_folding(surface, *, to_degrees=None, frames=20, driver=None, branch
             # a predictor accepted as it was leaves no factorisation: the economical mode
             # predicts the next tangent with the previous one (a step older, the corrector
             # absorbs the difference)
-            secant = (Xn - X) / h
+            secant_prev, h_prev = secant, h_last
+            secant, h_last = (Xn - X) / h, h
             X, solve = Xn, (solve_n if solve_n is not None or not grow_steps else solve)
             cur += h
             res.newton_iterations.append(it)

@@ -14,7 +14,7 @@ import numpy as np
 
 from .. import tolerances as tol
 
-__all__ = ["Rank", "numerical_rank", "plane_frame"]
+__all__ = ["Rank", "numerical_rank", "plane_frame", "largest_entry"]
 
 
 @dataclass(frozen=True)
@@ -72,3 +72,16 @@ def plane_frame(X):
     c = X.mean(axis=0)
     _, _, Vt = np.linalg.svd(X - c, full_matrices=len(X) < 3)   # only the 3 × 3 factor
     return c, Vt[0], Vt[1], Vt[2]
+
+
+def largest_entry(values, rel=tol.BRANCH_TIE_REL):
+    """Index of the largest |value|, ties broken by the lowest index: every entry within
+    ``rel`` (relative) of the largest counts as tied. ``np.argmax`` alone takes whichever of
+    several equal entries rounding made a unit in the last place larger, which differs
+    between LAPACK builds (a flat Miura pattern's driver was foldline 25 with numpy 1.24 and
+    21 with numpy 2.x)."""
+    a = np.abs(np.asarray(values, float)).ravel()
+    if not len(a):
+        raise ValueError("largest_entry of an empty array")
+    top = float(a.max())
+    return int(np.flatnonzero(a >= top * (1.0 - rel))[0])

@@ -78,6 +78,7 @@ def nullity(A, rel_tol=tol.WEIGHT_MODE_REL, dense_limit=tol.NULLITY_DENSE_MAX,
     fac = SPDFactor(G + shift * sp.identity(E, format="csc"))
     op = LinearOperator((E, E), matvec=fac.solve, dtype=float)
     cut = rel_tol * s_max
+    why = "no clear gap in the sparse count"
     want = max(tol.NULLITY_FIRST_MODES, E - m + tol.NULLITY_FIRST_MODES)
     while want < min(E - 1, tol.NULLITY_SPARSE_MAX_MODES):
         try:
@@ -89,14 +90,44 @@ def nullity(A, rel_tol=tol.WEIGHT_MODE_REL, dense_limit=tol.NULLITY_DENSE_MAX,
         if not (s > cut).any():
             want *= 2
             continue
+        s = np.concatenate([s, np.zeros(Q.shape[1] - len(s))])   # A Q has ≤ m values
         near = (s > cut / tol.NULLITY_AMBIGUOUS) & (s < cut * tol.NULLITY_AMBIGUOUS)
         if near.any():
             break
-        return (*_count(s, rel_tol, s_max), "sparse")
+        k, gap = _count(s, rel_tol, s_max)
+        if k < E - m or _missed_null_vector(A, fac, Q, s, cut):
+            # Lanczos finds a multiple eigenvalue only as often as rounding splits it: a
+            # wide null space (a rigid-panel Jacobian with more columns than rows) came
+            # out short (waterbomb.svg's: 42 of 192). A count below E − m is impossible;
+            # a null direction the search did not return shows it short too
+            why = (f"the sparse count ({k}) missed part of a multiple null space "
+                   f"(at least {max(E - m, k + 1)})")
+            break
+        return k, gap, "sparse"
     if E > dense_limit:
-        raise SolverError(f"first-order modes: {E} foldlines and no clear gap in the sparse "
-                          f"count, too many for a dense SVD")
+        raise SolverError(f"first-order modes: {E} columns and {why}, too many for a "
+                          f"dense SVD")
     return (*_dense(A, rel_tol), "dense")
+
+
+def _missed_null_vector(A, fac, Q, s, cut):
+    """Whether a null direction of A is missing from the span of the Ritz vectors Q: a
+    few steps of block inverse iteration with the shifted factor ``fac`` from random
+    vectors kept orthogonal to the null vectors found. A missed null vector is amplified by
+    (λ/shift)² ≥ 10¹⁰ per two steps over everything above the cut, so its Rayleigh value
+    on A falls below ``cut``; with none missed every value stays above it."""
+    E = A.shape[1]
+    _, sv, Wt = np.linalg.svd(A @ Q, full_matrices=True)
+    sv = np.concatenate([sv, np.zeros(Q.shape[1] - len(sv))])
+    N = Q @ Wt.T[:, sv <= cut]                       # the null vectors found
+    Y = np.random.default_rng(0).standard_normal((E, tol.NULLITY_CHECK_BLOCK))
+    for _ in range(tol.NULLITY_CHECK_STEPS):
+        Y -= N @ (N.T @ Y)
+        Y, _ = np.linalg.qr(fac.solve(Y))
+    Y -= N @ (N.T @ Y)
+    Y, _ = np.linalg.qr(Y)
+    return bool(np.min(np.linalg.svd(A @ Y, compute_uv=False)) <= cut) if A.shape[0] \
+        else True
 
 
 def weight_nullity(state, rel_tol=tol.WEIGHT_MODE_REL, dense_limit=tol.NULLITY_DENSE_MAX):

@@ -74,3 +74,32 @@ def test_miura_above_the_dense_threshold_takes_the_sparse_path():
     assert k_dense == 1
     # both gaps are the kept value over a rounding-level one: the same order of magnitude
     assert 0.1 < gap / gap_dense < 10
+
+
+def test_a_wide_multiple_null_space_is_counted_whole():
+    """A rigid-panel Jacobian has more columns than rows and a null space of a few hundred
+    (the folded waterbomb's flexes): shift-invert Lanczos returns a multiple eigenvalue only
+    as often as rounding splits it, and the sparse count came out 91 of 221 here. The count
+    is checked (no fewer than columns − rows, no null direction missed) and decided densely
+    when the check fails: the same integer as the dense SVD and the folding simulator's own
+    rank count."""
+    from freecad_origami.core.folding import _nullity
+    from freecad_origami.core.rigid_panels import RigidPanelModel
+    s = waterbomb(8, 8)
+    model = RigidPanelModel(s, pin_panel=0)
+    J = sp.csr_matrix(model.jacobian(s.vertices))
+    assert J.shape[0] < J.shape[1] > tol.NULLITY_SPARSE_MIN
+    k, gap, method = nullity(J, tol.NULLITY_REL)
+    s_all = np.linalg.svd(J.toarray(), compute_uv=False)
+    dense = J.shape[1] - int(np.sum(s_all > tol.NULLITY_REL * s_all.max()))
+    assert k == dense == _nullity(model, s.vertices) == 221
+    assert gap > 1e6
+
+
+def test_a_missed_null_space_too_large_for_the_dense_svd_is_an_error():
+    from freecad_origami.core.rigid_panels import RigidPanelModel
+    from freecad_origami.errors import SolverError
+    s = waterbomb(8, 8)
+    J = RigidPanelModel(s, pin_panel=0).jacobian(s.vertices)
+    with pytest.raises(SolverError, match="missed part of a multiple null space"):
+        nullity(J, tol.NULLITY_REL, dense_limit=100)

@@ -20,7 +20,7 @@ from ...errors import OrigamiError, OrigamiWarning
 from ... import tolerances as tol
 from ..folding import RigidPanelModel, simulate_folding
 from ..kinematics import sparse_small_singular
-from ..linalg import numerical_rank
+from ..linalg import largest_entry, numerical_rank
 from ..sparse_spd import SPDFactor
 
 __all__ = ["continuation_test", "singular_continuation", "try_branches"]
@@ -298,7 +298,7 @@ def singular_continuation(surface, branch_rates, n_frames=4, degrees=6.0, given=
 
 def _fold_a_little(surface, branch_rates, n_frames, degrees, given, residual_tol, shared):
     rates = np.asarray(branch_rates, float)
-    k = int(np.argmax(np.abs(rates)))
+    k = largest_entry(rates)
     rho_k = math.degrees(float(surface.fold_angles[surface.foldlines[k]]))
     if abs(rho_k + math.copysign(degrees, rates[k])) >= 180.0:
         rates = -rates                      # move away from a flat-folded ±180°

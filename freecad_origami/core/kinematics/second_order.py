@@ -20,6 +20,7 @@ import scipy.sparse as sp
 
 from ... import tolerances as tol
 from . import hinge
+from ..linalg import largest_entry
 from ..sparse_spd import SPDFactor
 from .budget import Budget
 from .closure_forms import ClosureForms, closure_row_groups
@@ -30,7 +31,7 @@ from .hinge import (auto_rank_tol, compatibility_matrix, fans_by_degree,
 __all__ = ["Branch", "BranchSearch", "vertex_second_order_forms", "hole_second_order_forms",
            "second_order_forms", "degenerate_hole_rows", "quadratic_cone_branches",
            "cone_branches_local", "flat_branches", "singular_branches", "FORMS_MAX",
-           "projected_stress_forms"]
+           "projected_stress_forms", "branch_order"]
 
 #: largest number of entries of the dense second-order forms (q × m × m) the dense
 #: classification builds (≈ 160 MB); above it Eq. 9 is evaluated vertex by vertex
@@ -433,23 +434,45 @@ def quadratic_cone_branches(Q, N, *, guide=None, n_starts=None, seed=0,
                   "stopped_because": stopped, "step": step}
     budget.searches.append(dict(out.search, forms=int(len(Q)), modes=int(m)))
     branches = [_branch(N, c, res, d, g) for c, res, d in found]
-    branches.sort(key=lambda b: (-b.sign_agreement, b.residual))
+    branches.sort(key=branch_order)
     out.branches = branches
     return out
 
 
 def _branch(N, c, res, dim, g):
+    """The Branch of the mode combination c, oriented deterministically: the sign that
+    agrees with the guide ``g`` on more guided foldlines (rates that are zero to
+    BRANCH_ZERO_RATE do not vote: their sign is rounding); when both orientations agree
+    equally, or without a guide, the driver (:func:`~freecad_origami.core.linalg.
+    largest_entry`: the largest |rate|, lowest index among ties) folds the way its guide says
+    (valley +), or positively where it has none. Nothing here depends on the sign LAPACK
+    gave c."""
     rate = N @ c
+    rate = rate / np.max(np.abs(rate))
+    tiny = np.abs(rate) <= tol.BRANCH_ZERO_RATE
+    sgn = np.where(tiny, 0.0, np.sign(rate))
+    k = largest_entry(rate)
+    vote = float(sgn @ np.sign(g)) if g is not None else 0.0
+    lead = g[k] if g is not None and g[k] != 0 else 1.0
+    if vote < 0 or (vote == 0 and rate[k] * lead < 0):
+        rate, sgn = -rate, -sgn
     agree = 1.0
     if g is not None:
         m_ = g != 0
-        if float(np.sign(rate[m_]) @ np.sign(g[m_])) < 0:
-            rate = -rate
-        tiny = np.abs(rate) <= tol.BRANCH_ZERO_RATE * np.max(np.abs(rate))
-        ok = (np.sign(rate) == np.sign(g)) | tiny
+        ok = (sgn == np.sign(g)) | tiny
         agree = float(np.mean(ok[m_]))
-    rate = rate / np.max(np.abs(rate))
     return Branch(rates=rate, residual=float(res), tangent_dim=int(dim), sign_agreement=agree)
+
+
+def branch_order(b):
+    """Sort key of the branches a search returns: the best sign agreement first, then
+    (equal agreement) the rates themselves, rounded to BRANCH_TIE_REL and compared
+    lexicographically, largest first — a rule on the branches' own numbers. The residual,
+    which used to break the tie, is round-off (every accepted one is below the tolerance)
+    and put simpleVertex.svg's two 3-of-4 branches in a different order with numpy 1.24 and
+    2.x."""
+    digits = int(round(-math.log10(tol.BRANCH_TIE_REL)))
+    return (-b.sign_agreement,) + tuple(-np.round(np.asarray(b.rates, float), digits) + 0.0)
 
 
 
@@ -555,7 +578,7 @@ def cone_branches_local(surface, N, vertices, normals, *, guide=None, n_starts=1
         if len(found) >= 4 and all(d >= 2 for d in dims):
             stopped = "4 points found on a cone of dimension ≥ 2"
             break
-    out.branches.sort(key=lambda b: (-b.sign_agreement, b.residual))
+    out.branches.sort(key=branch_order)
     out.min_residual = float(best)
     if best_c is not None and not found:
         out.closest = _branch(N, best_c, best, 0, g)
