@@ -427,6 +427,9 @@ def simulate_folding(surface, *, to_degrees=None, frames=20, driver=None, branch
         rate 1) turns away from the direction the first step off flat took; True predicts
         with the last step's secant projected on the tangent space instead (the straightest
         path: the displacement grows with the driver, as the analysis's jump test needs).
+        With ``grow_steps`` too the predictor is second order: the last two secants give the
+        path's curvature (fewer corrector iterations), and a step cut short only to land on
+        a frame's target does not shrink the next one.
 
     Returns
     -------
