@@ -74,19 +74,14 @@ def plane_frame(X):
     return c, Vt[0], Vt[1], Vt[2]
 
 
-def largest_entry(values, rel=tol.BRANCH_TIE_REL, prefer_positive=False):
+def largest_entry(values, rel=tol.BRANCH_TIE_REL):
     """Index of the largest |value|, ties broken by the lowest index: every entry within
     ``rel`` (relative) of the largest counts as tied. ``np.argmax`` alone takes whichever of
     several equal entries rounding made a unit in the last place larger, which differs
     between LAPACK builds (a flat Miura pattern's driver was foldline 25 with numpy 1.24 and
-    21 with numpy 2.x). With ``prefer_positive`` a positive entry among the tied ones goes
-    first (a folded Miura's mountain and valley folds have equal |angles|: the valley drives,
-    so that its driver angles are positive)."""
-    v = np.asarray(values, float).ravel()
-    a = np.abs(v)
+    21 with numpy 2.x)."""
+    a = np.abs(np.asarray(values, float)).ravel()
     if not len(a):
         raise ValueError("largest_entry of an empty array")
-    tied = np.flatnonzero(a >= float(a.max()) * (1.0 - rel))
-    if prefer_positive and np.any(v[tied] > 0):
-        tied = tied[v[tied] > 0]
-    return int(tied[0])
+    top = float(a.max())
+    return int(np.flatnonzero(a >= top * (1.0 - rel))[0])

@@ -94,21 +94,3 @@ def test_simple_vertex_folds_to_the_same_side_with_every_numpy():
     assert res.driver == 6 and s.assignment[6] == "M"
     assert abs(res.fold_angles[-1][6] + 150.0) < 1e-6
     assert any("would fold the mirror image" in w for w in res.warnings)
-
-
-def test_a_folded_start_is_driven_by_a_valley_among_equal_angles():
-    """A folded Miura's mountain and valley folds have equal |angles|: ``np.argmax`` took a
-    mountain (foldline 9) or a valley by the last bit of the angles, and a FreeCAD fold state
-    of it could not show 100°. Among tied |angles| the valley with the lowest index drives."""
-    assert largest_entry([-2.0, 1.0, 2.0 * (1 - 1e-12), 2.0], prefer_positive=True) == 2
-    assert largest_entry([-2.0, 1.0], prefer_positive=True) == 0       # no positive tie
-    s = make_pattern("miura", rows=3, columns=4, fold=0.3)
-    rho = s.fold_angles[s.foldlines]
-    tied = np.flatnonzero(np.abs(rho) >= np.abs(rho).max() * (1 - tol.BRANCH_TIE_REL))
-    assert np.any(rho[tied] < 0) and np.any(rho[tied] > 0)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        res = simulate_folding(s, frames=2, to_degrees=100)
-    k = int(tied[rho[tied] > 0][0])
-    assert res.driver == int(s.foldlines[k]) and s.assignment[res.driver] == "V"
-    assert res.success and abs(res.fold_angles[-1][res.driver] - 100.0) < 1e-6
