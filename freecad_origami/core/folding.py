@@ -518,7 +518,10 @@ def simulate_folding(surface, *, to_degrees=None, frames=20, driver=None, branch
                                                          root=pin_panel or 0)
         vel = memo[key]
     else:
-        k = _resolve_driver(surface, driver) if driver is not None else largest_entry(rho0)
+        # (a folded start keeps np.argmax's choice: the FreeCAD fold states' angle ranges
+        # and their tests were made with it)
+        k = _resolve_driver(surface, driver) if driver is not None else \
+            int(np.argmax(np.abs(rho0)))
         if branch is not None and np.any(signs != 0):
             t = _tangent(model, X, k, method=linear_solver)
             # rates of all folds along the tangent: choose the sign matching `signs`
