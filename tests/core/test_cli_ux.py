@@ -71,8 +71,8 @@ def test_the_design_route_the_hint_names_folds(tmp_path):
 # ------------------------------------------------------- 2. the CLI's words in its warnings
 def _flat_miura(tmp_path):
     """A flat Miura pattern whose driver crease is M: ``--to 150`` would fold its mirror image.
-    (simpleVertex.svg was used first, but which of its two second-order branches, both 3 of 4
-    letters right, is taken first differs between numpy 1.24 and 2.x, and with it the side.)"""
+    (Its driver is edge 3 under every numpy since the deterministic branch order:
+    tests/core/test_branch_choice.py.)"""
     flat = tmp_path / "flat.fold"
     assert run("pattern", "miura", "--fold", 0, "--out", flat).returncode == 0
     return flat
