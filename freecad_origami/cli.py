@@ -211,9 +211,11 @@ def _cmd_fold(args):
                           "(or --gif FILE.gif, or both)")
     surface = io.read(args.file, frame=args.frame, snap=args.snap)
     refuse_null_fold(surface, args)
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", OrigamiWarning)
-        res = simulate_folding(surface, to_degrees=args.to, frames=args.frames)
+    res = simulate_folding(surface, to_degrees=args.to, frames=args.frames)
+    # the simulation's own warnings and its stop are shown below (or named by the error):
+    # main shows every other warning raised meanwhile, once
+    args.reported.update(str(t) for t in [*res.warnings, res.message] if t)
+    _accept_bifurcation_at_target(res, args)
     res.warnings = [cli_words(w) for w in res.warnings]
     res.message = cli_words(res.message)
     if len(res.frames) <= 1:
@@ -221,9 +223,6 @@ def _cmd_fold(args):
         # error, not a one-frame "motion"
         raise SolverError(f"fold: {args.file} does not fold: no motion from its start state "
                           f"({res.message or res.stopped_because}){fold_hint(args)}")
-    for w in caught:                             # the simulation's warnings, once
-        if not issubclass(w.category, OrigamiWarning):
-            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
     if not res.success and not args.partial:
         # stopped part-way: the motion asked for was not computed, so nothing is written
         a = res.to_dict().get("driver_angles") or []
@@ -252,6 +251,37 @@ def _cmd_fold(args):
         if not res.success and res.message not in res.warnings:
             print(f"warning: the motion stopped before its target: {res.message}")
     return 0
+
+
+def _accept_bifurcation_at_target(res, args):
+    """A rank change of the constraint Jacobian found at the last frame of a run that
+    computed every frame asked for (and, with --to, put the driver at its target): the
+    motion reached its target, which is a state where the rank changes (a flat state, where
+    the branches of a pattern meet; folding back to 0° ends there). A success, with the rank
+    change as a warning, when the bar-and-joint analysis (core.rigidity, independent of the
+    simulation's hinge model) also counts other first-order modes at the last frame than at
+    the one before; a rank change on the way stays a stop."""
+    from .core.rigidity import first_order_analysis
+    from .tolerances import FOLD_CLI_SAME_ANGLE_DEG
+    if res.stopped_because != "bifurcation" or len(res.frames) != args.frames + 1 or \
+            len(res.frames) < 2:
+        return
+    end = float(res.fold_angles[-1][res.driver])
+    if args.to is not None and abs(abs(end) - abs(args.to)) > FOLD_CLI_SAME_ANGLE_DEG:
+        return
+    before, last = (first_order_analysis(res.surface.with_vertices(X)).first_order_modes
+                    for X in res.frames[-2:])
+    if before == last:
+        return
+    import numpy as np
+    folds = np.abs(res.fold_angles[-1][res.surface.foldlines])
+    flat = (f"; its folds are within {folds.max():.3g}° of flat (the last step may land on "
+            f"a branch next to the flat state)" if args.to is not None and
+            abs(args.to) <= FOLD_CLI_SAME_ANGLE_DEG and folds.size else "")
+    note = (f"the motion reached its target, a state where more than one motion meets "
+            f"({res.message}){flat}: folding on from it may follow another branch")
+    res.warnings = [note if w == res.message else w for w in res.warnings]
+    res.stopped_because, res.success, res.message = "target", True, note
 
 
 def _cmd_check(args):
@@ -299,6 +329,7 @@ def _number_check(name, value, *, positive=False, nonnegative=False, lo=None, hi
 
 #: per command: (option, attribute, check keywords)
 _NUMBERS = {
+    "analyze": [("--max-seconds", "max_seconds", {"positive": True})],
     "fold": [("--to", "to", {"lo": -180.0, "hi": 180.0}),
              ("--frames", "frames", {"lo": 1, "hi": MAX_FRAMES})],
     "export": [("--kerf", "kerf", {"nonnegative": True}),
@@ -330,6 +361,9 @@ def _validate_args(args):
     for opt, attr, kw in _NUMBERS.get(cmd, ()):
         _number_check(opt, getattr(args, attr, None), **kw)
     if cmd == "export":
+        if args.fit is not None and args.scale is not None:
+            raise OrigamiError("export: give --scale or --fit, not both (a scale or a sheet "
+                               "size)")
         _validate_kit_args(args)
     src = getattr(args, _INPUTS.get(cmd, ""), None)
     seen = {}
@@ -437,7 +471,8 @@ def build_parser(pattern_parameters=True):
     s.add_argument("--dxf")
     s.add_argument("--svg")
     s.add_argument("--step", help="STEP of thick panels (cadquery: pip install '.[step]')")
-    s.add_argument("--profile", choices=["plain", "laser", "oripa"], default="plain")
+    s.add_argument("--profile", choices=["plain", "laser", "oripa"], default=None,
+                   help="the --dxf line style (default plain)")
     s.add_argument("--kerf", type=float, default=0.0)
     s.add_argument("--scale", type=float, default=None,
                    help="multiply the model by this factor first (output units are mm; "
@@ -446,8 +481,10 @@ def build_parser(pattern_parameters=True):
                    help="scale so that the longest side of the flat pattern is MM")
     s.add_argument("--net", action="store_true", help="a net (cut edges) for non-developable surfaces")
     s.add_argument("--tabs", action="store_true", help="glue tabs on the net's cut edges")
-    s.add_argument("--thickness", type=float, default=1.0, help="panel thickness per side")
-    s.add_argument("--method", choices=["tapered", "offset"], default="tapered")
+    s.add_argument("--thickness", type=float, default=None,
+                   help="--step panel thickness per side (default 1)")
+    s.add_argument("--method", choices=["tapered", "offset"], default=None,
+                   help="how the --step panels are thickened (default tapered)")
     s.add_argument("--side", choices=["top", "bottom"], default=None,
                    help="where the material is: the panels' normal side (top) or the other "
                         "(bottom); default: both sides (tapered) or, per panel, away from "

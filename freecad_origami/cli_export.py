@@ -31,32 +31,91 @@ def _flat_pattern(surface, args, needed):
     """The drawing of the flat pattern (the net's with ``--net``), or None when it is not
     ``needed`` and the surface has none (``--fit`` with ``--step`` alone on a surface that
     does not unfold measures the model's box)."""
-    from .errors import InvalidSurfaceError
+    from .errors import InvalidSurfaceError, NotDevelopableError
     from .fabrication.unfold import as_drawing
     try:
         if args.net:
             from .fabrication.nets import net
             return as_drawing(net(surface, tabs=args.tabs))
         return as_drawing(surface)
+    except NotDevelopableError as exc:
+        if needed:      # the library's words, the command's option
+            raise NotDevelopableError(f"export: {exc}: give --net (and --tabs for glue "
+                                      f"tabs)") from None
+        return None
     except InvalidSurfaceError:
         if needed:
             raise
         return None
 
 
+#: the export options that shape only some outputs: (attribute, option, outputs it acts on,
+#: what it does); given without any of those outputs an option changes nothing and is
+#: refused. "fit": ``--fit`` measures the flat pattern (the net's, with its tabs) whatever
+#: the outputs. --kerf and --hinge-gap are checked after their widths (a width that would
+#: remove a panel is the larger mistake)
+EXPORT_OPTION_USES = (
+    ("profile", "--profile", ("dxf",), "sets the line style of the --dxf crease pattern"),
+    ("net", "--net", ("dxf", "svg", "kit", "fit"),
+     "cuts the --dxf/--svg drawing or the --kit into a net (and is what --fit measures)"),
+    ("tabs", "--tabs", ("dxf", "svg", "fit"),
+     "glues tabs on the --dxf/--svg net's cut edges (a --kit has its tabs always)"),
+    ("thickness", "--thickness", ("step",),
+     "sets the thickness of the --step panels (a --kit's is its --material's)"),
+    ("method", "--method", ("step",), "chooses how the --step panels are thickened"),
+    ("side", "--side", ("step",), "sets the side of the --step panels the material is on"),
+    ("rho_max", "--rho-max", ("step", "kit"),
+     "sets the largest fold the --step panels or the --kit creases are made for"),
+    ("allow_overlap", "--allow-overlap", ("step",), "writes a --step of touching panels"),
+    ("kerf", "--kerf", ("step", "laser"),
+     "offsets the cut outlines of --profile laser DXF and the panels of --step"),
+    ("hinge_gap", "--hinge-gap", ("step",),
+     "sets the gap at each crease of the --step panels (a --kit's is its --material's)"),
+)
+#: what each output of EXPORT_OPTION_USES is, for the refusal
+_OUTPUT_WORDS = {"dxf": "--dxf FILE", "svg": "--svg FILE", "step": "--step FILE",
+                 "kit": "--kit DIR", "fit": "--fit MM", "laser": "--dxf FILE --profile laser"}
+#: checked once the widths are (see EXPORT_OPTION_USES)
+_AFTER_WIDTHS = ("kerf", "hinge_gap")
+
+
+def _export_outputs(args):
+    """The outputs (EXPORT_OPTION_USES' words) an export command line asks for."""
+    given = {"dxf": args.dxf, "svg": args.svg, "step": args.step, "kit": args.kit,
+             "fit": args.fit is not None,
+             "laser": args.dxf and (args.profile or "plain") == "laser"}
+    return {k for k, v in given.items() if v}
+
+
 def _check_export_options(args, kerf=False):
-    """Options that would change nothing are refused (one error, nothing written): --tabs
-    before the file is read, a kerf (``kerf=True``) after its width is checked against the
-    panels (a kerf that would remove a panel is the larger mistake)."""
-    if args.tabs and not args.net:
+    """Options that would change nothing are refused (one error, nothing written): each of
+    :data:`EXPORT_OPTION_USES` before the file is read (``kerf=False``), --kerf and
+    --hinge-gap after their widths are checked against the panels (``kerf=True``)."""
+    if not kerf and args.tabs and not args.net:
         raise OrigamiError("export: --tabs needs --net (the tabs are glued on the net's cut "
                            "edges; a --kit has its tabs always)")
-    if kerf and args.kerf and not args.step and not (args.dxf and args.profile == "laser"):
-        why = (f"the {args.profile} DXF profile draws lines, not cuts" if args.dxf else
-               "SVG and --kit drawings have no kerf")
-        raise OrigamiError(f"export: --kerf {args.kerf:g} changes nothing here: the kerf "
-                           f"offsets the cut outlines of --profile laser DXF and the panels "
-                           f"of --step ({why})")
+    outputs = _export_outputs(args)
+    for attr, option, uses, what in EXPORT_OPTION_USES:
+        value = getattr(args, attr, None)
+        if (attr in _AFTER_WIDTHS) != kerf or value in (None, False, 0) or \
+                outputs.intersection(uses):
+            continue
+        shown = option if value is True else f"{option} {value:g}" if isinstance(
+            value, float) else f"{option} {value}"
+        why = ""
+        if attr == "kerf":
+            why = (f" (the {args.profile or 'plain'} DXF profile draws lines, not cuts)"
+                   if args.dxf else " (SVG and --kit drawings have no kerf)")
+        raise OrigamiError(f"export: {shown} changes nothing here: it {what}{why}; give "
+                           f"{' or '.join(_OUTPUT_WORDS[u] for u in uses)}, or leave it out")
+
+
+def _export_defaults(args):
+    """The defaults of the options EXPORT_OPTION_USES checks (None on the command line, so
+    that an option given can be told from one left out)."""
+    for attr, default in (("profile", "plain"), ("thickness", 1.0), ("method", "tapered")):
+        if getattr(args, attr) is None:
+            setattr(args, attr, default)
 
 
 def _cmd_export(args):
@@ -64,6 +123,7 @@ def _cmd_export(args):
     if not (args.dxf or args.svg or args.step or args.kit):
         raise OrigamiError("export: nothing to do (give --dxf, --svg, --step and/or --kit)")
     _check_export_options(args)
+    _export_defaults(args)
     surface = io.read(args.file, frame=args.frame)
     done = {}
     drawing = None
@@ -137,7 +197,7 @@ def _export_step(surface, args):
 
 def _export_kit(surface, args, k=1.0):
     """``export --kit DIR``: a laser-cut kit (fabrication.kit) written by io.kit."""
-    from .errors import FoldRangeError
+    from .errors import FoldRangeError, SheetFitError
     from .fabrication.kit import get_material, make_kit
     from .io.kit import write_kit
     # without --fit/--scale: a folding sheet's largest part fills the sheet; stiff panels keep
@@ -148,6 +208,9 @@ def _export_kit(surface, args, k=1.0):
         kit = make_kit(surface, args.material, args.sheet, fit_sheet=fit,
                        net=True if args.net else None, tabs=True, rho=args.rho_max,
                        materials_file=args.materials)
+    except SheetFitError as exc:            # the library's words, the command's options
+        raise SheetFitError(f"export --kit: {exc} -- give a larger --sheet or a smaller "
+                            f"--fit/--scale") from None
     except FoldRangeError as exc:
         if exc.max_fold_degrees is None:     # the hinge gaps leave nothing of a panel
             raise FoldRangeError(f"export --kit: {exc} -- a smaller --rho-max or a larger "

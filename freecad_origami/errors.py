@@ -100,3 +100,10 @@ class OverlappingSolidsError(OrigamiError):
     def __init__(self, message, pairs=()):
         super().__init__(message)
         self.pairs = list(pairs)
+
+
+class SheetFitError(OrigamiError):
+    """A part of a kit (or one panel with its tabs) does not fit on the sheet: a larger sheet
+    or a smaller scale fits it. The message says so in words; each front end names its own
+    fields (the command line ``--sheet`` and ``--fit/--scale``, the kit dialog its Sheet and
+    Scale)."""

@@ -133,7 +133,7 @@ def sheet_scale(extent, fit=None, scale=None):
     positive number."""
     from ..errors import ParameterError
     if fit is not None and scale is not None:
-        raise ParameterError("export: give --scale or --fit, not both (a scale or a sheet size)")
+        raise ParameterError("give a scale factor or a size to fit, not both")
     if scale is not None:
         k = float(scale)
     elif fit is not None:
@@ -142,8 +142,8 @@ def sheet_scale(extent, fit=None, scale=None):
     else:
         return 1.0
     if not (np.isfinite(k) and k > 0):
-        raise ParameterError(f"export: the scale factor must be a positive number (got {k:g}); "
-                             f"the sheet size must be > 0 mm")
+        raise ParameterError(f"the scale factor must be a positive number (got {k:g}): the "
+                             f"size to fit and the extent it is measured on must be > 0")
     return k
 
 
@@ -447,12 +447,12 @@ def unfold(surface, *, root=None, strict=True, angle_tol=DEFECT_ABS, closure_tol
                 f"unfold: the surface is not developable: interior vertex {w} has sector-angle "
                 f"sum {np.degrees(2 * np.pi - defects[w]):.6f}° (defect "
                 f"{np.degrees(defects[w]):.3g}°, closure error {closure:.3g}); "
-                f"use fabrication.nets.net() for a net with cuts")
+                f"it unfolds only as a net with cuts")
         w = int(cv[np.argmax(err)])
         raise NotDevelopableError(
             f"unfold: the unfolding does not close (closure error {closure:.3g} of the scale "
             f"at vertex {w}) although every vertex is developable: the surface is not a disk "
-            f"(kind {surface.kind!r}) and needs a cut; use fabrication.nets.net()")
+            f"(kind {surface.kind!r}); it unfolds only as a net with cuts")
     assign, angle = pattern_edge_data(surface)
     return CreasePattern2D(
         points2d=pts, panels=tuple(np.array(p) for p in surface.panels), edges=E.copy(),

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ... import tolerances as tol
-from ...errors import OrigamiError
+from ...errors import OrigamiError, SheetFitError
 
 __all__ = ["polygon_area", "point_in_polygon", "polygon_inside", "transform", "offset_edges",
            "convex_hull", "min_area_angle", "nest", "Placement", "perimeter", "fits_sheet"]
@@ -418,10 +418,10 @@ def nest(outlines, width, height, *, margin=5.0, spacing=2.0, names=None):
         if not opts:
             Q = transform(P, a0, (0.0, 0.0))
             w, h = sorted(np.ptp(Q, axis=0))[::-1]
-            raise OrigamiError(
+            raise SheetFitError(
                 f"part {names[i]} ({w:.1f} × {h:.1f} mm) does not fit on the {width:g} × "
-                f"{height:g} mm sheet (usable {Wu:g} × {Hu:g} inside the border): give a "
-                f"larger --sheet or a smaller --fit/--scale")
+                f"{height:g} mm sheet (usable {Wu:g} × {Hu:g} inside the border): a larger "
+                f"sheet or a smaller scale fits it")
         opts_of.append(opts)
     # largest first; parts of equal area to rounding (a panel and its mirror image) keep
     # their own order, so the layout does not depend on rounding noise in the folded model

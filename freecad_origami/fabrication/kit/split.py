@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...errors import OrigamiError
+from ...errors import OrigamiError, SheetFitError
 from .. import polygon
 from ..nets import TAB_CLEARANCE, TOUCH_REL, outline_loops, polygons_overlap
 
@@ -165,9 +165,9 @@ def split_islands(surface, n, fits, room, *, mm_per_unit=1.0):
             return
         if len(members) == 1:
             L, s = (mm_per_unit * x for x in _size(loops[0]))
-            raise OrigamiError(
+            raise SheetFitError(
                 f"panel {members[0]} ({L:.4g} × {s:.4g} mm, with its tabs) does not "
-                f"fit on the sheet even alone: give a larger --sheet or a smaller --fit/--scale")
+                f"fit on the sheet even alone: a larger sheet or a smaller scale fits it")
         mem = set(members)
         best = None
         for f in members:

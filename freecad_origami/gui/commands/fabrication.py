@@ -21,7 +21,7 @@ import os
 import FreeCAD
 import FreeCADGui
 
-from ...errors import OrigamiError, FoldRangeError
+from ...errors import OrigamiError, FoldRangeError, SheetFitError
 from ...app.feature import transaction
 from ...app.topology import is_surface_like as _is_surface_like, surface_of
 from .. import thick_viewprovider  # noqa: F401  (registers the view-provider factories)
@@ -197,6 +197,9 @@ def export_kit_object(obj, directory, material=KIT_DEFAULT_MATERIAL, sheet=KIT_D
                               net=True if net else None, fit_sheet=bool(fit_sheet),
                               scale=1.0 if fit_sheet else scale, rho=rho,
                               materials_file=materials_file or None)
+    except SheetFitError as exc:     # the library's words, the dialog's fields
+        raise SheetFitError(f"{exc} — choose a larger Sheet, or a smaller Scale or Fit "
+                            f"largest extent") from None
     except FoldRangeError as exc:
         limit = exc.max_fold_degrees
         if limit is not None:
