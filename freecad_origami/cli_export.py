@@ -174,9 +174,10 @@ def _export_step(surface, args):
     try:
         tp = thick_panels(surface, args.thickness, method=args.method, rho_max=args.rho_max,
                           hinge_gap=args.hinge_gap, kerf=args.kerf, side=args.side)
-    except FoldRangeError as exc:
-        raise FoldRangeError(f"export --step: {exc} -- {_fold_range_hint(surface, args)}",
-                             max_fold_degrees=exc.max_fold_degrees) from None
+    except FoldRangeError as exc:        # the problem, and the command's own hint
+        raise FoldRangeError(f"export --step: {exc.problem}; {_fold_range_hint(surface, args)}",
+                             max_fold_degrees=exc.max_fold_degrees,
+                             problem=exc.problem) from None
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
@@ -209,15 +210,16 @@ def _export_kit(surface, args, k=1.0):
                        net=True if args.net else None, tabs=True, rho=args.rho_max,
                        materials_file=args.materials)
     except SheetFitError as exc:            # the library's words, the command's options
-        raise SheetFitError(f"export --kit: {exc} -- give a larger --sheet or a smaller "
-                            f"--fit/--scale") from None
+        raise SheetFitError(f"export --kit: {exc.problem}: give a larger --sheet or a "
+                            f"smaller --fit/--scale", problem=exc.problem) from None
     except FoldRangeError as exc:
         if exc.max_fold_degrees is None:     # the hinge gaps leave nothing of a panel
-            raise FoldRangeError(f"export --kit: {exc} -- a smaller --rho-max or a larger "
-                                 f"--fit/--scale", max_fold_degrees=None) from None
+            raise FoldRangeError(f"export --kit: {exc.problem}: give a smaller --rho-max or "
+                                 f"a larger --fit/--scale", max_fold_degrees=None,
+                                 problem=exc.problem) from None
         if args.rho_max is not None:
             raise
-        raise FoldRangeError(f"export --kit: {exc} -- --rho-max DEG below "
+        raise FoldRangeError(f"export --kit: {exc}; --rho-max DEG below "
                              f"{exc.max_fold_degrees:g} makes every crease for that fold",
                              max_fold_degrees=exc.max_fold_degrees) from None
     kit.scale *= k          # mm per model unit of the file read
@@ -285,8 +287,8 @@ def _fold_range_hint(surface, args):
                 continue
             ok.append(f"--method {method} --side {side}")
     if ok:
-        return f"these options reach them: {'; '.join(ok)}; or give --rho-max below 180"
-    return ("no --method/--side reaches them (creases fold 180° both ways): give "
+        return f"{' or '.join(ok)} reaches it, or --rho-max below 180"
+    return ("no --method/--side reaches it (its creases fold 180° both ways): give "
             "--rho-max below 180, e.g. --rho-max 170")
 
 

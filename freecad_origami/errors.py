@@ -33,11 +33,14 @@ class FoldRangeError(InvalidSurfaceError):
 
     ``max_fold_degrees`` is the largest fold angle the part can reach, or None when
     unknown, so callers can fall back by type rather than by the message's text.
+    ``problem`` is the message without its hint of what to change (the message itself when
+    it has none), so that a front end can give its own hint in its own words instead.
     """
 
-    def __init__(self, message, max_fold_degrees=None):
+    def __init__(self, message, max_fold_degrees=None, *, problem=None):
         super().__init__(message)
         self.max_fold_degrees = max_fold_degrees
+        self.problem = message if problem is None else problem
 
 
 class _ReportName(type):
@@ -106,4 +109,8 @@ class SheetFitError(OrigamiError):
     """A part of a kit (or one panel with its tabs) does not fit on the sheet: a larger sheet
     or a smaller scale fits it. The message says so in words; each front end names its own
     fields (the command line ``--sheet`` and ``--fit/--scale``, the kit dialog its Sheet and
-    Scale)."""
+    Scale); ``problem`` is the message without its hint, for them to add theirs."""
+
+    def __init__(self, message, *, problem=None):
+        super().__init__(message)
+        self.problem = message if problem is None else problem

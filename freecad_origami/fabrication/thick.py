@@ -372,10 +372,11 @@ def _trims(surface, t, method, rho_max, frames, side):
                         if method == "tapered" else
                         "a smaller maximum fold angle, or the material of these panels on "
                         "their other side, reaches it")
+                problem = (f"foldline ({u}, {v}) folds {np.degrees(r):.6g}° to its {kind} "
+                           f"side: its bevel would need {np.degrees(beta):.6g}° from the "
+                           f"normal (inset d = t·tan β → ∞)")
                 raise FoldRangeError(
-                    f"foldline ({u}, {v}) folds {np.degrees(r):.6g}° to its {kind} side: "
-                    f"its bevel would need {np.degrees(beta):.6g}° from the normal "
-                    f"(inset d = t·tan β → ∞); {hint}",
+                    f"{problem}; {hint}", problem=problem,
                     # β = ρ/2 (material on both panels) or ρ − 90° (on one): 90° at ρ = 180°
                     max_fold_degrees=180.0)
             bevel[h, s] = beta

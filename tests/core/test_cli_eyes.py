@@ -132,6 +132,8 @@ def test_sheet_fit_errors_have_a_type_and_each_front_end_its_words(tmp_path, cap
     line = _one_error(rc, err)
     assert line.startswith("error: export --kit: ") and "does not fit" in line, line
     assert "--sheet" in line and "--fit/--scale" in line, line
+    assert "a larger sheet or a smaller scale" not in line, line    # one wording
+    assert ei.value.problem in line and "--" not in ei.value.problem
     assert not (tmp_path / "kit").exists()
 
 
@@ -142,6 +144,26 @@ def test_sheet_scale_words_are_the_librarys_own():
         with pytest.raises(ParameterError) as ei:
             sheet_scale(0.0 if "scale" not in kw else 1.0, **kw)
         assert "--" not in str(ei.value) and "export" not in str(ei.value), str(ei.value)
+
+
+# ------------------------------------------------ 3. one wording in the STEP refusal
+def test_step_fold_range_refusal_has_one_wording(miura, tmp_path, capsys):
+    """A flat Miura's creases fold 180° both ways: the refusal was the library's hint in
+    words ("the offset method … or a smaller maximum fold angle reaches it") beside the
+    command's ("-- no --method/--side reaches them … give --rho-max below 180"), the two
+    contradicting each other. Now the problem and the command's own hint."""
+    from freecad_origami.errors import FoldRangeError
+    from freecad_origami.fabrication.thick import thick_panels
+    with pytest.raises(FoldRangeError) as ei:
+        thick_panels(io.read(miura), 1.0)
+    assert "maximum fold angle" in str(ei.value) and "maximum" not in ei.value.problem
+    out = tmp_path / "m.step"
+    rc, stdout, err = _main(["export", miura, "--step", out], capsys)
+    line = _one_error(rc, err)
+    assert line.startswith(f"error: export --step: {ei.value.problem}; "), line
+    assert "no --method/--side reaches it" in line and "--rho-max below 180" in line, line
+    assert "maximum fold angle" not in line and "offset method" not in line, line
+    assert not out.exists()
 
 
 # ------------------------------------------------ 4. folding back to flat reaches its target

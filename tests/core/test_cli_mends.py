@@ -88,8 +88,11 @@ def test_fold_range_cli_error_keeps_the_option_names(tmp_path, capsys):
     assert rc == 2 and not (tmp_path / "p.step").exists()
     lines = [ln for ln in err.splitlines() if ln.strip()]
     assert len(lines) == 1 and lines[0].startswith("error: export --step: "), err
-    assert "the offset method" in lines[0] and "--method offset" in lines[0], err
+    assert "--method offset" in lines[0] and "--rho-max below 180" in lines[0], err
     assert "rho_max" not in lines[0] and "method='" not in lines[0], err
+    # one wording (session 7): the command's hint only, not the library's words beside it
+    assert "the offset method" not in lines[0] and "maximum fold angle" not in lines[0], err
+    assert " -- " not in lines[0], err
 
 
 # ------------------------------------------- convert says when it rewrites M/V letters

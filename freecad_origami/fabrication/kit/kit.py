@@ -416,10 +416,10 @@ def _panel_parts(surface, m, k, rho, frames):
             float(np.dot(np.roll(Q, -1, axis=0)[i] - Q[i], np.roll(P, -1, axis=0)[i] - P[i])) > 0
             for i in range(len(P))) if len(Q) == len(P) else polygon_area(Q) > 0
         if not ok:
-            raise FoldRangeError(
-                f"panel {f}: hinge gaps of up to {max(gaps[f]):.3g} mm per side leave nothing "
-                f"of it ({m.label}, {m.thickness:g} mm): fold less far or make the panels "
-                f"larger", max_fold_degrees=None)
+            problem = (f"panel {f}: hinge gaps of up to {max(gaps[f]):.3g} mm per side leave "
+                       f"nothing of it ({m.label}, {m.thickness:g} mm)")
+            raise FoldRangeError(f"{problem}: fold less far or make the panels larger",
+                                 max_fold_degrees=None, problem=problem)
         face = "" if m.panel_rule == "tapered" else ("back" if sigma[f] > 0 else "front")
         parts.append(KitPart(f, f"P{f}", [f], [Q], [], [], [], {f: Q}, hinge_face=face,
                              gaps=list(map(float, gaps[f]))))

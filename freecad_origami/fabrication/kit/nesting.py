@@ -418,10 +418,11 @@ def nest(outlines, width, height, *, margin=5.0, spacing=2.0, names=None):
         if not opts:
             Q = transform(P, a0, (0.0, 0.0))
             w, h = sorted(np.ptp(Q, axis=0))[::-1]
-            raise SheetFitError(
-                f"part {names[i]} ({w:.1f} × {h:.1f} mm) does not fit on the {width:g} × "
-                f"{height:g} mm sheet (usable {Wu:g} × {Hu:g} inside the border): a larger "
-                f"sheet or a smaller scale fits it")
+            problem = (f"part {names[i]} ({w:.1f} × {h:.1f} mm) does not fit on the "
+                       f"{width:g} × {height:g} mm sheet (usable {Wu:g} × {Hu:g} inside the "
+                       f"border)")
+            raise SheetFitError(f"{problem}: a larger sheet or a smaller scale fits it",
+                                problem=problem)
         opts_of.append(opts)
     # largest first; parts of equal area to rounding (a panel and its mirror image) keep
     # their own order, so the layout does not depend on rounding noise in the folded model

@@ -165,9 +165,10 @@ def split_islands(surface, n, fits, room, *, mm_per_unit=1.0):
             return
         if len(members) == 1:
             L, s = (mm_per_unit * x for x in _size(loops[0]))
-            raise SheetFitError(
-                f"panel {members[0]} ({L:.4g} × {s:.4g} mm, with its tabs) does not "
-                f"fit on the sheet even alone: a larger sheet or a smaller scale fits it")
+            problem = (f"panel {members[0]} ({L:.4g} × {s:.4g} mm, with its tabs) does not "
+                       f"fit on the sheet even alone")
+            raise SheetFitError(f"{problem}: a larger sheet or a smaller scale fits it",
+                                problem=problem)
         mem = set(members)
         best = None
         for f in members:

@@ -198,8 +198,8 @@ def export_kit_object(obj, directory, material=KIT_DEFAULT_MATERIAL, sheet=KIT_D
                               scale=1.0 if fit_sheet else scale, rho=rho,
                               materials_file=materials_file or None)
     except SheetFitError as exc:     # the library's words, the dialog's fields
-        raise SheetFitError(f"{exc} — choose a larger Sheet, or a smaller Scale or Fit "
-                            f"largest extent") from None
+        raise SheetFitError(f"{exc.problem}: choose a larger Sheet, or a smaller Scale or "
+                            f"Fit largest extent", problem=exc.problem) from None
     except FoldRangeError as exc:
         limit = exc.max_fold_degrees
         if limit is not None:
