@@ -251,7 +251,10 @@ def _validate_kit_args(args):
             raise OrigamiError("--material, --sheet and --materials need --kit DIR")
         return
     args.material = args.material or "cardstock"
-    args.sheet = parse_sheet(args.sheet or "600x400")
+    try:
+        args.sheet = parse_sheet(args.sheet or "600x400")
+    except OrigamiError as exc:         # the library's words, the command's option
+        raise OrigamiError(f"--sheet: {exc}") from None
     get_material(args.material, args.materials)
     out = os.path.abspath(args.kit)
     if os.path.exists(out) and not os.path.isdir(out):

@@ -258,3 +258,14 @@ def test_fold_shows_warnings_the_result_does_not_carry(monkeypatch, tmp_path, ca
     assert rc == 0, err
     assert err.splitlines() == ["warning: news from inside the simulation"], err
     assert stdout.count("the result's own note") == 1, stdout
+
+
+def test_sheet_size_errors_name_the_option_only_at_the_command_line(miura, tmp_path, capsys):
+    """parse_sheet is also the kit dialog's (ORIGAMI_KIT_SHEET): it said "--sheet '3x'"."""
+    from freecad_origami.errors import OrigamiError
+    from freecad_origami.fabrication.kit import parse_sheet
+    with pytest.raises(OrigamiError) as ei:
+        parse_sheet("3x")
+    assert "--" not in str(ei.value) and "sheet size '3x'" in str(ei.value)
+    rc, out, err = _main(["export", miura, "--kit", tmp_path / "k", "--sheet", "3x"], capsys)
+    assert _one_error(rc, err).startswith("error: --sheet: sheet size '3x': "), err

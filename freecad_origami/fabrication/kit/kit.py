@@ -67,11 +67,12 @@ def parse_sheet(text):
     try:
         w, h = (float(p) for p in parts)
     except (TypeError, ValueError):
-        raise OrigamiError(f"--sheet {text!r}: expected WIDTHxHEIGHT in mm, e.g. 600x400") \
+        raise OrigamiError(f"sheet size {text!r}: expected WIDTHxHEIGHT in mm, e.g. "
+                           f"600x400") \
             from None
     for v in (w, h):
         if not (math.isfinite(v) and 0 < v <= MAX_SHEET):
-            raise OrigamiError(f"--sheet {text!r}: each side must be a number in (0, "
+            raise OrigamiError(f"sheet size {text!r}: each side must be a number in (0, "
                                f"{MAX_SHEET:g}] mm")
     return w, h
 
