@@ -134,7 +134,9 @@ def test_max_seconds_gives_up_naming_the_step():
 def test_cli_max_seconds(tmp_path):
     src = tmp_path / "grid.fold"
     io.write(G.quad_grid(4, 4, jitter=0.2, seed=1), src)
-    p = run("analyze", src, "--max-seconds", "0", check=False)
+    # a limit that runs out at once (0 itself is refused as bad input, like a negative
+    # time: tests/core/test_cli_eyes.py)
+    p = run("analyze", src, "--max-seconds", "1e-9", check=False)
     # the time limit decided nothing: 'undetermined' (exit 3), not bad input (exit 2)
     assert p.returncode == 3
     lines = [ln for ln in p.stderr.splitlines() if ln.strip()]
