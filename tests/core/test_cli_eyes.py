@@ -106,12 +106,10 @@ def test_not_developable_export_names_net_not_the_python_function(tmp_path, caps
 
 
 def _square(tmp_path):
+    """A unit square of two triangles (one crease, flat)."""
+    from freecad_origami.core.surface import Surface
     p = tmp_path / "sq.fold"
-    p.write_text(json.dumps({"vertices_coords": [[0, 0], [1, 0], [1, 1], [0, 1]],
-                             "faces_vertices": [[0, 1, 2], [0, 2, 3]],
-                             "edges_vertices": [[0, 1], [1, 2], [2, 3], [3, 0], [0, 2]],
-                             "edges_assignment": ["B", "B", "B", "B", "V"],
-                             "edges_foldAngle": [0, 0, 0, 0, 90]}))
+    io.write(Surface([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], [[0, 1, 2], [0, 2, 3]]), p)
     return p
 
 
