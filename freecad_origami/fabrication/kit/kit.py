@@ -67,11 +67,12 @@ def parse_sheet(text):
     try:
         w, h = (float(p) for p in parts)
     except (TypeError, ValueError):
-        raise OrigamiError(f"--sheet {text!r}: expected WIDTHxHEIGHT in mm, e.g. 600x400") \
+        raise OrigamiError(f"sheet size {text!r}: expected WIDTHxHEIGHT in mm, e.g. "
+                           f"600x400") \
             from None
     for v in (w, h):
         if not (math.isfinite(v) and 0 < v <= MAX_SHEET):
-            raise OrigamiError(f"--sheet {text!r}: each side must be a number in (0, "
+            raise OrigamiError(f"sheet size {text!r}: each side must be a number in (0, "
                                f"{MAX_SHEET:g}] mm")
     return w, h
 
@@ -416,10 +417,10 @@ def _panel_parts(surface, m, k, rho, frames):
             float(np.dot(np.roll(Q, -1, axis=0)[i] - Q[i], np.roll(P, -1, axis=0)[i] - P[i])) > 0
             for i in range(len(P))) if len(Q) == len(P) else polygon_area(Q) > 0
         if not ok:
-            raise FoldRangeError(
-                f"panel {f}: hinge gaps of up to {max(gaps[f]):.3g} mm per side leave nothing "
-                f"of it ({m.label}, {m.thickness:g} mm): fold less far or make the panels "
-                f"larger", max_fold_degrees=None)
+            problem = (f"panel {f}: hinge gaps of up to {max(gaps[f]):.3g} mm per side leave "
+                       f"nothing of it ({m.label}, {m.thickness:g} mm)")
+            raise FoldRangeError(f"{problem}: fold less far or make the panels larger",
+                                 max_fold_degrees=None, problem=problem)
         face = "" if m.panel_rule == "tapered" else ("back" if sigma[f] > 0 else "front")
         parts.append(KitPart(f, f"P{f}", [f], [Q], [], [], [], {f: Q}, hinge_face=face,
                              gaps=list(map(float, gaps[f]))))
