@@ -232,17 +232,13 @@ def _check_export_values(surface, args):
     dashes than :data:`MAX_DASHES`, is refused before anything is cut or written."""
     import numpy as np
     if args.kerf or args.hinge_gap:
-        X = surface.vertices
-        areas = surface.panel_areas
-        perim = np.array([np.linalg.norm(X[np.roll(p, -1)] - X[p], axis=1).sum()
-                          for p in surface.panels])
-        width = 4.0 * areas / perim            # twice the inradius of a tangential polygon
-        i = int(np.argmin(width))
+        from .fabrication.thick import narrowest_panel
+        i, width = narrowest_panel(surface)
         for name, value in (("--kerf", args.kerf), ("--hinge-gap", args.hinge_gap)):
-            if value and value >= width[i]:
+            if value and value >= width:
                 raise OrigamiError(
                     f"export: {name} {value:g} mm is not smaller than the narrowest panel "
-                    f"(panel {i}, about {width[i]:.3g} mm across): the cut would remove it")
+                    f"(panel {i}, about {width:.3g} mm across): the cut would remove it")
     if args.dxf and args.profile == "laser":
         import inspect
         from .io.dxf import write_crease_dxf

@@ -56,6 +56,7 @@ import numpy as np
 import FreeCAD
 
 from ..errors import InvalidSurfaceError, OrigamiError, SolverError
+from ..core.recipes import recipe_options
 from ..core.surface import Surface
 from .. import tolerances as tol
 from .feature import Domain, Feature, Prop, output_prop, vec, READ_ONLY, HIDDEN
@@ -316,6 +317,12 @@ def make_design_object(doc, base=None, surface=None, name="Design", label=None):
         write_topology(obj, surface)
         _record_signature(obj, surface)
         obj.FlatSecondOrder = bool(surface.is_flat and len(surface.interior_vertices))
+        # the constraints the CLI's ``design --from`` chooses for this surface (one rule,
+        # core.recipes.recipe_options): a flat crease pattern stays developable and
+        # flat-foldable (Kawasaki) while it is solved and dragged
+        opts = recipe_options(surface)
+        obj.Developability = opts.get("developable") == "all"
+        obj.FlatFoldability = opts.get("flat_foldable") == "all"
     return obj
 
 

@@ -285,8 +285,11 @@ STATUS_MAX = 2000
 # is not FreeCAD formatting this error: a real bug anywhere afterwards keeps its traceback.
 _NO_LIMIT = object()
 _quiet = []  # [(old limit, old profile hook)] while a quiet error is on its way out
-#: the code that formats the error (its calls keep the limit at 0)
+#: the code that formats the error (its calls keep the limit at 0): the traceback module, and
+#: the import that fetches it, which in the GUI goes through PySide's ``__import__`` hook
+#: (shibokensupport, 0.20.2 and 1.0) -- without these the GUI printed the traceback
 _FORMATTING = ("traceback.py", "linecache.py", "errors.py")
+_FORMATTING_IN = ("shibokensupport", "<frozen importlib")
 
 
 def quiet_traceback():
@@ -311,7 +314,10 @@ def restore_tracebacks():
 
 
 def _until_next_call(frame, event, arg):
-    if event == "call" and not frame.f_code.co_filename.endswith(_FORMATTING):
+    if event != "call":
+        return
+    name = frame.f_code.co_filename
+    if not (name.endswith(_FORMATTING) or any(part in name for part in _FORMATTING_IN)):
         restore_tracebacks()
 
 

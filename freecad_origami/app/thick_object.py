@@ -121,6 +121,19 @@ class OrigamiThickPanels(Feature):
     def _compute(self, obj):
         return build(obj)
 
+    @classmethod
+    def checks(cls):
+        """The domains, then a HingeGap or Kerf that would cut away the narrowest panel is
+        refused when typed (:func:`cut_problem`), naming the largest value it allows."""
+        cached = cls.__dict__.get("_checks")
+        if cached is None:
+            cached = super().checks()
+            for name in ("HingeGap", "Kerf"):
+                in_domain = cached[name]
+                cached[name] = (lambda obj, n=name, d=in_domain: d(obj) or cut_problem(obj, n))
+            cls._checks = cached
+        return cached
+
     def _write(self, obj, result):
         shape, summary, placement = result
         if placement is not None and not _same_placement(obj.Placement, placement):
@@ -175,6 +188,31 @@ def parameters(obj):
                    kerf=kerf, side=side)
 
 
+def cut_problem(obj, name="HingeGap", surface=None):
+    """The refusal of a ``HingeGap`` plus ``Kerf`` at least as wide as the narrowest panel of
+    the source (:func:`~freecad_origami.fabrication.thick.narrowest_panel`, the rule of the
+    CLI's ``export --hinge-gap``): it names ``name`` (HingeGap or Kerf), the value and the
+    largest value these panels allow; None when the cuts leave material (or the source
+    cannot be read: the recompute says why)."""
+    from ..fabrication.thick import narrowest_panel
+    gap, kerf = float(obj.HingeGap.Value), float(obj.Kerf.Value)
+    if not (gap > 0 or kerf > 0):
+        return None
+    if surface is None:
+        try:
+            surface = source_surface(obj)
+        except OrigamiError:
+            return None
+    i, width = narrowest_panel(surface)
+    if gap + kerf < width:
+        return None
+    other, value = ("Kerf", kerf) if name == "HingeGap" else ("HingeGap", gap)
+    own = gap if name == "HingeGap" else kerf
+    less = f" less {other} {value:g} mm" if value > 0 else ""
+    return (f"{name} must be below {max(width - value, 0.0):.3g} mm (the narrowest panel, "
+            f"panel {i}, is about {width:.3g} mm across{less}), got {own:g} mm")
+
+
 def thick_panels_of(obj, surface=None):
     """The numpy :class:`~freecad_origami.fabrication.thick.ThickPanels` of ``obj`` (from its
     source in the source's current state, or from ``surface``)."""
@@ -182,6 +220,9 @@ def thick_panels_of(obj, surface=None):
     if surface is None:
         surface = source_surface(obj)
     t, kw = parameters(obj)
+    msg = cut_problem(obj, "HingeGap" if kw["hinge_gap"] > 0 else "Kerf", surface)
+    if msg:         # one line naming the property, not every panel's empty solid
+        raise OrigamiError(f"{_where(obj)}: {msg}")
     try:
         return thick_panels(surface, t, **kw)
     except OrigamiError as exc:

@@ -192,6 +192,20 @@ DEFAULT_GAP_REL = 0.05
 MAX_NAMED_PANELS = 5
 
 
+def narrowest_panel(surface):
+    """``(panel index, width)`` of the narrowest panel of ``surface``: width = 4·area /
+    perimeter, twice the inradius of a tangential polygon. A kerf plus hinge gap as wide as
+    that pulls its sides together until nothing is left: the CLI (``export --kerf /
+    --hinge-gap``) and the thick-panels object (``Kerf`` / ``HingeGap``) refuse such values
+    before cutting, with this width in the message."""
+    X = surface.vertices
+    perim = np.array([np.linalg.norm(X[np.roll(p, -1)] - X[p], axis=1).sum()
+                      for p in surface.panels])
+    width = 4.0 * np.asarray(surface.panel_areas, dtype=float) / perim
+    i = int(np.argmin(width))
+    return i, float(width[i])
+
+
 def thick_panels(surface, thickness, *, method="tapered", rho_max=None, frames=None,
                  hinge_gap=0.0, kerf=0.0, side=None):
     """Thick-panel solids for ``surface`` (its current, possibly folded, state).
