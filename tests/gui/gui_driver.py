@@ -3,7 +3,7 @@
 FreeCAD executes this file once its main window is up. It runs the unittest names in
 ORIGAMI_GUI_TESTS (default ``test_gui test_design_gui test_fabrication_gui test_api_gui
 test_workflow_gui test_kit_gui test_pattern_gui test_fit_gui test_user_session_gui
-test_refusal_gui``) under a window manager (openbox) it starts on the display, prints the
+test_refusal_gui test_first_user_gui``) under a window manager (openbox) it starts on the display, prints the
 usual unittest report to stdout, closes every document (an unsaved one would block the exit
 on a dialog) and leaves with ``os._exit(0)`` on success, 1 on failure, 2 if the tests could not even be loaded.
 """
@@ -52,7 +52,7 @@ def _main():
         names = os.environ.get("ORIGAMI_GUI_TESTS",
                                "test_gui test_design_gui test_fabrication_gui test_api_gui "
                                "test_workflow_gui test_kit_gui test_pattern_gui test_fit_gui "
-                               "test_user_session_gui test_refusal_gui").split()
+                               "test_user_session_gui test_refusal_gui test_first_user_gui").split()
         suite = unittest.defaultTestLoader.loadTestsFromNames(names)
         result = unittest.TextTestRunner(stream=out, verbosity=2).run(suite)
         code = 0 if result.wasSuccessful() and result.testsRun > 0 else 1

@@ -65,6 +65,19 @@ def hide(obj):
         vobj.Visibility = False
 
 
+def select(objs):
+    """Leave ``objs`` (one object or several) selected, and nothing else: what a command
+    made is what the user works on next (the commands that need a selection, such as Solve,
+    are then active at once)."""
+    if not FreeCAD.GuiUp:
+        return
+    objs = [objs] if not isinstance(objs, (list, tuple)) else objs
+    FreeCADGui.Selection.clearSelection()
+    for o in objs:
+        if o is not None:
+            FreeCADGui.Selection.addSelection(o)
+
+
 def selected_with_type(types):
     """The selected objects whose proxy ``Type`` is one of ``types``."""
     return [o for o in FreeCADGui.Selection.getSelection()

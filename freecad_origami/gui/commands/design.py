@@ -125,6 +125,7 @@ def _add_surface(doc, build, title, source_file=""):
     surface = build()  # errors here leave the document untouched
     with transaction(doc, title):
         obj = make_surface_object(doc, surface, source_file=source_file)
+    base.select(obj)
     base.fit_view(doc, isometric=new_doc)
     return obj
 
@@ -211,10 +212,8 @@ def solve_selected():
         else:
             out.append(make_and_solve(o))
     _fit()
-    if FreeCAD.GuiUp and out:  # the new (or re-solved) designs are what the user works on
-        FreeCADGui.Selection.clearSelection()
-        for o in out:
-            FreeCADGui.Selection.addSelection(o)
+    if out:  # the new (or re-solved) designs are what the user works on
+        base.select(out)
     return out
 
 

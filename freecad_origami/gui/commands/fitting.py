@@ -51,9 +51,7 @@ def fit_selected(selection=None):
         raise OrigamiError(f"select {missing} (Ctrl+click the face in the 3D view)")
     with transaction(design.Document, f"Fit {design.Label} to {face[0].Label} {face[1]}"):
         fit = api.fit_to_face(design, face)
-    if FreeCAD.GuiUp:
-        FreeCADGui.Selection.clearSelection()
-        FreeCADGui.Selection.addSelection(fit)
+    base.select(fit)
     base.fit_view(design.Document)
     return fit
 

@@ -26,9 +26,8 @@ def add_pattern(kind, doc=None, **parameters):
     from ...app import api
     doc = doc or FreeCAD.ActiveDocument or FreeCAD.newDocument("Origami")
     obj = api.make_pattern(doc, kind, **parameters)
+    base.select(obj)
     if FreeCAD.GuiUp:
-        FreeCADGui.Selection.clearSelection()
-        FreeCADGui.Selection.addSelection(obj)
         view = getattr(FreeCADGui.ActiveDocument, "ActiveView", None)
         if view is not None and hasattr(view, "fitAll"):
             view.fitAll()

@@ -42,8 +42,7 @@ class ImportShapeCommand(_Command):
         sel = _selected_shapes()
         if not sel:
             raise OrigamiError("select a Mesh or Part object")
-        for o in sel:
-            import_object(o)
+        base.select([import_object(o) for o in sel])
 
 
 def _fold_state_hint(obj):
@@ -74,15 +73,18 @@ class FoldStateCommand(_Command):
 
     def run(self):
         from ...app.api import make_fold_state
+        made = []
         for o in base.selected_with_type(self.SOURCES):
             try:
                 with transaction(o.Document, f"Fold state of {o.Label}"):
-                    make_fold_state(o)  # hides its source: the state replaces it on screen
+                    # hides its source: the state replaces it on screen
+                    made.append(make_fold_state(o))
             except FoldingSimulationError as exc:
                 hint = _fold_state_hint(o)
                 if not hint:
                     raise
                 raise FoldingSimulationError(f"{exc}.\n{hint}") from exc
+        base.select(made)
 
 
 class ReciprocalFigureCommand(_Command):
@@ -100,9 +102,11 @@ class ReciprocalFigureCommand(_Command):
 
     def run(self):
         from ...app.api import make_reciprocal_figure
+        made = []
         for o in base.selected_with_type(self.SOURCES):
             with transaction(o.Document, f"Reciprocal figure of {o.Label}"):
-                make_reciprocal_figure(o)
+                made.append(make_reciprocal_figure(o))
+        base.select(made)
 
 
 COMMAND_CLASSES = (ImportShapeCommand, FoldStateCommand, ReciprocalFigureCommand)
