@@ -281,7 +281,9 @@ class TestThickPanelsObject(_DocCase):
         obj = to.make_thick_panels(self.doc, src, thickness=2.0, rho_max=120, hinge_gap=0.0)
         # values the property itself refuses: put back at once, one line, no recompute
         for prop, value, message in (("Thickness", 0.0, "Thickness must be > 0 mm"),
-                                     ("RhoMax", 200.0, "RhoMax must be in [0°, 180°)")):
+                                     ("RhoMax", 200.0, "RhoMax must be in [0°, 180°)"),
+                                     # a kerf wider than the narrowest panel would cut it away
+                                     ("Kerf", 50.0, "Kerf must be below")):
             good = getattr(obj, prop).Value
             setattr(obj, prop, value)
             self.assertAlmostEqual(getattr(obj, prop).Value, good, msg=prop)
@@ -290,7 +292,6 @@ class TestThickPanelsObject(_DocCase):
             to.build(obj)  # still builds
         cases = [
             ("RhoMax", 0.0, "set RhoMax below 180 deg"),  # Miura targets are ±180°
-            ("Kerf", 50.0, "no material left"),
         ]
         for prop, value, message in cases:
             good = getattr(obj, prop)

@@ -95,6 +95,18 @@ class TestRefusedValues(unittest.TestCase):
         self.assertEqual(self.thick.Kerf.Value, 0.0)
         self.assertTrue(self.thick.isValid(), self.thick.State)
 
+    def test_4_hinge_gap_wider_than_a_panel_refused_once(self):
+        """HingeGap 500 mm on sub-millimetre panels: one line naming HingeGap and the largest
+        gap these panels allow, not a failed recompute listing every empty panel."""
+        gap = self.thick.HingeGap.Value
+        lines = self._type_into(self.thick, "HingeGap", "500")
+        self.assertEqual(len(lines), 1, lines)
+        self.assertIn("HingeGap must be below 0.866 mm (the narrowest panel", lines[0])
+        self.assertIn("got 500 mm", lines[0])
+        self.assertAlmostEqual(self.thick.HingeGap.Value, gap)
+        self.doc.recompute()
+        self.assertTrue(self.thick.isValid(), self.thick.State)
+
 
 if __name__ == "__main__":
     unittest.main()
