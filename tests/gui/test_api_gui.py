@@ -89,6 +89,11 @@ class TestApiCommands(unittest.TestCase):
         figs = _origami(self.doc, "OrigamiReciprocalFigure")
         self.assertEqual(len(figs), 1)
         self.assertEqual(len(figs[0].Shape.Edges), len(design.Weights))
+        # the command leaves what it made selected; the fold state is of the design
+        self.assertEqual([o.Name for o in FreeCADGui.Selection.getSelection()],
+                         [figs[0].Name])
+        FreeCADGui.Selection.clearSelection()
+        FreeCADGui.Selection.addSelection(design)
         FreeCADGui.runCommand("Origami_FoldState")
         _settle()
         states = _origami(self.doc, "OrigamiFoldState")
