@@ -311,7 +311,10 @@ def thick_panels(surface, thickness, *, method="tapered", rho_max=None, frames=N
                 sols.append(polyhedron_from_halfspaces(np.asarray(Nl), np.asarray(cl),
                                                        name=name, scale=surface.scale))
             except OrigamiError as exc:
-                failed.append(f"panel {f}: no material left (thickness {t[f]:.6g}, largest "
+                # the whole slab (top + bottom): the per-side t of a tapered slab read
+                # as half the Thickness the FreeCAD object shows
+                failed.append(f"panel {f}: no material left (slab {top[f] + bot[f]:.6g} "
+                              f"thick, largest "
                               f"inset {inset[hs].max():.6g}, kerf {kerf}, hinge gap "
                               f"{hinge_gap}): {exc}")
                 break
