@@ -12,6 +12,9 @@ users, not only for the command line):
 
 * :func:`apply_default` — called once when the linear-algebra module
   (:mod:`freecad_origami.core.sparse_spd`) is first imported: one thread from then on;
+  :func:`cover_new_libraries` extends it to a library loaded later (CHOLMOD through cvxopt:
+  the PyPI wheel's own serial OpenBLAS, and the OpenMP runtime Debian's CHOLMOD links, whose
+  two threads would otherwise spin beside the sparse factorisation);
 * :func:`single` — sparse phases and small dense solves: one thread;
 * :func:`dense` — one large dense LAPACK call (order ≥ :data:`DENSE_PARALLEL_MIN`): the cores
   that are idle now (cores minus the 1-minute load average, at least one).
@@ -28,7 +31,7 @@ import contextlib
 import os
 
 __all__ = ["single", "dense", "limit", "idle_cores", "policy_active", "apply_default",
-           "DENSE_PARALLEL_MIN"]
+           "cover_new_libraries", "DENSE_PARALLEL_MIN"]
 
 #: below this order a dense factorisation or SVD runs in one thread (measured on the 2-core
 #: machine: a 300 × 300 solve took 0.3–0.6 s with two threads beside a busy process, 6 ms with
@@ -130,4 +133,22 @@ def apply_default():
     except Exception:            # pragma: no cover
         return False
     _current = 1
+    return True
+
+
+def cover_new_libraries():
+    """Extend the default (one thread) to the BLAS and OpenMP thread pools of libraries loaded
+    after :func:`apply_default` (a threadpoolctl controller sees only the libraries loaded
+    when it was made). A no-op when the policy is off or the default was not applied. The
+    context managers keep acting on the libraries of the first controller: numpy's and SciPy's
+    BLAS, the ones the large dense calls use. Returns whether a limit was set."""
+    if _current is None or not policy_active():
+        return False
+    try:
+        import threadpoolctl
+        ctl = threadpoolctl.ThreadpoolController()
+        ctl.select(user_api="blas").limit(limits=1)
+        ctl.select(user_api="openmp").limit(limits=1)
+    except Exception:            # pragma: no cover - a library that refuses: leave it alone
+        return False
     return True

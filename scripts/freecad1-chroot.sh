@@ -19,7 +19,7 @@ HERE="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 DIR="${ORIGAMI_TRIXIE_ROOT:-/var/cache/freecad-origami/trixie}"
 SUITE=trixie
 # what the app and GUI tiers need inside (the GUI tier: Xvfb, xdotool and a window manager)
-PKGS=(freecad python3-numpy python3-scipy python3-ezdxf python3-threadpoolctl python3-pytest xvfb xauth imagemagick
+PKGS=(freecad python3-numpy python3-scipy python3-ezdxf python3-threadpoolctl python3-pytest python3-cvxopt xvfb xauth imagemagick
       xdotool openbox x11-utils procps)
 STAMP_TEXT="origami-trixie v1: ${PKGS[*]}"
 

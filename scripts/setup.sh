@@ -10,6 +10,7 @@ cd "$(dirname "$0")/.."
 ROOT=$(pwd)
 
 APT_PKGS=(freecad xvfb xauth imagemagick python3-numpy python3-scipy python3-ezdxf python3-threadpoolctl python3-pytest
+          python3-cvxopt
           python3-venv python3-pip openbox xdotool wmctrl x11-utils)
 missing=()
 for p in "${APT_PKGS[@]}"; do
@@ -32,11 +33,11 @@ if [ ! -x .venv/bin/python ] || ! .venv/bin/python -c "import sys" 2>/dev/null; 
   "$PY" -m venv .venv
 fi
 if [ ! -f "$STAMP" ] || [ pyproject.toml -nt "$STAMP" ] || \
-   ! .venv/bin/python -c "import numpy, scipy, ezdxf, threadpoolctl, pytest, matplotlib, PIL, freecad_origami" 2>/dev/null; then
+   ! .venv/bin/python -c "import numpy, scipy, ezdxf, threadpoolctl, cvxopt.cholmod, pytest, matplotlib, PIL, freecad_origami" 2>/dev/null; then
   echo "setup: installing Python dependencies into .venv"
   mkdir -p test-output
   if ! { .venv/bin/python -m pip install -q --upgrade pip && \
-         .venv/bin/python -m pip install -q -e ".[test,step,render]"; } > test-output/pip.log 2>&1; then
+         .venv/bin/python -m pip install -q -e ".[test,step,render,cholmod]"; } > test-output/pip.log 2>&1; then
     cat test-output/pip.log; echo "setup: pip install failed"; exit 1
   fi
   touch "$STAMP"

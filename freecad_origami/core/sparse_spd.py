@@ -33,10 +33,27 @@ Orderings depend only on the sparsity pattern. :func:`ordering` caches them by a
 pattern, so the repeated factorisations of a Newton, LM or continuation loop (same pattern, new
 values) order once; any permutation is valid for an SPD matrix, so a stale or foreign ordering
 could only cost fill, never correctness.
+
+Back ends (:func:`backend`)
+---------------------------
+Where the factor uses the project's ordering (the nested-dissection path: ``perm`` given,
+order ≥ :data:`ND_MIN`, or ``small_ordering="ND"`` — the drag step's K, the folding
+corrector's normal equations, the large LM and eigensolver matrices), :class:`SPDFactor`
+uses CHOLMOD's supernodal LLᵀ (SuiteSparse, through ``cvxopt.cholmod``) when cvxopt is
+installed, with the same ordering handed over (``symbolic(A, p)``, CHOLMOD told to try no
+other ordering); its supernodal kernels run dense BLAS on the separators' blocks where
+SuperLU runs its LU kernels on the LDLᵀ. SuperLU stays the back end without cvxopt, the
+reference of the tests, and the judge of a matrix CHOLMOD finds not positive definite (an
+exactly singular SPSD matrix then raises SuperLU's ``RuntimeError`` as before). The small
+MMD/COLAMD path and the dense path keep SuperLU and LAPACK: measured, CHOLMOD does not win
+there (see docs/method.md, "Linear algebra"). ``ORIGAMI_SPD_BACKEND=superlu|cholmod|auto``
+(read once; :func:`use_backend` changes it in a block) chooses.
 """
 from __future__ import annotations
 
+import contextlib
 import hashlib
+import os
 from collections import OrderedDict
 
 import numpy as np
@@ -46,13 +63,14 @@ import scipy.sparse.linalg as spla
 from scipy.sparse import csgraph
 
 from .. import threads
+from ..errors import ParameterError
 
 # the package's thread policy (freecad_origami.threads): one BLAS thread by default, now that
 # numpy's and SciPy's BLAS are both loaded; large dense factorisations widen it locally
 threads.apply_default()
 
 __all__ = ["nested_dissection", "ordering", "SPDFactor", "spd_solve_operator",
-           "small_singular"]
+           "small_singular", "backend", "use_backend", "BACKENDS", "BACKEND_ENV"]
 
 #: below this order SuperLU orders (``small_ordering``): measured on the solvers' matrices, its
 #: minimum-degree orderings are then as good and cheaper than a Python-level dissection (e.g.
@@ -75,6 +93,12 @@ DENSE_MAX = 1000
 #: 15.4 ms, and a faster factorisation too (0.80 s against 1.21 s). The LM and eigensolver
 #: matrices, factorised about as often as they are solved with, keep the rule of ND_MIN.
 SOLVE_ORDERING = "ND"
+
+#: with CHOLMOD (:func:`backend`) a sparse matrix from this order on is factorised by CHOLMOD
+#: (its AMD ordering) instead of densely. Measured on K of the folded Miura (CPU, Debian's
+#: Python, load ≈ 14): order 274, LAPACK 1.7–2.8 ms against CHOLMOD 2.6–3.3 ms; order 422,
+#: 3.7–5.7 against 3.6–4.3 ms; order 932, 44–240 ms against 15–17 ms
+CHOLMOD_DENSE_MIN = 500
 
 #: parts of at most this many nodes are not dissected further
 LEAF = 64
@@ -180,6 +204,150 @@ def ordering(A, cache=True):
     return perm
 
 
+#: the back ends of the sparse factor (:func:`backend`); "auto": CHOLMOD when cvxopt imports
+BACKENDS = ("auto", "superlu", "cholmod")
+#: the environment variable that chooses among :data:`BACKENDS` (read once, on first use)
+BACKEND_ENV = "ORIGAMI_SPD_BACKEND"
+
+_requested = None        # the choice in force: one of BACKENDS (None: not read yet)
+_cvxopt = None           # (cvxopt, cvxopt.cholmod) once imported; False: not importable
+_CM_CACHE: "OrderedDict[bytes, tuple]" = OrderedDict()   # lower-triangle copies, by pattern
+
+
+def _check_backend(name, where):
+    v = str(name).strip().lower()
+    if v not in BACKENDS:
+        raise ParameterError(f"{where} must be one of {', '.join(BACKENDS)}, not {name!r}")
+    return v
+
+
+def _requested_backend():
+    global _requested
+    if _requested is None:
+        _requested = _check_backend(os.environ.get(BACKEND_ENV, "").strip() or "auto",
+                                    BACKEND_ENV)
+    return _requested
+
+
+def _cholmod():
+    """(cvxopt, cvxopt.cholmod), or None when cvxopt is not installed (imported on first use:
+    the package's start-up does not pay for it)."""
+    global _cvxopt
+    if _cvxopt is None:
+        try:
+            import cvxopt
+            import cvxopt.cholmod
+        except ImportError:
+            _cvxopt = False
+        else:
+            _cvxopt = (cvxopt, cvxopt.cholmod)
+            threads.cover_new_libraries()    # its BLAS and OpenMP pools: one thread too
+    return _cvxopt or None
+
+
+def backend():
+    """The back end a new sparse factor on the nested-dissection path would use now:
+    ``"cholmod"`` or ``"superlu"``. Raises :class:`~freecad_origami.errors.ParameterError`
+    for an invalid ``ORIGAMI_SPD_BACKEND``, or when it asks for ``cholmod`` and cvxopt is
+    missing."""
+    req = _requested_backend()
+    if req == "superlu":
+        return "superlu"
+    if _cholmod() is None:
+        if req == "cholmod":
+            raise ParameterError(f"{BACKEND_ENV}=cholmod, but cvxopt.cholmod cannot be imported "
+                                 "(install cvxopt: pip install cvxopt, or apt python3-cvxopt)")
+        return "superlu"
+    return "cholmod"
+
+
+@contextlib.contextmanager
+def use_backend(name):
+    """Inside the block, new factors use back end ``name`` (one of :data:`BACKENDS`)."""
+    global _requested
+    name = _check_backend(name, "use_backend: the back end")
+    prev = _requested
+    _requested = name
+    try:
+        backend()                        # "cholmod" without cvxopt: the error here
+        yield
+    finally:
+        _requested = prev
+
+
+def _lower_copy(A):
+    """A's lower triangle as a cvxopt ``spmatrix`` (A: canonical CSC). The row and column
+    indices of a pattern are made once and cached (the drag's and Newton's repeated
+    factorisations share them); only the values are copied for each matrix."""
+    cvxopt = _cholmod()[0]
+    h = hashlib.blake2b(digest_size=16)
+    h.update(np.asarray(A.shape, np.int64).tobytes())
+    h.update(A.indptr.tobytes())
+    h.update(A.indices.tobytes())
+    key = h.digest()
+    hit = _CM_CACHE.get(key)
+    if hit is None:
+        n = A.shape[0]
+        cols = np.repeat(np.arange(n, dtype=np.int64), np.diff(A.indptr))
+        rows = A.indices.astype(np.int64)
+        keep = np.flatnonzero(rows >= cols)
+        hit = (keep, cvxopt.matrix(rows[keep]), cvxopt.matrix(cols[keep]))
+        _CM_CACHE[key] = hit
+        if len(_CM_CACHE) > _CACHE_SIZE:
+            _CM_CACHE.popitem(last=False)
+    else:
+        _CM_CACHE.move_to_end(key)
+    keep, I, J = hit
+    return cvxopt.spmatrix(cvxopt.matrix(A.data[keep]), I, J, A.shape)
+
+
+class _CholmodLLT:
+    """CHOLMOD's supernodal LLᵀ of P A Pᵀ with the given ordering P (``perm``); raises
+    ``ArithmeticError`` when A is not numerically positive definite."""
+
+    def __init__(self, A, perm):
+        cvxopt, cholmod = _cholmod()
+        M = _lower_copy(A)
+        opts = cholmod.options
+        saved = dict(opts)
+        # perm given: exactly it (nmethods 1: no AMD/METIS tried beside it); None: CHOLMOD's
+        # AMD (nmethods 2 without a perm: AMD only, the same in every build of CHOLMOD).
+        # Postordered, which keeps the factor's entries and only renumbers them (see pivots)
+        opts.update(supernodal=2, nmethods=1 if perm is not None else 2, postorder=True)
+        try:
+            if perm is None:
+                self.F = cholmod.symbolic(M)
+            else:
+                self.F = cholmod.symbolic(M, p=cvxopt.matrix(np.asarray(perm, np.int64)))
+            cholmod.numeric(M, self.F)
+        finally:
+            opts.clear()
+            opts.update(saved)
+        self.n = A.shape[0]
+
+    def solve(self, b):
+        cvxopt, cholmod = _cholmod()
+        B = cvxopt.matrix(np.asfortranarray(b, dtype=float))
+        cholmod.solve(self.F, B)
+        return np.array(B).reshape(b.shape)
+
+    def pivots(self):
+        """D of the LDLᵀ = diag(L)², indexed like A's rows. CHOLMOD's L is of the postordered
+        P A Pᵀ: its final permutation (sys=7, x = P b, applied to 0…n−1) maps them back."""
+        cvxopt, cholmod = _cholmod()
+        d = np.array(cholmod.diag(self.F)).ravel() ** 2
+        P = cvxopt.matrix(np.arange(self.n, dtype=float))
+        cholmod.solve(self.F, P, sys=7)
+        out = np.empty(self.n)
+        out[np.rint(np.array(P).ravel()).astype(np.int64)] = d
+        return out
+
+    def nnz(self):
+        """Entries of L (its strictly lower part counted twice, like SuperLU's L + U)."""
+        L = _cholmod()[1].getfactor(self.F)
+        return 2 * int(L.V.size[0]) - self.n
+
+
 class SPDFactor:
     """LDLᵀ factorisation of a sparse symmetric positive definite matrix A.
 
@@ -193,7 +361,10 @@ class SPDFactor:
     singular only to rounding, or with NaNs, is not detected (the callers check their
     residuals). ``ValueError`` if ``perm`` is not a permutation. Attributes: ``n``, ``perm`` (None: SuperLU ordered), ``nnz`` (entries
     of L + U, computed on request), ``pivots`` (|D| of the LDLᵀ, in A's own row order),
-    ``method`` (``"dense"`` or ``"sparse"``: what was used).
+    ``method`` (``"dense"`` or ``"sparse"``: what was used), ``backend`` (``"lapack"``,
+    ``"superlu"`` or ``"cholmod"``: who factorised; see :func:`backend` — CHOLMOD's LLᵀ on
+    the nested-dissection path when cvxopt is installed, SuperLU when CHOLMOD finds A not
+    positive definite).
 
     ``method``: ``"auto"`` (the rule above), ``"dense"`` (a dense Cholesky at any order —
     the reference the benchmark compares against; falls back to the sparse LDLᵀ when A is not
@@ -208,12 +379,29 @@ class SPDFactor:
         A = sp.csc_matrix(A)
         n = A.shape[0]
         self.n = n
-        self._chol = None
+        self._chol = self._cm = None
         self.method = "sparse"
+        self.backend = "superlu"
         if n == 0:
             self.perm = self._iperm = self._lu = None
             return
-        dense = (method == "dense" or (method == "auto" and n <= DENSE_MAX))
+        cm = (perm is None and method != "dense" and backend() == "cholmod")
+        dense = (method == "dense" or (method == "auto" and n <= DENSE_MAX
+                                       and not (cm and n >= CHOLMOD_DENSE_MIN)))
+        if cm and not dense and small_ordering != "ND" and n < ND_MIN:
+            # CHOLMOD's own AMD ordering in place of SuperLU's small_ordering (the project's
+            # ordering, on the other path, is handed to CHOLMOD below)
+            if not A.has_canonical_format:
+                A = A.copy()
+                A.sum_duplicates()
+            try:
+                self._cm = _CholmodLLT(A, None)
+            except ArithmeticError:      # not numerically PD: SuperLU's LDLᵀ decides below
+                self._cm = None
+            else:
+                self.perm = self._iperm = self._lu = None
+                self.backend = "cholmod"
+                return
         if perm is None and dense:
             try:
                 with threads.dense(n):
@@ -223,6 +411,7 @@ class SPDFactor:
             else:
                 self.perm = self._iperm = self._lu = None
                 self.method = "dense"
+                self.backend = "lapack"
                 return
         if perm is None and n < ND_MIN and small_ordering != "ND":
             self.perm = None
@@ -236,6 +425,18 @@ class SPDFactor:
             self.perm = p
             self._iperm = np.empty_like(p)
             self._iperm[p] = np.arange(n)
+            self._lu = None
+            if backend() == "cholmod":
+                if not A.has_canonical_format:
+                    A = A.copy()
+                    A.sum_duplicates()
+                try:                     # the same ordering, CHOLMOD's supernodal LLᵀ
+                    self._cm = _CholmodLLT(A, p)
+                except ArithmeticError:  # not numerically PD: SuperLU's LDLᵀ decides
+                    self._cm = None
+                else:
+                    self.backend = "cholmod"
+                    return
             Ap = A[p][:, p].tocsc()
             self._lu = spla.splu(Ap, permc_spec="NATURAL", diag_pivot_thresh=0.0,
                                  options=dict(SymmetricMode=True))
@@ -247,6 +448,8 @@ class SPDFactor:
             return 0
         if self._chol is not None:
             return self.n * (self.n + 1)
+        if self._cm is not None:
+            return self._cm.nnz()
         return int(self._lu.L.nnz + self._lu.U.nnz)
 
     @property
@@ -256,6 +459,8 @@ class SPDFactor:
             return np.zeros(0)
         if self._chol is not None:
             return np.diag(self._chol[0]) ** 2
+        if self._cm is not None:
+            return self._cm.pivots()
         lu = self._lu
         d = np.abs(lu.U.diagonal())
         # U is the factor of Pr A' Pc (A' = our permuted A): column j of A' is column
@@ -272,6 +477,8 @@ class SPDFactor:
             return np.zeros_like(b)
         if self._chol is not None:
             return sla.cho_solve(self._chol, b, check_finite=False)
+        if self._cm is not None:
+            return self._cm.solve(b)
         if self.perm is None:
             return self._lu.solve(b)
         x = self._lu.solve(np.ascontiguousarray(b[self.perm]))
