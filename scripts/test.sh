@@ -15,7 +15,7 @@ summary=()
 
 run_pytest() {  # name python
   local name=$1 py=$2
-  echo "=== tier $name: $($py -c 'import sys, numpy, scipy; print("python", sys.version.split()[0], "numpy", numpy.__version__, "scipy", scipy.__version__)') ==="
+  echo "=== tier $name: $($py -c 'import sys, numpy, scipy; from freecad_origami.core import sparse_spd as s; print("python", sys.version.split()[0], "numpy", numpy.__version__, "scipy", scipy.__version__, "sparse SPD back end", s.backend())') ==="
   $py -m pytest tests/core -q -p no:cacheprovider 2>&1 | tee "test-output/$name.log"
   local rc=${PIPESTATUS[0]}
   # pytest exit 5 = no tests collected: a failure here
@@ -27,7 +27,10 @@ tiers=("$@")
 wants() { local t; for t in "${tiers[@]}"; do [ "$t" = "$1" ] && return 0; done; return 1; }
 
 wants core && run_pytest core .venv/bin/python
-wants core-system && run_pytest core-system /usr/bin/python3
+# core-system runs the SuperLU back end of the sparse factor (core/sparse_spd.py), core the
+# CHOLMOD one where cvxopt is installed: both stay covered end to end (the back-end tests
+# themselves compare the two in either tier)
+wants core-system && run_pytest core-system "env ORIGAMI_SPD_BACKEND=superlu /usr/bin/python3"
 
 if wants fuzz; then
   echo "=== tier fuzz: ${ORIGAMI_FUZZ_CASES:-10000} mutated files ==="
