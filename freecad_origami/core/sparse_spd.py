@@ -44,10 +44,13 @@ installed, with the same ordering handed over (``symbolic(A, p)``, CHOLMOD told 
 other ordering); its supernodal kernels run dense BLAS on the separators' blocks where
 SuperLU runs its LU kernels on the LDLᵀ. SuperLU stays the back end without cvxopt, the
 reference of the tests, and the judge of a matrix CHOLMOD finds not positive definite (an
-exactly singular SPSD matrix then raises SuperLU's ``RuntimeError`` as before). The small
-MMD/COLAMD path and the dense path keep SuperLU and LAPACK: measured, CHOLMOD does not win
-there (see docs/method.md, "Linear algebra"). ``ORIGAMI_SPD_BACKEND=superlu|cholmod|auto``
-(read once; :func:`use_backend` changes it in a block) chooses.
+exactly singular SPSD matrix then raises SuperLU's ``RuntimeError`` as before). Measured,
+CHOLMOD also wins in place of SuperLU's minimum-degree path (its own AMD ordering, several
+times faster to compute than MMD) and in place of the dense Cholesky from order
+:data:`CHOLMOD_DENSE_MIN`; below that, and for ``method="dense"`` (the benchmark's
+reference), LAPACK stays (docs/method.md §8, "Linear algebra").
+``ORIGAMI_SPD_BACKEND=superlu|cholmod|auto`` (read once; :func:`use_backend` changes it in a
+block) chooses.
 """
 from __future__ import annotations
 
@@ -359,8 +362,9 @@ class SPDFactor:
     A not numerically positive definite). Raises ``RuntimeError`` (SuperLU's) when it meets
     an exactly zero column — for a positive semi-definite A, an exactly singular one; a matrix
     singular only to rounding, or with NaNs, is not detected (the callers check their
-    residuals). ``ValueError`` if ``perm`` is not a permutation. Attributes: ``n``, ``perm`` (None: SuperLU ordered), ``nnz`` (entries
-    of L + U, computed on request), ``pivots`` (|D| of the LDLᵀ, in A's own row order),
+    residuals). ``ValueError`` if ``perm`` is not a permutation. Attributes: ``n``, ``perm`` (None: SuperLU or CHOLMOD ordered), ``nnz``
+    (entries of L + U, computed on request; CHOLMOD's supernodal L counts the zeros stored in
+    its dense blocks), ``pivots`` (|D| of the LDLᵀ, in A's own row order),
     ``method`` (``"dense"`` or ``"sparse"``: what was used), ``backend`` (``"lapack"``,
     ``"superlu"`` or ``"cholmod"``: who factorised; see :func:`backend` — CHOLMOD's LLᵀ on
     the nested-dissection path when cvxopt is installed, SuperLU when CHOLMOD finds A not
