@@ -282,3 +282,28 @@ def test_the_environment_switch_in_a_fresh_process(tmp_path):
     lines = out.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("error: ") and "fastest" in lines[0], \
         out.stderr
+
+
+@needs_cholmod
+def test_cholmod_libraries_keep_the_one_thread_default(tmp_path):
+    """The thread policy (freecad_origami/threads.py) with cvxopt loaded after it: every BLAS
+    and OpenMP pool threadpoolctl sees is at one thread after a CHOLMOD factorisation (Debian's
+    CHOLMOD brings an OpenMP runtime of its own, the PyPI wheel an OpenBLAS)."""
+    pytest.importorskip("threadpoolctl")
+    code = ("import json, scipy.sparse as sp\n"
+            "from freecad_origami.core import sparse_spd as s\n"
+            "f = s.SPDFactor(sp.identity(600, format='csc') * 2.0, small_ordering='ND')\n"
+            "from threadpoolctl import threadpool_info\n"
+            "print(json.dumps([f.backend, [(i['user_api'], i['num_threads']) "
+            "for i in threadpool_info()]]))\n")
+    env = {k: v for k, v in os.environ.items()
+           if k not in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS",
+                        "BLIS_NUM_THREADS", "ORIGAMI_THREADS", "ORIGAMI_SPD_BACKEND")}
+    env["PYTHONPATH"] = ROOT
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                         text=True, timeout=120, cwd=str(tmp_path))
+    assert out.returncode == 0, out.stderr
+    import json
+    backend, pools = json.loads(out.stdout.strip().splitlines()[-1])
+    assert backend == "cholmod"
+    assert pools and all(n == 1 for api, n in pools if api in ("blas", "openmp")), pools
