@@ -604,3 +604,11 @@ NULLITY_CHECK_STEPS = 2
 #: residuals or signs that rounding decides. Far above round-off (1e-16 × the condition of
 #: the cone's Jacobian), far below any difference of real branches
 BRANCH_TIE_REL = 1e-6
+
+# ---- DRAG CORRECTOR (dragpath)
+#: the Anderson mixing of the drag corrector (core/drag.py _AndersonHistory) solves the
+#: normal equations of a least-squares problem in the differences of the last residuals;
+#: eigenvalues of their Gram matrix under this fraction of the largest are cut (singular
+#: values of the differences under 1e-6 of the largest: nearly parallel differences, the
+#: late iterations of a converged run, whose residuals differ by rounding)
+DRAG_ANDERSON_RCOND = 1e-12

@@ -51,6 +51,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from typing import NamedTuple
 
 import numpy as np
 import scipy.sparse as sp
@@ -62,6 +63,9 @@ from .. import threads
 from .. import tolerances as tol
 from . import constraints as cs
 from .constraints import DesignError
+from .drag_guards import (_EDGE_BOUNDS, _FOLD_ANGLES, _EdgeCheck,  # noqa: F401
+                          _FoldAngleGeometry, _min_edge_check, _min_edge_guard, _through_180,
+                          _through_180_angles)
 from .sparse_spd import SOLVE_ORDERING, SPDFactor
 
 __all__ = ["StepResult", "drag_step", "translation", "rotation", "MinNormSolver",
@@ -75,7 +79,8 @@ class StepResult(Result):
     ``residual`` (max |hard row| of ``state``), ``rank``, ``nit`` (Newton iterations, i.e.
     solves with the cached factor after the projection; also readable as
     ``newton_iterations``), ``displacement`` (V, 3) the applied vertex motion,
-    ``refactorized`` (a new factorisation of K was made), ``time``.
+    ``refactorized`` (a new factorisation of K was made), ``time``, ``timed_out`` (refused
+    because the step's ``deadline`` passed).
     """
     state: object = None
     residual: float = float("nan")
@@ -84,6 +89,7 @@ class StepResult(Result):
     displacement: np.ndarray = None
     refactorized: bool = False
     time: float = 0.0
+    timed_out: bool = False
 
     _json_exclude = ("state", "displacement")
 
@@ -210,48 +216,95 @@ def _stacked_residual(constraints, z):
     return np.concatenate([c.residual(z) for c in constraints])
 
 
+class _ChordResult(NamedTuple):
+    """What :func:`_newton` ends with."""
+    zeta: np.ndarray        # the last iterate
+    residual: float         # max |r| there
+    iterations: int         # solves with the factor (chord corrections)
+    converged: bool         # residual ≤ the tolerance
+    solver: object          # the MinNormSolver of the last correction (refreshed or not)
+    r: np.ndarray           # r(ζ) at the last iterate
+    timed_out: bool = False  # stopped at the deadline, not converged
+
+
+#: chord corrections of :func:`_newton` combined by its Anderson acceleration (the newest
+#: differences kept)
+_ANDERSON_DEPTH = 6
+
+
 def _newton(fun, zeta, mn, jac=None, *, tol_r, max_iter=10, refresh=False,
             rank_rel=tol.DRAG_RANK_REL, refine=3, linear_solver="auto", r0=None,
-            with_residual=False):
+            deadline=None, clock=time.monotonic, memory=None):
     """Chord Newton with minimum-norm rank-truncated steps: ζ ← ζ − C⁺ r(ζ).
 
     ``mn`` is a :class:`MinNormSolver` for the Jacobian at a solved point near ζ (one LU solve
     per iteration: the outer iteration itself does the Tikhonov refinement). With ``refresh``
     and ``jac``, the Jacobian is re-factorised once if the contraction is poor.
-    ``r0``: r(ζ) when the caller has it. Returns (ζ, residual, iterations, converged,
-    solver), and r(ζ) as a sixth item with ``with_residual``."""
-    out = _chord_iterations(fun, zeta, mn, jac, tol_r, max_iter, refresh, rank_rel, refine,
-                            linear_solver, r0)
-    return out if with_residual else out[:5]
+    ``r0``: r(ζ) when the caller has it. ``deadline``: a time of ``clock`` after which no
+    further correction is started (the result is then not converged, ``timed_out``).
 
+    ``memory`` (an :class:`_AndersonHistory`, None: the plain chord iteration): Anderson
+    mixing of the last :data:`_ANDERSON_DEPTH` corrections (type II, in the residual's
+    space), starting with the differences the history holds. The chord iteration's error contracts by
+    ‖(C(ζ) − C_f) C_f⁺‖ per step — C_f the factor's Jacobian, made at an older state — which
+    on the drag panel's quarter-edge steps, a few steps away from the factor's state, is
+    0.2–0.35. With the differences ΔZ, ΔR of the last iterates and residuals, γ minimises
+    ‖r − ΔR γ‖₂ (a least-squares problem of ≤ 3 columns) and the correction is made from
+    the point ζ − ΔZ γ with the residual r − ΔR γ that the secant model predicts there:
+    ζ ← ζ − ΔZ γ − C_f⁺ (r − ΔR γ). Still one solve per iteration; for a linear r it is
+    GMRES, preconditioned by C_f⁺, where the plain chord is Richardson. Every correction is
+    in the range of C_fᵀ, so the iterates stay in the affine subspace of the plain chord's
+    and converge to the same point. An iterate that does not lower the residual drops the
+    history (the next correction is a plain chord step).
 
-def _chord_iterations(fun, zeta, mn, jac, tol_r, max_iter, refresh, rank_rel, refine,
-                      linear_solver, r0):
+    The drag step mixes only along a path (a step that drags the same selection as the
+    last one, :meth:`_DragPath.memory_for`): there the factor's state falls behind and the
+    plain contraction slows, and the history of the last step is a good start. A new
+    selection takes the plain iteration: mixing would hide the aged factor from the
+    refactorisation test of :func:`drag_step` (more than ``max_chord_iterations``
+    solves), and every later step of a random sequence would pay 1–2 solves more for it
+    (1,024 vertices, 1 % steps: 3–4 solves a step instead of 2 after a refactorisation)."""
     r = fun(zeta) if r0 is None else r0
     res = float(np.abs(r).max()) if len(r) else 0.0
     first = res
     it = 0
     refreshed = False
     slow = 0
+    hist = memory if _ANDERSON_DEPTH > 0 else None
+    if hist is not None:
+        hist.fit(len(zeta), len(r))
     for it in range(1, max_iter + 1):
         if res <= tol_r:
-            return zeta, res, it - 1, True, mn, r
-        zeta = zeta - mn.solve(r, refine=1)
-        r = fun(zeta)
-        new = float(np.abs(r).max()) if len(r) else 0.0
+            return _ChordResult(zeta, res, it - 1, True, mn, r)
+        if deadline is not None and clock() > deadline:
+            return _ChordResult(zeta, res, it - 1, False, mn, r, True)
+        zs, rs = (zeta, r) if hist is None else hist.mix(zeta, r)
+        new_zeta = zs - mn.solve(rs, refine=1)
+        new_r = fun(new_zeta)
+        new = float(np.abs(new_r).max()) if len(new_r) else 0.0
         if not np.isfinite(new) or new > tol.NEWTON_BLOWUP * max(first, tol_r):
-            return zeta, new, it, False, mn, r
+            if hist is not None:
+                hist.clear()
+            return _ChordResult(new_zeta, new, it, False, mn, new_r)
+        if hist is not None:
+            if new < res:
+                hist.add(new_zeta - zeta, new_r - r)
+            else:
+                hist.clear()
+        zeta, r = new_zeta, new_r
         if new > 0.5 * res and new > tol_r:
             if refresh and jac is not None and not refreshed:
                 mn = MinNormSolver(jac(zeta), rank_rel=rank_rel, refine=refine,
                                    linear_solver=linear_solver)
                 refreshed = True
+                if hist is not None:
+                    hist.clear()
             else:
                 slow += 1
                 if slow >= 3:
-                    return zeta, new, it, False, mn, r
+                    return _ChordResult(zeta, new, it, False, mn, r)
         res = new
-    return zeta, res, it, res <= tol_r, mn, r
+    return _ChordResult(zeta, res, it, res <= tol_r, mn, r)
 
 
 # --------------------------------------------------------------------- margin helpers
@@ -296,48 +349,6 @@ def _rescaled_residual(state, r, k):
     if len(deg) != len(r):
         return None
     return r * np.power(float(k), deg)
-
-
-def _min_edge_ok(state, X, min_edge_rel):
-    return _min_edge_check(state, X, min_edge_rel)[:2]
-
-
-def _min_edge_check(state, X, min_edge_rel):
-    """(ok, why not, (shortest, mean) edge length at X)."""
-    E = state.surface.edges
-    d = cs._rows(X, E[:, 1]) - cs._rows(X, E[:, 0])
-    L = np.sqrt(np.einsum("ij,ij->i", d, d))
-    if not len(L):
-        return True, "", (np.inf, 0.0)
-    i = int(np.argmin(L))
-    mean = float(L.mean())
-    if L[i] < min_edge_rel * mean:
-        return False, (f"edge {i} ({int(E[i, 0])}, {int(E[i, 1])}) would shrink to "
-                       f"{L[i] / mean:.3g} of the mean edge length"), (float(L[i]), mean)
-    return True, "", (float(L[i]), mean)
-
-
-#: attribute of a state holding (a lower bound of its shortest edge, an upper bound of its
-#: mean edge length): exact when computed, widened by the motion when passed on
-_EDGE_BOUNDS = "_edge_length_bounds"
-
-
-def _min_edge_guard(state, X, min_edge_rel):
-    """:func:`_min_edge_ok` of the step from ``state.X`` to X, and the bounds to keep on the
-    new state. No vertex moves farther than m = max_v |x_v − x_v⁰|, so no edge changes its
-    length by more than 2m: when the old state's bounds widened by 2m already pass (the
-    shortest edge ≥ ``min_edge_rel`` × the mean), the edges need not be measured — a drag step
-    of 1 % of an edge passes that way for dozens of steps; otherwise they are measured."""
-    b = getattr(state, _EDGE_BOUNDS, None)
-    if b is None:
-        b = _min_edge_check(state, state.X, min_edge_rel)[2]
-        setattr(state, _EDGE_BOUNDS, b)
-    dX = X - state.X
-    m = 2.0 * float(np.sqrt(np.einsum("ij,ij->i", dX, dX).max())) if len(dX) else 0.0
-    lo, hi = b[0] - m, b[1] + m
-    if lo >= min_edge_rel * hi:
-        return True, "", (lo, hi)
-    return _min_edge_check(state, X, min_edge_rel)
 
 
 # --------------------------------------------------------------------- drag step
@@ -421,7 +432,8 @@ def rotation(state, axis, angle, pivot, weights):
 def drag_step(state, displacement, *, weights=None, tol_residual=tol.RESIDUAL_REL,
               rank_rel=tol.DRAG_RANK_REL, refine=None, max_newton=12,
               min_edge_rel=tol.DRAG_MIN_EDGE_REL, solver=None, reuse=True,
-              max_chord_iterations=None, linear_solver="auto"):
+              max_chord_iterations=None, linear_solver="auto", deadline=None,
+              clock=time.monotonic):
     """One constrained drag step (paper Eq. 13–16). Returns a :class:`StepResult`.
 
     ``displacement``: (V, 3) array, dict {vertex: (3,)} or a (3,) vector (then ``weights``, a
@@ -453,15 +465,23 @@ def drag_step(state, displacement, *, weights=None, tol_residual=tol.RESIDUAL_RE
     :class:`MinNormSolver`); a cached factorisation is reused only if it was made the same
     way. ``refine`` is kept for the factorisations made here (the rank estimate and callers
     of :meth:`MinNormSolver.solve`); the step itself refines by iterating.
+
+    ``deadline``: a time of ``clock`` (default :func:`time.monotonic`; a caller with a CPU
+    budget passes :func:`time.process_time`) after which the step starts no further chord
+    correction and no factorisation of K: a step that runs out is refused (``success=False``,
+    ``timed_out=True``, the state unchanged). A step already under way finishes the solve it
+    is in, so it ends at most one correction (or one factorisation, if it had started)
+    after the deadline.
     """
     with threads.single():
         return _drag_step(state, displacement, weights, tol_residual, rank_rel, refine,
                           max_newton, min_edge_rel, solver, reuse, max_chord_iterations,
-                          _check_linear_solver(linear_solver))
+                          _check_linear_solver(linear_solver), deadline, clock)
 
 
 def _drag_step(state, displacement, weights, tol_residual, rank_rel, refine, max_newton,
-               min_edge_rel, solver, reuse, max_chord_iterations, linear_solver):
+               min_edge_rel, solver, reuse, max_chord_iterations, linear_solver, deadline,
+               clock):
     t0 = time.perf_counter()
     refine = _DRAG_REFINE if refine is None else int(refine)
     if max_chord_iterations is None:
@@ -475,11 +495,17 @@ def _drag_step(state, displacement, weights, tol_residual, rank_rel, refine, max
     jac = lambda q: _scaled_jacobian(state, q * D, hard, D)
     refactorized = False
 
-    def reject(msg, rank=None, it=0):
+    def reject(msg, rank=None, it=0, timed_out=False):
         return StepResult(state=state, success=False, message=msg,
                           residual=state.max_residual(), rank=rank, nit=it,
                           displacement=np.zeros_like(d0), refactorized=refactorized,
-                          time=time.perf_counter() - t0)
+                          time=time.perf_counter() - t0, timed_out=timed_out)
+
+    def late(where, it=0):
+        if reuse and solver is None and mn is not None:
+            state._model[key] = mn          # (a factorisation made is kept for the next step)
+        return reject(f"the step's deadline passed {where}; the state is unchanged",
+                      None, it, True)
 
     if not np.isfinite(d0).all():
         return reject("the displacement is not finite")
@@ -487,6 +513,8 @@ def _drag_step(state, displacement, weights, tol_residual, rank_rel, refine, max
     mn = solver
     if mn is None and reuse:
         mn = state._model.get(key)
+    if deadline is not None and clock() > deadline:
+        return late("before the step began")
     if mn is None:
         mn = MinNormSolver(jac(zeta0), rank_rel=rank_rel, refine=refine,
                            linear_solver=linear_solver)
@@ -511,12 +539,15 @@ def _drag_step(state, displacement, weights, tol_residual, rank_rel, refine, max
                 if np.abs(r_plain).max() < np.abs(r_sec).max():
                     starts.reverse()
         for start, r_start in starts:
-            zeta, res, it, ok, _, r = _newton(fun, start, mn, tol_r=tol_residual,
-                                              max_iter=max_newton, r0=r_start,
-                                              with_residual=True)
+            c = _newton(fun, start, mn, tol_r=tol_residual, max_iter=max_newton, r0=r_start,
+                        deadline=deadline, clock=clock,
+                        memory=path.memory_for(pattern) if path is not None else None)
+            zeta, res, it, ok, r = c.zeta, c.residual, c.iterations, c.converged, c.r
             total_it += it
-            if ok:
+            if ok or c.timed_out:
                 break
+        if c.timed_out:
+            return late(f"after {total_it} chord corrections", total_it)
         final = refactorized or solver is not None
         why = ""
         if ok and (it <= max_chord_iterations or final):
@@ -526,6 +557,9 @@ def _drag_step(state, displacement, weights, tol_residual, rank_rel, refine, max
                 break
         elif final:
             break
+        if deadline is not None and clock() > deadline:
+            return late(f"before a new factorisation of K ({total_it} chord corrections "
+                        f"with the cached one)", total_it)
         mn = MinNormSolver(jac(zeta0), rank_rel=rank_rel, refine=refine,
                            linear_solver=linear_solver)
         refactorized = True
@@ -543,9 +577,12 @@ def _drag_step(state, displacement, weights, tol_residual, rank_rel, refine, max
         r = _residual_after_rescale(state, hard, z, r, k)
         res = float(np.abs(r).max()) if len(r) else 0.0
         if res > tol_residual:
-            why, z, res, W, X, facts, it = _correct_after_rescale(
-                state, fun, z / D, r, mn, D, V3, tol_residual, max_newton, min_edge_rel)
+            why, z, res, W, X, facts, it, timed_out = _correct_after_rescale(
+                state, fun, z / D, r, mn, D, V3, tol_residual, max_newton, min_edge_rel,
+                deadline, clock)
             total_it += it
+            if timed_out:
+                return late(f"after {total_it} chord corrections", total_it)
             if why:
                 return reject(why, mn.rank, total_it)
     # (only an accepted step extrapolates the next one)
@@ -560,15 +597,17 @@ def _drag_step(state, displacement, weights, tol_residual, rank_rel, refine, max
 
 
 def _correct_after_rescale(state, fun, zeta, r, mn, D, V3, tol_residual, max_newton,
-                           min_edge_rel):
+                           min_edge_rel, deadline=None, clock=time.monotonic):
     """Chord corrections with the cached factor from the margin-rescaled point ζ (residual r
     over ``tol_residual``) to :data:`~freecad_origami.tolerances.DRAG_RESCALE_TARGET` ×
     ``tol_residual``, then the guards and the Eq. 12 rescaling again (a factor 1 + O(residual)
     now). Returns (why it fails or "", z, residual, W, X, what the guards learnt of X
-    (:func:`_step_guards`), iterations)."""
-    zeta, res, it, ok, _, r = _newton(fun, zeta, mn,
-                                      tol_r=tol.DRAG_RESCALE_TARGET * tol_residual,
-                                      max_iter=max_newton, r0=r, with_residual=True)
+    (:func:`_step_guards`), iterations, whether the deadline stopped it)."""
+    c = _newton(fun, zeta, mn, tol_r=tol.DRAG_RESCALE_TARGET * tol_residual,
+                max_iter=max_newton, r0=r, deadline=deadline, clock=clock)
+    zeta, res, it, ok, r = c.zeta, c.residual, c.iterations, c.converged, c.r
+    if c.timed_out:
+        return "", None, res, None, None, None, it, True
     z = zeta * D
     why, k, W, X, facts = _step_guards(state, z, V3, min_edge_rel)
     if not why and ok:
@@ -578,7 +617,7 @@ def _correct_after_rescale(state, fun, zeta, r, mn, D, V3, tol_residual, max_new
         res = float(np.abs(r).max()) if len(r) else 0.0
     if not why and (not ok or res > tol_residual):
         why = f"residual {res:.3g} after the margin rescaling and {it} corrections"
-    return why, z, res, W, X, facts, it
+    return why, z, res, W, X, facts, it, False
 
 
 def _translation_pattern(d0):
@@ -636,6 +675,8 @@ class _DragPath:
         self.last = None
         self.blocks = {}
         self.secant = None
+        self.memory = _AndersonHistory()
+        self._memory_key = None
         self._continues = False     # this step goes on in the last accepted step's direction
 
     @staticmethod
@@ -679,6 +720,18 @@ class _DragPath:
         lam = _extrapolation_weights([(t, sl) for t, sl, _ in hist], t_next,
                                      float(np.linalg.norm(v)))
         return step, step + sum(c * h[2] for c, h in zip(lam, hist))
+
+    def memory_for(self, pattern):
+        """The corrector's Anderson history for a step of ``pattern`` when it drags the same
+        selection (the same weights) as the last step, with that step's differences; None
+        (the plain chord iteration) for the first step of a selection or a displacement that
+        is not a weighted translation."""
+        key = None if pattern is None else pattern[0]
+        if key is None or key != self._memory_key:
+            self.memory.clear()
+            self._memory_key = key
+            return None
+        return self.memory
 
     def remember(self, pattern, correction):
         """Keep the corrector's total correction of an accepted step for the next ones (after
@@ -735,11 +788,11 @@ def _step_guards(state, z, V3, min_edge_rel):
     if not ok_sign:
         return msg, k, W, None, None
     X = z[:V3].reshape(-1, 3)
-    ok_edge, msg, bounds = _min_edge_guard(state, X, min_edge_rel)
-    if not ok_edge:
-        return msg, k, W, X, None
+    edge = _min_edge_guard(state, X, min_edge_rel)
+    if not edge.ok:
+        return edge.why, k, W, X, None
     msg, rho_new = _through_180_angles(state, X)
-    return msg, k, W, X, (rho_new, bounds)
+    return msg, k, W, X, (rho_new, edge.bounds)
 
 
 def _keep_geometry(new, facts):
@@ -750,122 +803,39 @@ def _keep_geometry(new, facts):
         setattr(new, _EDGE_BOUNDS, bounds)
 
 
-class _FoldAngleGeometry:
-    """The foldlines' dihedral angles ρ at any X of one topology, from index arrays made once
-    (kept in the states' shared model): the same formula as :attr:`Surface.fold_angles`,
-    ρ = atan2(−(N_f × N_g)·t, N_f·N_g) with t the unit direction u→v, but with the Newell
-    vectors N left unnormalised (both arguments scale by |N_f||N_g|, which atan2 ignores; a
-    zero N gives 0 as a zero normal does there) and without building a Surface. It is what
-    the ±180° guard evaluates once per drag step: 2.4 ms of a 13 ms step at 1,024 vertices
-    through the Surface, mostly validation and caching that a guard does not need.
+class _AndersonHistory:
+    """The last :data:`_ANDERSON_DEPTH` differences (ΔZ, ΔR) of a chord corrector's iterates
+    and residuals, in preallocated rows (their order does not matter to the mixing), and the
+    mixing itself. A drag path's (:class:`_DragPath`) outlives one step: the next step of the
+    same selection starts with its differences (the Jacobian's action along them changes
+    little from one step to the next, much less than it differs from the factor's)."""
 
-    Twice the Newell vector, Σ x_i × x_{i+1}, is for a triangle (x₁ − x₀) × (x₂ − x₀) and
-    for a quadrilateral the cross product of its diagonals (x₂ − x₀) × (x₃ − x₁) (the same
-    polynomial): one cross product per panel instead of one per half-edge and three
-    bincounts, for the panels of 3 and 4 corners; larger panels take the half-edge sum."""
+    def __init__(self):
+        self.Z = self.R = None
+        self.k = self.next = 0
 
-    key = "fold angle geometry"
+    def fit(self, n, m):
+        """Make room for differences of ζ (n) and r (m); forget those of other sizes."""
+        d = _ANDERSON_DEPTH
+        if self.Z is None or self.Z.shape != (d, n) or self.R.shape != (d, m):
+            self.Z, self.R = np.empty((d, n)), np.empty((d, m))
+            self.clear()
 
-    def __init__(self, surface):
-        sizes = np.asarray(surface.panel_sizes)
-        off = np.asarray(surface.panel_offsets)
-        H = surface.halfedges
-        self.n_panels = int(surface.n_panels)
-        self.tri = np.flatnonzero(sizes == 3)
-        self.quad = np.flatnonzero(sizes == 4)
-        corner = lambda faces, i: H[off[faces] + i, 0]
-        self.tri_corners = [corner(self.tri, i) for i in range(3)]
-        self.quad_corners = [corner(self.quad, i) for i in range(4)]
-        big = np.flatnonzero(sizes > 4)
-        he = np.flatnonzero(np.isin(surface.halfedge_panel, big))
-        self.big = big
-        self.tail, self.head = H[he, 0], H[he, 1]
-        # the big panels' half-edges summed into rows 0 … len(big) − 1
-        slot = np.zeros(self.n_panels, dtype=np.int64)
-        slot[big] = np.arange(len(big))
-        self.big_slot = slot[surface.halfedge_panel[he]]
-        fl = surface.foldlines
-        self.f, self.g = surface.edge_panels[fl, 0], surface.edge_panels[fl, 1]
-        self.u, self.v = surface.edges[fl, 0], surface.edges[fl, 1]
+    def clear(self):
+        self.k = self.next = 0
 
-    @classmethod
-    def of(cls, state):
-        model = getattr(state, "_model", None)    # (a bare stand-in with X and surface:
-        if model is None:                          # nothing to keep it in)
-            return cls(state.surface)
-        geo = model.get(cls.key)
-        if geo is None:
-            geo = model[cls.key] = cls(state.surface)
-        return geo
+    def add(self, dz, dr):
+        self.Z[self.next] = dz
+        self.R[self.next] = dr
+        self.next = (self.next + 1) % len(self.Z)
+        self.k = min(self.k + 1, len(self.Z))
 
-    def newell(self, X):
-        """(F, 3) Σ x_i × x_{i+1} of every panel (twice its Newell vector) at X."""
-        N = np.zeros((self.n_panels, 3))
-        if len(self.tri):
-            a, b, c = (cs._rows(X, i) for i in self.tri_corners)
-            N[self.tri] = cs._cross(b - a, c - a)
-        if len(self.quad):
-            a, b, c, d = (cs._rows(X, i) for i in self.quad_corners)
-            N[self.quad] = cs._cross(c - a, d - b)
-        if len(self.big):
-            m = cs._cross(cs._rows(X, self.tail), cs._rows(X, self.head))
-            for k in range(3):
-                N[self.big, k] = np.bincount(self.big_slot, weights=m[:, k],
-                                             minlength=len(self.big))
-        return N
-
-    def angles(self, X):
-        """(E_in,) ρ of the foldlines at vertex positions X (V, 3)."""
-        N = self.newell(X)
-        t = cs._rows(X, self.v) - cs._rows(X, self.u)
-        nf, ng = cs._rows(N, self.f), cs._rows(N, self.g)
-        # atan2(−(N_f × N_g)·t/|t|, N_f·N_g), with |t| moved to the second argument
-        return np.arctan2(-np.einsum("ij,ij->i", cs._cross(nf, ng), t),
-                          np.einsum("ij,ij->i", nf, ng) * np.sqrt(np.einsum("ij,ij->i", t, t)))
-
-
-class _FoldAngleCache:
-    """The foldlines' dihedral angles of a state's X, kept on the state object itself (a
-    drag session computes them once per step for the ±180° guard; the next step starts from
-    that state and needs the same numbers)."""
-
-    attr = "_fold_angles_of_X"
-
-    def get(self, state):
-        rho = getattr(state, self.attr, None)
-        if rho is None:
-            rho = _FoldAngleGeometry.of(state).angles(state.X)
-            self.cache(state, rho)
-        return rho
-
-    def cache(self, state, rho):
-        if rho is not None:
-            setattr(state, self.attr, rho)
-
-
-_FOLD_ANGLES = _FoldAngleCache()
-
-
-def _through_180(state, X):
-    """Why the step from ``state.X`` to ``X`` carries a dihedral through ±180° (two panels
-    folding through each other: the sign of the fold angle changes on the far side, where
-    |ρ_old| + |ρ_new| > π), or "" when none does."""
-    return _through_180_angles(state, X)[0]
-
-
-def _through_180_angles(state, X):
-    """(:func:`_through_180`'s message, the foldlines' dihedral angles at ``X``)."""
-    s = state.surface
-    fl = s.foldlines
-    if len(fl) == 0:
-        return "", None
-    a = _FOLD_ANGLES.get(state)
-    b = _FoldAngleGeometry.of(state).angles(np.asarray(X, dtype=float))
-    bad = (np.sign(a) * np.sign(b) < 0) & (np.abs(a) + np.abs(b) > np.pi)
-    if not bad.any():
-        return "", b
-    i = int(np.flatnonzero(bad)[0])
-    u, v = s.edges[fl[i]]
-    return (f"the step folds edge ({u}, {v}) through ±180° (from {np.degrees(a[i]):+.4g}° to "
-            f"{np.degrees(b[i]):+.4g}°): its panels would pass through each other"), b
-
+    def mix(self, zeta, r):
+        """(ζ − ΔZ γ, r − ΔR γ) with γ minimising ‖r − ΔR γ‖₂ (by its normal equations, a
+        k × k system; directions that rounding decides are cut,
+        :data:`~freecad_origami.tolerances.DRAG_ANDERSON_RCOND`)."""
+        if self.k == 0:
+            return zeta, r
+        Z, R = self.Z[:self.k], self.R[:self.k]
+        gamma = np.linalg.lstsq(R @ R.T, R @ r, rcond=tol.DRAG_ANDERSON_RCOND)[0]
+        return zeta - gamma @ Z, r - gamma @ R

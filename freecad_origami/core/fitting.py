@@ -377,7 +377,10 @@ def fit_to_target(design_or_state, target, *, max_seconds=TOL.FIT_MAX_SECONDS,
         d = fp.request(d)
         longest = float(np.linalg.norm(d, axis=1).max())
         scale = frac * min(1.0, cap / longest) if longest > 0 else 0.0
-        step = drag_step(state, d * scale)
+        step = drag_step(state, d * scale, deadline=deadline, clock=time.process_time)
+        if step.timed_out:                      # (refused, the state unchanged)
+            stopped = _out_of_time(max_seconds, "the drag steps")
+            break
         if not step.success:
             frac *= 0.5
             last_reject = step.message

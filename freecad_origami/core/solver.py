@@ -43,7 +43,7 @@ from .sparse_spd import DENSE_MAX, SPDFactor
 # the drag step lives in core/drag.py; its public names (and the private ones tests and
 # callers use) are re-exported here so every existing import keeps working
 from .drag import (LINEAR_SOLVERS, MAX_CHORD_ITERATIONS, MinNormSolver, StepResult,  # noqa: F401
-                   _DRAG_REFINE, _check_linear_solver, _margin_rescale, _min_edge_ok,
+                   _DRAG_REFINE, _check_linear_solver, _margin_rescale,
                    _newton, _scaled_jacobian, _solver_key, _stacked_residual, _through_180,
                    drag_step, rotation, translation)
 
@@ -268,12 +268,11 @@ def _initial_solution(state, closeness, decay, min_closeness, max_iter, stage_it
         r = funh(zeta)
         if np.abs(r).max() > tol_residual and np.abs(r).max() < tol.POLISH_MAX_RESIDUAL:
             mn = MinNormSolver(jach(zeta), rank_rel=rank_rel, linear_solver=linear_solver)
-            zeta_n, res, itn, ok, mn = _newton(funh, zeta, mn, jach, tol_r=tol_residual,
-                                               max_iter=15, refresh=True, rank_rel=rank_rel,
-                                               linear_solver=linear_solver)
-            if ok:
-                z = zeta_n * D
-                history.append(("polish", None, res))
+            c = _newton(funh, zeta, mn, jach, tol_r=tol_residual, max_iter=15, refresh=True,
+                        rank_rel=rank_rel, linear_solver=linear_solver)
+            if c.converged:
+                z = c.zeta * D
+                history.append(("polish", None, c.residual))
     W, ok_sign, msg = _margin_rescale(st, z[V3:])
     z = np.concatenate([z[:V3], W])
     st = state.with_z(z)

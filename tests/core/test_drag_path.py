@@ -119,8 +119,8 @@ def test_secant_start_reaches_the_plain_starts_point(solved):
     assert r_sec < 1e-2 * r_plain                  # the prediction is much better
     a = dg._newton(fun, zeta0 + plain, mn, tol_r=1e-13, max_iter=20)
     b = dg._newton(fun, zeta0 + secant, mn, tol_r=1e-13, max_iter=20)
-    assert a[3] and b[3] and b[2] < a[2]
-    assert np.abs(a[0] - b[0]).max() <= 1e-9
+    assert a.converged and b.converged and b.iterations < a.iterations
+    assert np.abs(a.zeta - b.zeta).max() <= 1e-9
 
 
 def test_bad_prediction_falls_back(solved):
@@ -166,7 +166,7 @@ def test_min_edge_guard_by_bounds_agrees_with_measuring(solved):
         X = cur.X + amp * rng.standard_normal(cur.X.shape)
         for rel in (0.3, 0.01):                 # (the bounds kept: 0.01's, the default)
             ok, _, (lo, hi) = dg._min_edge_guard(cur, X, rel)
-            assert ok == dg._min_edge_ok(cur, X, rel)[0], (k, rel)
+            assert ok == dg._min_edge_check(cur, X, rel).ok, (k, rel)
         L = np.linalg.norm(X[E[:, 1]] - X[E[:, 0]], axis=1)
         assert lo <= L.min() + 1e-12 and hi >= L.mean() - 1e-12
         exact = abs(lo - L.min()) <= 1e-12
