@@ -227,9 +227,11 @@ class _ChordResult(NamedTuple):
     timed_out: bool = False  # stopped at the deadline, not converged
 
 
-#: chord corrections of :func:`_newton` combined by its Anderson acceleration (the newest
-#: differences kept)
-_ANDERSON_DEPTH = 6
+#: chord corrections of :func:`_newton` combined by its Anderson mixing (the newest
+#: differences kept). Measured on the 1,024-vertex Miura, 24 quarter-edge steps of one
+#: vertex to and fro (the panel's chord limit): solves 124 plain, depth 3 → 120, 4 → 99,
+#: 6 → 87, 8 → 83, 10 → 81, 16 → 80, the CPU time per step flat from 6 to 16
+_ANDERSON_DEPTH = 8
 
 
 def _newton(fun, zeta, mn, jac=None, *, tol_r, max_iter=10, refresh=False,
@@ -245,11 +247,11 @@ def _newton(fun, zeta, mn, jac=None, *, tol_r, max_iter=10, refresh=False,
 
     ``memory`` (an :class:`_AndersonHistory`, None: the plain chord iteration): Anderson
     mixing of the last :data:`_ANDERSON_DEPTH` corrections (type II, in the residual's
-    space), starting with the differences the history holds. The chord iteration's error contracts by
-    ‖(C(ζ) − C_f) C_f⁺‖ per step — C_f the factor's Jacobian, made at an older state — which
-    on the drag panel's quarter-edge steps, a few steps away from the factor's state, is
-    0.2–0.35. With the differences ΔZ, ΔR of the last iterates and residuals, γ minimises
-    ‖r − ΔR γ‖₂ (a least-squares problem of ≤ 3 columns) and the correction is made from
+    space), starting with the differences the history holds. The chord iteration's error
+    contracts by ‖(C(ζ) − C_f) C_f⁺‖ per step — C_f the factor's Jacobian, made at an older
+    state — which on the drag panel's quarter-edge steps, a few steps away from the factor's
+    state, is 0.2–0.35. With the differences ΔZ, ΔR of the last iterates and residuals, γ
+    minimises ‖r − ΔR γ‖₂ (≤ :data:`_ANDERSON_DEPTH` columns) and the correction is made from
     the point ζ − ΔZ γ with the residual r − ΔR γ that the secant model predicts there:
     ζ ← ζ − ΔZ γ − C_f⁺ (r − ΔR γ). Still one solve per iteration; for a linear r it is
     GMRES, preconditioned by C_f⁺, where the plain chord is Richardson. Every correction is
