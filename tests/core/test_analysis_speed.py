@@ -100,7 +100,8 @@ def test_the_reported_only_loose_run_is_skipped_when_unreported(report_loose, mo
     first branch's report only, so later branches skip it (the verdict is the same)."""
     runs = []
 
-    def fake_fold(surface, rates, n_frames, degrees, given, residual_tol, shared=None):
+    def fake_fold(surface, rates, n_frames, degrees, given, residual_tol, shared=None,
+                  stage=None):
         runs.append(residual_tol)
         return False, {"finite": False, "reason": "corrector failed", "jump": False}
 

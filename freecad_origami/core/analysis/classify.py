@@ -150,7 +150,7 @@ def _analyze(surface, *, frames=None, rank_tol=None, continuation=True, bar_join
     n_degenerate = int(len(flat_idx)) + n_deg_holes
     if method == "auto" and n_degenerate == 0 and SPARSE_REGULAR_MIN < C.shape[1]:
         method = "sparse"       # a regular state: the sparse path has its own stress test
-    fo = first_order(C, rank_tol, method, degenerate_rows=n_degenerate)
+    fo = first_order(C, rank_tol, method, degenerate_rows=n_degenerate, budget=budget)
     sparse = fo.method == "sparse"
     r, m_raw, N, W = fo.rank, fo.n_modes, fo.modes, fo.stresses
     projected = sparse and n_degenerate == 0 and C.shape[0] * m_raw * m_raw <= FORMS_MAX
@@ -313,7 +313,8 @@ def _analyze(surface, *, frames=None, rank_tol=None, continuation=True, bar_join
             rates, dof = stress_branch.rates, int(stress_branch.tangent_dim)
         else:
             rates = N @ np.random.default_rng(seed).standard_normal(m_raw)
-        ok, info = singular_continuation(surface, rates, given=None, precision=prec)
+        ok, info = singular_continuation(surface, rates, given=None, precision=prec,
+                                         budget=budget)
         ev = rep.continuation = ContinuationEvidence.from_info(info)
         tols["continuation_residual"] = ev.residual_tol
         if ok:

@@ -16,7 +16,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from ...errors import OrigamiError, OrigamiWarning
+from ...errors import AnalysisGaveUp, OrigamiError, OrigamiWarning
 from ... import tolerances as tol
 from ..folding import RigidPanelModel, simulate_folding
 from ..kinematics import sparse_small_singular
@@ -213,7 +213,8 @@ def try_branches(surface, branches, prec, budget, tries=BRANCHES_TRIED_MAX):
         # above LOOSE_PRECISION_MAX the looser run is only reported, and only the first
         # branch's report is kept: the others skip it
         ok, info = singular_continuation(surface, b.rates, given=b, precision=prec,
-                                         report_loose=i == 0, shared=shared)
+                                         report_loose=i == 0, shared=shared,
+                                         budget=budget, done=f"{i} branch(es) tried")
         info["branches_tried"] = i + 1
         if ok:
             return True, info, b
@@ -224,7 +225,8 @@ def try_branches(surface, branches, prec, budget, tries=BRANCHES_TRIED_MAX):
 
 
 def singular_continuation(surface, branch_rates, n_frames=4, degrees=6.0, given=None,
-                          precision=0.0, report_loose=True, shared=None):
+                          precision=0.0, report_loose=True, shared=None, budget=None,
+                          done=""):
     """Fold a singular (flat or partly flat) state a few degrees along a second-order
     branch with :func:`~freecad_origami.core.folding.simulate_folding`; (ok, info).
 
@@ -249,12 +251,16 @@ def singular_continuation(surface, branch_rates, n_frames=4, degrees=6.0, given=
     looser one, why the strict one failed. ``report_loose=False`` skips the looser run
     where it would only be reported (precision above LOOSE_PRECISION_MAX). ``shared`` (a
     dict): the folding model kept there is reused by the runs from this state (the looser
-    run replays the strict one's first step instead of computing it again).
+    run replays the strict one's first step instead of computing it again). ``budget``
+    (:class:`~freecad_origami.core.kinematics.Budget`, optional) is checked after every
+    folded frame and before the looser run (step 'continuation (folding simulation)', what
+    was done so far: ``done`` and the frames of this run).
     """
+    stage = {"budget": budget, "done": done, "run": "strict"}
     shared = {} if shared is None else shared
     s = float(surface.scale)
     ok, info = _fold_a_little(surface, branch_rates, n_frames, degrees, given, None,
-                               shared)
+                               shared, stage=stage)
     info["residual_tol"] = tol.STRICT_RESIDUAL * s
     info["strict"] = True
     info["degrees"] = float(degrees)
@@ -267,8 +273,10 @@ def singular_continuation(surface, branch_rates, n_frames=4, degrees=6.0, given=
     rel = 10.0 * max(precision, tol.LOOSE_RESIDUAL_MIN)
     loose = rel * s
     far = max(float(degrees), math.degrees(math.sqrt(tol.LOOSE_MARGIN * rel)))
+    stage["run"] = "looser (data precision)"
+    _check_budget(stage, "the strict run failed")
     ok2, info2 = _fold_a_little(surface, branch_rates, n_frames, far, given, loose,
-                                 shared)
+                                 shared, stage=stage)
     info2["residual_tol"] = loose
     info2["strict"] = False
     info2["degrees"] = far
@@ -296,7 +304,21 @@ def singular_continuation(surface, branch_rates, n_frames=4, degrees=6.0, given=
     return ok2, info2
 
 
-def _fold_a_little(surface, branch_rates, n_frames, degrees, given, residual_tol, shared):
+#: the step a time limit names when it runs out in a folding run of the analysis
+FOLDING_STEP = "continuation (folding simulation)"
+
+
+def _check_budget(stage, what):
+    """The time limit of a folding run of the analysis (``stage``: budget, what was done
+    before this run, which run it is)."""
+    budget = stage.get("budget")
+    if budget is not None:
+        done = "; ".join(x for x in (stage.get("done"), f"{stage['run']} run: {what}") if x)
+        budget.check(FOLDING_STEP, done)
+
+
+def _fold_a_little(surface, branch_rates, n_frames, degrees, given, residual_tol, shared,
+                   stage=None):
     rates = np.asarray(branch_rates, float)
     k = largest_entry(rates)
     rho_k = math.degrees(float(surface.fold_angles[surface.foldlines[k]]))
@@ -313,8 +335,11 @@ def _fold_a_little(surface, branch_rates, n_frames, degrees, given, residual_tol
                                    driver=int(surface.foldlines[k]), branch=branch,
                                    step_degrees=2.0, check_collisions=False,
                                    stop_at_flat_folded=False, residual_tol=residual_tol,
-                                   frame_check=_jump_shown, grow_steps=True,
+                                   frame_check=_frame_check(stage, n_frames),
+                                   grow_steps=True,
                                    model=shared["model"], follow_secant=True)
+        except AnalysisGaveUp:
+            raise                         # the time limit: not a verdict on the motion
         except OrigamiError as exc:
             return False, {"finite": False, "reason": str(exc)}
     info = res.to_dict()
@@ -351,6 +376,18 @@ def _fold_a_little(surface, branch_rates, n_frames, degrees, given, residual_tol
 def _displacements(res):
     """Largest vertex displacement from the start state, per frame."""
     return [float(np.max(np.linalg.norm(X - res.frames[0], axis=1))) for X in res.frames]
+
+
+def _frame_check(stage, n_frames):
+    """``frame_check`` of an analysis' folding run: the time limit after every frame
+    (:func:`_check_budget`), then :func:`_jump_shown`."""
+    if not stage or stage.get("budget") is None:
+        return _jump_shown
+
+    def check(res):
+        _check_budget(stage, f"{len(res.frames) - 1} of {n_frames} frame(s) folded")
+        return _jump_shown(res)
+    return check
 
 
 def _jump_shown(res):

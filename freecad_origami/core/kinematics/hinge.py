@@ -253,7 +253,11 @@ def locally_flat_vertices(surface, X=None, rel=tol.FLAT_VERTEX_REL):
 
 
 # ================================================================ first-order modes
-def sparse_small_singular(C, rank_tol, k0=16, block=False):
+#: the step a time limit names when it runs out in the sparse first order
+FIRST_ORDER_STEP = "first order"
+
+
+def sparse_small_singular(C, rank_tol, k0=16, block=False, budget=None):
     """Small singular values and right vectors of a sparse C (E_in > DENSE_MAX).
 
     :func:`~freecad_origami.core.sparse_spd.small_singular` (shift-invert ``eigsh`` on CᵀC
@@ -261,7 +265,9 @@ def sparse_small_singular(C, rank_tol, k0=16, block=False):
     SPARSE_SEARCH_ABOVE_CUT × the cut. With ``block`` (the caller knows that about ``k0``
     singular values are zero, e.g. from the rows that vanish identically at flat vertices)
     block inverse iteration with that factor is tried first (:func:`_block_small_singular`),
-    and the Lanczos search only when it does not settle.
+    and the Lanczos search only when it does not settle. ``budget``
+    (:class:`~freecad_origami.core.kinematics.Budget`, optional) is checked between the block
+    iterations and before the Lanczos search (step 'first order').
     Returns (s_max, s ascending, V with matching columns).
     """
     from scipy.sparse.linalg import eigsh
@@ -276,9 +282,12 @@ def sparse_small_singular(C, rank_tol, k0=16, block=False):
     sigma = -tol.SHIFT_BELOW_ZERO * max(lmax, tol.TINY)
     s_stop = tol.SPARSE_SEARCH_ABOVE_CUT * cut
     if block:
-        found = _block_small_singular(C, M, k0, cut, s_stop, sigma, smax)
+        found = _block_small_singular(C, M, k0, cut, s_stop, sigma, smax, budget)
         if found is not None:
             return (smax,) + found
+    if budget is not None:
+        budget.check(FIRST_ORDER_STEP, "before the shift-invert search for the small "
+                                       "singular values")
     found = small_singular(C, k0=k0, s_stop=s_stop, sigma=sigma, k_max=2000, AtA=M)
     if found is None:
         raise OrigamiError("sparse analysis: more than 2000 small singular values; the "
@@ -286,7 +295,7 @@ def sparse_small_singular(C, rank_tol, k0=16, block=False):
     return (smax,) + found
 
 
-def _block_small_singular(C, M, k, cut, s_stop, sigma, smax):
+def _block_small_singular(C, M, k, cut, s_stop, sigma, smax, budget=None):
     """Block inverse iteration for the k smallest singular values of C: Y ← (CᵀC − σI)⁻¹ Y
     with one :class:`~freecad_origami.core.sparse_spd.SPDFactor` (σ slightly below 0),
     orthonormalised each time, then a Rayleigh–Ritz SVD of C·Q (s ascending, V), or None
@@ -311,6 +320,9 @@ def _block_small_singular(C, M, k, cut, s_stop, sigma, smax):
     gram_ok = cut > tol.BLOCK_GRAM_CUT * smax   # Gram eigenvalues resolve √eps · σ_max only
     prev = None
     for it in range(1, tol.BLOCK_ITERATIONS_MAX + 1):
+        if budget is not None:
+            budget.check(FIRST_ORDER_STEP, f"{it - 1} block inverse iteration(s) for the "
+                                           f"small singular values done")
         Q, _ = np.linalg.qr(F.solve(Q))
         if it < tol.BLOCK_ITERATIONS_MIN - 1:
             continue
@@ -326,7 +338,9 @@ def _block_small_singular(C, M, k, cut, s_stop, sigma, smax):
             if count == count0 and not np.any(moving):
                 if ritz[-1] <= s_stop:
                     return None                 # the block is too small: Lanczos decides
-                _, sv, Wt = np.linalg.svd(CQ, full_matrices=False)
+                # the singular values and right vectors of CQ are those of its R factor
+                # (CQ = Q₂R; U is not needed): half the work of the SVD of CQ itself
+                _, sv, Wt = np.linalg.svd(np.linalg.qr(CQ, mode="r"), full_matrices=False)
                 order = np.argsort(sv)
                 return sv[order], Q @ Wt.T[:, order]
         prev = ritz
@@ -363,14 +377,15 @@ class FirstOrder:
         return int(self.modes.shape[1])
 
 
-def first_order(C, rank_tol, method="auto", *, degenerate_rows=0):
+def first_order(C, rank_tol, method="auto", *, degenerate_rows=0, budget=None):
     """First-order modes and self-stresses of the compatibility matrix ``C`` at the relative
     rank tolerance ``rank_tol`` (refined to the clearest gap for the dense backend).
 
     ``method``: 'dense' (full SVD), 'sparse' (shift-invert, :func:`sparse_small_singular`;
     no self-stress basis) or 'auto' (dense up to :data:`DENSE_MAX` columns). The sparse
     backend starts its subspace just above the nullity's lower bound E_in − (rows −
-    ``degenerate_rows``) (the rows that vanish identically do not count)."""
+    ``degenerate_rows``) (the rows that vanish identically do not count); its iterations
+    check ``budget`` (optional), the dense SVD is one call."""
     if method not in ("auto", "dense", "sparse"):
         raise OrigamiError(f"first_order: method must be 'auto', 'dense' or 'sparse', "
                            f"got {method!r}")
@@ -397,7 +412,7 @@ def first_order(C, rank_tol, method="auto", *, degenerate_rows=0):
     # singular values above the cut that the report lists) instead of doubling up to it
     k0 = min(max(16, E_in - (C.shape[0] - int(degenerate_rows)) + 8), 2000)
     smax, sv, V = sparse_small_singular(C, rank_tol, k0=k0,
-                                        block=degenerate_rows > 0)
+                                        block=degenerate_rows > 0, budget=budget)
     cut = rank_tol * smax
     m = int(np.sum(sv <= cut))
     gap = float(sv[m] / sv[m - 1]) if 0 < m < len(sv) and sv[m - 1] > 0 else math.inf

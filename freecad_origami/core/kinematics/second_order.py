@@ -499,12 +499,18 @@ def cone_branches_local(surface, N, vertices, normals, *, guide=None, n_starts=1
     def resid_jac(c):
         """q_v = u_vᵀ A_v u_v and its gradient 2 (A_v u_v)ᵀ N_v with respect to c."""
         u = N @ c
+        if len(blocks) == 1:            # one degree (a box pleat, a Miura): no scatter
+            _, K, A, NK = blocks[0]
+            uk = u[K]
+            Au = np.einsum("nij,nj->ni", A, uk)
+            return (np.einsum("ni,ni->n", uk, Au),
+                    np.matmul((2.0 * Au)[:, None, :], NK)[:, 0, :])
         q, J = np.empty(len(sel)), np.empty((len(sel), m))
         for rs, K, A, NK in blocks:
             uk = u[K]
             Au = np.einsum("nij,nj->ni", A, uk)
             q[rs] = np.einsum("ni,ni->n", uk, Au)
-            J[rs] = np.einsum("ni,nim->nm", 2.0 * Au, NK)
+            J[rs] = np.matmul((2.0 * Au)[:, None, :], NK)[:, 0, :]
         return q, J
 
     g = None if guide is None or not np.any(np.asarray(guide) != 0) else \
@@ -540,18 +546,23 @@ def cone_branches_local(surface, N, vertices, normals, *, guide=None, n_starts=1
             if np.max(np.abs(q)) < tol.CONE_CONVERGED:
                 break
             used += 1
-            Jt = J - np.outer(J @ c, c)          # J projected onto the tangent of |c| = 1
+            # J projected onto the tangent of |c| = 1: Jt = J − a cᵀ, a = J c
             # damped Gauss–Newton, the damping never below LOCAL_CONE_DAMPING_MIN of the mean
             # curvature (the normal matrix is singular when there are more modes than forms)
             lam = max(lam, tol.LOCAL_CONE_DAMPING_MIN)
+            a = J @ c
             if nq < m:
+                Jt = J - np.outer(a, c)
                 K = Jt @ Jt.T
                 mu = lam * (np.trace(K) / max(nq, 1) + tol.TINY)
                 step = -(Jt.T @ np.linalg.solve(K + mu * np.eye(nq), q))
             else:
-                Mm = Jt.T @ Jt
+                # JtᵀJt = JᵀJ − b cᵀ − c bᵀ + (aᵀa) c cᵀ with b = Jᵀa, and Jtᵀq = Jᵀq −
+                # (aᵀq) c: the tall (forms × modes) Jt is never formed
+                b, aa = J.T @ a, float(a @ a)
+                Mm = J.T @ J - np.outer(b, c) - np.outer(c, b) + aa * np.outer(c, c)
                 mu = lam * (np.trace(Mm) / m + tol.TINY)
-                step = -np.linalg.solve(Mm + mu * np.eye(m), Jt.T @ q)
+                step = -np.linalg.solve(Mm + mu * np.eye(m), J.T @ q - float(a @ q) * c)
             cn = c + step - c * float(c @ step)
             cn /= np.linalg.norm(cn)
             qn, Jn = resid_jac(cn)
