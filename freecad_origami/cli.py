@@ -27,8 +27,8 @@ import json
 import sys
 import warnings
 
-from .cli_words import (EXIT_BROKEN_PIPE, _dump, broken_pipe, cli_words, fold_hint,
-                        modes_note, refuse_null_fold)
+from .cli_words import (EXIT_BROKEN_PIPE, _dump, broken_pipe, cli_words, exact_hint,
+                        fold_hint, modes_note, refuse_null_fold)
 # the export family (crease patterns, solids, kits), re-exported: every name stays importable
 from .cli_export import (MAX_DASHES, _check_export_options, _check_export_values,  # noqa: F401
                          _cmd_export, _cmd_materials, _export_kit, _export_scale,
@@ -121,13 +121,19 @@ def _design_fitted(args, options):
                            "quadrivalent mesh: Eq. 11, planarity, developability, "
                            "flat-foldability); --flat/--developable/--flat-foldable do not "
                            "apply")
+    from .errors import FlatFitError
     target = read_target(args.target, face=args.target_face)     # bad target: nothing done
-    if args.example:
-        design = recipes.design_example(args.example)
-    else:
-        src = io.read(args.source, frame=args.frame, snap=args.snap)
-        design = design_for_fitting(src)
-    fit = fit_to_target(design, target)
+    try:
+        if args.example:
+            design = recipes.design_example(args.example)
+        else:
+            src = io.read(args.source, frame=args.frame, snap=args.snap)
+            design = design_for_fitting(src)
+        fit = fit_to_target(design, target)
+    except FlatFitError as exc:              # the library's words, the commands that fold
+        raise FlatFitError(f"{exc.problem}; fold it first (`pattern KIND --fold F`, or "
+                           f"`fold FILE --to DEG --out F.fold` and `--frame K` of a folded "
+                           f"frame)", problem=exc.problem) from None
     if not fit.success:
         raise SolverError(f"fitting to {args.target}: {fit.message}")
     summary = write_design(fitted_design(design, fit), args.out, reciprocal=args.reciprocal,
@@ -153,7 +159,7 @@ def _cmd_analyze(args):
     from .errors import AnalysisGaveUp
     surface = io.read(args.file, frame=args.frame, snap=args.snap)
     try:
-        rep = analyze_file_report(surface, max_seconds=args.max_seconds)
+        rep = exact_hint(analyze_file_report(surface, max_seconds=args.max_seconds), args.file)
     except AnalysisGaveUp as exc:
         # not bad input: the analysis decided nothing within its time limit
         print(f"undetermined: {args.file}: {exc}", file=sys.stderr)

@@ -33,6 +33,22 @@ def fold_hint(args):
             f"or `design --from {args.file} --out F.fold`")
 
 
+#: the command line's way to make a drawing exact, by the analysis's ``exact_by`` (the
+#: continuation evidence names the problem, not a command)
+EXACT_BY = {"snap": "`analyze {0} --snap` or `design --from {0} --out F.fold` make such a "
+                    "drawing exact",
+            "design": "`design --from {0} --out F.fold` does that"}
+
+
+def exact_hint(rep, file):
+    """The analysis report ``rep`` (a dict) of ``file`` with the command line's way to make
+    the drawing exact added to its reason, when the evidence names one."""
+    how = EXACT_BY.get((rep.get("continuation") or {}).get("exact_by"))
+    if how and rep.get("reason"):
+        rep["reason"] = f"{rep['reason']}; {how.format(file)}"
+    return rep
+
+
 def cli_words(text):
     """A folding text in the command line's words (``--to 150``, not ``to_degrees=+150°``);
     the Python API keeps its own names."""

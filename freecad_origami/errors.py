@@ -76,7 +76,15 @@ class DesignError(OrigamiError, ValueError):
 
 
 class NotDevelopableError(InvalidSurfaceError):
-    """The surface cannot be unfolded into the plane without stretching or a cut."""
+    """The surface cannot be unfolded into the plane without stretching or a cut.
+
+    ``finding`` is what was measured (the worst vertex and its angle defect, or the closure
+    error) without the message's prefix and advice, so that a front end can quote it in its
+    own sentence; the message itself when none was given."""
+
+    def __init__(self, message, *, finding=None):
+        super().__init__(message)
+        self.finding = message if finding is None else finding
 
 
 class ParameterError(OrigamiError, ValueError):
@@ -110,6 +118,17 @@ class SheetFitError(OrigamiError):
     or a smaller scale fits it. The message says so in words; each front end names its own
     fields (the command line ``--sheet`` and ``--fit/--scale``, the kit dialog its Sheet and
     Scale); ``problem`` is the message without its hint, for them to add theirs."""
+
+    def __init__(self, message, *, problem=None):
+        super().__init__(message)
+        self.problem = message if problem is None else problem
+
+
+class FlatFitError(DesignError):
+    """A flat state was given to a fit: it cannot bend onto a target face until it is
+    folded. The message says so in words; each front end names its own way of folding it
+    (the command line ``fold``, FreeCAD's pattern ``Fold`` property); ``problem`` is the
+    message without its hint, for them to add theirs."""
 
     def __init__(self, message, *, problem=None):
         super().__init__(message)

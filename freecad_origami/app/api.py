@@ -129,6 +129,11 @@ def analyze(obj):
         out.classification = str(rep.classification)
         out.dof, out.self_stresses = int(rep.dof), int(rep.self_stresses)
         out.reason = str(getattr(rep, "reason", "") or "")
+        exact_by = (rep.continuation.details.get("exact_by")
+                    if rep.continuation is not None else None)
+        if out.reason and exact_by:          # FreeCAD's way to make the drawing exact
+            out.reason += ("; Origami → Solve design on the surface makes it exact (Eq. 10), "
+                           "moving its vertices by about that precision")
         lines.append(f"classification: {rep.classification} (dof {rep.dof}, "
                      f"{rep.first_order_modes} first-order modes, "
                      f"{rep.self_stresses} self-stresses)")

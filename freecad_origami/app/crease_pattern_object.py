@@ -218,9 +218,7 @@ def choose_mode(surface):
         kind = getattr(surface, "kind", "")
         what = {"closed": "a closed surface", "disk with holes": "a surface with holes"}.get(
             kind, "a surface that does not develop")
-        detail = str(exc).split(";")[0].replace("unfold: ", "").replace(
-            "the surface is not developable: ", "")
-        return "net", f"{what}, which does not develop into one piece ({detail})"
+        return "net", f"{what}, which does not develop into one piece ({exc.finding})"
     return "unfold", ""
 
 

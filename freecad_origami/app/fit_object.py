@@ -63,7 +63,7 @@ import numpy as np
 import FreeCAD
 
 from .. import tolerances as tol
-from ..errors import InvalidSurfaceError, OrigamiError
+from ..errors import FlatFitError, InvalidSurfaceError, OrigamiError
 from ..core.fitting import is_quad_mesh
 from .feature import (AUTO_MM, HIDDEN, LENGTH, POSITIVE_S, READ_ONLY, STATUS_MAX, Feature,
                       Prop, check_domains, check_number, output_prop, surface_outputs, vec)
@@ -328,6 +328,10 @@ def compute(obj):
     try:
         res = fit_to_target(state, target, max_seconds=float(obj.MaxSeconds),
                             points=str(obj.Points))
+    except FlatFitError as exc:     # the library's words, FreeCAD's way of folding it
+        raise FlatFitError(f"{_where(obj)}: {exc.problem}; fold it first: give its pattern a "
+                           f"Fold above 0 (or import a folded surface), solve the design "
+                           f"and fit that", problem=exc.problem) from None
     except OrigamiError as exc:
         raise type(exc)(f"{_where(obj)}: {exc}") from None
     if not float(res.residual) <= tol.RESIDUAL_REL or not np.isfinite(res.max_distance):

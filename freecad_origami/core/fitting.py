@@ -40,7 +40,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .. import tolerances as TOL
-from ..errors import SolverError
+from ..errors import FlatFitError, SolverError
 from ..results import Result
 from .constraints import DesignError
 from .design import DesignState
@@ -161,8 +161,8 @@ def fitting_options(surface):
 def _solve_for_fitting(surface, label, solve_kw):
     """(options, SolveResult) of the initial solution of ``surface`` with the fit's constraints."""
     if surface.is_flat:
-        raise DesignError(f"{label} is flat: a flat state cannot bend onto a target; fold it "
-                          f"first (e.g. the pattern's fold parameter or `fold FILE --to DEG`)")
+        problem = f"{label} is flat: a flat state cannot bend onto a target"
+        raise FlatFitError(f"{problem}; fold it first", problem=problem)
     opts = fitting_options(surface)
     state = DesignState(surface, **opts)
     res = initial_solution(state, **solve_kw)
@@ -192,7 +192,7 @@ def fitting_state(surface, **solve_kw):
     A folded quadrivalent mesh (every panel a quadrilateral, every interior vertex of degree
     4): Eq. 11 + planarity + developability + flat-foldability at every interior vertex (paper
     §5). Any other surface: its recipe's constraints. Raises
-    :class:`~freecad_origami.errors.DesignError` for a flat surface and
+    :class:`~freecad_origami.errors.FlatFitError` (a DesignError) for a flat surface and
     :class:`~freecad_origami.errors.SolverError` when the constraints cannot be met near it.
     The first-order modes are not counted (:func:`design_for_fitting` does)."""
     return _solve_for_fitting(surface, surface.name or "the surface", solve_kw)[1].state
@@ -220,9 +220,10 @@ def _as_state(design_or_state):
         raise DesignError(f"fit_to_target needs a Design, a DesignState or a Surface, not "
                           f"{type(design_or_state).__name__}")
     if state.options.get("flat") or state.options.get("keep_flat"):
-        raise DesignError("the design is a flat state (Eq. 10, vertices kept in the pattern's "
-                          "plane): it cannot bend onto a target; fold it first and fit the "
-                          "folded surface")
+        problem = ("the design is a flat state (Eq. 10, vertices kept in the pattern's "
+                   "plane): it cannot bend onto a target")
+        raise FlatFitError(f"{problem}; fold it first and fit the folded surface",
+                           problem=problem)
     if not state.max_residual() <= TOL.RESIDUAL_REL:
         res = initial_solution(state)
         if not res.success:

@@ -443,16 +443,18 @@ def unfold(surface, *, root=None, strict=True, angle_tol=DEFECT_ABS, closure_tol
     if strict and not developable:
         if max_defect > angle_tol:
             w = int(np.argmax(np.abs(defects)))
+            finding = (f"interior vertex {w} has sector-angle sum "
+                       f"{np.degrees(2 * np.pi - defects[w]):.6f}° (defect "
+                       f"{np.degrees(defects[w]):.3g}°, closure error {closure:.3g})")
             raise NotDevelopableError(
-                f"unfold: the surface is not developable: interior vertex {w} has sector-angle "
-                f"sum {np.degrees(2 * np.pi - defects[w]):.6f}° (defect "
-                f"{np.degrees(defects[w]):.3g}°, closure error {closure:.3g}); "
-                f"it unfolds only as a net with cuts")
+                f"unfold: the surface is not developable: {finding}; it unfolds only as a "
+                f"net with cuts", finding=finding)
         w = int(cv[np.argmax(err)])
-        raise NotDevelopableError(
-            f"unfold: the unfolding does not close (closure error {closure:.3g} of the scale "
-            f"at vertex {w}) although every vertex is developable: the surface is not a disk "
-            f"(kind {surface.kind!r}); it unfolds only as a net with cuts")
+        finding = (f"the unfolding does not close (closure error {closure:.3g} of the scale "
+                   f"at vertex {w}) although every vertex is developable: the surface is not "
+                   f"a disk (kind {surface.kind!r})")
+        raise NotDevelopableError(f"unfold: {finding}; it unfolds only as a net with cuts",
+                                  finding=finding)
     assign, angle = pattern_edge_data(surface)
     return CreasePattern2D(
         points2d=pts, panels=tuple(np.array(p) for p in surface.panels), edges=E.copy(),

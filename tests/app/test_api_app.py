@@ -129,6 +129,13 @@ class TestCreasePatternDefault(_DocCase):
         self.assertEqual(mode, "net")
         self.assertIn("closed surface", why)
         self.assertIn("does not develop", why)
+        # the reason quotes the error's finding (a field, not a cut of its text)
+        from freecad_origami.fabrication.unfold import unfold, NotDevelopableError
+        with self.assertRaises(NotDevelopableError) as err:
+            unfold(s)
+        self.assertIn(f"({err.exception.finding})", why)
+        self.assertNotIn("unfold:", err.exception.finding)
+        self.assertNotIn("net with cuts", err.exception.finding)
         cp = api.make_crease_pattern(design)
         self.assertTrue(cp.isValid(), cp.State)
         self.assertEqual(cp.Mode, "net")
@@ -185,6 +192,23 @@ class TestCreasePatternDefault(_DocCase):
             api.make_crease_pattern(surf, mode="unfold")
         self.assertIn("net", str(cm.exception))
         self.assertEqual(len(self.doc.Objects), n)
+
+
+class TestCreasePatternReason(_DocCase):
+    def test_the_reason_keeps_a_finding_that_holds_a_semicolon(self):
+        """choose_mode used to cut the message at its first ";" and strip known prefixes:
+        any finding worded otherwise came out cut or with the prefix."""
+        from unittest import mock
+        from freecad_origami.app import crease_pattern_object as cpo
+        from freecad_origami.fabrication import unfold as uf
+        finding = "vertex 3 has a defect of 2°; vertex 5 one of 1°"
+        boom = uf.NotDevelopableError(f"unfold: surely not: {finding}; use a net",
+                                      finding=finding)
+        with mock.patch.object(uf, "unfold", side_effect=boom):
+            mode, why = cpo.choose_mode(make_example("snub-dodecahedron"))
+        self.assertEqual(mode, "net")
+        self.assertTrue(why.endswith(f"does not develop into one piece ({finding})"), why)
+        self.assertNotIn("unfold:", why)
 
 
 class TestFoldState(_DocCase):

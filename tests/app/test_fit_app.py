@@ -447,9 +447,14 @@ class TestFitErrors(FitCase):
         design = api.make_design(self.doc, flat)
         self.assertTrue(design.Status.startswith("solved"), design.Status)
         n = len(self.doc.Objects)
-        with self.assertRaisesRegex(OrigamiError, "flat"):
+        with self.assertRaisesRegex(OrigamiError, "flat") as err:
             api.fit_to_face(design, (self.cyl, "Face1"))
         self.assertEqual(len(self.doc.Objects), n)
+        # FreeCAD's own way of folding it, not the command line's
+        text = str(err.exception)
+        self.assertIn("give its pattern a Fold above 0", text)
+        self.assertNotIn("`", text)
+        self.assertNotIn("--", text)
 
     def test_a_failed_refit_keeps_the_last_good_fit(self):
         fit = api.fit_to_face(self.design, (self.cyl, "Face1"))

@@ -143,6 +143,25 @@ class TestAnalyze(_Doc):
         self.assertIn("first-order modes (weights at fixed shape): 1", shaky.message)
         self.assertIn(f"classification: {shaky.classification}", shaky.message)
 
+    def test_a_drawing_exact_only_to_its_precision_names_freecads_command(self):
+        """The library's reason says the drawing is rigid-foldable only to its precision
+        and that designing it makes that exact; FreeCAD names its own command for it, not
+        the command line's ``design --from FILE``."""
+        import os
+        import freecad_origami
+        shared = os.environ.get("ORIGAMI_SHARED") or os.path.join(
+            os.path.dirname(os.path.realpath(freecad_origami.ROOT_DIR)), "shared")
+        path = os.path.join(shared, "data", "external", "origami-simulator", "miura-ori.svg")
+        self.assertTrue(os.path.isfile(path), f"{path} missing (set ORIGAMI_SHARED)")
+        res = api.analyze(api.make_surface(self.doc, path))
+        self.assertEqual(res.classification, "finite")
+        self.assertIn("designing it (Eq. 10)", res.reason)
+        self.assertTrue(res.reason.endswith("; Origami → Solve design on the surface makes "
+                                            "it exact (Eq. 10), moving its vertices by "
+                                            "about that precision"), res.reason)
+        self.assertNotIn("`", res.message)
+        self.assertNotIn("--", res.message)
+
     def test_not_an_origami_object(self):
         box = self.doc.addObject("Part::Box", "Box")
         with self.assertRaises(OrigamiError) as cm:

@@ -177,6 +177,10 @@ def test_drawn_miura_analyses_with_one_blas_thread():
     assert "Traceback" not in p.stderr
     rep = json.loads(p.stdout)
     assert rep["classification"] == "finite" and rep["dof"] == 1
+    # the command line adds its own way to make the motion exact to the library's reason
+    assert rep["continuation"]["exact_by"] == "design"
+    assert rep["reason"].endswith(f"; `design --from {OSIM / 'miura-ori.svg'} --out F.fold` "
+                                  f"does that"), rep["reason"]
 
 
 # ------------------------------------------------------- the data's own precision
@@ -197,7 +201,9 @@ def test_drawn_miura_is_finite_to_its_precision(name, snap):
     assert tol_c == pytest.approx(10 * prec * s.scale)
     assert rep.tolerances["data_precision"] == pytest.approx(prec)
     assert rep.continuation.strict is False and rep.continuation.strict_result
-    assert "precision" in rep.reason and "design --from" in rep.reason
+    assert "precision" in rep.reason and "designing it (Eq. 10)" in rep.reason
+    assert "`" not in rep.reason and "--" not in rep.reason, rep.reason
+    assert rep.continuation.details["exact_by"] == "design"
     # independent evidence: fold the drawing 20° with rigid panels and measure, with this
     # test's own arithmetic, that no distance inside a panel changed beyond the data's
     # precision while the pattern really moved (unsnapped, the drawing's Kawasaki error of

@@ -152,6 +152,14 @@ def test_a_coarse_drawing_says_what_it_does_within_its_precision():
     assert near["finite"] is True
     assert near["residual_tol"] == pytest.approx(10 * p * s.scale)
     assert math.radians(near["degrees"]) ** 2 >= 100 * 10 * p * (1 - 1e-9)
-    assert "within the drawing's precision" in rep.reason and "--snap" in rep.reason
+    assert "within the drawing's precision" in rep.reason
+    # the library names the problem; each front end its own way to make the drawing exact
+    assert "making the drawing exact would tell" in rep.reason
+    assert "`" not in rep.reason and "--" not in rep.reason, rep.reason
+    assert rep.continuation.details["exact_by"] == "snap"
+    assert rep.to_dict()["continuation"]["exact_by"] == "snap"
+    rep_cli = cli.exact_hint(rep.to_dict(), "m.svg")
+    assert rep_cli["reason"].endswith("; `analyze m.svg --snap` or `design --from m.svg "
+                                      "--out F.fold` make such a drawing exact")
     assert any("within the data's precision" in w and "does not tell" in w
                for w in rep.warnings)

@@ -309,6 +309,27 @@ def test_cli_flat_design_is_refused(cli_files, capsys):
                str(cli_files / "saddle.step"), "--out", str(out)])
     err = capsys.readouterr().err
     assert rc == 2 and err.startswith("error: ") and "flat" in err and not out.exists()
+    # the command line names its own commands that fold (the library does not)
+    assert len(err.strip().splitlines()) == 1
+    assert "`pattern KIND --fold F`" in err and "`fold FILE --to DEG" in err, err
+
+
+@pytest.mark.parametrize("given", ["surface", "design"])
+def test_the_library_states_the_flat_problem_without_command_line_words(given):
+    """FreeCAD shows the library's messages too: the library says what is wrong ("fold it
+    first") and leaves the command to each front end (the command line's `fold FILE --to
+    DEG`, FreeCAD's Fold property); ``problem`` is the message without that hint."""
+    from freecad_origami.core import recipes
+    from freecad_origami.errors import FlatFitError
+    flat = make_pattern("miura", rows=2, columns=2)
+    src = flat if given == "surface" else recipes.design_surface(flat)
+    with pytest.raises(FlatFitError) as err:
+        fit_to_target(src, CylinderTarget(10.0))
+    text = str(err.value)
+    assert isinstance(err.value, DesignError)
+    assert "flat" in text and "fold it first" in text
+    assert "`" not in text and "--" not in text and "FILE" not in text, text
+    assert text.startswith(err.value.problem) and "fold it first" not in err.value.problem
 
 
 def test_cli_unreadable_step_one_line_even_from_the_kernel(cli_files):

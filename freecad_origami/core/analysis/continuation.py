@@ -281,8 +281,9 @@ def singular_continuation(surface, branch_rates, n_frames=4, degrees=6.0, given=
                 f"{info['reason']}; within the drawing's precision (relative {precision:.2g}, "
                 f"corrector target {loose:.3g}) it folds {far:.3g}° along this branch, but at "
                 f"that precision a motion cannot be told from a shaky pattern: as drawn it is "
-                f"not a mechanism, to its precision it may be (`analyze --snap` or `design "
-                f"--from FILE` make such a drawing exact)")
+                f"not a mechanism, to its precision it may be (making the drawing exact "
+                f"would tell)")
+            info["exact_by"] = "snap"      # each front end names its own way to do that
         return False, info
     if ok2:
         info2["reason"] = (f"{info2['reason']}, only to the data's precision (relative "
@@ -291,8 +292,9 @@ def singular_continuation(surface, branch_rates, n_frames=4, degrees=6.0, given=
                            f"shaky state would leave {tol.LOOSE_MARGIN:g}× that); at the strict "
                            f"target {tol.STRICT_RESIDUAL * s:.3g} it failed "
                            f"({info['reason']}). The drawing is rigid-foldable to its "
-                           f"precision: `design --from FILE` makes the motion exact (Eq. 10) "
-                           f"by moving vertices by about that much")
+                           f"precision: designing it (Eq. 10) makes the motion exact by "
+                           f"moving vertices by about that much")
+        info2["exact_by"] = "design"
     return ok2, info2
 
 
