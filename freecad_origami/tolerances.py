@@ -604,3 +604,14 @@ NULLITY_CHECK_STEPS = 2
 #: residuals or signs that rounding decides. Far above round-off (1e-16 × the condition of
 #: the cone's Jacobian), far below any difference of real branches
 BRANCH_TIE_REL = 1e-6
+
+# ---- FRONT ENDS AND FILES (mends8)
+#: Origami Simulator SVG: coordinates are written on a binary grid of 2^-N of the drawing's
+#: extent so that the products of two coordinate differences, and their difference, are
+#: exact in double precision (2N + 1 <= 53 significand bits). Its importer intersects every
+#: pair of lines; two collinear creases that meet at a vertex, with 17-digit coordinates off
+#: the line by round-off, gave a ratio of two round-off-sized numbers and a new vertex
+#: inside one of them ("1 redundant vertices found"); exact, the two lines meet at their
+#: shared end or are parallel. 2^-26 (1.5e-8) of the extent is finer than the float32 a
+#: browser keeps of an SVG length
+SVG_EXACT_GRID_BITS = 26

@@ -287,8 +287,7 @@ def export(obj, path, profile="plain", frames=None, fit=None, scale=None, **opti
         else:
             raise OrigamiError(f"'{label}' has no crease pattern to write as {ext} "
                                f"(select a surface or a crease pattern)")
-        from ..fabrication.unfold import drawing_extent, sheet_scale
-        k = sheet_scale(drawing_extent(drawing), fit=fit, scale=scale)
+        k = _sheet_scale(drawing, fit, scale)
         if ext == ".dxf":
             options["profile"] = profile
         else:
@@ -318,7 +317,17 @@ def export(obj, path, profile="plain", frames=None, fit=None, scale=None, **opti
             raise OrigamiError(f"'{label}' has no shape to write as STEP")
         from .thick_object import is_thick_object
         thick = bool(is_thick_object(obj))
-        if thick:
+        k = 1.0
+        if fit is not None or scale is not None:
+            if not thick:
+                raise OrigamiError(f"'{label}': fit/scale of a STEP file apply to thick "
+                                   f"panels (their source's crease pattern sets the scale)")
+            k = _sheet_scale(_source_drawing(obj.Source), fit, scale)
+        if k != 1.0:       # the panels of the DXF's scale, Thickness/HingeGap/Kerf in mm
+            from .thick_object import scaled_build
+            shape, tp = scaled_build(obj, k)
+            options = dict(options, **_overlap_options(tp, options))
+        elif thick:
             options = dict(options, **_panel_overlap_options(obj, options))
         try:
             n = io.write(shape, p, **options)
@@ -329,7 +338,7 @@ def export(obj, path, profile="plain", frames=None, fit=None, scale=None, **opti
                 f"Thickness the panels stay apart; export(..., overlap=\"warn\") (in the "
                 f"Export command: Yes to \"write anyway?\") writes it anyway",
                 pairs=exc.pairs) from None
-        return {"path": p, "format": "step", "solids": int(n), "thick": thick}
+        return {"path": p, "format": "step", "solids": int(n), "thick": thick, "scale": k}
     raise FileFormatError(f"{p}: unknown export extension {ext or '(none)'!r} "
                           f"(.dxf, .svg, .fold, .obj, .step)")
 
@@ -372,6 +381,37 @@ def fit_to_face(design, face, doc=None, tolerance=None, max_seconds=None, **kw):
 __all__ += ["fit_to_face"]
 
 
+def _sheet_scale(drawing, fit, scale):
+    """mm per model unit of an export: ``fit`` mm on the longest side of ``drawing``, or
+    ``scale``, or 1 (the rule of ``export --fit/--scale``)."""
+    from ..fabrication.unfold import drawing_extent, sheet_scale
+    return sheet_scale(drawing_extent(drawing), fit=fit, scale=scale)
+
+
+def _source_drawing(source):
+    """The crease pattern the DXF/SVG export of ``source`` draws (its one-piece unfolding),
+    or, for a surface that does not develop, its net as the Crease pattern command makes it
+    (no tabs): what a thick-panel STEP export measures, so that both come out the same size."""
+    from ..fabrication.nets import net
+    from ..fabrication.unfold import NotDevelopableError, as_drawing
+    from .thick_object import surface_of
+    surface = surface_of(source)
+    try:
+        return as_drawing(surface)
+    except NotDevelopableError:
+        return as_drawing(net(surface))
+
+
+def _overlap_options(tp, options):
+    """The overlap test (``write_shape_step`` options) of the panels ``tp`` written first in
+    a shape, as :func:`_panel_overlap_options` words it for an object's own shape."""
+    overlap = options.get("overlap", "refuse")
+    if overlap == "allow":
+        return {"overlap": overlap}
+    return {"overlap": overlap, "groups": list(tp.panel_of), "checked": len(tp.solids),
+            "labels": [P.name or f"solid {k}" for k, P in enumerate(tp.solids)]}
+
+
 def _panel_overlap_options(obj, options):
     """The overlap test of a thick-panel object's STEP export (``write_shape_step``
     options): refused by default, on the panel solids only (the first ``NumPanelSolids`` of
@@ -387,5 +427,4 @@ def _panel_overlap_options(obj, options):
         raise OrigamiError(f"'{obj.Label}' is not up to date ({n} panel solids in its "
                            f"shape, {len(tp.solids)} from its properties): recompute it, "
                            f"then export")
-    return {"overlap": overlap, "groups": list(tp.panel_of), "checked": n,
-            "labels": [P.name or f"solid {k}" for k, P in enumerate(tp.solids)]}
+    return _overlap_options(tp, options)

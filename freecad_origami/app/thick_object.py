@@ -318,6 +318,28 @@ def build(obj):
     return shape, summary, placement
 
 
+def scaled_build(obj, k):
+    """``(shape, tp)``: the solids of ``obj`` made from its source scaled by ``k`` (mm per
+    model unit, the scale its crease pattern is exported at) with the same Thickness,
+    HingeGap, Kerf and hinges in mm, as ``export --fit/--scale --step`` makes them: the parts
+    of a STEP that match a DXF cut at that scale. Placed as the object is, its offset scaled."""
+    import Part
+    from .part_step import polyhedra_to_part_shapes
+    s = source_surface(obj)
+    surface = s.with_vertices(s.vertices * float(k))
+    tp = thick_panels_of(obj, surface)
+    pieces = hinge_pieces_of(obj, surface)
+    try:
+        solids = polyhedra_to_part_shapes(tp.solids)
+        solids += polyhedra_to_part_shapes([p.solid for p in pieces]) if pieces else []
+    except OrigamiError as exc:
+        raise OrigamiError(f"{_where(obj)}: {exc}") from None
+    shape = Part.makeCompound(solids)
+    pl = FreeCAD.Placement(obj.Placement)
+    shape.Placement = FreeCAD.Placement(pl.Base * float(k), pl.Rotation)
+    return shape, tp
+
+
 def status_text(obj, tp, n_panels, n_hinges):
     """"16 panel solids, fold limit 150°" or, for RhoMax 0, "…, fold limit auto (the
     design's fold range: up to 120°)" — the largest fold the bevels allow."""

@@ -11,8 +11,11 @@ opacity 1.
 Coordinates: one SVG user unit is ``scale`` model units; **y is flipped** (an SVG point is
 (x, −y)) because SVG's y axis points down, so a reader that flips back
 (:func:`freecad_origami.io.svg.read_svg` maps (x, y) to (x, −y)) gets the pattern exactly,
-unmirrored. The ``viewBox`` frames the drawing with a margin; numbers are written with 17
-significant digits (exact round trip). The file is written atomically.
+unmirrored. The ``viewBox`` frames the drawing with a margin; coordinates are rounded to a
+binary grid of 2^-26 (1.5e-8) of the drawing's extent (so that a reader's line intersections
+are exact: Origami Simulator split collinear creases that meet at a vertex otherwise) and
+written with 17 significant digits (the grid's values exactly). The file is written
+atomically.
 
 Physical size: one SVG user unit is ``user_unit`` = 0.01 mm by default and the root element
 carries ``width``/``height`` in millimetres (``unit="mm"``), so with the default ``scale=1``
@@ -52,6 +55,20 @@ def _num(x):
     if x == 0:
         return "0"
     return format(x, ".17g")
+
+
+def _on_exact_grid(S):
+    """The points ``S`` rounded to a binary grid of 2^-SVG_EXACT_GRID_BITS of their extent,
+    on which a reader's cross products of coordinate differences are exact (see
+    :data:`~freecad_origami.tolerances.SVG_EXACT_GRID_BITS`): collinear creases through a
+    vertex then meet only at their shared end in Origami Simulator's line intersections."""
+    if not len(S):
+        return S
+    extent = float(np.ptp(S.reshape(-1, 2), axis=0).max())
+    if not extent > 0:
+        return S
+    k = tol.SVG_EXACT_GRID_BITS - math.frexp(extent)[1]     # extent < 2**frexp(extent)[1]
+    return np.ldexp(np.round(np.ldexp(S, k)), -k)
 
 
 #: SVG length units accepted for ``width``/``height``
@@ -97,6 +114,7 @@ def write_crease_svg(pattern, path, *, stroke_width=None, scale=1.0, margin=None
     S = dr.segments * (float(scale) / float(user_unit))
     S = S.copy()
     S[:, :, 1] *= -1.0  # SVG y points down
+    S = _on_exact_grid(S)
     if len(S):
         lo = S.reshape(-1, 2).min(axis=0)
         hi = S.reshape(-1, 2).max(axis=0)

@@ -96,6 +96,41 @@ class TestExport(unittest.TestCase):
         self.assertNotIn("cadquery", sys.modules)
         self.assertNotIn("OCP", sys.modules)
 
+    def test_step_of_thick_panels_matches_the_dxf_at_the_same_sheet_size(self):
+        """The DXF was scaled to the sheet size (longest side 300 mm) while the STEP of the
+        thick panels stayed at 1 mm per model unit: the printed parts were a quarter of the
+        cut ones. At the same sheet size both are of the same size now, the thickness kept
+        in mm (as ``export --fit --step``). Read back by ezdxf and FreeCAD's Part, a flat
+        pattern so that the panels' plan is the drawing's."""
+        import ezdxf
+        flat = so.make_surface_object(self.doc, _miura(fold=0.0), name="Flat")
+        thick = to.make_thick_panels(self.doc, flat, thickness=2.0, rho_max=170,
+                                     method="offset")
+        r_dxf = api.export(flat, self.p("cut.dxf"), fit=300)
+        r_step = api.export(thick, self.p("print.step"), fit=300)
+        self.assertGreater(r_dxf["scale"], 3.0)
+        self.assertEqual(r_step["scale"], r_dxf["scale"])
+        pts = np.array([tuple(v)[:2] for e in ezdxf.readfile(self.p("cut.dxf")).modelspace()
+                        if e.dxftype() == "LINE" for v in (e.dxf.start, e.dxf.end)])
+        dxf_size = np.sort(np.ptp(pts, axis=0))
+        self.assertAlmostEqual(float(dxf_size[-1]), 300.0, delta=1e-6)
+        back = Part.read(self.p("print.step"))
+        self.assertEqual(len(back.Solids), 16)
+        bb = back.BoundBox
+        step_size = np.sort([bb.XLength, bb.YLength, bb.ZLength])
+        # the plan of the panels is the drawing's, less the hinge gaps (5 % of 2 mm)
+        np.testing.assert_allclose(step_size[1:], dxf_size, atol=0.5)
+        # without a sheet size both stay at 1 mm per model unit, as before
+        self.assertEqual(api.export(thick, self.p("one.step"))["scale"], 1.0)
+        bb1 = Part.read(self.p("one.step")).BoundBox
+        self.assertAlmostEqual(max(bb1.XLength, bb1.YLength) * r_dxf["scale"], 300.0,
+                               delta=1.0)
+        # the thickness is the material's, in mm, at any sheet size
+        self.assertAlmostEqual(step_size[0], bb1.ZLength, delta=1e-6)
+        with self.assertRaisesRegex(OrigamiError, "apply to thick panels"):
+            api.export(flat, self.p("flat.step"), fit=300)
+        self.assertFalse(os.path.exists(self.p("flat.step")))
+
     def test_errors_write_nothing(self):
         thick = to.make_thick_panels(self.doc, self.src, thickness=2.0, rho_max=120)
         pre = self.p("pre.dxf")

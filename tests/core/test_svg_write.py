@@ -30,7 +30,9 @@ def _lines(path):
     return root, out
 
 
-def _key(a, b, nd=9):
+def _key(a, b, nd=4):
+    """A line's ends as a key: rounded far above the writer's grid (2^-26 of the extent, see
+    test_coordinates_on_an_exact_grid), far below any edge length of the tests' patterns."""
     ka, kb = tuple(np.round(a, nd)), tuple(np.round(b, nd))
     return (ka, kb) if ka <= kb else (kb, ka)
 
@@ -98,15 +100,17 @@ def test_round_trip_through_reader(tmp_path):
         assert (s.assignment == k).sum() == (cp.assignment == k).sum()
     # the same vertices, not mirrored (the reader flips y back), in user units
     s = s.with_vertices(s.vertices / UU)
-    A = np.array(sorted(map(tuple, np.round(s.vertices[:, :2], 9))))
-    B = np.array(sorted(map(tuple, np.round(cp.points2d, 9))))
+    # within the writer's grid: 2^-26 of the extent, half of it at most per coordinate
+    step = 2.0 ** -26 * np.ptp(cp.points2d, axis=0).max() * 2
+    A = np.array(sorted(map(tuple, np.round(s.vertices[:, :2], 5))))
+    B = np.array(sorted(map(tuple, np.round(cp.points2d, 5))))
     assert A.shape == B.shape
-    np.testing.assert_allclose(A, B, atol=1e-9)
+    np.testing.assert_allclose(A, B, atol=step)
     # panels counter-clockwise: the mean normal is +z
     assert s.panel_normals[:, 2].min() > 0.999
     # fold angles come back from the opacity
-    idx = {tuple(np.round(p, 9)): i for i, p in enumerate(cp.points2d)}
-    m = np.array([idx[tuple(np.round(p, 9))] for p in s.vertices[:, :2]])
+    idx = {tuple(np.round(p, 5)): i for i, p in enumerate(cp.points2d)}
+    m = np.array([idx[tuple(np.round(p, 5))] for p in s.vertices[:, :2]])
     for e, (u, v) in enumerate(s.edges):
         if s.assignment[e] in "MV":
             ce = cp.edges.tolist().index(sorted([int(m[u]), int(m[v])]))
@@ -138,3 +142,48 @@ def test_real_origami_simulator_file_round_trip(tmp_path, name):
     A = np.array(sorted(map(tuple, np.round(s2.vertices[:, :2], 7))))
     B = np.array(sorted(map(tuple, np.round(s.vertices[:, :2], 7))))
     np.testing.assert_allclose(A, B, atol=1e-6 * s.scale)
+
+
+def _os_line_intersect(v1, v2, v3, v4):
+    """Origami Simulator's line_intersect (its js/pattern.js, after paulbourke.net), in the
+    same IEEE double arithmetic: (t1, t2) along the two lines, or None when parallel."""
+    (x1, y1), (x2, y2), (x3, y3), (x4, y4) = v1, v2, v3, v4
+    denom = (y4 - y3) * (x2 - x1) - (x4 - x3) * (y2 - y1)
+    if denom == 0:
+        return None
+    return (((x4 - x3) * (y1 - y3) - (y4 - y3) * (x1 - x3)) / denom,
+            ((x2 - x1) * (y1 - y3) - (y2 - y1) * (x1 - x3)) / denom)
+
+
+@pytest.mark.parametrize("kind, fit", [("waterbomb", 200.0), ("miura", 300.0),
+                                       ("square-twist", 200.0)])
+def test_coordinates_on_an_exact_grid(tmp_path, kind, fit):
+    """Origami Simulator's importer intersects every pair of lines: two collinear creases
+    meeting at a vertex, written with their 17-digit round-off, gave a "crossing" inside both
+    and a new vertex it then removed again ("1 redundant vertices found", the waterbomb at
+    --fit 200). On the writer's grid the arithmetic is exact: two lines that share an end
+    meet there (t = 0 or 1 exactly) or are parallel."""
+    from freecad_origami.core.patterns import make_pattern
+    s = make_pattern(kind)
+    k = fit * 100.0 / np.ptp(s.vertices[:, :2], axis=0).max()     # 0.01 mm user units
+    write_crease_svg(s, tmp_path / "p.svg", scale=k / 100.0)
+    _, lines = _lines(tmp_path / "p.svg")
+    P = np.array([p for a, b, _, _ in lines for p in (a, b)])
+    extent = np.ptp(P, axis=0).max()
+    grid = 2.0 ** (26 - np.frexp(extent)[1])
+    assert np.array_equal(np.round(P * grid), P * grid)          # every coordinate on the grid
+    ends = {}
+    for i, (a, b, _, _) in enumerate(lines):
+        for p in (a, b):
+            ends.setdefault(p, []).append(i)
+    inside = []
+    for p, at in ends.items():
+        for i in at:
+            for j in at:
+                if i >= j:
+                    continue
+                (a, b), (c, d) = lines[i][:2], lines[j][:2]
+                t = _os_line_intersect(a, b, c, d)
+                if t is not None and not (t[0] in (0.0, 1.0) and t[1] in (0.0, 1.0)):
+                    inside.append((p, t))
+    assert not inside, inside[:3]

@@ -288,6 +288,56 @@ class TestFabricationCommands(unittest.TestCase):
         types = [e.dxftype() for e in ezdxf.readfile(p("dialog.dxf")).modelspace()]
         self.assertEqual(types.count("LWPOLYLINE"), 1)  # the laser profile's cut outline
 
+    def test_4c_export_dialog_scales_the_step_of_thick_panels_as_the_dxf(self):
+        """The Export command asks the sheet size for the STEP of thick panels too (its
+        question says the panels are scaled as the DXF, the thickness kept in mm): printed
+        from that STEP the panels are as large as those cut from the DXF of that size."""
+        import ezdxf
+        from freecad_origami.app import api
+        from freecad_origami.app.thick_object import make_thick_panels
+        from freecad_origami.gui.commands import base as command_base
+        flat = _miura_object(self.doc, fold=0.0)
+        thick = make_thick_panels(self.doc, flat, thickness=2.0, rho_max=170)
+        p = lambda n: os.path.join(self.tmp, n)
+        QtCore, QtGui, QtWidgets = command_base._qt()
+        asked = {}
+
+        class FakeFileDialog:
+            @staticmethod
+            def getSaveFileName(parent, caption, start, filters):
+                step = next(f for f in filters.split(";;") if "STEP" in f)
+                return p("printed"), step
+
+        class FakeInputDialog:
+            @staticmethod
+            def getDouble(parent, title, label, value, lo, hi, decimals):
+                asked["sheet"] = label
+                return 300.0, True
+
+        class FakeWidgets:
+            QFileDialog = FakeFileDialog
+            QInputDialog = FakeInputDialog
+            QMessageBox = QtWidgets.QMessageBox
+
+        real_qt, real_dialogs = command_base._qt, command_base._dialogs
+        command_base._qt = lambda: (QtCore, QtGui, FakeWidgets)
+        command_base._dialogs = lambda: True
+        try:
+            _select(thick)
+            FreeCADGui.runCommand("Origami_Export")
+            _settle()
+        finally:
+            command_base._qt, command_base._dialogs = real_qt, real_dialogs
+        self.assertIn("Sheet size", asked.get("sheet", ""))
+        self.assertIn("Thickness, HingeGap and Kerf stay in mm", asked["sheet"])
+        bb = Part.read(p("printed.step")).BoundBox
+        r = api.export(flat, p("cut.dxf"), fit=300.0)
+        pts = np.array([tuple(v)[:2] for e in ezdxf.readfile(p("cut.dxf")).modelspace()
+                        if e.dxftype() == "LINE" for v in (e.dxf.start, e.dxf.end)])
+        np.testing.assert_allclose(sorted([bb.XLength, bb.YLength]),
+                                   sorted(np.ptp(pts, axis=0)), atol=0.5)
+        self.assertGreater(r["scale"], 3.0)
+
     def test_4b_export_command_refuses_touching_panels(self):
         """The Export command on thick panels that touch (HingeGap 0): refused as by
         ``export --step`` (no file, one report line naming a pair, no traceback), unless
@@ -351,8 +401,14 @@ class TestFabricationCommands(unittest.TestCase):
             def getSaveFileName(parent, caption, start, filters):
                 return path, filters.split(";;")[-1]
 
+        class FakeInputDialog:      # the sheet size of thick panels' STEP: 1 unit per mm
+            @staticmethod
+            def getDouble(parent, title, label, value, lo, hi, decimals):
+                return 0.0, True
+
         class FakeWidgets:
             QFileDialog = FakeFileDialog
+            QInputDialog = FakeInputDialog
             QMessageBox = FakeBox
 
         real_qt, real_dialogs = command_base._qt, command_base._dialogs

@@ -90,6 +90,10 @@ def test_origami_simulator_reads_our_svg(name, files, os_import):
     its sign (mountain −), as many of each letter as the FOLD file has."""
     r = os_import[name]
     assert not r["errors"], r["errors"]
+    # no vertex it had to take out again: collinear creases meeting at a vertex were split by
+    # a false crossing (waterbomb, huffman at --fit 200: "1 redundant vertices found")
+    redundant = [c for c in r.get("console", []) if "redundant vertices" in c]
+    assert not redundant, redundant
     fold = _fold(files, name)
     assert r["model"]["vertices"] == len(fold["vertices_coords"])
     letters = fold["edges_assignment"]

@@ -73,6 +73,9 @@ def test_origami_simulator_reads_our_copy_as_the_original(name, round_trip):
                      f"{dict(c0 - c1)}, only in ours {dict(c1 - c0)}"
     assert sum(v for (a, _), v in c0.items() if a in "MV") > 0
     assert not ours["warnings"], ours["warnings"]
+    # no vertex it had to take out again of ours (a line split by a false crossing)
+    redundant = [c for c in ours.get("console", []) if "redundant vertices" in c]
+    assert not redundant, redundant
     # the vertices where the original has them: our file is the drawing scaled to mm, neither
     # turned nor mirrored (a mirrored pattern folds the mirror image), so the map is a scale
     # and a shift, found from the two bounding boxes

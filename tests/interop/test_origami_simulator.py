@@ -30,6 +30,9 @@ def _imported(res):
     assert not res["errors"], f"importer errors: {res['errors'][:3]}"
     assert not res["warnings"], f"Origami Simulator warned: {res['warnings']}"
     assert "raw" in res and "model" in res, "nothing was imported"
+    # its console: no vertex it had to take out again (a line split by a false crossing)
+    redundant = [c for c in res.get("console", []) if "redundant vertices" in c]
+    assert not redundant, redundant
     return res["raw"], res["model"]
 
 

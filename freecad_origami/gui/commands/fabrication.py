@@ -155,6 +155,24 @@ def export_object(obj, path, profile="plain", frames=None, fit=None, scale=None,
     return export(obj, path, profile=profile, frames=frames, fit=fit, scale=scale, **extra)
 
 
+def sheet_question(obj, ext):
+    """The Export command's sheet-size question for writing ``obj`` as ``ext``, or "" when
+    the sheet size does not apply. A DXF/SVG crease pattern and the STEP of thick panels
+    are scaled alike (the longest side of the source's crease pattern), the thickness,
+    hinge gap and kerf kept in mm: the parts printed from the STEP match those cut from the
+    DXF exported at the same sheet size."""
+    from ...app.thick_object import is_thick_object
+    if ext in (".dxf", ".svg"):
+        return ("Sheet size: longest side of the pattern in mm (0 = 1 model unit per mm). "
+                "Thick panels exported as STEP at the same sheet size match its parts")
+    if ext in (".step", ".stp") and is_thick_object(obj):
+        return ("Sheet size: longest side of the source's crease pattern in mm, as for its "
+                "DXF/SVG (0 = 1 model unit per mm): the panels are scaled with it, "
+                "Thickness, HingeGap and Kerf stay in mm, so they match the parts of a DXF "
+                "exported at the same sheet size")
+    return ""
+
+
 def _write_anyway(exc):
     """The Export command's choice on panels that touch or overlap (``exc``, an
     OverlappingSolidsError): with dialogs, a question ("Write anyway" or not, default not);
@@ -555,15 +573,15 @@ class ExportCommand(_Command):
                 path += fmt[1]
             profile = fmt[2] if fmt is not None and fmt[2] else "plain"
             fit = preferences.get_float("SheetSize")
-            if os.path.splitext(path)[1].lower() in (".dxf", ".svg"):
+            question = sheet_question(obj, os.path.splitext(path)[1].lower())
+            if question:
                 fit, ok = QtWidgets.QInputDialog.getDouble(
-                    FreeCADGui.getMainWindow(), "Export origami",
-                    "Sheet size: longest side of the pattern in mm (0 = 1 model unit per mm)",
-                    fit, 0.0, 100000.0, 1)
+                    FreeCADGui.getMainWindow(), "Export origami", question, fit, 0.0,
+                    100000.0, 1)
                 if not ok:
                     return
         ext = os.path.splitext(path)[1].lower()
-        fit = fit if fit > 0 and ext in (".dxf", ".svg") else None
+        fit = fit if fit > 0 and sheet_question(obj, ext) else None
         try:
             res = export_object(obj, path, profile=profile, fit=fit)
         except OverlappingSolidsError as exc:
@@ -575,7 +593,8 @@ class ExportCommand(_Command):
             FreeCAD.Console.PrintWarning(f"Origami: Export: written although "
                                          f"{len(exc.pairs)} pair(s) of panels touch or "
                                          f"overlap\n")
-        note = f" (scale {res['scale']:.4g} mm per unit)" if res.get("scale", 1.0) != 1.0 else ""
+        note = (f" (scale {res['scale']:.4g} mm per model unit)"
+                if res.get("scale", 1.0) != 1.0 else "")
         FreeCAD.Console.PrintMessage(f"Origami: exported '{obj.Label}' to {res['path']}"
                                      f"{note}\n")
 
