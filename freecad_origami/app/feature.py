@@ -324,6 +324,23 @@ def _until_next_call(frame, event, arg):
 #: proxy Type → factory(view_object), registered by the GUI (app/ never imports it)
 _VIEW_PROVIDER_FACTORIES = {}
 
+#: where a refused value's report line goes (:meth:`Feature.refuse_bad_value`): empty, it is
+#: printed at once (freecadcmd, macros). The GUI registers one object with ``report(key,
+#: text)`` and ``accepted(key)``: FreeCAD's property editor commits a quantity at every
+#: keystroke ("5", "50", "500", "500 m", "500 mm"), so the GUI prints only the refusal still
+#: standing when the typing has stopped (``key``: document, object and property names).
+_REFUSAL_SINK = []
+
+
+def set_refusal_sink(sink):
+    """Register (or, with None, remove) the GUI's sink of refusal lines (see above)."""
+    _REFUSAL_SINK[:] = [] if sink is None else [sink]
+
+
+def print_refusal(text):
+    """The one report-view line of a refused value."""
+    FreeCAD.Console.PrintError(f"Origami: {text}\n")
+
 
 class Stateless:
     """Nothing of the proxy is saved: ``dumps``/``loads`` return None (for document objects
@@ -445,8 +462,11 @@ class Feature(Stateless):
             return None
         check = self.checks()[prop]
         msg = check(obj)
+        key = (getattr(doc, "Name", ""), getattr(obj, "Name", ""), prop)
         if not msg:
             self.__dict__.pop("_printed", None)   # accepted: a later refusal is news
+            for sink in _REFUSAL_SINK:
+                sink.accepted(key)                # a refusal typed on the way is not
             return None
         self._refusing = True
         try:
@@ -461,7 +481,10 @@ class Feature(Stateless):
             self._refusing = False
         text = f"{self.where(obj)}: {msg}; {prop} stays {_shown(getattr(obj, prop))}"
         if self.__dict__.get("_printed") != text:
-            FreeCAD.Console.PrintError(f"Origami: {text}\n")
+            if _REFUSAL_SINK:
+                _REFUSAL_SINK[0].report(key, text)
+            else:
+                print_refusal(text)
             self.__dict__["_printed"] = text
         self.__dict__["last_refusal"] = text
         return text

@@ -86,6 +86,22 @@ def _miura_object(doc, fold=0.5):
                                               name="Miura folded"), name="Surface")
 
 
+def _export_with_dialogs(obj, widgets):
+    """Run the Export command on ``obj`` with dialogs on, its Qt widgets ``widgets`` (the
+    tests' stubs of the file and input dialogs)."""
+    from freecad_origami.gui.commands import base as command_base
+    real_qt, real_dialogs = command_base._qt, command_base._dialogs
+    QtCore, QtGui, _ = real_qt()
+    command_base._qt = lambda: (QtCore, QtGui, widgets)
+    command_base._dialogs = lambda: True
+    try:
+        _select(obj)
+        FreeCADGui.runCommand("Origami_Export")
+        _settle()
+    finally:
+        command_base._qt, command_base._dialogs = real_qt, real_dialogs
+
+
 def _select(obj):
     FreeCADGui.Selection.clearSelection()
     FreeCADGui.Selection.addSelection(obj)
@@ -274,14 +290,7 @@ class TestFabricationCommands(unittest.TestCase):
             QInputDialog = FakeInputDialog
             QMessageBox = QtWidgets.QMessageBox
 
-        command_base._qt = lambda: (QtCore, QtGui, FakeWidgets)
-        command_base._dialogs = lambda: True
-        try:
-            _select(pat)
-            FreeCADGui.runCommand("Origami_Export")
-            _settle()
-        finally:
-            command_base._qt, command_base._dialogs = real_qt, real_dialogs
+        _export_with_dialogs(pat, FakeWidgets)
         self.assertEqual(len(asked["filters"]), len(fc.EXPORT_FORMATS))
         self.assertIn("Sheet size", asked["sheet"][0])  # the sheet size is asked for
         self.assertTrue(os.path.isfile(p("dialog.dxf")), "no DXF from the dialog path")
@@ -319,15 +328,7 @@ class TestFabricationCommands(unittest.TestCase):
             QInputDialog = FakeInputDialog
             QMessageBox = QtWidgets.QMessageBox
 
-        real_qt, real_dialogs = command_base._qt, command_base._dialogs
-        command_base._qt = lambda: (QtCore, QtGui, FakeWidgets)
-        command_base._dialogs = lambda: True
-        try:
-            _select(thick)
-            FreeCADGui.runCommand("Origami_Export")
-            _settle()
-        finally:
-            command_base._qt, command_base._dialogs = real_qt, real_dialogs
+        _export_with_dialogs(thick, FakeWidgets)
         self.assertIn("Sheet size", asked.get("sheet", ""))
         self.assertIn("Thickness, HingeGap and Kerf stay in mm", asked["sheet"])
         bb = Part.read(p("printed.step")).BoundBox

@@ -15,6 +15,15 @@ import FreeCADGui
 from test_workflow_gui import (XDOTOOL, _pump, _until, _widgets, close_document,
                                open_workbench_document)
 import test_workflow_gui as _wf
+from freecad_origami.gui import refusal_lines
+
+
+def _wait_ms(ms):
+    """Let the event loop run for about ``ms`` milliseconds."""
+    import time
+    end = time.monotonic() + ms / 1000.0
+    while time.monotonic() < end:
+        _pump(1)
 
 
 def report_text():
@@ -45,7 +54,7 @@ class TestRefusedValues(unittest.TestCase):
     def tearDownClass(cls):
         close_document(cls.doc)
 
-    def _type_into(self, obj, prop, text):
+    def _type_into(self, obj, prop, text, refused=True):
         FreeCADGui.Selection.clearSelection()
         FreeCADGui.Selection.addSelection(obj)
         _pump(10)
@@ -53,11 +62,15 @@ class TestRefusedValues(unittest.TestCase):
         obj.Proxy.__dict__.pop("last_refusal", None)
         self.assertTrue(_wf.TestWorkflow._edit_property(None, prop, text),
                         f"{prop} row not found in the property editor")
-        self.assertTrue(_until(lambda: obj.Proxy.__dict__.get("last_refusal")),
-                        f"{prop} {text} was not refused")
-        # the editor closes (focus elsewhere): a pending commit would print again
+        if refused:
+            self.assertTrue(_until(lambda: obj.Proxy.__dict__.get("last_refusal")),
+                            f"{prop} {text} was not refused")
+        # the editor closes (focus elsewhere): a pending commit would print again; the line
+        # comes once the commits have stopped for refusal_lines.QUIET_MS
         FreeCADGui.Selection.clearSelection()
-        _pump(20)
+        if refused:
+            _until(lambda: f"; {prop} stays" in report_text()[len(before):])
+        _wait_ms(3 * refusal_lines.QUIET_MS)   # long enough for a second line to show
         new = report_text()[len(before):]
         return [line for line in new.splitlines() if f"; {prop} stays" in line]
 
@@ -100,14 +113,28 @@ class TestRefusedValues(unittest.TestCase):
         gap these panels allow, not a failed recompute listing every empty panel."""
         # with its unit: the editor shows the gap in µm, where a bare 500 is 0.5 mm. The
         # quantity editor commits as it is typed ("500" = 0.5 mm is accepted, "500 m" is
-        # refused too): each refusal is one line naming the largest gap, the last the value
+        # refused too): ONE line, for the value typed in the end (two before, "got
+        # 500000 mm" first)
         lines = self._type_into(self.thick, "HingeGap", "500 mm")
-        self.assertGreaterEqual(len(lines), 1, lines)
-        for line in lines:
-            self.assertIn("HingeGap must be below 0.866 mm (the narrowest panel", line)
-        self.assertIn("got 500 mm", lines[-1])
+        self.assertEqual(len(lines), 1, lines)
+        self.assertIn("HingeGap must be below 0.866 mm (the narrowest panel", lines[0])
+        self.assertIn("got 500 mm", lines[0])
         self.assertNotIn("half-spaces", "".join(lines))
         self.assertLess(self.thick.HingeGap.Value, 0.866)
+        self.doc.recompute()
+        self.assertTrue(self.thick.isValid(), self.thick.State)
+
+
+    def test_5_a_refusal_on_the_way_to_a_good_value_is_not_shown(self):
+        """Typing "0.6 mm" into HingeGap (shown in µm) commits "0.6 m" on the way (600 mm,
+        refused) and then 0.6 mm, which is accepted: nothing to report (before, the line of
+        600 mm). (Were the gap shown in mm, "0.6" would already be 0.6 mm and FreeCAD would
+        commit nothing for the unchanged "0.6 mm": the 600 mm line would stand.)"""
+        self.thick.HingeGap = 0.075
+        self.doc.recompute()
+        lines = self._type_into(self.thick, "HingeGap", "0.6 mm", refused=False)
+        self.assertEqual(lines, [])
+        self.assertAlmostEqual(self.thick.HingeGap.Value, 0.6)
         self.doc.recompute()
         self.assertTrue(self.thick.isValid(), self.thick.State)
 
