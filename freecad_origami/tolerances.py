@@ -612,3 +612,14 @@ BRANCH_TIE_REL = 1e-6
 #: values of the differences under 1e-6 of the largest: nearly parallel differences, the
 #: late iterations of a converged run, whose residuals differ by rounding)
 DRAG_ANDERSON_RCOND = 1e-12
+
+# ---- FRONT ENDS AND FILES (mends8)
+#: Origami Simulator SVG: coordinates are written on a binary grid of 2^-N of the drawing's
+#: extent so that the products of two coordinate differences, and their difference, are
+#: exact in double precision (2N + 1 <= 53 significand bits). Its importer intersects every
+#: pair of lines; two collinear creases that meet at a vertex, with 17-digit coordinates off
+#: the line by round-off, gave a ratio of two round-off-sized numbers and a new vertex
+#: inside one of them ("1 redundant vertices found"); exact, the two lines meet at their
+#: shared end or are parallel. 2^-26 (1.5e-8) of the extent is finer than the float32 a
+#: browser keeps of an SVG length
+SVG_EXACT_GRID_BITS = 26
