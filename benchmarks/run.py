@@ -47,12 +47,16 @@ thread policy, :mod:`freecad_origami.threads`): ``cli_info`` (start-up: ``info``
 file) and ``cli_analyze`` (``analyze BoxPleatPyramid.fold``, default threads against
 ``OPENBLAS_NUM_THREADS=1``, quiet and beside one busy process). They run in the full sweep and
 with ``--only``; the workers of the other measures stay pinned to ``--threads`` (1).
+
+Layout: this file is the driver (plan, workers, ratios, table, command line); the measures
+are in ``measures.py`` (their interface), ``drag_measures.py`` (solve and drag) and
+``model_measures.py`` (analysis, folding, fabrication); the loads in ``loads.py``, the
+product rows in ``product.py``.
 """
 from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import platform
 import resource
@@ -69,6 +73,10 @@ if str(REPO) not in sys.path:
 if str(HERE) not in sys.path:
     sys.path.insert(0, str(HERE))
 
+from drag_measures import (DragFirst, DragPath, DragStep, InitialSolution,  # noqa: E402
+                           ModeCount, pinv_solver)  # noqa: F401 (run.pinv_solver)
+from model_measures import (Analysis, AnalysisCPU, AnalysisModes, DxfExport,  # noqa: E402
+                            Fit, FoldingStep, KitNesting, Rigidity, ThickPanels)
 from product import product_analyze, product_info  # noqa: E402
 
 SIZES = (100, 300, 1000, 2500, 10000)
@@ -130,556 +138,17 @@ THREADS = 1
 TRACEMALLOC_MAX_SECONDS = 5.0
 
 
+def sparse_backend():
+    """The sparse SPD back end the library uses ("cholmod" or "superlu"):
+    ``sparse_spd.backend()`` where the library has it, otherwise SuperLU (its only back end
+    before that function existed)."""
+    from freecad_origami.core import sparse_spd
+    return getattr(sparse_spd, "backend", lambda: "superlu")()
+
+
 def _maxrss_mib():
     r = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     return r / 1024.0 if sys.platform != "darwin" else r / MIB  # KiB on Linux
-
-
-# ============================================================================ references
-def pinv_solver(C, rank_rel=None, refine=2):
-    """A dense SVD pseudo-inverse of C with the sparse solver's interface and spectral filter
-    φ(σ) = 1 − (ε²/(σ² + ε²))^refine, handed to ``drag_step(solver=...)``: no patching of
-    the library (the ``dense`` reference is the library's own ``linear_solver="dense"``)."""
-    import numpy as np
-    import scipy.sparse as sp
-    from freecad_origami import tolerances as tol
-
-    class PinvMinNormSolver:
-        def __init__(self, C, rank_rel, refine):
-            self.C = sp.csr_matrix(C)
-            self.refine = int(refine)
-            self.m = m = self.C.shape[0]
-            A = self.C.toarray()
-            rn2 = (A * A).sum(axis=1)
-            big = float(rn2.max()) if m else 0.0
-            self.eps2 = (rank_rel ** 2) * big if big > 0 else tol.TINY
-            self._U, self._s, self._Vt = np.linalg.svd(A, full_matrices=False)
-            s2 = np.concatenate([self._s ** 2, np.zeros(max(0, m - len(self._s)))])
-            self.rank = int((s2 + self.eps2 > tol.RANK_CUT_REL * self.eps2).sum())
-
-        def solve(self, b, refine=None):
-            k = max(1, self.refine if refine is None else int(refine))
-            s2 = self._s ** 2
-            phi = 1.0 - (self.eps2 / (s2 + self.eps2)) ** k
-            with np.errstate(divide="ignore", invalid="ignore"):
-                g = np.where(self._s > 0, phi / self._s, 0.0)
-            return self._Vt.T @ (g * (self._U.T @ np.asarray(b, float)))
-
-        def project(self, d, refine=None):
-            return d - self.solve(self.C @ d, refine=refine)
-
-    from freecad_origami import tolerances as _t
-    return PinvMinNormSolver(C, _t.DRAG_RANK_REL if rank_rel is None else rank_rel, refine)
-
-
-def _scaled_constraint_jacobian(state):
-    """C = ∂(hard rows)/∂ζ in the solver's normalised variables (public DesignState API)."""
-    import scipy.sparse as sp
-    return state.jacobian() @ sp.diags(state.variable_scale)
-
-
-def _linear_solver(impl):
-    """The library's ``linear_solver`` for a benchmark implementation name."""
-    return "dense" if impl == "dense" else "auto"
-
-
-def _accepts(fn, name):
-    import inspect
-    try:
-        return name in inspect.signature(fn).parameters
-    except (TypeError, ValueError):
-        return False
-
-
-def _drop_drag_factors(state):
-    for k in [k for k in state._model if isinstance(k, tuple) and k[0] == "drag solver"]:
-        del state._model[k]
-
-
-# ============================================================================ measures
-def _rng(seed=0):
-    import numpy as np
-    return np.random.default_rng(seed)
-
-
-def _design(surface, load):
-    from freecad_origami.core.design import DesignState
-    kw = {"flat": "auto"} if load.startswith("miura-flat") else {}
-    return DesignState(surface, **kw)
-
-
-class Measure:
-    """setup(surface, load) → ctx; run(ctx) → seconds of the measured call."""
-    dense_ok = True
-
-    def setup(self, surface, load, impl):
-        return {"surface": surface, "load": load}
-
-    def run(self, ctx):  # pragma: no cover - abstract
-        raise NotImplementedError
-
-    def info(self, ctx):
-        return {}
-
-
-class ModeCount(Measure):
-    """The first-order mode count a design's Solve and every drag commit store
-    (``FirstOrderModes``): ``core/weight_nullity.py`` (sparse, with a dense path for small
-    models) at a solved state; the dense reference is ``solver.weight_modes`` (a dense SVD of
-    the normalised ∂F/∂W). The record carries both counts' agreement through ``modes``."""
-
-    def setup(self, surface, load, impl):
-        return {"state": _solved(surface, load), "impl": impl}
-
-    def run(self, ctx):
-        t = time.perf_counter()
-        if ctx["impl"] == "dense":
-            from freecad_origami.core.solver import weight_modes
-            k = int(weight_modes(ctx["state"], dense_limit=10 ** 9)[0])
-        else:
-            from freecad_origami.core.weight_nullity import weight_nullity
-            k = int(weight_nullity(ctx["state"])[0])
-        dt = time.perf_counter() - t
-        ctx["modes"] = k
-        return dt
-
-    def info(self, ctx):
-        return {"modes": ctx.get("modes")}
-
-
-class InitialSolution(Measure):
-    def setup(self, surface, load, impl):
-        return {"surface": surface, "load": load, "impl": impl}
-
-    def run(self, ctx):
-        from freecad_origami.core.solver import initial_solution
-        st = _design(ctx["surface"], ctx["load"])
-        t = time.perf_counter()
-        r = initial_solution(st, linear_solver=_linear_solver(ctx["impl"]))
-        dt = time.perf_counter() - t
-        ctx["result"] = r
-        return dt
-
-    def info(self, ctx):
-        r = ctx.get("result")
-        return {} if r is None else {"success": bool(r.success), "steps": int(r.steps),
-                                     "iterations": int(r.nit),
-                                     "residual": float(r.residual)}
-
-
-def _solved(surface, load):
-    from freecad_origami.core.solver import initial_solution
-    r = initial_solution(_design(surface, load))
-    if not r.success:
-        raise RuntimeError(f"initial solution failed: {r.message}")
-    return r.state
-
-
-def _drag_displacement(st, rng, amp=0.01):
-    import numpy as np
-    d = np.zeros((st.n_vertices, 3))
-    d[rng.integers(st.n_vertices)] = amp * st.ref_length * rng.standard_normal(3)
-    return d
-
-
-class DragFirst(Measure):
-    """A drag step from a freshly solved state with the cached factorisation dropped: the
-    cost of the first step of a drag session (factorisation + projection + corrector)."""
-
-    def setup(self, surface, load, impl):
-        st = _solved(surface, load)          # always with the default solver (not measured)
-        _drop_drag_factors(st)
-        rng = _rng(1)
-        return {"state": st, "d": _drag_displacement(st, rng), "impl": impl}
-
-    def _step(self, ctx, st, d):
-        from freecad_origami.core import solver
-        if ctx["impl"] == "pinv":            # the factorisation (an SVD) is part of the step
-            return solver.drag_step(st, d, solver=pinv_solver(_scaled_constraint_jacobian(st)))
-        return solver.drag_step(st, d, linear_solver=_linear_solver(ctx["impl"]))
-
-    def run(self, ctx):
-        st = ctx["state"]
-        _drop_drag_factors(st)
-        t = time.perf_counter()
-        r = self._step(ctx, st, ctx["d"])
-        dt = time.perf_counter() - t
-        ctx["result"] = r
-        if ctx["impl"] == "sparse":
-            ctx["factor_seconds"] = _factor_seconds(st)
-        return dt
-
-    def info(self, ctx):
-        r = ctx.get("result")
-        out = {} if r is None else {"success": bool(r.success), "rank": r.rank,
-                                    "newton_iterations": int(r.nit),
-                                    "refactorized": bool(r.refactorized)}
-        if ctx.get("factor_seconds"):
-            out["factor_seconds"] = ctx["factor_seconds"]
-        return out
-
-
-class DragStep(DragFirst):
-    """Subsequent drag steps: a sequence of random single-vertex drags, each reusing the
-    previous factorisation (chord method); median over the sequence after one warm-up."""
-
-    def setup(self, surface, load, impl):
-        ctx = super().setup(surface, load, impl)
-        ctx["rng"] = _rng(2)
-        ctx["path"] = _drag_displacement(ctx["state"], _rng(3))   # (drag_path's vector)
-        # warm-up: establishes the cached factorisation at a solved state
-        r = self._step(ctx, ctx["state"], self._displacement(ctx, ctx["state"]))
-        if r.success:
-            ctx["state"] = r.state
-        ctx["n_ok"] = ctx["n"] = ctx["n_refact"] = 0
-        ctx["floor"] = []
-        ctx["cpu"], ctx["floor_cpu"] = [], []
-        ctx["max_residual"] = 0.0
-        return ctx
-
-    def _displacement(self, ctx, st):
-        return _drag_displacement(st, ctx["rng"])
-
-    def run(self, ctx):
-        st = ctx["state"]
-        d = self._displacement(ctx, st)
-        t, c = time.perf_counter(), time.process_time()
-        r = self._step(ctx, st, d)
-        dt = time.perf_counter() - t
-        ctx["cpu"].append(time.process_time() - c)
-        ctx.setdefault("nits", []).append(int(r.nit))
-        ctx["floor"].append(_floor_seconds(r.state, ctx["impl"]))
-        ctx["floor_cpu"].append(_floor_seconds(r.state, ctx["impl"], clock=time.process_time))
-        ctx["max_residual"] = max(ctx["max_residual"], float(r.residual))
-        ctx["n"] += 1
-        ctx["n_refact"] += int(bool(r.refactorized))
-        if r.success:
-            ctx["n_ok"] += 1
-            ctx["state"] = r.state
-        ctx["result"] = r
-        return dt
-
-    def info(self, ctx):
-        import numpy as np
-        out = {"steps": ctx["n"], "successful": ctx["n_ok"], "refactorized": ctx["n_refact"],
-               "max_residual": ctx["max_residual"]}
-        fl = [f for f in ctx.get("floor", []) if f]
-        if fl:
-            out["floor_seconds"] = float(np.median(fl))
-        # CPU time (time.process_time) of the step and of its floor: what a loaded machine
-        # does not inflate by pre-empting a 5 ms step more often than a 1 ms solve
-        fc = [f for f in ctx.get("floor_cpu", []) if f]
-        if ctx.get("cpu") and fc:
-            out["cpu_seconds"] = float(np.median(ctx["cpu"]))
-            out["floor_cpu_seconds"] = float(np.median(fc))
-            out["cpu_floor_ratio"] = out["cpu_seconds"] / out["floor_cpu_seconds"]
-        if ctx.get("nits"):
-            # solves with the cached factor after the projection, per measured step
-            out["newton_iterations"] = {str(k): int(c) for k, c in
-                                        enumerate(np.bincount(ctx["nits"])) if c}
-        return out
-
-
-class DragPath(DragStep):
-    """One vertex dragged along a straight line in equal steps of 1 % of the mean edge
-    (times a standard normal vector, as ``drag_step``'s), the pattern of a mouse drag in
-    the task panel: every step drags the same vertex by the same vector from the state the
-    last one reached, reusing the cached factorisation, and with it the projection block
-    and the secant predictor of ``core/drag.py`` (``_DragPath``) where the library has them.
-    Median over the path after one warm-up step."""
-
-    def _displacement(self, ctx, st):
-        return ctx["path"]
-
-
-def _cached_factor(state, impl="sparse"):
-    ls = _linear_solver(impl)
-    for k, v in state._model.items():
-        if isinstance(k, tuple) and k[0] == "drag solver" and k[-1] == ls:
-            return v
-    return None
-
-
-def _floor_seconds(state, impl="sparse", clock=time.perf_counter, repeats=3):
-    """The physical floor of a drag step: one forward + back solve with the factor the step
-    used (the cached K = C Cᵀ + ε² I), median of ``repeats``, measured right after the step
-    (wall time, or CPU time with ``clock=time.process_time``, then median of 5: the CPU
-    clock's resolution is coarser)."""
-    import numpy as np
-    mn = _cached_factor(state, impl)
-    if mn is None or getattr(mn, "factor", None) is None:
-        return None
-    b = _rng(5).standard_normal(mn.m)
-    ts = []
-    for _ in range(repeats if clock is time.perf_counter else max(repeats, 5)):
-        t = clock()
-        mn.factor.solve(b)
-        ts.append(clock() - t)
-    return float(np.median(ts))
-
-
-def _factor_seconds(state):
-    """One factorisation of K at this state (SPDFactor, as the first step makes it), timed
-    once: the yardstick of the first-drag-step target."""
-    from freecad_origami.core import sparse_spd
-    mn = _cached_factor(state)
-    if mn is None or getattr(mn, "K", None) is None:
-        return None
-    # the ordering the step's own factorisations use (SuperLU's COLAMD before round 2)
-    kw = {"small_ordering": getattr(sparse_spd, "SOLVE_ORDERING", "COLAMD")}
-    t = time.perf_counter()
-    sparse_spd.SPDFactor(mn.K, **kw)
-    return time.perf_counter() - t
-
-
-class Analysis(Measure):
-    """core.analysis.analyze: the classification (rigid / infinitesimal / finite, with the
-    continuation evidence). Its dense reference is ``analyze(method="dense")`` (the first
-    order's dense back end); without that parameter the reference is reported as unavailable
-    (never patched in)."""
-    continuation = True
-
-    def setup(self, surface, load, impl):
-        from freecad_origami.core.analysis import analyze
-        kw = {}
-        if impl == "dense":
-            if _accepts(analyze, "linear_solver"):
-                kw["linear_solver"] = "dense"
-            elif _accepts(analyze, "method"):      # the first order's dense back end
-                kw["method"] = "dense"
-            else:
-                raise RuntimeError("no dense reference: analyze() has no linear_solver option")
-        return {"surface": surface, "load": load, "kw": kw}
-
-    def run(self, ctx):
-        import warnings
-        from freecad_origami.core.analysis import analyze
-        t = time.perf_counter()
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            rep = analyze(ctx["surface"], continuation=self.continuation, **ctx["kw"])
-        dt = time.perf_counter() - t
-        ctx["result"] = {"classification": rep.classification, "dof": int(rep.dof),
-                         "first_order_modes": int(rep.first_order_modes)}
-        return dt
-
-    def info(self, ctx):
-        return ctx.get("result", {})
-
-
-class AnalysisModes(Analysis):
-    """analyze(continuation=False): first-order mode count and the second-order test only."""
-    continuation = False
-
-
-class AnalysisCPU(Analysis):
-    """analyze() timed in CPU seconds of this process (``time.process_time``) instead of
-    wall-clock: on the shared, loaded machine the CPU time is the fair figure for comparing
-    runs (issue 14's "no real file over 5 s", issue 16's "no cliff" ratio of 1,024 to 2,500
-    Miura vertices). The threads are pinned to one (``--threads``), so CPU ≈ work."""
-    dense_ok = False
-
-    def run(self, ctx):
-        import warnings
-        from freecad_origami.core.analysis import analyze
-        t = time.process_time()
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            rep = analyze(ctx["surface"], continuation=True)
-        dt = time.process_time() - t
-        ctx["result"] = {"classification": rep.classification, "dof": int(rep.dof),
-                         "first_order_modes": int(rep.first_order_modes),
-                         "clock": "process CPU seconds"}
-        return dt
-
-
-class Rigidity(Measure):
-    def setup(self, surface, load, impl):
-        return {"surface": surface, "load": load, "method": "dense" if impl == "dense" else "auto"}
-
-    def run(self, ctx):
-        from freecad_origami.core.rigidity import first_order_analysis
-        t, c = time.perf_counter(), time.process_time()
-        rep = first_order_analysis(ctx["surface"], method=ctx["method"], stresses=False)
-        dt = time.perf_counter() - t
-        ctx["result"] = {"first_order_modes": int(rep.first_order_modes),
-                         "method_used": rep.method, "gap_ratio": float(rep.gap_ratio),
-                         "cpu_seconds": round(time.process_time() - c, 3)}
-        return dt
-
-    def info(self, ctx):
-        return ctx.get("result", {})
-
-
-class FoldingStep(Measure):
-    """One continuation step (tangent + Newton corrector) of the rigid folding simulator:
-    simulate_folding to the driver's angle + 2° (one internal step), no rank/collision checks."""
-
-    def setup(self, surface, load, impl):
-        import numpy as np
-        from freecad_origami.core import folding
-        rho = surface.fold_angles[surface.foldlines]
-        k = int(np.argmax(np.abs(rho)))
-        to = math.degrees(rho[k]) + 2.0 * (1.0 if rho[k] >= 0 else -1.0)
-        u, v = (int(x) for x in surface.edges[surface.foldlines[k]])
-        kw = {}
-        if impl == "dense":
-            if not _accepts(folding.simulate_folding, "linear_solver"):
-                raise RuntimeError("no dense reference: simulate_folding() has no "
-                                   "linear_solver option")
-            kw["linear_solver"] = "dense"
-        return {"surface": surface, "load": load, "k": (u, v), "to": to, "kw": kw}
-
-    def run(self, ctx):
-        from freecad_origami.core.folding import simulate_folding
-        t = time.perf_counter()
-        res = simulate_folding(ctx["surface"], to_degrees=ctx["to"], frames=1, driver=ctx["k"],
-                               step_degrees=2.0, check_rank=False, check_collisions=False,
-                               **ctx["kw"])
-        dt = time.perf_counter() - t
-        ctx["result"] = {"success": bool(res.success),
-                         "newton_iterations": [int(i) for i in res.newton_iterations]}
-        return dt
-
-    def info(self, ctx):
-        return ctx.get("result", {})
-
-
-class ThickPanels(Measure):
-    dense_ok = False
-
-    def run(self, ctx):
-        from freecad_origami.fabrication.thick import thick_panels
-        s = ctx["surface"]
-        t = time.perf_counter()
-        tp = thick_panels(s, 0.02 * s.scale)
-        dt = time.perf_counter() - t
-        ctx["result"] = {"solids": len(tp.solids)}
-        return dt
-
-    def info(self, ctx):
-        return ctx.get("result", {})
-
-
-class DxfExport(Measure):
-    dense_ok = False
-
-    def setup(self, surface, load, impl):
-        import tempfile
-        d = tempfile.mkdtemp(prefix="origami-bench-")
-        return {"surface": surface, "load": load, "path": os.path.join(d, "crease.dxf")}
-
-    def run(self, ctx):
-        from freecad_origami.fabrication.unfold import unfold
-        from freecad_origami.io.dxf import write_crease_dxf
-        t = time.perf_counter()
-        cp = unfold(ctx["surface"])
-        out = write_crease_dxf(cp, ctx["path"])
-        dt = time.perf_counter() - t
-        ctx["result"] = {"entities": int(sum(out["entities"].values()))}
-        return dt
-
-    def info(self, ctx):
-        try:
-            os.remove(ctx["path"])
-            os.rmdir(os.path.dirname(ctx["path"]))
-        except OSError:
-            pass
-        return ctx.get("result", {})
-
-
-class Fit(Measure):
-    """Issue #17's fit to a target face: the folded 10 × 10 Miura (miura-folded@121) fitted,
-    keeping Eq. 11 + planarity + developability + flat-foldability, to the cylinder patch of
-    radius = its width and to the saddle z = x·y / diagonal (core.targets.cylinder_over,
-    saddle_over; their triangulated patches, as a CAD face's tessellation gives them). The
-    time is both fits' CPU seconds (the fit's own budget is CPU time); ``info`` has, per
-    target, the distances relative to the target's size, the residual, the steps, and the
-    independent check: bar-and-joint first-order flexes of the fitted surface."""
-    dense_ok = False
-
-    def setup(self, surface, load, impl):
-        from freecad_origami.core.fitting import design_for_fitting
-        from freecad_origami.core.targets import cylinder_over, saddle_over
-        targets = {"cylinder": cylinder_over(surface).mesh(),
-                   "saddle": saddle_over(surface).mesh()}
-        return {"surface": surface, "load": load, "targets": targets,
-                "design": design_for_fitting(surface)}
-
-    def run(self, ctx):
-        from freecad_origami.core.fitting import fit_to_target
-        total = 0.0
-        fits = {}
-        for name, target in ctx["targets"].items():
-            t = time.process_time()
-            fits[name] = fit_to_target(ctx["design"], target)
-            total += time.process_time() - t
-        ctx.setdefault("fits", fits)          # info: the first (untraced) run's fits
-        return total
-
-    def info(self, ctx):
-        from freecad_origami.core.rigidity import first_order_analysis
-        out = {}
-        for name, r in ctx.get("fits", {}).items():
-            rep = first_order_analysis(r.surface)
-            out[name] = {"max_distance_rel": r.relative_max_distance,
-                         "rms_distance_rel": r.relative_rms_distance,
-                         "initial_max_distance_rel": r.initial_max_distance / r.target_size,
-                         "target_size": r.target_size, "residual": r.residual,
-                         "steps": r.accepted, "cpu_seconds": r.time,
-                         "bar_joint_flexes": int(rep.first_order_modes),
-                         "success": bool(r.success)}
-        return out
-
-
-class KitNesting(Measure):
-    """Issue #18's laser kits, nested (fabrication.kit.make_kit: parts, kerf, true-shape
-    nesting with sliding to contact, labels): the folded 4 × 4 Miura's 16 panels in 3 mm
-    plywood on 300 × 200 and on 200 × 150 sheets, and the designed snub dodecahedron's net
-    in cardstock scaled to fill a 300 × 200 sheet (the load itself is not used). The time is
-    the three kits' CPU seconds; ``info`` has each kit's sheets, parts, utilisation (part
-    area over sheet area), how high the first sheet is filled (mm) and its own CPU time."""
-    dense_ok = False
-
-    def setup(self, surface, load, impl):
-        import warnings
-        from freecad_origami.core import recipes
-        from freecad_origami.core.folding import simulate_folding
-        from freecad_origami.core.generators import make_example
-        from freecad_origami.fabrication.unfold import unfold
-        s = recipes.design_example("miura").surface
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            frames = simulate_folding(s, to_degrees=150.0, frames=12).surfaces()
-        x0, y0, x1, y1 = unfold(s).drawing().bounds()
-        f = frames[len(frames) // 2]
-        miura = f.with_vertices(f.vertices * (200.0 / max(x1 - x0, y1 - y0)))
-        return {"kits": {"miura_plywood_300x200": (miura, "plywood", (300, 200), {}),
-                         "miura_plywood_200x150": (miura, "plywood", (200, 150), {}),
-                         "snub_cardstock_300x200": (make_example("snub-dodecahedron"),
-                                                    "cardstock", (300, 200),
-                                                    {"fit_sheet": True, "net": True})}}
-
-    def run(self, ctx):
-        from freecad_origami.fabrication.kit import make_kit
-        total = 0.0
-        out = {}
-        for name, (surf, material, sheet, kw) in ctx["kits"].items():
-            t = time.process_time()
-            kit = make_kit(surf, material, sheet, **kw)
-            dt = time.process_time() - t
-            total += dt
-            first = [kit.parts[i].cut_loops[0] for i in kit.sheets[0].parts]
-            out[name] = {"sheets": len(kit.sheets), "parts": len(kit.parts),
-                         "utilisation": kit.utilisation,
-                         "first_sheet_parts": len(first),
-                         "first_sheet_top_mm": max(float(L[:, 1].max()) for L in first),
-                         "cpu_seconds": dt}
-        ctx.setdefault("kits_info", out)
-        return total
-
-    def info(self, ctx):
-        return ctx.get("kits_info", {})
 
 
 MEASURES = {
@@ -731,6 +200,7 @@ def worker(measure, load, size, impl, repeats, budget):
            "tracemalloc_mib": None if tm_peak is None else round(tm_peak, 2),
            "rss_delta_mib": round(rss1 - rss0, 2), "rss_peak_mib": round(_maxrss_mib(), 2)}
     rec["peak_mib"] = round(max(tm_peak or 0.0, rec["rss_delta_mib"]), 2)
+    rec["sparse_backend"] = sparse_backend()
     rec["info"] = info
     print(json.dumps(rec), flush=True)
 
@@ -801,7 +271,8 @@ def machine_info():
         pass
     return {"machine": {"cpu": cpu, "cores": os.cpu_count(), "mem_gib": mem,
                         "python": platform.python_version(), "numpy": numpy.__version__,
-                        "scipy": scipy.__version__, "platform": platform.platform(),
+                        "scipy": scipy.__version__, "sparse_backend": sparse_backend(),
+                        "platform": platform.platform(),
                         "loadavg_start": list(os.getloadavg()),
                         "blas_threads_per_worker": THREADS or "inherited"}}
 
@@ -831,10 +302,18 @@ def fmt(x, unit="", nd=3):
     return str(x)
 
 
-def table(records, growth):
+def environment_line(machine):
+    """One line above the table: the versions and the sparse back end the run used (older
+    results files, without ``sparse_backend``, say so)."""
+    return (f"numpy {machine.get('numpy', '?')}, scipy {machine.get('scipy', '?')}, sparse "
+            f"back end {machine.get('sparse_backend', 'not recorded')}, BLAS threads per "
+            f"worker {machine.get('blas_threads_per_worker', '?')}")
+
+
+def table(records, growth, machine=None):
     head = ("| measure | load | V | seconds | ms | dense s | speed-up | peak MiB | tracemalloc MiB "
             "| ΔRSS MiB | notes |")
-    lines = [head, "|" + "---|" * 11]
+    lines = ([environment_line(machine), ""] if machine else []) + [head, "|" + "---|" * 11]
     for r in records:
         note = r.get("error") or ""
         inf = r.get("info") or {}
@@ -911,7 +390,8 @@ def main(argv=None):
                    and r["load"] == g["load"] and r.get("vertices") and r.get("seconds")]
             g["vertices_range"] = [min(fit), max(fit)] if fit else None
             g["points"] = len(fit)
-        print(table(recs, growth))
+        machine = next((o["machine"] for o in objs if "machine" in o), None)
+        print(table(recs, growth, machine))
         return 0
     if a.worker:
         measure, load, size, impl, rep, budget = a.worker
@@ -936,7 +416,8 @@ def main(argv=None):
             out_f.write(s + "\n")
             out_f.flush()
 
-    emit(machine_info())
+    machine = machine_info()
+    emit(machine)
     records = []
     dense_hist = {}   # (measure, family) → (vertices, seconds, peak_mib) of the last dense run
     dense_failed = set()
@@ -1030,7 +511,7 @@ def main(argv=None):
             emit(g)
     emit({"total_seconds": round(time.perf_counter() - t_start, 1),
           "loadavg_end": list(os.getloadavg())})
-    tab = table(records, growth)
+    tab = table(records, growth, machine["machine"])
     print(tab, file=sys.stderr)
     if a.table:
         print(tab)

@@ -3,7 +3,7 @@ and can fail.
 
 (a) no import cycle in ``freecad_origami`` — every module parsed with ``ast``, imports inside
     functions included, relative imports resolved; strongly connected components of the graph;
-(b) no module over 900 lines;
+(b) no module over 900 lines (the package's and ``benchmarks/``'s);
 (c) no citation of a document outside the repository;
 (d) at most 80 bare float literals ``1e-N`` / ``N.Ne-N`` outside ``tolerances.py``;
 (e) ``core/``, ``io/``, ``fabrication/`` never import FreeCAD; ``app/`` never imports ``gui/``.
@@ -209,9 +209,18 @@ def test_no_import_cycle():
 
 # ---- (b) module size ---------------------------------------------------------------------
 
+BENCH = ROOT / "benchmarks"
+
+
 def _module_lines():
+    paths = sorted(PKG.rglob("*.py")) + sorted(BENCH.rglob("*.py"))
     return {str(p.relative_to(ROOT)): len(p.read_text(encoding="utf-8").splitlines())
-            for p in sorted(PKG.rglob("*.py"))}
+            for p in paths}
+
+
+def test_module_size_check_covers_the_benchmarks():
+    lines = _module_lines()
+    assert "benchmarks/run.py" in lines and "freecad_origami/core/solver.py" in lines
 
 
 def test_no_module_over_900_lines():

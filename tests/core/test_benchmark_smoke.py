@@ -72,7 +72,7 @@ def test_references_are_options_not_patches():
     """The dense reference is the library's documented linear_solver option: the benchmark
     assigns nothing into the library's modules (issue 15, W8)."""
     import re
-    src = RUN.read_text() + (RUN.parent / "product.py").read_text()
+    src = "".join(p.read_text() for p in sorted(RUN.parent.glob("*.py")))   # run.py's measures too
     assert "install_dense" not in src
     assert not re.search(r"\b(solver|folding|analysis|sparse_spd)\.[A-Za-z_]+\s*=[^=]", src)
     assert 'linear_solver=_linear_solver(ctx["impl"])' in src
