@@ -5,33 +5,13 @@ Run by ``tests/gui/run.sh`` (gui_driver.py lists this module); a Traceback anywh
 log fails the tier (run.sh scans for it).
 """
 import os
-import sys
 import unittest
 
-try:
-    import FreeCAD
-    import FreeCADGui
-    import Part
-except ImportError:  # collected by pytest outside FreeCAD: not this tier
-    if "pytest" in sys.modules:
-        import pytest
-        pytest.skip("runs inside FreeCAD (tests/*/run.sh)", allow_module_level=True)
-    raise
+from gui_driver import gui_out, import_freecad, settle as _settle
 
-import freecad_origami
+FreeCAD, FreeCADGui, Part = import_freecad("FreeCAD", "FreeCADGui", "Part")
 
-OUT = os.environ.get("ORIGAMI_GUI_OUT") or os.path.join(freecad_origami.ROOT_DIR,
-                                                        "test-output", "gui")
-
-
-def _settle(n=5):
-    try:
-        from PySide import QtWidgets
-    except ImportError:
-        from PySide import QtGui as QtWidgets
-    for _ in range(n):
-        QtWidgets.QApplication.processEvents()
-        FreeCADGui.updateGui()
+OUT = gui_out()
 
 
 def _origami(doc, typ):

@@ -16,25 +16,10 @@ import numpy as np
 import FreeCAD
 import FreeCADGui
 
+from gui_driver import gl_widget as _gl_widget, grab_window, pyside as _widgets
 from test_gui import OUT, image_stats, _settle, _qt
 
 TOL = 1e-10
-
-
-def _widgets():
-    try:
-        from PySide6 import QtCore, QtGui, QtWidgets
-    except ImportError:
-        from PySide2 import QtCore, QtGui, QtWidgets
-    return QtCore, QtGui, QtWidgets
-
-
-def _gl_widget():
-    _, _, QtWidgets = _widgets()
-    mw = FreeCADGui.getMainWindow()
-    cands = [w for w in mw.findChildren(QtWidgets.QOpenGLWidget) if w.isVisible()]
-    assert cands, "no visible QOpenGLWidget"
-    return max(cands, key=lambda w: w.width() * w.height())
 
 
 def _to_widget(view, gl, sx, sy):
@@ -285,11 +270,7 @@ class TestDesignGui(unittest.TestCase):
         view.fitAll()
         _settle(10)
         win = os.path.join(OUT, "drag_window.png")
-        grabber = shutil.which("import")
-        if grabber and os.environ.get("DISPLAY"):
-            subprocess.run([grabber, "-window", "root", win], check=True, timeout=60)
-        else:
-            mw.grab().save(win)
+        grab_window(win)
         for d in hidden:
             d.show()
         w, h, ncol, std, red, blue = image_stats(win)

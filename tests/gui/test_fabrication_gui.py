@@ -8,44 +8,19 @@ crease_pattern.png (the surface and its crease pattern, from the top), fold_pane
 import json
 import os
 import shutil
-import sys
-import subprocess
 import tempfile
 import time
 import unittest
 
-try:
-    import FreeCAD
-    import FreeCADGui
-    import Part
-except ImportError:  # collected by pytest outside FreeCAD: not this tier
-    if "pytest" in sys.modules:
-        import pytest
-        pytest.skip("runs inside FreeCAD (tests/*/run.sh)", allow_module_level=True)
-    raise
+from gui_driver import grab_window, gui_out, import_freecad, qt as _qt, settle as _settle
+
+FreeCAD, FreeCADGui, Part = import_freecad("FreeCAD", "FreeCADGui", "Part")
 
 import numpy as np
 
 import freecad_origami
 
-OUT = os.environ.get("ORIGAMI_GUI_OUT") or os.path.join(freecad_origami.ROOT_DIR,
-                                                        "test-output", "gui")
-
-
-def _qt():
-    from PySide import QtCore, QtGui
-    try:
-        from PySide import QtWidgets
-    except ImportError:
-        QtWidgets = QtGui
-    return QtCore, QtGui, QtWidgets
-
-
-def _settle(n=5):
-    _, _, QtWidgets = _qt()
-    for _ in range(n):
-        QtWidgets.QApplication.processEvents()
-        FreeCADGui.updateGui()
+OUT = gui_out()
 
 
 def _pixels(path):
@@ -418,11 +393,7 @@ class TestFabricationCommands(unittest.TestCase):
         view.fitAll()
         _settle(20)
         win = os.path.join(OUT, "fold_panel.png")
-        grabber = shutil.which("import")
-        if grabber and os.environ.get("DISPLAY"):
-            subprocess.run([grabber, "-window", "root", win], check=True, timeout=60)
-        else:
-            mw.grab().save(win)
+        grab_window(win)
         self.assertTrue(os.path.getsize(win) > 0)
         # Play animates from the start
         panel.slider.setValue(0)

@@ -6,7 +6,6 @@ the driver runs this module with unittest and exits with its result. Screenshots
 """
 import os
 import shutil
-import subprocess
 import tempfile
 import unittest
 
@@ -14,31 +13,15 @@ import FreeCAD
 import FreeCADGui
 
 import freecad_origami
+from gui_driver import grab_window, gui_out, qt as _qt, settle as _settle
 
-OUT = os.environ.get("ORIGAMI_GUI_OUT") or os.path.join(freecad_origami.ROOT_DIR,
-                                                        "test-output", "gui")
+OUT = gui_out()
 #: real input files, never copied into the repository: <shared>/data/external, where
 #: <shared> is $ORIGAMI_SHARED or the folder "shared" next to the checkout
 EXTERNAL = os.path.join(os.environ.get("ORIGAMI_SHARED") or os.path.join(
     os.path.dirname(os.path.realpath(freecad_origami.ROOT_DIR)), "shared"), "data", "external")
 FOLD_SIMPLE = os.path.join(EXTERNAL, "fold-spec", "simple.fold")
 SVG_MIURA = os.path.join(EXTERNAL, "origami-simulator", "miura-ori.svg")
-
-
-def _qt():
-    from PySide import QtCore, QtGui
-    try:
-        from PySide import QtWidgets
-    except ImportError:
-        QtWidgets = QtGui
-    return QtCore, QtGui, QtWidgets
-
-
-def _settle(n=5):
-    _, _, QtWidgets = _qt()
-    for _ in range(n):
-        QtWidgets.QApplication.processEvents()
-        FreeCADGui.updateGui()
 
 
 def image_stats(path):
@@ -186,11 +169,7 @@ class TestWorkbench(unittest.TestCase):
         win = os.path.join(OUT, "window.png")
         if os.path.exists(win):
             os.remove(win)
-        grabber = shutil.which("import")
-        if grabber and os.environ.get("DISPLAY"):
-            subprocess.run([grabber, "-window", "root", win], check=True, timeout=60)
-        else:  # no ImageMagick: grab the widget
-            mw.grab().save(win)
+        grab_window(win)   # without ImageMagick: Qt's grab of the window
         w, h, ncol, std, red, blue = image_stats(win)
         print(f"window.png {w}x{h}: {ncol} colours, grey std {std:.1f}, {red} red, {blue} blue")
         self.assertGreater(w, 600)

@@ -12,23 +12,16 @@ import json
 import math
 import os
 import shutil
-import sys
 import tempfile
 import types
 import unittest
 
 import numpy as np
 
-try:
-    import FreeCAD
-    import FreeCADGui
-except ImportError:  # collected by pytest outside FreeCAD: not this tier
-    if "pytest" in sys.modules:
-        import pytest
-        pytest.skip("runs inside FreeCAD (tests/*/run.sh)", allow_module_level=True)
-    raise
+from gui_driver import import_freecad, settle as _settle
 
-from test_gui import _settle
+FreeCAD, FreeCADGui = import_freecad("FreeCAD", "FreeCADGui")
+
 from test_workflow_gui import (XDOTOOL, _click_widget, _global, _pump, _shot, _widgets, _xdo,
                                close_document, open_workbench_document)
 from test_fabrication_gui import _miura_object, _select

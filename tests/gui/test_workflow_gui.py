@@ -26,17 +26,10 @@ import numpy as np
 import FreeCAD
 import FreeCADGui
 
+from gui_driver import gl_widget as _gl_widget, grab_window, pyside as _widgets
 from test_gui import OUT, _settle
 
 XDOTOOL = shutil.which("xdotool")
-
-
-def _widgets():
-    try:
-        from PySide6 import QtCore, QtGui, QtWidgets
-    except ImportError:
-        from PySide2 import QtCore, QtGui, QtWidgets
-    return QtCore, QtGui, QtWidgets
 
 
 def _xdo(*args):
@@ -102,14 +95,6 @@ def _X(obj):
 def _coin(field):
     return np.array([tuple(p) for p in field.getValues()], float).reshape(-1, 3) \
         if field.getNum() else np.zeros((0, 3))
-
-
-def _gl_widget():
-    _, _, QtWidgets = _widgets()
-    mw = FreeCADGui.getMainWindow()
-    cands = [w for w in mw.findChildren(QtWidgets.QOpenGLWidget) if w.isVisible()]
-    assert cands, "no visible QOpenGLWidget"
-    return max(cands, key=lambda w: w.width() * w.height())
 
 
 def _global(widget, x, y):
@@ -193,12 +178,7 @@ def QtCore_root(model):  # noqa: N802
 def _shot(name):
     path = os.path.join(OUT, name)
     os.makedirs(OUT, exist_ok=True)
-    grabber = shutil.which("import")
-    if grabber and os.environ.get("DISPLAY"):
-        subprocess.run([grabber, "-window", "root", path], check=True, timeout=60)
-    else:
-        FreeCADGui.getMainWindow().grab().save(path)
-    return path
+    return grab_window(path)
 
 
 @unittest.skipUnless(XDOTOOL and os.environ.get("DISPLAY"), "xdotool or DISPLAY missing")
@@ -330,6 +310,19 @@ class TestWorkflow(unittest.TestCase):
         # Coin stores float32: 1e-5 mm on a 30 mm model (a stale view is off by millimetres)
         np.testing.assert_allclose(_coin(panel.overlay.coords.point), _X(self.design),
                                    rtol=0, atol=1e-5)
+
+    def _ctrl_z_in_the_view_restores(self, X_before):
+        """Ctrl+Z typed in the 3D view undoes one step: the design is back at ``X_before``,
+        nothing is left touched and the view providers show the document."""
+        _focus_view(self.view)
+        n = self.doc.UndoCount
+        _xdo("key", "ctrl+z")
+        self.assertTrue(_until(lambda: self.doc.UndoCount == n - 1))
+        self.assertTrue(_until(lambda: "Touched" not in self.design.State))
+        _pump(10)
+        self.assertLess(np.abs(_X(self.design) - X_before).max(), 1e-12)
+        self._assert_view_is_document()
+        self.assertNotIn("Touched", self.figure.State)
 
     def _assert_view_is_document(self, obj=None):
         obj = obj or self.design
@@ -478,15 +471,7 @@ class TestWorkflow(unittest.TestCase):
         self.assertTrue(_until(lambda: drag_taskpanel.ACTIVE is None))
         _pump(10)
         self._assert_view_is_document()
-        _focus_view(self.view)
-        n = self.doc.UndoCount
-        _xdo("key", "ctrl+z")
-        self.assertTrue(_until(lambda: self.doc.UndoCount == n - 1))
-        self.assertTrue(_until(lambda: "Touched" not in self.design.State))
-        _pump(10)
-        self.assertLess(np.abs(_X(self.design) - X_start).max(), 1e-12)
-        self._assert_view_is_document()
-        self.assertNotIn("Touched", self.figure.State)
+        self._ctrl_z_in_the_view_restores(X_start)
         self.assertTrue(self.design.isValid() and self.figure.isValid())
 
     def test_04b_undo_on_a_reopened_document(self):
@@ -522,15 +507,7 @@ class TestWorkflow(unittest.TestCase):
                                self._drag_facts(panel))
             panel.accept()
             _pump(10)
-            _focus_view(self.view)
-            n = self.doc.UndoCount
-            _xdo("key", "ctrl+z")
-            self.assertTrue(_until(lambda: self.doc.UndoCount == n - 1))
-            self.assertTrue(_until(lambda: "Touched" not in self.design.State))
-            _pump(10)
-            self.assertLess(np.abs(_X(self.design) - X0).max(), 1e-12)
-            self._assert_view_is_document()
-            self.assertNotIn("Touched", self.figure.State)
+            self._ctrl_z_in_the_view_restores(X0)
         finally:
             # later tests keep working on the reopened document
             if cls.doc is not doc:
