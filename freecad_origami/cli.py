@@ -296,6 +296,10 @@ def _cmd_demo(args):
 
 SNAP_HELP = ("SVG: make nearly flat-foldable vertices exactly flat-foldable (drawings carry "
              "few digits)")
+#: help texts shared by several commands
+FRAME_HELP = "FOLD frame index to read (0 = top level; default 0)"
+JSON_HELP = "print one JSON object on stdout instead of the text"
+SURFACE_HELP = "the surface file (FOLD, OBJ or SVG crease pattern)"
 
 
 # ------------------------------------------------------------- argument validation
@@ -401,29 +405,37 @@ def build_parser(pattern_parameters=True):
     sub = p.add_subparsers(dest="command", required=True)
 
     s = sub.add_parser("info", help="print the topology of a surface file")
-    s.add_argument("file")
-    s.add_argument("--json", action="store_true", help="one JSON object on stdout")
-    s.add_argument("--frame", type=int, default=None, help="FOLD frame index (0 = top level)")
+    s.add_argument("file", help=SURFACE_HELP)
+    s.add_argument("--json", action="store_true", help=JSON_HELP)
+    s.add_argument("--frame", type=int, default=None, help=FRAME_HELP)
     s.add_argument("--snap", action="store_true", help=SNAP_HELP)
     s.set_defaults(func=_cmd_info)
 
     s = sub.add_parser("convert", help="convert between FOLD, OBJ and SVG (SVG read only)")
-    s.add_argument("input")
-    s.add_argument("output")
-    s.add_argument("--frame", type=int, default=None)
+    s.add_argument("input", help="the surface file to read (FOLD, OBJ or SVG)")
+    s.add_argument("output", help="the file to write (.fold or .obj)")
+    s.add_argument("--frame", type=int, default=None, help=FRAME_HELP)
     s.add_argument("--snap", action="store_true", help=SNAP_HELP)
     s.set_defaults(func=_cmd_convert)
 
-    s = sub.add_parser("design", help="design a first-order flexible form (paper §3)")
+    s = sub.add_parser("design", help="design a first-order flexible form (paper §3), or fit "
+                       "one to a CAD face (--target)",
+                       description="Design a first-order flexible form of an example or a "
+                       "file (Tachi, Eq. 11; --flat: Eq. 10), or fit the folded design to the "
+                       "face(s) of a STEP/BREP file with --target.")
     g = s.add_mutually_exclusive_group(required=True)
     g.add_argument("--example", help="a built-in example (snub-dodecahedron, tower, tube, miura, curved, …)")
     g.add_argument("--from", dest="source", help="a surface file (FOLD/OBJ/SVG) with its assignments")
     s.add_argument("--out", required=True, help="the designed surface as FOLD")
-    s.add_argument("--frame", type=int, default=None)
+    s.add_argument("--frame", type=int, default=None, help=FRAME_HELP)
     s.add_argument("--snap", action="store_true", help=SNAP_HELP)
     s.add_argument("--flat", action="store_true", help="keep it flat: use Eq. 10 (second order)")
-    s.add_argument("--developable", choices=["all", "none"], default=None)
-    s.add_argument("--flat-foldable", dest="flat_foldable", choices=["all", "none"], default=None)
+    s.add_argument("--developable", choices=["all", "none"], default=None,
+                   help="keep every interior vertex developable (its sector angles sum to "
+                        "360°), or none (default: the example's or file's own choice)")
+    s.add_argument("--flat-foldable", dest="flat_foldable", choices=["all", "none"], default=None,
+                   help="keep every interior vertex flat-foldable (Kawasaki), or none "
+                        "(default: the example's or file's own choice)")
     s.add_argument("--reciprocal", help="write the reciprocal figure as OBJ line segments")
     s.add_argument("--tensegrity", help="write the cable/strut members and forces (.json or .csv)")
     s.add_argument("--target", default=None,
@@ -431,7 +443,7 @@ def build_parser(pattern_parameters=True):
                         "its constraints (prints the distances and the residual)")
     s.add_argument("--target-face", dest="target_face", type=int, default=None, metavar="N",
                    help="with --target: only face N (0-based) of the file")
-    s.add_argument("--json", action="store_true")
+    s.add_argument("--json", action="store_true", help=JSON_HELP)
     s.set_defaults(func=_cmd_design)
 
     s = sub.add_parser(
@@ -441,19 +453,20 @@ def build_parser(pattern_parameters=True):
                "(a bounded search or the time limit gave up: the message names the step and "
                "why); 2 for bad input (unreadable file, a panel that is not planar, a "
                "zero-length foldline) with one 'error:' line.")
-    s.add_argument("file")
-    s.add_argument("--frame", type=int, default=None)
+    s.add_argument("file", help=SURFACE_HELP)
+    s.add_argument("--frame", type=int, default=None, help=FRAME_HELP)
     s.add_argument("--snap", action="store_true", help=SNAP_HELP)
     s.add_argument("--max-seconds", dest="max_seconds", type=float, default=60.0,
                    help="time limit: past it the analysis stops and names the step it gave "
                         "up on (default 60; the searches are bounded by their own budgets)")
-    s.add_argument("--json", action="store_true")
+    s.add_argument("--json", action="store_true", help=JSON_HELP)
     s.set_defaults(func=_cmd_analyze)
 
     s = sub.add_parser("fold", help="simulate rigid folding; frames written as FOLD file_frames")
-    s.add_argument("file")
+    s.add_argument("file", help=SURFACE_HELP)
     s.add_argument("--to", type=float, default=None, help="target fold angle of the driving crease (degrees)")
-    s.add_argument("--frames", type=int, default=20)
+    s.add_argument("--frames", type=int, default=20,
+                   help="number of frames of the motion written (default 20)")
     s.add_argument("--out", help="the motion as FOLD file_frames")
     s.add_argument("--gif", help="the motion as an animated GIF")
     s.add_argument("--snap", action="store_true", help=SNAP_HELP)
@@ -461,19 +474,28 @@ def build_parser(pattern_parameters=True):
                    help="when the motion stops before the target (bifurcation, "
                         "interpenetration, corrector failure), write the frames computed so "
                         "far instead of failing (the stop is printed as a warning)")
-    s.add_argument("--frame", type=int, default=None)
-    s.add_argument("--json", action="store_true")
+    s.add_argument("--frame", type=int, default=None, help=FRAME_HELP)
+    s.add_argument("--json", action="store_true", help=JSON_HELP)
     s.set_defaults(func=_cmd_fold)
 
-    s = sub.add_parser("export", help="crease-pattern DXF/SVG and thick-panel STEP")
-    s.add_argument("file")
-    s.add_argument("--frame", type=int, default=None)
-    s.add_argument("--dxf")
-    s.add_argument("--svg")
+    s = sub.add_parser("export", help="crease-pattern DXF/SVG, thick-panel STEP and laser-cut "
+                       "kits (--kit)",
+                       description="Write the flat crease pattern (or net) of FILE as DXF/SVG, "
+                       "its thick panels as STEP, or a laser-cut kit (--kit DIR: sheets, cut "
+                       "list, overview, assembly steps) in a --material on --sheet.")
+    s.add_argument("file", help=SURFACE_HELP)
+    s.add_argument("--frame", type=int, default=None, help=FRAME_HELP)
+    s.add_argument("--dxf", metavar="FILE",
+                   help="the flat crease pattern (or net) as DXF, in mm after --fit/--scale")
+    s.add_argument("--svg", metavar="FILE",
+                   help="the flat crease pattern (or net) as SVG, in mm after --fit/--scale")
     s.add_argument("--step", help="STEP of thick panels (cadquery: pip install '.[step]')")
     s.add_argument("--profile", choices=["plain", "laser", "oripa"], default=None,
                    help="the --dxf line style (default plain)")
-    s.add_argument("--kerf", type=float, default=0.0)
+    s.add_argument("--kerf", type=float, default=0.0, metavar="MM",
+                   help="laser cut width in mm after --fit/--scale: the --profile laser DXF "
+                        "outlines and the --step panels are offset by half of it (default 0; "
+                        "a --kit takes its --material's)")
     s.add_argument("--scale", type=float, default=None,
                    help="multiply the model by this factor first (output units are mm; "
                         "thickness, kerf and hinge gap are given in output units)")
@@ -497,7 +519,7 @@ def build_parser(pattern_parameters=True):
     s.add_argument("--allow-overlap", dest="allow_overlap", action="store_true",
                    help="write the STEP even when panels touch or overlap (e.g. folded "
                         "flat onto each other; a warning names the first pair)")
-    s.add_argument("--json", action="store_true")
+    s.add_argument("--json", action="store_true", help=JSON_HELP)
     s.add_argument("--kit", metavar="DIR", help="a laser-cut kit: front/back sheets (DXF, SVG), "
                    "cut list, overview (see `materials`)")
     s.add_argument("--material", default=None, help="kit material (default cardstock)")
@@ -510,13 +532,13 @@ def build_parser(pattern_parameters=True):
     s = sub.add_parser("materials", help="the laser-kit material presets (and a user file's)")
     s.add_argument("--file", default=None, help="a JSON materials file (default "
                    "$ORIGAMI_MATERIALS)")
-    s.add_argument("--json", action="store_true")
+    s.add_argument("--json", action="store_true", help=JSON_HELP)
     s.set_defaults(func=_cmd_materials)
 
     s = sub.add_parser("check", help="validate a FOLD/OBJ/SVG/DXF file: structure and meaning "
                        "(exit 0 clean, 1 problems found, 2 unreadable)")
-    s.add_argument("file")
-    s.add_argument("--json", action="store_true")
+    s.add_argument("file", help="the file to check (FOLD, OBJ, SVG or DXF)")
+    s.add_argument("--json", action="store_true", help=JSON_HELP)
     s.set_defaults(func=_cmd_check)
 
     s = sub.add_parser("demo", help="run the demo pipeline on the built-in examples")
@@ -580,7 +602,7 @@ def _add_pattern_parser(sub, parameters=True):
     s.add_argument("--describe", action="store_true",
                    help="print the kind's parameters and what it can do")
     s.add_argument("--out", help="the pattern as .fold or .obj")
-    s.add_argument("--json", action="store_true")
+    s.add_argument("--json", action="store_true", help=JSON_HELP)
     for name in (_pattern_param_names() if parameters else ()):
         s.add_argument("--" + name.replace("_", "-"), dest="p_" + name, default=None,
                        metavar="VALUE", help=argparse.SUPPRESS)
@@ -607,9 +629,9 @@ def _cmd_render(args):
 def _add_render_parser(sub):
     s = sub.add_parser("render", help="a PNG of a surface: 3D view with M/V colours (and the "
                        "reciprocal figure beside it when the FOLD file has one)")
-    s.add_argument("file")
+    s.add_argument("file", help=SURFACE_HELP)
     s.add_argument("--out", required=True, help="the picture (.png)")
-    s.add_argument("--frame", type=int, default=None)
+    s.add_argument("--frame", type=int, default=None, help=FRAME_HELP)
     s.add_argument("--target", default=None,
                    help="draw the face(s) of a STEP or BREP file faintly behind the surface "
                         "(the target of a fit: design --target)")

@@ -7,6 +7,7 @@ M …">`` (engraved label strokes), ``<line>``, ``<circle>``, ``<text>`` in grou
 picture shows the file's own coordinates, not a recomputation. (ImageMagick here has no SVG
 renderer.)
 """
+import argparse
 import re
 import sys
 import xml.etree.ElementTree as ET
@@ -102,5 +103,21 @@ def render(svg, png, dpi=150):
     plt.close(fig)
 
 
+def main(argv=None):
+    ap = argparse.ArgumentParser(
+        description="Render an SVG sheet or overview of a laser kit (export --kit) to PNG.")
+    ap.add_argument("svg", help="the kit's SVG file (sheet-N-front.svg, overview.svg, …)")
+    ap.add_argument("png", help="the picture to write (.png)")
+    ap.add_argument("dpi", nargs="?", type=int, default=150,
+                    help="resolution in dots per inch (default 150)")
+    args = ap.parse_args(argv)
+    try:
+        render(args.svg, args.png, dpi=args.dpi)
+    except (OSError, ET.ParseError, AttributeError, ValueError) as exc:
+        print(f"error: {args.svg}: cannot render ({exc})", file=sys.stderr)
+        return 2
+    return 0
+
+
 if __name__ == "__main__":
-    render(sys.argv[1], sys.argv[2], dpi=int(sys.argv[3]) if len(sys.argv) > 3 else 150)
+    sys.exit(main())
