@@ -198,7 +198,7 @@ def _export_step(surface, args):
 
 def _export_kit(surface, args, k=1.0):
     """``export --kit DIR``: a laser-cut kit (fabrication.kit) written by io.kit."""
-    from .errors import FoldRangeError, SheetFitError
+    from .errors import FoldRangeError, KitScaleError, SheetFitError
     from .fabrication.kit import get_material, make_kit
     from .io.kit import write_kit
     # without --fit/--scale: a folding sheet's largest part fills the sheet; stiff panels keep
@@ -209,6 +209,18 @@ def _export_kit(surface, args, k=1.0):
         kit = make_kit(surface, args.material, args.sheet, fit_sheet=fit,
                        net=True if args.net else None, tabs=True, rho=args.rho_max,
                        materials_file=args.materials)
+    except KitScaleError as exc:            # too small for the material: the options that fix it
+        import math
+        if exc.min_sheet is not None:
+            hint = (f"give a --sheet of at least {exc.min_sheet[0]}x{exc.min_sheet[1]} (or a "
+                    f"--fit/--scale)")
+        elif args.fit is not None:
+            hint = f"give --fit {math.ceil(args.fit * exc.factor):g} or more"
+        else:
+            hint = f"give --scale {k * exc.factor:.4g} or more"
+        raise KitScaleError(f"export --kit: {exc.problem}: {hint}", problem=exc.problem,
+                            factor=exc.factor, min_scale=exc.min_scale,
+                            min_sheet=exc.min_sheet) from None
     except SheetFitError as exc:            # the library's words, the command's options
         raise SheetFitError(f"export --kit: {exc.problem}: give a larger --sheet or a "
                             f"smaller --fit/--scale", problem=exc.problem) from None
@@ -233,8 +245,10 @@ def _kit_text(res):
     lines = [f"wrote {len(res['files'])} files to {res['directory']}: {s['parts']} part(s) on "
              f"{s['sheets']} sheet(s) of {s['sheet_mm'][0]:g} × {s['sheet_mm'][1]:g} mm "
              f"({s['material']}, scale {s['scale']:.6g} mm per model unit), material used "
-             f"{100 * s['utilisation']:.0f} %, cut {s['cut_length_mm'] / 1000:.2f} m, score "
-             f"{s['score_length_mm'] / 1000:.2f} m, about {s['cut_time_s'] / 60:.1f} min"]
+             f"{100 * s['utilisation']:.0f} %, cut {s['cut_length_mm'] / 1000:.2f} m, "
+             + (f"score {s['score_length_mm'] / 1000:.2f} m, " if s["mode"] != "panels" else "")
+             + f"about {s['cut_time_s'] / 60:.1f} min, {s['assembly_steps']} assembly steps "
+             f"(overview.svg)"]
     if res.get("removed"):
         lines.append(f"removed {len(res['removed'])} sheet file(s) of the earlier kit there: "
                      f"{', '.join(res['removed'])}")

@@ -114,3 +114,21 @@ class SheetFitError(OrigamiError):
     def __init__(self, message, *, problem=None):
         super().__init__(message)
         self.problem = message if problem is None else problem
+
+
+class KitScaleError(OrigamiError):
+    """A kit at a scale its material cannot make: a panel side shorter than the material's
+    smallest buildable side (``fabrication.kit.materials.Material.min_side``: the uncut
+    corner clearance at both ends plus one perforation cut or the minimum feature).
+    ``problem`` is the message without its hint; ``factor`` how many times larger the scale
+    must be (>= 1); ``min_scale`` the smallest scale that works (mm per model unit);
+    ``min_sheet`` with a kit fitted to its sheet, about the smallest sheet (W, H) mm that
+    works, else None."""
+
+    def __init__(self, message, *, problem=None, factor=1.0, min_scale=None,
+                 min_sheet=None):
+        super().__init__(message)
+        self.problem = message if problem is None else problem
+        self.factor = float(factor)
+        self.min_scale = min_scale
+        self.min_sheet = min_sheet

@@ -14,10 +14,12 @@ Files (``N`` = sheet number from 1):
 ``cutlist.csv``
     One row per part and a TOTAL row (``fabrication.kit.cutlist``).
 ``overview.svg``
-    One A4 landscape page: every sheet in miniature, the part count, cut, score and engrave
-    lengths, the estimated cut time and the material utilisation.
+    An A4 landscape page: every sheet in miniature, the part count, cut, score and engrave
+    lengths, the estimated cut time and the material utilisation; below it (the page
+    growing by its height) the assembly steps in order (``fabrication.kit.assembly``).
 ``kit.json``
-    The same summary as data, with the list of files and every label as text.
+    The same summary as data, with the list of files, every label as text and the
+    assembly steps (``assembly``).
 
 Label text as metadata: a laser engraves paths, so the files carry no TEXT entities; a
 consumer that wants the words reads them from ``kit.json`` (``labels``: text, part, panel,
@@ -49,7 +51,7 @@ from ..errors import FileFormatError
 from ..fabrication.kit.stroke_font import CAP_RATIO, CHAR_WIDTH, text_strokes  # noqa: F401
 from ..results import jsonable
 
-__all__ = ["write_kit", "sheet_entities", "kit_files", "earlier_sheet_files"]
+__all__ = ["write_kit", "sheet_entities", "kit_files", "earlier_sheet_files", "overview_lines"]
 
 #: text height of the engraved FRONT/BACK marks in the sheet's border (mm)
 MARK_HEIGHT = 3.0
@@ -181,26 +183,45 @@ def _svg_sheet(kit, sheet, side):
     return "\n".join(out)
 
 
-def _overview_svg(kit):
-    W, H = 297.0, 210.0
+def overview_lines(kit):
+    """The overview's text lines (also the command's and the dialog's words)."""
     s = kit.summary()
-    lines = [f"{kit.name} — {kit.material.label}",
-             f"{s['sheets']} sheet(s) of {kit.sheet_size[0]:g} × {kit.sheet_size[1]:g} mm, "
-             f"{s['parts']} part(s){' × 2 copies' if kit.n_copies == 2 else ''}, "
-             f"{s['panels']} panels, {s['labels']} labels",
-             f"cut {s['cut_length_mm'] / 1000:.2f} m, score {s['score_length_mm'] / 1000:.2f} m "
-             f"(front {s['score_front_mm'] / 1000:.2f}, back {s['score_back_mm'] / 1000:.2f}), "
-             f"engrave ≈ {s['engrave_length_mm'] / 1000:.2f} m",
-             f"estimated laser time {s['cut_time_s'] / 60:.1f} min at cut "
-             f"{kit.material.cut_speed:g}, score {kit.material.score_speed:g} mm/s; "
-             f"material used {100 * s['utilisation']:.0f} %",
-             ("two passes per sheet: front, then flipped left to right onto the registration "
-              "pins" if kit.double_sided else "one pass per sheet")]
+    scores = kit.material.crease != "separate"
+    copies = (f" ({s['panels']} panels × {kit.n_copies} copies, every copy on the sheets)"
+              if kit.n_copies > 1 else "")
+    return [f"{kit.name} — {kit.material.label}",
+            f"{s['sheets']} sheet(s) of {kit.sheet_size[0]:g} × {kit.sheet_size[1]:g} mm, "
+            f"{s['parts']} part(s){copies}, {s['panels']} panels, {s['labels']} labels",
+            f"cut {s['cut_length_mm'] / 1000:.2f} m, " + (
+                f"score {s['score_length_mm'] / 1000:.2f} m (front "
+                f"{s['score_front_mm'] / 1000:.2f}, back {s['score_back_mm'] / 1000:.2f}), "
+                if scores else "") + f"engrave ≈ {s['engrave_length_mm'] / 1000:.2f} m",
+            f"estimated laser time {s['cut_time_s'] / 60:.1f} min at cut "
+            f"{kit.material.cut_speed:g}" + (f", score {kit.material.score_speed:g}"
+                                             if scores else "") +
+            f" mm/s; material used {100 * s['utilisation']:.0f} %",
+            ("two passes per sheet: front, then flipped left to right onto the registration "
+             "pins" if kit.double_sided else "one pass per sheet, each sheet cut once")]
+
+
+#: the overview's assembly list: font size (mm), line pitch (mm), columns
+STEP_FONT = 2.2
+STEP_PITCH = 3.0
+STEP_COLUMNS = 2
+
+
+def _overview_svg(kit):
+    W, H0 = 297.0, 210.0
+    lines = overview_lines(kit)
+    steps = [f"{st['step']}. {st['text']}" for st in kit.assembly]
+    per_col = max(1, math.ceil(len(steps) / STEP_COLUMNS))
+    # the assembly list below the sheets: the page grows by its height
+    H = H0 + (10 + per_col * STEP_PITCH if steps else 0.0)
     out = ['<?xml version="1.0" encoding="UTF-8"?>',
            f'<svg xmlns="http://www.w3.org/2000/svg" version="1.1" width="{_n(W)}mm" '
            f'height="{_n(H)}mm" viewBox="0 0 {_n(W)} {_n(H)}">',
            f"  <title>{escape(kit.name)}: kit overview</title>",
-           '  <rect x="0" y="0" width="297" height="210" fill="#ffffff"/>',
+           f'  <rect x="0" y="0" width="297" height="{_n(H)}" fill="#ffffff"/>',
            '  <g font-family="sans-serif" fill="#000000">']
     for i, t in enumerate(lines):
         out.append(f'    <text x="10" y="{_n(14 + 7 * i)}" font-size="{5 if i == 0 else 4}">'
@@ -210,9 +231,9 @@ def _overview_svg(kit):
     top = 14 + 7 * len(lines)
     n = len(kit.sheets)
     sw, sh = kit.sheet_size
-    cols = max(1, math.ceil(math.sqrt(n * (W - 20) / (H - top - 10) * sh / sw)))
+    cols = max(1, math.ceil(math.sqrt(n * (W - 20) / (H0 - top - 10) * sh / sw)))
     rows = math.ceil(n / cols)
-    cw, ch = (W - 20) / cols, (H - top - 10) / rows
+    cw, ch = (W - 20) / cols, (H0 - top - 10) / rows
     k = min((cw - 6) / sw, (ch - 10) / sh)
     colours = kit.material.layers
     for S in kit.sheets:
@@ -240,6 +261,16 @@ def _overview_svg(kit):
         out.append("  </g>")
         out.append(f'  <text x="{_n(x0)}" y="{_n(y0 + 4)}" font-family="sans-serif" '
                    f'font-size="3.5">sheet {S.index + 1}: {len(S.parts)} part(s)</text>')
+    if steps:
+        out.append('  <g font-family="sans-serif" fill="#000000">')
+        out.append(f'    <text x="10" y="{_n(H0 + 2)}" font-size="4">assembly, in order '
+                   f'(numbers are the engraved panel labels)</text>')
+        cw = (W - 20) / STEP_COLUMNS
+        for i, t in enumerate(steps):
+            c, r = divmod(i, per_col)
+            out.append(f'    <text x="{_n(10 + c * cw)}" y="{_n(H0 + 8 + r * STEP_PITCH)}" '
+                       f'font-size="{_n(STEP_FONT)}">{escape(t)}</text>')
+        out.append("  </g>")
     out += ["</svg>", ""]
     return "\n".join(out)
 
@@ -286,7 +317,7 @@ def write_kit(kit, directory):
     stale = sorted(set(earlier_sheet_files(directory)) - set(names))
     summary = kit.summary()
     data = {"summary": summary, "warnings": list(kit.warnings), "files": names,
-            "material": kit.material.to_dict(),
+            "material": kit.material.to_dict(), "assembly": kit.assembly,
             "labels": [{"text": lab.text, "part": p.name, "panel": lab.panel,
                         "neighbour": lab.neighbour, "sheet": p.sheet + 1,
                         "position_mm": lab.position, "height_mm": lab.height,

@@ -14,13 +14,15 @@ CSV_FIELDS = ("part", "sheet", "copies", "panels", "width_mm", "height_mm", "are
 
 
 def cut_list_rows(kit):
-    """Rows (dicts with :data:`CSV_FIELDS`) per part, then one ``TOTAL`` row."""
+    """Rows (dicts with :data:`CSV_FIELDS`) per part, then one ``TOTAL`` row. Each row is
+    one piece to cut (``copies`` 1: a material that needs two copies of each panel has both
+    as parts, P3a and P3b); the TOTAL row's ``copies`` is the copies of each panel."""
     rows = []
     for p in kit.parts:
         P = np.vstack(p.cut_loops)
         w, h = np.ptp(P, axis=0)
         rows.append({
-            "part": p.name, "sheet": p.sheet + 1, "copies": kit.n_copies,
+            "part": p.name, "sheet": p.sheet + 1, "copies": 1,
             "panels": " ".join(str(f) for f in p.panels),
             "width_mm": round(float(w), 2), "height_mm": round(float(h), 2),
             "area_mm2": round(p.area, 1), "cut_mm": round(p.cut_length, 1),

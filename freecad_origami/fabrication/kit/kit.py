@@ -24,14 +24,16 @@ joining it there (:mod:`.labels`).
 """
 from __future__ import annotations
 
+import copy
 import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from ...errors import FoldRangeError, InvalidSurfaceError, OrigamiError
+from ...errors import FoldRangeError, InvalidSurfaceError, KitScaleError, OrigamiError
 from ...results import Result
 from ... import tolerances as tol
+from .assembly import panel_steps, sheet_steps
 from .labels import panel_labels
 from .materials import Material, get_material
 from .nesting import (fits_sheet, nest, offset_edges, perimeter, polygon_area, transform)
@@ -111,6 +113,8 @@ class KitPart:
     split_hinges: list = field(default_factory=list)
     #: engraved marks ((4, 2) polylines) where tape joins a split hinge with no glue tab
     tape_marks: list = field(default_factory=list)
+    #: which copy of its panels this part is (0, or 1 for a material cut twice)
+    copy: int = 0
 
     @property
     def area(self):
@@ -154,6 +158,8 @@ class Kit(Result):
     #: sheet files of an earlier, bigger kit in that folder that it removed
     files: list = field(default_factory=list)
     removed: list = field(default_factory=list)
+    #: the assembly steps (:mod:`.assembly`), in order
+    assembly: list = field(default_factory=list)
 
     @property
     def double_sided(self):
@@ -161,6 +167,8 @@ class Kit(Result):
 
     @property
     def n_copies(self):
+        """Copies of each panel the material needs (a sandwich: two); every copy is its own
+        part, nested on the sheets, so the lengths below count each once."""
         return 2 if self.material.panel_rule == "tapered" else 1
 
     @property
@@ -173,16 +181,16 @@ class Kit(Result):
     @property
     def cut_length(self):
         holes = sum(2 * math.pi * r for s in self.sheets for (_x, _y, r) in s.holes)
-        return float(sum(p.cut_length for p in self.parts) + holes) * self.n_copies
+        return float(sum(p.cut_length for p in self.parts) + holes)
 
     def score_length(self, side=None):
-        return float(sum(p.score_length(side) for p in self.parts)) * self.n_copies
+        return float(sum(p.score_length(side) for p in self.parts))
 
     @property
     def n_pierces(self):
         n = sum(len(p.cut_loops) + sum(len(c.pieces) for c in p.creases) for p in self.parts)
         n += sum(len(s.holes) for s in self.sheets)
-        return int(n) * self.n_copies
+        return int(n)
 
     @property
     def engrave_length(self):
@@ -190,7 +198,7 @@ class Kit(Result):
         marks."""
         marks = sum(perimeter(M, closed=False) for p in self.parts for M in p.tape_marks)
         return float(sum(lab.stroke_length for p in self.parts
-                         for lab in p.labels) + marks) * self.n_copies
+                         for lab in p.labels) + marks)
 
     @property
     def cut_time(self):
@@ -204,14 +212,15 @@ class Kit(Result):
         return {"name": self.name, "material": self.material.name, "mode": self.mode,
                 "sheet_mm": list(self.sheet_size), "sheets": len(self.sheets),
                 "parts": len(self.parts), "copies_per_part": self.n_copies,
-                "panels": sum(len(p.panels) for p in self.parts),
+                "panels": sum(len(p.panels) for p in self.parts if p.copy == 0),
                 "double_sided": self.double_sided, "scale": self.scale,
                 "utilisation": self.utilisation, "cut_length_mm": self.cut_length,
                 "score_length_mm": self.score_length(),
                 "score_front_mm": self.score_length("front"),
                 "score_back_mm": self.score_length("back"),
                 "labels": sum(len(p.labels) for p in self.parts),
-                "engrave_length_mm": self.engrave_length, "cut_time_s": self.cut_time}
+                "engrave_length_mm": self.engrave_length, "cut_time_s": self.cut_time,
+                "assembly_steps": len(self.assembly)}
 
     def to_dict(self):
         d = super().to_dict()
@@ -244,7 +253,7 @@ def _side_neighbours(surface, f, adj):
 
 def _flat_parts(surface, use_net, tabs, fits=None, room=None, *, mm_per_unit=1.0):
     """(drawing, panel polygons, panel→part, outline→part, segment→part, n_parts, mode,
-    split hinges). With ``fits`` (a model-unit outline → fits the sheet), a developable
+    split hinges, the net or None). With ``fits`` (a model-unit outline → fits the sheet), a developable
     piece too large for the sheet becomes a net (unless ``use_net`` is False) and a net's
     islands too large are split along hinges (:mod:`.split`; ``room`` the usable sheet's
     long and short sides in model units)."""
@@ -262,7 +271,7 @@ def _flat_parts(surface, use_net, tabs, fits=None, room=None, *, mm_per_unit=1.0
                 polys = [cp.points2d[p] for p in cp.panels]
                 return (dr, polys, np.zeros(surface.n_panels, int),
                         np.zeros(len(dr.outlines), int), np.zeros(len(dr.segments), int), 1,
-                        "unfold", [])
+                        "unfold", [], None)
     from ..nets import net
     n = net(surface, tabs=tabs)
     if n.overlaps:
@@ -279,10 +288,10 @@ def _flat_parts(surface, use_net, tabs, fits=None, room=None, *, mm_per_unit=1.0
         return (dr, list(n.polygons), np.asarray(sp.panel_piece, int),
                 np.asarray(sp.outline_piece, int), np.concatenate(
                     [seg_part, np.full(len(dr.segments) - len(seg_part), -1, int)]),
-                sp.n_pieces, "net", sp.hinges)
+                sp.n_pieces, "net", sp.hinges, n)
     seg_part[:S] = n.panel_island[n.segment_panel]
     return (dr, list(n.polygons), np.asarray(n.panel_island, int),
-            np.asarray(n.outline_island, int), seg_part, n.n_islands, "net", [])
+            np.asarray(n.outline_island, int), seg_part, n.n_islands, "net", [], n)
 
 
 def _with_tabs(dr, sp):
@@ -314,7 +323,7 @@ def _sheet_parts(surface, m, k, use_net, tabs, rho, usable=None):
                 Q = offset_edges(Q, -0.5 * m.kerf)
             return fits_sheet(Q, *usable)
         room = (max(usable) / k, min(usable) / k)
-    dr, polys, p_part, o_part, s_part, n_parts, mode, hinges = _flat_parts(
+    dr, polys, p_part, o_part, s_part, n_parts, mode, hinges, net_ = _flat_parts(
         surface, use_net, tabs, fits, room, mm_per_unit=k)
     adj = _neighbours(surface)
     parts = []
@@ -335,7 +344,7 @@ def _sheet_parts(surface, m, k, use_net, tabs, rho, usable=None):
         parts.append(KitPart(i, f"{'I' if mode == 'net' else 'S'}{i}", panels, loops, [],
                              creases, [], {f: polys[f] * k for f in panels},
                              split_hinges=mine))
-    return parts, mode, adj
+    return parts, mode, adj, net_
 
 
 def _panel_parts(surface, m, k, rho, frames):
@@ -424,7 +433,7 @@ def _panel_parts(surface, m, k, rho, frames):
         face = "" if m.panel_rule == "tapered" else ("back" if sigma[f] > 0 else "front")
         parts.append(KitPart(f, f"P{f}", [f], [Q], [], [], [], {f: Q}, hinge_face=face,
                              gaps=list(map(float, gaps[f]))))
-    return parts, "panels", adj
+    return parts, "panels", adj, None
 
 
 def _clean(L):
@@ -447,6 +456,73 @@ def _part_size(parts, kerf):
         Q = transform(L, min_area_angle(L), (0, 0))
         out.append(sorted(np.ptp(Q, axis=0))[::-1])
     return out
+
+
+def _copies(parts, n):
+    """Each part ``n`` times (names P3a, P3b, …), indexed in order."""
+    if n == 1:
+        return parts
+    out = []
+    for p in parts:
+        base = p.name
+        for c in range(n):
+            q = p if c == 0 else copy.deepcopy(p)
+            q.name, q.copy, q.index = f"{base}{'abcdefgh'[c]}", c, len(out)
+            out.append(q)
+    return out
+
+
+def _tab_height(T):
+    """Height of a glue tab ((4, 2): base end, base start, top corners) over its base."""
+    a, b, c = T[1], T[0], T[2]
+    d = b - a
+    return abs(float(d[0] * (c - a)[1] - d[1] * (c - a)[0])) / max(float(np.hypot(*d)),
+                                                                     tol.KIT_LENGTH_ABS)
+
+
+def _low_tabs(net_, m, k):
+    """A warning when glue tabs of the net are lower than the material's ``min_feature``
+    at ``k`` mm per model unit (a net lowers a tab that has no room; such a joint is better
+    taped), else None."""
+    if net_ is None or not net_.tabs or m.crease == "separate":
+        return None
+    low = sorted((_tab_height(t.polygon) * k, t.panel) for t in net_.tabs)
+    bad = [(h, f) for h, f in low if h < m.min_feature]
+    if not bad:
+        return None
+    return (f"{len(bad)} glue tab(s) lower than the {m.min_feature:g} mm minimum feature of "
+            f"{m.name} (the lowest {bad[0][0]:.2g} mm, on panel {bad[0][1]}): tape those joints "
+            f"or make the kit larger")
+
+
+def _check_min_side(surface, m, k, fitted, sheet, border):
+    """Refuse (:class:`KitScaleError`) a folding material's kit at ``k`` mm per model unit
+    whose shortest panel side is below :meth:`Material.min_side`; ``fitted``: the scale was
+    chosen to fill the usable sheet, so a proportionally larger sheet is the remedy."""
+    if m.crease == "separate" or not len(surface.edge_lengths):
+        return
+    e = int(np.argmin(surface.edge_lengths))
+    short = float(surface.edge_lengths[e]) * k
+    need = m.min_side()
+    u, v = (int(x) for x in surface.edges[e])
+    term = (f"the larger of minimum feature {m.min_feature:g} and perforation cut "
+            f"{m.perforation(0.0)[0]:g} mm" if m.crease == "perforate" else
+            f"minimum feature {m.min_feature:g} mm")
+    problem = (f"the shortest panel side (edge {u}–{v}) would be {short:.3g} mm, below the "
+               f"{need:.3g} mm {m.name} can cut and fold (2 × corner clearance "
+               f"{m.clearance(0.0):g} + {term}; kerf {m.kerf:g} mm)")
+    factor = need / short
+    if factor <= 1.0:
+        return
+    min_sheet = None
+    hint = f"a scale {factor:.3g}× larger (at least {k * factor:.4g} mm per model unit)"
+    if fitted:
+        W, H = sheet
+        min_sheet = (math.ceil((W - 2 * border) * factor + 2 * border),
+                     math.ceil((H - 2 * border) * factor + 2 * border))
+        hint = f"a sheet of about {min_sheet[0]} × {min_sheet[1]} mm or more, or " + hint
+    raise KitScaleError(f"{problem}: {hint} makes it buildable", problem=problem,
+                        factor=factor, min_scale=k * factor, min_sheet=min_sheet)
 
 
 # ------------------------------------------------------------------------ make_kit
@@ -485,6 +561,9 @@ def make_kit(surface, material="cardstock", sheet=(600.0, 400.0), *, scale=1.0,
         raise OrigamiError(f"sheet {W:g} × {H:g} mm leaves no room inside its {border:g} mm "
                            f"border")
 
+    if not fit_sheet:
+        _check_min_side(surface, m, float(scale), False, (W, H), border)
+
     def build(k, usable=(Wu, Hu)):
         if m.crease == "separate":
             return _panel_parts(surface, m, k, rho, frames)
@@ -503,16 +582,18 @@ def make_kit(surface, material="cardstock", sheet=(600.0, 400.0), *, scale=1.0,
         # refine with the kerf (and, for separate panels, the fixed hinge gaps) at that size
         # (unsplit: the scale is chosen so the largest part fits whole)
         for _ in range(FIT_ITERATIONS):
-            parts, mode, adj = build(scale, None)
+            parts, mode, adj, net_ = build(scale, None)
             over = max(max(L / room_l, s / room_s) for L, s in _part_size(parts, m.kerf))
             if 1.0 - FIT_SLACK <= over <= 1.0:
                 break
             scale /= over * (1 + tol.KIT_FIT_ABS)
         if over > 1.0:
             scale /= over * (1 + tol.KIT_FIT_ABS)
-            parts, mode, adj = build(scale)
+            parts, mode, adj, net_ = build(scale)
+        _check_min_side(surface, m, float(scale), True, (W, H), border)
     else:
-        parts, mode, adj = build(float(scale))
+        parts, mode, adj, net_ = build(float(scale))
+    parts = _copies(parts, 2 if m.panel_rule == "tapered" else 1)
 
     def nested(parts):
         # kerf: the laser's path runs kerf/2 outside the material
@@ -534,8 +615,8 @@ def make_kit(surface, material="cardstock", sheet=(600.0, 400.0), *, scale=1.0,
                 continue
             alt_places, alt_n = nested(alt[0])
             if alt_n < n_sheets:
-                (parts, mode, adj), places, n_sheets = alt, alt_places, alt_n
-    warnings = []
+                (parts, mode, adj, net_), places, n_sheets = alt, alt_places, alt_n
+    warnings = [w for w in [_low_tabs(net_, m, float(scale))] if w]
     cut = [h for p in parts for h in p.split_hinges]
     if cut:
         uniq = {h.edge: h for h in cut}.values()
@@ -581,8 +662,12 @@ def make_kit(surface, material="cardstock", sheet=(600.0, 400.0), *, scale=1.0,
         for s in sheets:
             s.holes = [(border / 2, border / 2, r), (W - border / 2, border / 2, r),
                        (W / 2, H - border / 2, r)]
+    if m.crease == "separate":
+        steps = panel_steps(surface, parts, m, adj)
+    else:
+        steps = sheet_steps(surface, net_, cut, adj, double)
     kit = Kit(success=True, message=f"{len(parts)} part(s) on {n_sheets} sheet(s) of "
               f"{W:g} × {H:g} mm", warnings=warnings, material=m, sheet_size=(W, H),
               scale=float(scale), mode=mode, parts=parts, sheets=sheets,
-              name=name or getattr(surface, "name", "") or "kit")
+              name=name or getattr(surface, "name", "") or "kit", assembly=steps)
     return kit

@@ -29,6 +29,12 @@ A :class:`Material` says how a sheet of it becomes a kit:
     pulled back by d from the hinge clears the other panel exactly at that d (the same
     rule the bevels of ``fabrication.thick`` follow);
   - plus ``hinge_clearance`` on every crease side (room for the hinge material to bend).
+* the smallest panel side a folding material can make (``min_side``, mm): the uncut
+  corner clearance at 0° at both ends of a crease plus the larger of ``min_feature`` (the
+  shortest score, cut or bridge the material keeps: below it the card tears or the score
+  wanders) and, when perforated, one perforation cut at 0°. A kit whose shortest panel side
+  is below it is refused, naming the scale (or sheet) that works; stiff materials have
+  their hinge-gap rule instead.
 * ``kerf`` (the cut outlines are offset by kerf/2 away from the part), ``spacing`` between
   parts on a sheet, speeds for the cut-time estimate, and the laser layer colours
   (AutoCAD colour index for DXF, RGB for SVG).
@@ -94,6 +100,8 @@ class Material:
     #: seconds per pierce (each cut or scored piece starts one)
     pierce_time: float = 0.05
     label_height: float = 3.0
+    #: shortest score, cut or uncut bridge the material keeps (mm); see :meth:`min_side`
+    min_feature: float = 1.0
     layers: dict = field(default_factory=lambda: dict(LAYER_COLOURS))
 
     # ---------------------------------------------------------------- fold-dependent
@@ -108,6 +116,12 @@ class Material:
     def clearance(self, rho):
         """Uncut length (mm) at both ends of a crease folding to ``rho`` degrees."""
         return self._lerp(self.corner_clearance, rho)
+
+    def min_side(self):
+        """The shortest panel side (mm) a kit of this folding material can make: 2 ×
+        corner clearance at 0° + max(min_feature, perforation cut at 0° when perforated)."""
+        cut = self.perforation(0.0)[0] if self.crease == "perforate" else 0.0
+        return 2.0 * self.clearance(0.0) + max(self.min_feature, cut)
 
     def hinge_gap(self, rho, material_f=True, material_g=True, *, where="crease"):
         """Gap (mm) of the panel f on its side of a crease folding by ``rho`` degrees;
@@ -141,16 +155,16 @@ PRESETS = {
     "paper": Material(
         "paper", "paper 0.2 mm (80–120 g/m²)", thickness=0.2, kerf=0.08, crease="score",
         perf_cut=(0.0, 0.0), perf_skip=(0.0, 0.0), corner_clearance=(0.3, 0.8),
-        spacing=1.5, cut_speed=60.0, score_speed=150.0, label_height=2.0),
+        spacing=1.5, cut_speed=60.0, score_speed=150.0, label_height=2.0, min_feature=1.0),
     "cardstock": Material(
         "cardstock", "cardstock 0.5 mm (250–300 g/m²)", thickness=0.5, kerf=0.12,
         crease="perforate", perf_cut=(1.5, 4.0), perf_skip=(2.5, 1.0),
         corner_clearance=(0.6, 1.8), spacing=2.0, cut_speed=25.0, score_speed=40.0,
-        label_height=2.5),
+        label_height=2.5, min_feature=1.5),
     "polypropylene": Material(
         "polypropylene", "polypropylene 0.5 mm", thickness=0.5, kerf=0.15, crease="score",
         perf_cut=(0.0, 0.0), perf_skip=(0.0, 0.0), corner_clearance=(0.8, 2.0),
-        spacing=2.0, cut_speed=15.0, score_speed=50.0, label_height=2.5),
+        spacing=2.0, cut_speed=15.0, score_speed=50.0, label_height=2.5, min_feature=1.5),
     "plywood": Material(
         "plywood", "plywood / MDF 3 mm, tape or fabric hinge glued on one face",
         thickness=3.0, kerf=0.2, crease="separate", double_sided=False, panel_rule="face",
@@ -293,7 +307,8 @@ def materials_table(path=None):
                         f"180° {c18:.3g}/{s18:.3g} mm")
         if m.crease != "separate":
             rows.append(f"    corner clearance {m.clearance(0):.3g} mm at 0°, "
-                        f"{m.clearance(90):.3g} at 90°, {m.clearance(180):.3g} at 180°")
+                        f"{m.clearance(90):.3g} at 90°, {m.clearance(180):.3g} at 180°; "
+                        f"panel sides of at least {m.min_side():.3g} mm")
         else:
             g90 = m.hinge_gap(90.0)
             rows.append(f"    hinge: {m.hinge}; rule {m.panel_rule}: gap {g90:.3g} mm per side "
