@@ -113,9 +113,8 @@ def panel_steps(surface, parts, material, adj):
     steps = []
     if sandwich:
         steps.append({"action": "laminate", "panels": [], "edge": [],
-                      "text": "lay the first copy of every panel on the fabric, labels down, "
-                              "as the sheets place them, each side its hinge gap from its "
-                              "neighbour"})
+                      "text": "lay the first copies on the fabric, labels down, as on the "
+                              "sheets, a hinge gap apart"})
     for f, g, key in tree + [(f, g, key) for _r, key, f, g in rest]:
         if sandwich:
             where = "the fabric between the copies"
