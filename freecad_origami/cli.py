@@ -215,7 +215,6 @@ def _cmd_fold(args):
     # the simulation's own warnings and its stop are shown below (or named by the error):
     # main shows every other warning raised meanwhile, once
     args.reported.update(str(t) for t in [*res.warnings, res.message] if t)
-    _accept_bifurcation_at_target(res, args)
     res.warnings = [cli_words(w) for w in res.warnings]
     res.message = cli_words(res.message)
     if len(res.frames) <= 1:
@@ -246,42 +245,13 @@ def _cmd_fold(args):
         print(f"folded {len(res.frames)} frames, driver {a[0]:.1f}° -> {a[-1]:.1f}°, "
               f"stopped: {res.stopped_because}; max residual {info['max_residual']:.2e} -> "
               f"{', '.join(p for p in (args.out, args.gif) if p)}")
+        if res.stopped_because == "flat":
+            print(f"note: {res.message}")
         for w in res.warnings:
             print(f"warning: {w}")
         if not res.success and res.message not in res.warnings:
             print(f"warning: the motion stopped before its target: {res.message}")
     return 0
-
-
-def _accept_bifurcation_at_target(res, args):
-    """A rank change of the constraint Jacobian found at the last frame of a run that
-    computed every frame asked for (and, with --to, put the driver at its target): the
-    motion reached its target, which is a state where the rank changes (a flat state, where
-    the branches of a pattern meet; folding back to 0° ends there). A success, with the rank
-    change as a warning, when the bar-and-joint analysis (core.rigidity, independent of the
-    simulation's hinge model) also counts other first-order modes at the last frame than at
-    the one before; a rank change on the way stays a stop."""
-    from .core.rigidity import first_order_analysis
-    from .tolerances import FOLD_CLI_SAME_ANGLE_DEG
-    if res.stopped_because != "bifurcation" or len(res.frames) != args.frames + 1 or \
-            len(res.frames) < 2:
-        return
-    end = float(res.fold_angles[-1][res.driver])
-    if args.to is not None and abs(abs(end) - abs(args.to)) > FOLD_CLI_SAME_ANGLE_DEG:
-        return
-    before, last = (first_order_analysis(res.surface.with_vertices(X)).first_order_modes
-                    for X in res.frames[-2:])
-    if before == last:
-        return
-    import numpy as np
-    folds = np.abs(res.fold_angles[-1][res.surface.foldlines])
-    flat = (f"; its folds are within {folds.max():.3g}° of flat (the last step may land on "
-            f"a branch next to the flat state)" if args.to is not None and
-            abs(args.to) <= FOLD_CLI_SAME_ANGLE_DEG and folds.size else "")
-    note = (f"the motion reached its target, a state where more than one motion meets "
-            f"({res.message}){flat}: folding on from it may follow another branch")
-    res.warnings = [note if w == res.message else w for w in res.warnings]
-    res.stopped_because, res.success, res.message = "target", True, note
 
 
 def _cmd_check(args):

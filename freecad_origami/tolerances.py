@@ -604,3 +604,11 @@ NULLITY_CHECK_STEPS = 2
 #: residuals or signs that rounding decides. Far above round-off (1e-16 × the condition of
 #: the cone's Jacobian), far below any difference of real branches
 BRANCH_TIE_REL = 1e-6
+
+# ---- FOLDING BACK TO FLAT (foldflat)
+#: a motion asked to fold its driver back to 0 lands on the flat state when every fold of
+#: its last state is within this many degrees of 0: the driver's corrector holds only the
+#: driver at 0, and near the flat state (where the branches of a pattern meet) the other
+#: folds stop up to √(residual tolerance) or a step's O(h²) predictor error away (0.0145°
+#: for a generalised Miura folded back from 120°). Far below any fold a motion keeps
+FOLD_FLAT_END_DEG = 1.0

@@ -138,9 +138,10 @@ def fold_angle_problem(obj, angle, lo=None, hi=None):
     if lo - near <= angle <= hi + near:
         return None
     hint = ""
-    if lo < 0 and hi <= 0 and angle > 0 or lo >= 0 and hi > 0 and angle < 0:
+    # (a motion folded back to flat ends at 0 up to round-off, of either sign)
+    if lo < 0 and hi <= near and angle > 0 or lo >= -near and hi > 0 and angle < 0:
         hint = (" (the driving fold is a " + ("mountain: its angles are negative"
-                if hi <= 0 else "valley: its angles are positive")
+                if hi <= near else "valley: its angles are positive")
                 + "; FOLD convention valley +, mountain -)")
     return (f"FoldAngle must be in the motion {_range_text(lo, hi)}, got "
             f"{_deg(angle)}{hint}")
@@ -176,13 +177,14 @@ def simulate_motion(surface, frames=FRAMES_PER_SIDE):
         Xs = list(fwd.frames)
         As = [float(a[d]) for a in fwd.fold_angles]
         status = f"forward: {fwd.stopped_because}"
-        if abs(start) > 2.0:  # a folded start: also unfold towards flat (to 1 degree)
+        if abs(start) > 2.0:  # a folded start: also unfold back to the flat state
             try:
-                bwd = simulate_folding(surface, frames=frames, driver=d,
-                                       to_degrees=math.copysign(1.0, start))
+                bwd = simulate_folding(surface, frames=frames, driver=d, to_degrees=0.0)
                 if bwd.n_frames > 1:
                     Xs = list(reversed(bwd.frames[1:])) + Xs
                     As = [float(a[d]) for a in reversed(bwd.fold_angles[1:])] + As
+                    if bwd.stopped_because == "flat":
+                        As[0] = 0.0      # the flat state (its fold angles are round-off)
                     status += f", backward: {bwd.stopped_because}"
             except OrigamiError as exc:
                 status += f", backward: failed ({exc})"

@@ -54,7 +54,7 @@ FOLD_ND_MIN = 10000
 FOLD_SPARSE_MIN = 400
 
 #: values of :attr:`FoldingResult.stopped_because`
-STOP_REASONS = ("target", "flat-folded", "bifurcation", "interpenetration", "failure",
+STOP_REASONS = ("target", "flat", "flat-folded", "bifurcation", "interpenetration", "failure",
                 "stopped")
 
 
@@ -256,6 +256,56 @@ def _corrector(model, X, k, target, tol_abs, max_iter=8, memo=None, method="auto
         moved = float(np.max(np.abs(dx))) if len(dx) else 0.0
         X = shifted(X, dx)
     return X, False, max_iter, hist, solve
+
+
+def _fold_rows(model, X):
+    """(E_in, free columns) sparse gradients of every fold angle at X (the rows of
+    :meth:`RigidPanelModel.fold_angle_gradient`, all foldlines at once)."""
+    X = np.asarray(X, dtype=float)
+    H, W = model.hinges, model.wings
+    u, v = H[:, 0], H[:, 1]
+    e = X[v] - X[u]
+    ee = np.einsum("ij,ij->i", e, e)
+    rows, cols, vals = [], [], []
+    k = np.arange(len(H))
+    for w, sign in ((W[:, 0], 1.0), (W[:, 1], -1.0)):
+        r = X[w] - X[u]
+        n = np.cross(e, r) * sign
+        gw = n * (np.sqrt(ee) / np.einsum("ij,ij->i", n, n))[:, None]
+        lam = (np.einsum("ij,ij->i", r, e) / ee)[:, None]
+        for vert, g in ((w, gw), (u, -(1.0 - lam) * gw), (v, -lam * gw)):
+            rows.append(np.repeat(k, 3))
+            cols.append((3 * vert[:, None] + np.arange(3)).ravel())
+            vals.append(g.ravel())
+    G = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                      shape=(len(H), 3 * len(X)))
+    return G[:, model.free_cols]
+
+
+def _land_flat(model, X, tol_abs, method="auto", max_iter=12):
+    """The flat state next to X: Gauss–Newton on [constraints; every fold angle = 0] (the
+    rows of the fold angles scaled by the model's scale). At a flat state every first-order
+    mode of the pinned model moves some fold, so the stacked Jacobian has full column rank
+    there and the iteration converges to the flat state itself — where the motion's own
+    corrector, holding only the driver at 0, stops on the residual tolerance up to
+    √tolerance away from it, or on a branch next to it. Returns the flat vertices, or None
+    when the iteration does not get every residual (length units) under ``tol_abs`` (no
+    flat state nearby: the surface does not develop)."""
+    s = model.scale
+    X = np.array(X, dtype=float)
+    for _ in range(max_iter + 1):
+        r = np.concatenate([model.residual(X), model.fold_angles(X) * s])
+        res = float(np.max(np.abs(r))) if len(r) else 0.0
+        if not np.isfinite(res):
+            return None
+        if res <= tol_abs:
+            return X
+        A = sp.vstack([model.jacobian(X), _fold_rows(model, X) * s]).tocsr()
+        dx = _ls_solver(A, perm=_normal_ordering(model), method=method)(-r)
+        step = np.zeros(3 * len(X))
+        step[model.free_cols] = dx
+        X = X + step.reshape(-1, 3)
+    return None
 
 
 # ====================================================================== result object
@@ -539,10 +589,12 @@ def simulate_folding(surface, *, to_degrees=None, frames=20, driver=None, branch
     else:
         target = math.radians(float(to_degrees))
         toward_flat_fold = False
+        follows = not mirror and given is None and (branch is None or isinstance(branch, str))
         if (target - start) * direction < 0:
-            if is_flat and not mirror and given is None and \
-                    (branch is None or isinstance(branch, str)) and np.any(signs != 0):
-                # the assignment decides the side: fold the driver to the mirrored target
+            if follows and (np.any(signs != 0) if is_flat else target * start < 0):
+                # the assignment decides the side (a folded start's: the sign of its driver's
+                # fold, the letter of a folded state), the number asked for the driver's
+                # |fold|: fold the driver to the mirrored target
                 res.warnings.append(
                     f"to_degrees={math.degrees(target):+.6g}° would fold the mirror image of "
                     f"the assignment (driver edge {int(surface.foldlines[k])} is "
@@ -550,6 +602,8 @@ def simulate_folding(surface, *, to_degrees=None, frames=20, driver=None, branch
                     f"{-math.degrees(target):+.6g}° instead (mirror=True folds the mirror "
                     f"image)")
                 target = -target
+                if (target - start) * direction < 0:     # a folded start unfolds to it
+                    direction = -direction
             else:
                 direction = -direction
                 if is_flat:
@@ -560,6 +614,9 @@ def simulate_folding(surface, *, to_degrees=None, frames=20, driver=None, branch
     if abs(target) >= math.pi:
         raise OrigamiError(f"target fold angle {math.degrees(target):.6g}° is outside (−180, 180)")
     frame_targets = start + (target - start) * np.arange(1, frames + 1) / frames
+    # folding back to 0 on a surface that is not flat: the end may be the flat state
+    flat_target = abs(target) <= tol.ANGLE_REACHED and not is_flat
+    flat_end = False
     flat_lim = math.pi - math.radians(flat_tol_degrees)
 
     # ------------------------------------------------------------- first step off flat
@@ -673,6 +730,13 @@ def simulate_folding(surface, *, to_degrees=None, frames=20, driver=None, branch
             res.stopped_because = "failure"
             res.warnings.append(res.message)
             break
+        if stop is None and fi == len(frame_targets) - 1 and flat_target and \
+                np.max(np.abs(model.fold_angles(X))) <= math.radians(tol.FOLD_FLAT_END_DEG):
+            # the target is the flat state: land on it (the driver's corrector leaves the
+            # other folds up to FOLD_FLAT_END_DEG off it, on a branch next to it)
+            Xf = _land_flat(model, X, tol_abs, method=linear_solver)
+            if Xf is not None:
+                X, flat_end = Xf, True
         res.frames.append(X.copy())
         res.fold_angles.append(np.degrees(model.edge_fold_angles(X)))
         res.residuals.append(model.residual_norm(X))
@@ -683,6 +747,10 @@ def simulate_folding(surface, *, to_degrees=None, frames=20, driver=None, branch
             nul = _nullity(model, X)
             if base_nullity is None:
                 base_nullity = nul
+            elif flat_end:
+                # every flat state is a bifurcation point of a generic rigid origami: more
+                # first-order modes there is expected, not a stop (Tachi, §2.2)
+                res.modes_at_ends = (base_nullity, nul)
             elif nul != base_nullity:
                 res.stopped_because = "bifurcation"
                 res.message = (f"rank change of the constraint Jacobian at driver angle "
@@ -706,23 +774,31 @@ def simulate_folding(surface, *, to_degrees=None, frames=20, driver=None, branch
             res.message = str(why)
             break
     else:
-        res.stopped_because = "flat-folded" if (
+        res.stopped_because = "flat" if flat_end else "flat-folded" if (
             toward_flat_fold and np.max(np.abs(rho_prev)) >= flat_lim - tol.FLAT_LIMIT_SLACK) \
             else "target"
-    if base_state is not None and res.stopped_because in ("target", "flat-folded") and \
-            len(res.frames) > 2:
+    if base_state is not None and res.stopped_because in ("target", "flat", "flat-folded") \
+            and len(res.frames) > 2:
         # economical mode: the rank at the first output frame against the one at the end
         # (a run that fails on the way needs neither); a change in between that does not
         # last to the end is not seen
         base_nullity, nul = _nullity(model, base_state[0]), _nullity(model, X)
         res.modes_at_ends = (base_nullity, nul)
-        if nul != base_nullity:
+        if nul != base_nullity and not flat_end:
             res.stopped_because = "bifurcation"
             res.message = (f"rank change of the constraint Jacobian between driver angle "
                            f"{math.degrees(base_state[1]):.6g}° and "
                            f"{math.degrees(cur):.6g}° ({base_nullity} → {nul} modes)")
             res.warnings.append(res.message)
-    res.success = res.stopped_because in ("target", "flat-folded")
+    res.success = res.stopped_because in ("target", "flat", "flat-folded")
+    if res.stopped_because == "flat" and not res.message:
+        modes = "" if res.modes_at_ends is None or res.modes_at_ends[0] == \
+            res.modes_at_ends[1] else (f"; {res.modes_at_ends[0]} → {res.modes_at_ends[1]} "
+                                       f"first-order modes there, where the motions of the "
+                                       f"pattern meet: folding on from it may follow another "
+                                       f"branch")
+        res.message = f"flat: the motion reached its target, the flat state, after " \
+                      f"{steps} steps{modes}"
     if not res.message:
         res.message = (f"{res.stopped_because}: driver at "
                        f"{res.fold_angles[-1][res.driver]:.6g}° after {steps} steps")

@@ -254,6 +254,34 @@ class TestFoldState(_DocCase):
         fso.migrate(fs)
         self.assertEqual(fs.SchemaVersion, fso.SCHEMA_VERSION)
 
+    def test_a_folded_state_unfolds_to_the_flat_state(self):
+        """Session 8: the motion of a folded Miura is also followed back to the flat state
+        (before: to 1°, because folding on to 0 stopped with 'bifurcation' at the flat
+        state, a rank change every flat state has). FoldAngle 0 shows the flat sheet:
+        every fold 0, measured from the shown panels' normals."""
+        surf = api.make_surface(self.doc, "miura-folded")
+        src = surface_from_object(surf)
+        fs = api.make_fold_state(surf, fold_angle=-90.0)
+        self.assertIn("backward: flat", fs.Status)
+        self.assertAlmostEqual(fs.MaxAngle.Value if hasattr(fs.MaxAngle, "Value")
+                               else fs.MaxAngle, 0.0, places=9)
+        fs.FoldAngle = 0.0
+        self.doc.recompute()
+        self.assertTrue(fs.isValid(), fs.State)
+        X = _X(fs)
+        n = []
+        for p in src.panels:
+            P = X[list(p)]
+            v = np.cross(P, np.roll(P, -1, axis=0)).sum(axis=0)
+            n.append(v / np.linalg.norm(v))
+        n = np.array(n)
+        f, g = src.foldline_panels.T
+        self.assertLess(float(np.max(np.linalg.norm(np.cross(n[f], n[g]), axis=1))), 1e-9)
+        self.assertLessEqual(panel_distance_error(src, X), 1e-9)
+        # a sign slip still names the convention at a range that ends at 0
+        fs.FoldAngle = 120.0
+        self.assertIn("the driving fold is a mountain", fs.Proxy.last_refusal)
+
     def test_resimulates_when_source_changes(self):
         surf = api.make_surface(self.doc, "miura-folded")
         fs = api.make_fold_state(surf)

@@ -2,6 +2,7 @@
 library names in the command's errors, a fold back to flat, a time limit of 0, warnings that
 went missing. Each test failed on the code before its fix."""
 import json
+import math
 import warnings
 
 import numpy as np
@@ -9,6 +10,7 @@ import pytest
 
 from freecad_origami import cli, io
 from freecad_origami.core.patterns import make_pattern
+from surface_checks import panel_dihedrals
 
 
 def _main(argv, capsys):
@@ -167,10 +169,10 @@ def test_step_fold_range_refusal_has_one_wording(miura, tmp_path, capsys):
 # ------------------------------------------------ 4. folding back to flat reaches its target
 def test_fold_back_to_flat_is_a_success(tmp_path, capsys):
     """A generalised Miura folded to 120°, then folded back to 0: the flat end state has
-    more first-order modes than the motion (a rank change AT the target). Before: exit 2,
-    "the motion stopped at driver angle 4.4e-15° … bifurcation", nothing written. Now the
-    frames are written and the end state is flat (its fold angles measured on the written
-    file), with the rank change as a warning."""
+    more first-order modes than the motion (a rank change AT the target). Before (session
+    7): the CLI alone accepted the rank change, and its end frame was 0.0145° off flat. Now
+    the simulation lands on the flat state and says so ("stopped: flat", one note, no
+    warning): the end state written is flat (measured from the written file's panels)."""
     from freecad_origami.core.folding import simulate_folding
     s = make_pattern("generalized-miura")
     res = simulate_folding(s, to_degrees=120.0, frames=6)
@@ -180,20 +182,17 @@ def test_fold_back_to_flat_is_a_success(tmp_path, capsys):
     rc, stdout, err = _main(["fold", src, "--to", "0", "--frames", "6", "--out", out],
                             capsys)
     assert rc == 0, err
-    assert "stopped: target" in stdout, stdout
-    notes = [ln for ln in stdout.splitlines() if ln.startswith("warning: ")]
-    assert len(notes) == 1 and "reached its target" in notes[0], stdout
+    assert "stopped: flat" in stdout, stdout
+    assert not [ln for ln in stdout.splitlines() if ln.startswith("warning: ")], stdout
+    notes = [ln for ln in stdout.splitlines() if ln.startswith("note: ")]
+    assert len(notes) == 1 and "flat state" in notes[0], stdout
     assert "rank change" not in err, err
     frames = json.loads(out.read_text())["file_frames"]
     assert len(frames) == 6
     start, end = io.read(out, frame=0), io.read(out, frame=6)
-    # measured on the file: the driver at 0, every fold near flat (the last step lands on a
-    # branch next to the flat state, 0.0145° away: the warning says how far), and the
-    # panels rigid (every edge keeps its length)
-    rho = np.degrees(end.fold_angles[end.foldlines])
-    assert np.max(np.abs(rho)) < 0.05
-    assert f"within {np.max(np.abs(rho)):.3g}° of flat" in notes[0], notes[0]
-    assert np.max(np.abs(np.degrees(start.fold_angles))) > 100.0
+    # measured on the file: every fold flat, the start folded, the panels rigid
+    assert np.max(panel_dihedrals(end, end.vertices)) < 1e-9
+    assert np.max(panel_dihedrals(start, start.vertices)) > math.radians(100.0)
     assert np.allclose(end.edge_lengths, start.edge_lengths, rtol=0, atol=1e-9)
 
 

@@ -10,6 +10,7 @@ from freecad_origami.core.folding import (
     RigidPanelModel, panel_distance_error, panels_interpenetrate, simulate_folding)
 from freecad_origami.core.surface import Surface
 from freecad_origami.errors import OrigamiError
+from surface_checks import panel_dihedrals
 
 GAMMA = math.radians(60.0)
 
@@ -185,15 +186,88 @@ def test_bad_driver_raises():
         simulate_folding(surf, driver=b)
 
 
-def test_unfolding_to_flat_stops_at_the_bifurcation():
-    """The flat state of a Miura is a bifurcation point (the first-order mode count jumps)."""
+def test_unfolding_to_flat_lands_on_the_flat_state(recwarn):
+    """Folding a folded Miura back to 0: the flat end state has more first-order modes than
+    the motion (every flat state is a bifurcation point). Before: 'bifurcation', success
+    False, and the end frame 0.0145° off flat on a neighbouring branch. Now the motion lands
+    on the flat state (every fold 0 to round-off, measured from the panels' normals) and
+    reports it as 'flat', a success; the rank change is confirmed by the bar-and-joint
+    analysis (core.rigidity), not by the simulation's own count."""
+    from freecad_origami.core.rigidity import first_order_analysis
     surf = G.miura(3, 3, H=0.5)
-    with pytest.warns(Warning, match="rank change"):
-        res = simulate_folding(surf, to_degrees=0.0, frames=5)
+    res = simulate_folding(surf, to_degrees=0.0, frames=5)
+    assert res.stopped_because == "flat" and res.success, res.message
+    assert not [w for w in recwarn if "rank change" in str(w.message)]
+    assert "flat state" in res.message
+    end = res.frames[-1]
+    assert np.max(panel_dihedrals(surf, end)) < 1e-9
+    assert np.max(panel_dihedrals(surf, res.frames[0])) > 0.5      # it started folded
+    assert panel_distance_error(surf, end) < 1e-10
+    before, last = (first_order_analysis(surf.with_vertices(X)).first_order_modes
+                    for X in res.frames[-2:])
+    assert last > before
+    assert res.modes_at_ends is not None and res.modes_at_ends[1] > res.modes_at_ends[0]
+
+
+def test_generalised_miura_folded_back_lands_exactly_flat(recwarn):
+    """Session 7's case: a generalised Miura folded to 120°, then back to 0: the last frame
+    was 0.0145° short of flat (the driver's corrector stopped on a branch next to it)."""
+    from freecad_origami.core.patterns import make_pattern
+    s = make_pattern("generalized-miura")
+    folded = s.with_vertices(simulate_folding(s, to_degrees=120.0, frames=6).frames[-1])
+    res = simulate_folding(folded, to_degrees=0.0, frames=6)
+    assert res.stopped_because == "flat" and res.success and len(res.frames) == 7
+    assert np.max(panel_dihedrals(folded, res.frames[-1])) < 1e-9
+    assert np.max(panel_dihedrals(folded, res.frames[0])) > math.radians(100.0)
+    assert res.residuals[-1] < 1e-10
+
+
+def test_the_flat_landing_needs_an_end_next_to_flat(monkeypatch, recwarn):
+    """The landing is only for an end whose folds are all within FOLD_FLAT_END_DEG of 0: with
+    a limit no end meets, the flat end is a rank change found by the motion (the old stop)."""
+    from freecad_origami import tolerances as T
+    monkeypatch.setattr(T, "FOLD_FLAT_END_DEG", 0.0)
+    res = simulate_folding(G.miura(3, 3, H=0.5), to_degrees=0.0, frames=5)
     assert res.stopped_because == "bifurcation" and not res.success
-    assert abs(res.fold_angles[-1][res.driver]) < 1e-9
-    assert surf.with_vertices(res.frames[-1]).is_flat
-    assert panel_distance_error(surf, res.frames[-1]) < 1e-10
+
+
+def test_a_rank_change_before_the_flat_end_still_stops(monkeypatch, recwarn):
+    """A rank change at a frame before the last one stops the motion even when the target
+    is the flat state (the counts are made to change at the third frame)."""
+    from freecad_origami.core import folding as F
+    real, calls = F._nullity, []
+
+    def counted(model, X, rel=None):
+        calls.append(1)
+        return real(model, X) + (1 if len(calls) >= 3 else 0)
+
+    monkeypatch.setattr(F, "_nullity", counted)
+    res = simulate_folding(G.miura(3, 3, H=0.5), to_degrees=0.0, frames=5)
+    assert res.stopped_because == "bifurcation" and not res.success
+    assert len(res.frames) == 4
+
+
+def test_a_folded_start_keeps_its_side(recwarn):
+    """Asked for +150° (or +30°) from a folded Miura whose driver is a mountain, the old code
+    unfolded through the flat state and folded on to the M/V mirror image, silently. Now
+    a folded start follows the same rule as a flat one: the driver's own side, the number's
+    magnitude, a warning; every crease keeps its sign (measured by Surface.fold_angles)."""
+    surf = G.miura(3, 3, H=0.5)
+    d = simulate_folding(surf, frames=1).driver
+    side = math.copysign(1.0, float(surf.fold_angles[d]))
+    for want in (150.0, 30.0):
+        res = simulate_folding(surf, to_degrees=-side * want, frames=4)
+        assert res.success and res.driver == d and not res.mirrored
+        assert abs(res.fold_angles[-1][d] - side * want) < 1e-9
+        assert any("would fold the mirror image" in w for w in res.warnings)
+        fl = surf.foldlines
+        start = np.sign(surf.fold_angles[fl])
+        for X in res.frames:
+            assert np.array_equal(np.sign(surf.with_vertices(X).fold_angles[fl]), start)
+    # mirror=True is the way through the flat state to the mirror image
+    mir = simulate_folding(surf, to_degrees=-side * 150.0, frames=4, mirror=True,
+                           check_rank=False)
+    assert abs(mir.fold_angles[-1][d] + side * 150.0) < 1e-9
 
 
 def test_given_branch_is_used_as_is():
