@@ -322,9 +322,10 @@ class FoldingResult(Result):
     driver : int
         Edge index (into ``surface.edges``) of the driving foldline.
     stopped_because : str
-        One of :data:`STOP_REASONS`.
+        One of :data:`STOP_REASONS`: 'flat' when the target was 0 and the motion landed on
+        the flat state (every fold 0; a rank change there is expected, not a bifurcation).
     success : bool
-        True when the motion reached the target or a flat-folded state.
+        True when the motion reached the target, the flat state or a flat-folded state.
     residuals : list of float
         Max constraint residual (length units) of each frame.
     newton_iterations : list of int
@@ -395,6 +396,19 @@ def _resolve_driver(surface, driver):
     return int(pos[0])
 
 
+def _tied_driver(rho, to_degrees):
+    """Foldline index of the largest |ρ| (:func:`largest_entry`: the lowest within
+    BRANCH_TIE_REL of it); with a non-zero ``to_degrees``, the lowest of those whose fold has
+    its sign, when one has."""
+    k = largest_entry(rho)
+    if to_degrees is None or not float(to_degrees):
+        return k
+    a = np.abs(rho)
+    same = np.flatnonzero((a >= a.max() * (1.0 - tol.BRANCH_TIE_REL)) &
+                          (np.sign(rho) == math.copysign(1.0, float(to_degrees))))
+    return int(same[0]) if len(same) else k
+
+
 def _assignment_signs(surface):
     a = surface.assignment[surface.foldlines]
     return np.where(a == "V", 1.0, np.where(a == "M", -1.0, 0.0))
@@ -413,13 +427,18 @@ def simulate_folding(surface, *, to_degrees=None, frames=20, driver=None, branch
         The start state; panels must be planar (they are kept congruent to ``reference``,
         default the start state itself).
     to_degrees : float, optional
-        Target fold angle of the driver in degrees (valley +). Default: towards flat-folded,
-        ±(180 − ``flat_tol_degrees``) with the sign of the driver's motion.
+        Target fold angle of the driver in degrees (valley +, mountain −). Default: towards
+        flat-folded, ±(180 − ``flat_tol_degrees``) with the sign of the driver's motion. 0
+        from a folded state: back to the flat state, landed on exactly when every fold
+        ends within FOLD_FLAT_END_DEG of 0 (``stopped_because`` 'flat'). A sign opposite to
+        the side the driver folds to (from flat: the assignment's branch; folded: its own
+        sign) folds the driver to −``to_degrees`` with a warning, unless ``mirror``.
     frames : int
         Number of output frames after the start (evenly spaced in the driver angle).
     driver : int or (u, v), optional
         Edge index or vertex pair of the driving foldline. Default: the foldline with the
-        largest |fold angle| (from flat: the largest |rate| of the chosen branch).
+        largest |fold angle| (from flat: the largest |rate| of the chosen branch), the
+        lowest of those equal to BRANCH_TIE_REL.
     branch : None, 'assignment', array (E_in,) or (E,) of rates/signs, or dict, optional
         Start direction. From a flat state: the second-order null direction whose signs
         best match these signs (default: the M/V assignment); a
@@ -427,10 +446,11 @@ def simulate_folding(surface, *, to_degrees=None, frames=20, driver=None, branch
         ``flat_branches(...).branches``) is used as it is. From a folded state: the sign of
         the motion (default: continue away from flat, i.e. |ρ_driver| increasing).
     mirror : bool
-        From a flat state, when ``to_degrees`` has the sign opposite to the driver's on the
-        branch that follows the assignment: False (default) follows the assignment and folds
-        the driver to −``to_degrees`` (mountains go negative; a warning says so); True folds
-        the mirror image (M and V swapped, :attr:`FoldingResult.mirrored`).
+        When ``to_degrees`` has the sign opposite to the driver's on the branch that follows
+        the assignment (from flat) or to the driver's own fold (folded start): False
+        (default) follows the assignment and folds the driver to −``to_degrees`` (mountains
+        go negative; a warning says so); True folds the mirror image (from flat: M and V
+        swapped, :attr:`FoldingResult.mirrored`; folded: through the flat state).
     max_steps : int
         Maximum number of internal continuation steps.
     step_degrees : float
@@ -568,10 +588,12 @@ def simulate_folding(surface, *, to_degrees=None, frames=20, driver=None, branch
                                                          root=pin_panel or 0)
         vel = memo[key]
     else:
-        # (a folded start keeps np.argmax's choice: the FreeCAD fold states' angle ranges
-        # and their tests were made with it)
+        # among equal largest |fold angles| (a Miura's mountains and valleys) the lowest
+        # foldline, as from flat, and of those with a target's sign the lowest: np.argmax
+        # took whichever rounding made a unit in the last place larger, a mountain or a
+        # valley
         k = _resolve_driver(surface, driver) if driver is not None else \
-            int(np.argmax(np.abs(rho0)))
+            _tied_driver(rho0, to_degrees)
         if branch is not None and np.any(signs != 0):
             t = _tangent(model, X, k, method=linear_solver)
             # rates of all folds along the tangent: choose the sign matching `signs`

@@ -269,14 +269,9 @@ class TestFoldState(_DocCase):
         self.doc.recompute()
         self.assertTrue(fs.isValid(), fs.State)
         X = _X(fs)
-        n = []
-        for p in src.panels:
-            P = X[list(p)]
-            v = np.cross(P, np.roll(P, -1, axis=0)).sum(axis=0)
-            n.append(v / np.linalg.norm(v))
-        n = np.array(n)
-        f, g = src.foldline_panels.T
-        self.assertLess(float(np.max(np.linalg.norm(np.cross(n[f], n[g]), axis=1))), 1e-9)
+        # every fold 0, measured by Surface.fold_angles (the panels' normals)
+        rho = src.with_vertices(X).fold_angles
+        self.assertLess(float(np.max(np.abs(rho))), 1e-9)
         self.assertLessEqual(panel_distance_error(src, X), 1e-9)
         # a sign slip still names the convention at a range that ends at 0
         fs.FoldAngle = 120.0

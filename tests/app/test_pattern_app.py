@@ -80,7 +80,8 @@ class TestPatternObject(unittest.TestCase):
         pat = api.make_pattern(self.doc, "miura", rows=3, columns=4, fold=0.3)
         thick = api.make_thick_panels(pat, thickness=0.5)
         cp = api.make_crease_pattern(pat)
-        state = api.make_fold_state(pat, fold_angle=100)
+        # (its driver: foldline 0, a mountain, the lowest of the equal largest folds)
+        state = api.make_fold_state(pat, fold_angle=-100)
         design = api.make_design(self.doc, pat, solve=False)
         self.doc.recompute()
         before = {o.Name: (o.Shape.BoundBox.XLength, o.Shape.BoundBox.YLength,

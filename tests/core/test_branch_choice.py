@@ -94,3 +94,32 @@ def test_simple_vertex_folds_to_the_same_side_with_every_numpy():
     assert res.driver == 6 and s.assignment[6] == "M"
     assert abs(res.fold_angles[-1][6] + 150.0) < 1e-6
     assert any("would fold the mirror image" in w for w in res.warnings)
+
+
+def test_folded_start_driver_does_not_depend_on_rounding():
+    """A folded Miura pattern has nine foldlines of equal largest |fold angle|, mountains
+    and valleys. np.argmax took the one rounding made largest: foldline 1 (a valley) as
+    generated, another (and another sign) after a change of the coordinates in their last
+    digits. Now the lowest foldline of the tie drives, whatever the rounding."""
+    s = make_pattern("miura", rows=3, columns=4, fold=0.3)
+    rho = np.abs(s.fold_angles[s.foldlines])
+    tied = np.flatnonzero(rho >= rho.max() * (1.0 - tol.BRANCH_TIE_REL))
+    assert len(tied) > 2 and len(set(np.sign(s.fold_angles[s.foldlines[tied]]))) == 2
+    rng = np.random.default_rng(7)
+    drivers = set()
+    for i in range(6):
+        X = s.vertices * (1.0 + (4e-16 * rng.standard_normal(s.vertices.shape) if i else 0.0))
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            res = simulate_folding(s.with_vertices(X), frames=1, check_rank=False)
+        drivers.add(res.driver)
+    assert drivers == {int(s.foldlines[tied[0]])}
+    # asked for a target, the lowest of the tied folds with its sign drives (no mirrored
+    # target, no warning)
+    for want in (-100.0, 100.0):
+        same = [j for j in tied if np.sign(s.fold_angles[s.foldlines[j]]) == np.sign(want)]
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            res = simulate_folding(s, to_degrees=want, frames=2, check_rank=False)
+        assert res.driver == int(s.foldlines[same[0]])
+        assert abs(res.fold_angles[-1][res.driver] - want) < 1e-9

@@ -10,7 +10,6 @@ from freecad_origami.core.folding import (
     RigidPanelModel, panel_distance_error, panels_interpenetrate, simulate_folding)
 from freecad_origami.core.surface import Surface
 from freecad_origami.errors import OrigamiError
-from surface_checks import panel_dihedrals
 
 GAMMA = math.radians(60.0)
 
@@ -190,7 +189,8 @@ def test_unfolding_to_flat_lands_on_the_flat_state(recwarn):
     """Folding a folded Miura back to 0: the flat end state has more first-order modes than
     the motion (every flat state is a bifurcation point). Before: 'bifurcation', success
     False, and the end frame 0.0145° off flat on a neighbouring branch. Now the motion lands
-    on the flat state (every fold 0 to round-off, measured from the panels' normals) and
+    on the flat state (every fold 0 to round-off, measured by Surface.fold_angles from the panels' normals,
+    not by the model's hinge angles) and
     reports it as 'flat', a success; the rank change is confirmed by the bar-and-joint
     analysis (core.rigidity), not by the simulation's own count."""
     from freecad_origami.core.rigidity import first_order_analysis
@@ -200,8 +200,8 @@ def test_unfolding_to_flat_lands_on_the_flat_state(recwarn):
     assert not [w for w in recwarn if "rank change" in str(w.message)]
     assert "flat state" in res.message
     end = res.frames[-1]
-    assert np.max(panel_dihedrals(surf, end)) < 1e-9
-    assert np.max(panel_dihedrals(surf, res.frames[0])) > 0.5      # it started folded
+    assert np.max(np.abs(surf.with_vertices(end).fold_angles)) < 1e-9
+    assert np.max(np.abs(surf.with_vertices(res.frames[0]).fold_angles)) > 0.5   # folded start
     assert panel_distance_error(surf, end) < 1e-10
     before, last = (first_order_analysis(surf.with_vertices(X)).first_order_modes
                     for X in res.frames[-2:])
@@ -217,8 +217,8 @@ def test_generalised_miura_folded_back_lands_exactly_flat(recwarn):
     folded = s.with_vertices(simulate_folding(s, to_degrees=120.0, frames=6).frames[-1])
     res = simulate_folding(folded, to_degrees=0.0, frames=6)
     assert res.stopped_because == "flat" and res.success and len(res.frames) == 7
-    assert np.max(panel_dihedrals(folded, res.frames[-1])) < 1e-9
-    assert np.max(panel_dihedrals(folded, res.frames[0])) > math.radians(100.0)
+    assert np.max(np.abs(folded.with_vertices(res.frames[-1]).fold_angles)) < 1e-9
+    assert np.max(np.abs(folded.with_vertices(res.frames[0]).fold_angles)) > math.radians(100.0)
     assert res.residuals[-1] < 1e-10
 
 
@@ -248,7 +248,8 @@ def test_a_rank_change_before_the_flat_end_still_stops(monkeypatch, recwarn):
 
 
 def test_a_folded_start_keeps_its_side(recwarn):
-    """Asked for +150° (or +30°) from a folded Miura whose driver is a mountain, the old code
+    """Asked for +150° (or +30°) from a folded Miura whose driver is a mountain (given: by
+    default a tied valley would drive), the old code
     unfolded through the flat state and folded on to the M/V mirror image, silently. Now
     a folded start follows the same rule as a flat one: the driver's own side, the number's
     magnitude, a warning; every crease keeps its sign (measured by Surface.fold_angles)."""
@@ -256,7 +257,7 @@ def test_a_folded_start_keeps_its_side(recwarn):
     d = simulate_folding(surf, frames=1).driver
     side = math.copysign(1.0, float(surf.fold_angles[d]))
     for want in (150.0, 30.0):
-        res = simulate_folding(surf, to_degrees=-side * want, frames=4)
+        res = simulate_folding(surf, to_degrees=-side * want, frames=4, driver=d)
         assert res.success and res.driver == d and not res.mirrored
         assert abs(res.fold_angles[-1][d] - side * want) < 1e-9
         assert any("would fold the mirror image" in w for w in res.warnings)
@@ -266,7 +267,7 @@ def test_a_folded_start_keeps_its_side(recwarn):
             assert np.array_equal(np.sign(surf.with_vertices(X).fold_angles[fl]), start)
     # mirror=True is the way through the flat state to the mirror image
     mir = simulate_folding(surf, to_degrees=-side * 150.0, frames=4, mirror=True,
-                           check_rank=False)
+                           check_rank=False, driver=d)
     assert abs(mir.fold_angles[-1][d] + side * 150.0) < 1e-9
 
 

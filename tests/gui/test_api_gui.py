@@ -115,6 +115,27 @@ class TestApiCommands(unittest.TestCase):
         os.makedirs(OUT, exist_ok=True)
         v.saveImage(os.path.join(OUT, "fold_state.png"), 800, 600, "White")
 
+    def test_3_fold_panel_unfolds_to_flat_without_a_bifurcation_note(self):
+        """Session 8: the Fold task panel's motion of a folded Miura runs back to the flat
+        state; before, that half ended with 'rank change of the constraint Jacobian at
+        driver angle 0°', shown as the panel's note, and a first frame off flat. Now no note
+        and a flat first frame (every fold 0, from the panels' normals)."""
+        import numpy as np
+        from freecad_origami.app import api
+        from freecad_origami.app.topology import surface_of
+        from freecad_origami.gui.fold_taskpanel import simulated_motion
+        surface = surface_of(api.make_surface(self.doc, "miura-folded"))
+        frames, angles, start, note = simulated_motion(surface)
+        self.assertIsNotNone(frames, note)
+        self.assertNotIn("rank change", note)
+        self.assertNotIn("bifurcation", note)
+        self.assertGreater(start, 0)
+        self.assertLess(abs(angles[0]), 1e-9)
+        X = np.asarray(frames[0], float)
+        # every fold 0, measured by Surface.fold_angles (the panels' normals)
+        rho = surface.with_vertices(X).fold_angles
+        self.assertLess(float(np.max(np.abs(rho))), 1e-9)
+
 
 if __name__ == "__main__":
     unittest.main()
