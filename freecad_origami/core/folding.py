@@ -819,7 +819,7 @@ def simulate_folding(surface, *, to_degrees=None, frames=20, driver=None, branch
                                        f"first-order modes there, where the motions of the "
                                        f"pattern meet: folding on from it may follow another "
                                        f"branch")
-        res.message = f"flat: the motion reached its target, the flat state, after " \
+        res.message = f"the motion reached its target, the flat state, after " \
                       f"{steps} steps{modes}"
     if not res.message:
         res.message = (f"{res.stopped_because}: driver at "
