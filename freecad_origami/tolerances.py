@@ -623,3 +623,11 @@ DRAG_ANDERSON_RCOND = 1e-12
 #: shared end or are parallel. 2^-26 (1.5e-8) of the extent is finer than the float32 a
 #: browser keeps of an SVG length
 SVG_EXACT_GRID_BITS = 26
+
+# ---- FOLDING BACK TO FLAT (foldflat)
+#: a motion asked to fold its driver back to 0 lands on the flat state when every fold of
+#: its last state is within this many degrees of 0: the driver's corrector holds only the
+#: driver at 0, and near the flat state (where the branches of a pattern meet) the other
+#: folds stop up to √(residual tolerance) or a step's O(h²) predictor error away (0.0145°
+#: for a generalised Miura folded back from 120°). Far below any fold a motion keeps
+FOLD_FLAT_END_DEG = 1.0
