@@ -161,7 +161,12 @@ def _cmd_analyze(args):
     try:
         rep = exact_hint(analyze_file_report(surface, max_seconds=args.max_seconds), args.file)
     except AnalysisGaveUp as exc:
-        # not bad input: the analysis decided nothing within its time limit
+        # not bad input: the analysis decided nothing within its time limit; --json still
+        # gets its record, so a script reading stdout sees the verdict
+        if args.json:
+            _dump({"file": args.file, "classification": "undetermined", "success": False,
+                   "undetermined_step": exc.step, "message": str(exc),
+                   "max_seconds": args.max_seconds})
         print(f"undetermined: {args.file}: {exc}", file=sys.stderr)
         return EXIT_UNDETERMINED
     # the report carries the analysis' warnings (printed below, or in the JSON) and its

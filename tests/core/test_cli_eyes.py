@@ -265,3 +265,21 @@ def test_sheet_size_errors_name_the_option_only_at_the_command_line(miura, tmp_p
     assert "--" not in str(ei.value) and "sheet size '3x'" in str(ei.value)
     rc, out, err = _main(["export", miura, "--kit", tmp_path / "k", "--sheet", "3x"], capsys)
     assert _one_error(rc, err).startswith("error: --sheet: sheet size '3x': "), err
+
+
+# ------------------------------------------------ 6. analyze --json when the time limit runs out
+def test_analyze_json_still_prints_its_record_when_the_time_limit_runs_out(capsys):
+    """Before: ``analyze F --json`` that gave up printed nothing on stdout (only the stderr line
+    and exit 3), so a script reading the JSON got an empty document."""
+    from conftest import SHARED
+    path = SHARED / "data" / "external" / "origami-simulator" / "BoxPleatPyramid.fold"
+    if not path.is_file():
+        pytest.skip(f"{path} is missing")
+    rc, out, err = _main(["analyze", path, "--max-seconds", "0.001", "--json"], capsys)
+    assert rc == 3, (rc, err)
+    rec = json.loads(out)
+    assert rec["classification"] == "undetermined" and rec["success"] is False
+    assert rec["undetermined_step"] and "gave up" in rec["message"]
+    assert rec["max_seconds"] == 0.001
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert len(lines) == 1 and lines[0].startswith("undetermined: ") and "Traceback" not in err
