@@ -142,6 +142,8 @@ def _design_fitted(args, options):
               f"{fit.max_distance:.4g} ({fit.relative_max_distance:.3%} of the target's size "
               f"{fit.target_size:.4g}), RMS {fit.rms_distance:.4g}, constraint residual "
               f"{fit.residual:.2e}, {summary['first_order_modes']} first-order mode(s), "
+              f"rigidly moved {fit.alignment_distance:.4g} and turned "
+              f"{fit.alignment_rotation:.3g}°, design/target size {fit.size_ratio:.3g}, "
               f"{fit.accepted} drag steps in {fit.time:.2f} s -> {args.out}")
     return 0
 

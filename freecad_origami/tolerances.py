@@ -416,9 +416,9 @@ TARGET_SLIVER_REL = 1e-14
 #: 1,300-triangle saddle whose ruled tessellation has slivers across the whole patch)
 TARGET_MAX_SAMPLES = 400_000
 TARGET_SAMPLE_SPACING_REL = 0.01
-#: STEP/BREP targets: the tessellation's chord error relative to the face's bounding-box
-#: diagonal, and its angular deflection (radians); 1e-4 of the face is 20× below the 0.2 %
-#: the acceptance's fits are asked to reach at the finest
+#: FreeCAD fit targets: the tessellation's chord error relative to the face's bounding-box
+#: diagonal, and (STEP/BREP targets) the angular deflection (radians); 1e-4 of the face is
+#: 20× below the 0.2 % the acceptance's fits are asked to reach at the finest
 TARGET_TESSELLATION_REL = 1e-4
 TARGET_TESSELLATION_ANGLE = 0.05
 #: saddle closest points: Newton iterations on the two foot-point equations (quadratic
@@ -604,3 +604,28 @@ NULLITY_CHECK_STEPS = 2
 #: residuals or signs that rounding decides. Far above round-off (1e-16 × the condition of
 #: the cone's Jacobian), far below any difference of real branches
 BRANCH_TIE_REL = 1e-6
+
+# ---- TARGET TESSELLATION AND FIT REPORT (fitfix)
+#: STEP/BREP/FreeCAD targets are meshed scaled so that the whole target's bounding-box
+#: diagonal is this long, then scaled back: OpenCASCADE's mesher is not scale invariant (its
+#: own absolute tolerances): a sphere face asked for 1e-4 of its size gave 32,204 triangles at
+#: radius 5, 290,570 (20 CPU s) at radius 0.1 and did not finish at radius 0.01
+TARGET_MESH_SCALE = 100.0
+#: STEP/BREP targets: the chord error asked of the tessellation relative to the WHOLE
+#: target's bounding-box diagonal (one value for all the file's faces, so a tiny fillet face
+#: is meshed coarsely instead of by its own size); the acceptance saddle gets 1,340 triangles
+#: (1,292 before) and the fitted distances stay within 1e-3 of the target's size
+TARGET_FILE_TESSELLATION_REL = 5e-4
+#: (the FreeCAD fit meshes one face at TARGET_TESSELLATION_REL of its size, scaled the same
+#: way, and raises a finer Tolerance to that: at 3e-5 a sphere face needs 201,556 triangles,
+#: 12 CPU s, at 1e-5 it did not finish in 60 s)
+#: most triangles of a target's tessellation: a file (or face) that needs more is refused
+#: with one error naming the face (a fit's closest-point search on 32,000 triangles takes
+#: ~0.1 CPU s per step)
+TARGET_MAX_TRIANGLES = 200_000
+#: fit report: warn when the fitted points' bounding-box diagonal is below this fraction of
+#: the target's (the distances are then small relative to the target whatever the shape: the
+#: design lies on a small part of it), and when the rigid alignment moved the design's
+#: centroid by more than FIT_FAR_MOVE_REL × the design's own size
+FIT_SMALL_COVER = 0.1
+FIT_FAR_MOVE_REL = 10.0

@@ -32,8 +32,8 @@ Properties
 ----------
 Group "Fit" (inputs)
     ``Design``, ``Target``; ``Tolerance`` (length: the tessellation's chord tolerance; 0 =
-    auto, :data:`~freecad_origami.tolerances.TARGET_TESSELLATION_REL` of the face's size, the
-    value used named in ``Status``);
+    auto, :data:`~freecad_origami.tolerances.TARGET_TESSELLATION_REL` of the face's size,
+    which is also the finest used; the value used named in ``Status``);
     ``MaxSeconds`` (CPU time limit of one fit); ``Points`` (what is pulled onto the face:
     ``panels`` — the panel centroids, the mid-surface of a corrugated sheet such as a folded
     Miura-ori, whose two layers of vertices cannot both lie on one surface —, ``vertices``, or
@@ -236,30 +236,46 @@ def face_of(src, sub, where):
 def mesh_tolerance(face, tolerance=0.0):
     """The chord tolerance a face is meshed with: ``tolerance``, or for 0 (auto)
     :data:`~freecad_origami.tolerances.TARGET_TESSELLATION_REL` of the face's bounding-box
-    diagonal."""
+    diagonal; a ``tolerance`` finer than auto is raised to it (OpenCASCADE's mesher does not
+    finish on a sphere face asked for 1e-5 of its size)."""
     size = float(face.BoundBox.DiagonalLength)
     if not size > 0:
         raise InvalidSurfaceError("the target face has zero size")
-    return float(tolerance) if tolerance and tolerance > 0 else tol.TARGET_TESSELLATION_REL * size
+    return max(float(tolerance) if tolerance and tolerance > 0 else 0.0,
+               tol.TARGET_TESSELLATION_REL * size)
 
 
 def tolerance_text(obj, used):
     """How Status names the mesh tolerance: "mesh tolerance 0.5 mm", or for 0
     "mesh tolerance auto (0.0347 mm)"."""
-    if float(obj.Tolerance.Value) > 0:
+    asked = float(obj.Tolerance.Value)
+    if asked > 0 and used > asked:
+        return f"mesh tolerance {used:.3g} mm (raised from {asked:.3g} mm: the finest is auto)"
+    if asked > 0:
         return f"mesh tolerance {used:.3g} mm"
     return f"mesh tolerance auto ({used:.3g} mm)"
 
 
 def face_mesh(face, tolerance=0.0):
-    """``(vertices (n, 3), triangles (m, 3))`` of ``face.tessellate`` (global coordinates);
-    ``tolerance`` 0: :data:`~freecad_origami.tolerances.TARGET_TESSELLATION_REL` of the face's
-    bounding-box diagonal."""
-    points, triangles = face.tessellate(mesh_tolerance(face, tolerance))
-    V = np.array([(p.x, p.y, p.z) for p in points], dtype=float).reshape(-1, 3)
+    """``(vertices (n, 3), triangles (m, 3))`` of ``face.tessellate`` (global coordinates)
+    with the chord tolerance :func:`mesh_tolerance`. The face is meshed scaled to a diagonal
+    of :data:`~freecad_origami.tolerances.TARGET_MESH_SCALE` (the mesher is not scale
+    invariant: a 0.01 mm sphere face meshed at its own size does not finish); a face needing
+    more than :data:`~freecad_origami.tolerances.TARGET_MAX_TRIANGLES` triangles is refused."""
+    used = mesh_tolerance(face, tolerance)
+    k = tol.TARGET_MESH_SCALE / float(face.BoundBox.DiagonalLength)
+    scaled = face.copy()
+    scaled.scale(k)
+    points, triangles = scaled.tessellate(used * k)
+    V = np.array([(p.x, p.y, p.z) for p in points], dtype=float).reshape(-1, 3) / k
     T = np.array(triangles, dtype=np.int64).reshape(-1, 3)
     if not len(T):
         raise InvalidSurfaceError("the target face gives no triangles (tessellate)")
+    if len(T) > tol.TARGET_MAX_TRIANGLES:
+        raise InvalidSurfaceError(
+            f"the target face is too finely curved for a mesh of at most "
+            f"{tol.TARGET_MAX_TRIANGLES:,} triangles at a mesh tolerance of {used:.3g} mm "
+            f"({len(T):,}); raise Tolerance")
     return V, T
 
 
@@ -340,8 +356,8 @@ def compute(obj):
     rel = float(res.max_distance) / size if size > 0 else float("nan")
     # a fit that keeps the constraints but stops short of the target is shown, and says so
     # (res.success only says the constraints hold; reached_tol says the distance goal was met)
-    if res.reached_tol:
-        head = "fitted"
+    if res.reached_tol:      # the warnings of a small cover or a far move (core/fitting.py)
+        head = "fitted" + (f" ({'; '.join(res.warnings)})" if res.warnings else "")
     else:
         why = "; ".join(res.warnings) or res.stopped_because
         head = f"fitted, stopped short of the face ({why})"
@@ -350,9 +366,11 @@ def compute(obj):
     status = (f"{head}: max distance {res.max_distance:.3g} mm ({100 * rel:.2g} % of the face) "
               f"of the {'panel centroids' if which == 'panels' else 'vertices'}, "
               f"RMS {res.rms_distance:.3g} mm, residual {residual:.2e}, "
-              f"{res.iterations} iterations, {dt:.2f} s, "
+              f"{res.iterations} iterations, {dt:.2f} s, rigidly moved "
+              f"{res.alignment_distance:.3g} mm and turned "
+              f"{res.alignment_rotation:.3g}°, design/face size {res.size_ratio:.3g}, "
               f"{tolerance_text(obj, used)}")
-    if not res.reached_tol:       # one warning line in the report view, the numbers with it
+    if not res.reached_tol or res.warnings:       # one warning line in the report view, the numbers with it
         FreeCAD.Console.PrintWarning(f"Origami: {_where(obj)}: {status}\n")
     out = {"Vertices": [vec(p) for p in surface.vertices],
            "Weights": [float(w) for w in np.asarray(fitted.W).ravel()],

@@ -68,7 +68,11 @@ class FitResult(Result):
     reached the asked fraction of the size),
     ``initial_max_distance`` / ``initial_rms_distance`` (before fitting, after the rigid
     alignment when asked), ``aligned`` (the rigid alignment was applied), ``stopped_because``,
-    ``time`` (CPU s), ``history`` (list of (step, max, rms) after each accepted step)."""
+    ``time`` (CPU s), ``history`` (list of (step, max, rms) after each accepted step),
+    ``alignment_translation`` (the rigid alignment's move of the fitted points' centroid,
+    (3,)) and ``alignment_rotation`` (its turn, degrees; both 0 without alignment),
+    ``size_ratio`` (the fitted points' bounding-box diagonal / the target's size: how much
+    of the target the design covers)."""
     surface: object = None
     state: object = None
     max_distance: float = float("nan")
@@ -87,12 +91,20 @@ class FitResult(Result):
     stopped_because: str = ""
     time: float = 0.0
     history: list = dataclasses.field(default_factory=list)
+    alignment_translation: list = dataclasses.field(default_factory=lambda: [0.0, 0.0, 0.0])
+    alignment_rotation: float = 0.0
+    size_ratio: float = float("nan")
 
     _json_exclude = ("surface", "state", "history")
 
     @property
     def relative_max_distance(self):
         return self.max_distance / self.target_size
+
+    @property
+    def alignment_distance(self):
+        """Length of ``alignment_translation``."""
+        return float(np.linalg.norm(self.alignment_translation))
 
     @property
     def relative_rms_distance(self):
@@ -336,8 +348,10 @@ def fit_to_target(design_or_state, target, *, max_seconds=TOL.FIT_MAX_SECONDS,
     fp = _FitPoints(state.surface, points)
     aligned = late = False
     deadline = t0 + float(max_seconds)
+    before = fp.points(state.X)
     if align:
         state, aligned, late = _rigid_align(state, target, fp, deadline=deadline)
+    shift, turn = _rigid_motion(before, fp.points(state.X))
     mx, rms = target_distances(target, fp.points(state.X))
     initial = (mx, rms)
     best = (mx, rms, state)
@@ -408,9 +422,13 @@ def fit_to_target(design_or_state, target, *, max_seconds=TOL.FIT_MAX_SECONDS,
     if not reached:
         warnings.append(f"the largest distance {mx:.4g} is {mx / size:.2%} of the target's "
                         f"size, above the {tol:.2%} asked for ({stopped})")
+    cover = _extent(fp.points(state.X)) / size
+    warnings += _placement_warnings(cover, shift, _extent(before))
     message = (f"fitted {points} in {accepted} steps ({it} tried): max distance {mx:.4g} "
                f"({mx / size:.3%} of the target's size {size:.4g}), RMS {rms:.4g}, "
-               f"constraint residual {residual:.2e}; stopped: {stopped}")
+               f"constraint residual {residual:.2e}; rigid alignment: moved "
+               f"{np.linalg.norm(shift):.4g}, turned {turn:.3g}°; the design's size is "
+               f"{cover:.3g} × the target's; stopped: {stopped}")
     return FitResult(success=ok, message=message, warnings=warnings,
                      surface=state.current_surface(), state=state, max_distance=mx,
                      rms_distance=rms, target_size=size, residual=residual, iterations=it,
@@ -418,4 +436,42 @@ def fit_to_target(design_or_state, target, *, max_seconds=TOL.FIT_MAX_SECONDS,
                      points=points, reached_tol=bool(reached),
                      initial_max_distance=initial[0], initial_rms_distance=initial[1],
                      aligned=aligned, normal_only=bool(normal_only), stopped_because=stopped,
-                     time=time.process_time() - t0, history=history)
+                     time=time.process_time() - t0, history=history,
+                     alignment_translation=[float(v) for v in shift],
+                     alignment_rotation=turn, size_ratio=float(cover))
+
+
+def _extent(P):
+    """Bounding-box diagonal of the points P (k, 3)."""
+    return float(np.linalg.norm(P.max(axis=0) - P.min(axis=0)))
+
+
+def _rigid_motion(P0, P1):
+    """(move of the centroid (3,), turn in degrees) of the rigid motion taking P0 to P1."""
+    R, _ = _kabsch(P0, P1)
+    cos = np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0)
+    return P1.mean(axis=0) - P0.mean(axis=0), float(np.degrees(np.arccos(cos)))
+
+
+def _rounded(v):
+    """``v`` with the components that are round-off of its length set to 0."""
+    v = np.asarray(v, dtype=float)
+    return np.where(np.abs(v) <= TOL.RESIDUAL_REL * np.linalg.norm(v), 0.0, v)
+
+
+def _placement_warnings(cover, shift, design_size):
+    """The warnings of a fit that is small on its target or was moved far (the rules of
+    ``tolerances.FIT_SMALL_COVER`` and ``FIT_FAR_MOVE_REL``)."""
+    out = []
+    if cover < TOL.FIT_SMALL_COVER:
+        out.append(f"the design covers a small part of the target: its size is {cover:.3g} × "
+                   f"the target's (below {TOL.FIT_SMALL_COVER:g}), so the distances "
+                   f"relative to the target's size say little; fit to one face "
+                   f"(--target-face) or to a target of the design's size")
+    move = float(np.linalg.norm(shift))
+    if move > TOL.FIT_FAR_MOVE_REL * design_size:
+        out.append(f"the rigid alignment moved the design by {move:.4g} "
+                   f"({move / design_size:.3g} × its size, above {TOL.FIT_FAR_MOVE_REL:g}) "
+                   f"along ({', '.join(f'{v:.4g}' for v in _rounded(shift))}): check that the target "
+                   f"is the intended one and where it lies")
+    return out

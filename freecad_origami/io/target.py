@@ -3,9 +3,13 @@
 :func:`read_target` tessellates the file's faces with cadquery / OCP (the optional ``step``
 extra; never used inside FreeCAD, where the workbench tessellates a Part face itself) into one
 :class:`~freecad_origami.core.targets.MeshTarget`. The chord error asked of the tessellation
-is ``tolerances.TARGET_TESSELLATION_REL`` × the face's bounding-box diagonal (OpenCASCADE
-keeps it only roughly: on a saddle patch the triangles deviate from the exact surface by
-4e-4 of its size), far below the distances a fit is asked to reach.
+is ``tolerances.TARGET_FILE_TESSELLATION_REL`` × the bounding-box diagonal of all the faces
+read (one value for the whole target, so a tiny fillet face is not meshed by its own size),
+and the faces are meshed scaled to a diagonal of ``tolerances.TARGET_MESH_SCALE`` (the mesher
+is not scale invariant: a 0.01-radius sphere asked for its chord error at its own scale does
+not finish). A target needing more than ``tolerances.TARGET_MAX_TRIANGLES`` triangles is
+refused with one error naming the face where the budget ran out. The chord tolerance used
+(in the file's units) is the target's ``mesh_tolerance``.
 """
 from __future__ import annotations
 
@@ -96,26 +100,58 @@ def read_target(path, face=None):
                                   f"{len(faces)} face{'s' if len(faces) != 1 else ''} "
                                   f"(0..{len(faces) - 1})")
         faces = [faces[int(face)]]
+    lo, hi = _bounds(faces)
+    size = float(np.linalg.norm(hi - lo))
+    if not size > 0:
+        raise FileFormatError(f"{p}: the file's faces have no area to fit to")
+    # meshed at a fixed scale (k), the chord error relative to the whole target
+    k = tol.TARGET_MESH_SCALE / size
+    deflection = tol.TARGET_FILE_TESSELLATION_REL * tol.TARGET_MESH_SCALE
     verts, tris, n = [], [], 0
-    for f in faces:
-        bb = f.BoundingBox()
-        diag = float(np.linalg.norm([bb.xlen, bb.ylen, bb.zlen]))
-        if not diag > 0:
-            continue
+    for i, f in enumerate(faces):
+        index = i if face is None else int(face)
         try:
-            vs, ts = f.tessellate(tol.TARGET_TESSELLATION_REL * diag,
-                                  tol.TARGET_TESSELLATION_ANGLE)
+            vs, ts = _mesh(f.scale(k), deflection)
         except Exception as exc:
-            raise FileFormatError(f"{p}: a face could not be tessellated: {exc}") from None
-        if not ts:
+            raise FileFormatError(f"{p}: face {index} could not be tessellated: {exc}") from None
+        if not len(ts):
             continue
-        verts.append(np.array([[v.x, v.y, v.z] for v in vs], dtype=float))
-        tris.append(np.asarray(ts, dtype=np.int64) + n)
+        count = sum(len(t) for t in tris) + len(ts)
+        if count > tol.TARGET_MAX_TRIANGLES:
+            raise FileFormatError(
+                f"{p}: the target face {index} is too finely curved for a mesh of at most "
+                f"{tol.TARGET_MAX_TRIANGLES:,} triangles (the target needs {count:,} or more "
+                f"at a chord tolerance of {deflection / k:.3g}); choose fewer faces with "
+                f"--target-face or simplify the part")
+        verts.append(vs / k)
+        tris.append(ts + n)
         n += len(vs)
     if not tris:
         raise FileFormatError(f"{p}: the file's faces have no area to fit to")
     name = os.path.basename(p) + ("" if face is None else f" face {int(face)}")
     try:
-        return MeshTarget(np.concatenate(verts), np.concatenate(tris), name=name)
+        target = MeshTarget(np.concatenate(verts), np.concatenate(tris), name=name)
     except OrigamiError as exc:
         raise FileFormatError(f"{p}: {exc}") from None
+    target.mesh_tolerance = deflection / k
+    return target
+
+
+def _bounds(faces):
+    """(low, high) corners of the faces' joint bounding box."""
+    boxes = [f.BoundingBox() for f in faces]
+    lo = np.min([[b.xmin, b.ymin, b.zmin] for b in boxes], axis=0)
+    hi = np.max([[b.xmax, b.ymax, b.zmax] for b in boxes], axis=0)
+    return lo, hi
+
+
+def _mesh(face, deflection):
+    """``(vertices (n, 3), triangles (m, 3))`` of a cadquery face meshed with the ABSOLUTE
+    chord error ``deflection`` (cadquery's own ``tessellate`` asks OpenCASCADE for a
+    deflection relative to each edge's size, which made the error grow with the face's
+    size squared)."""
+    from OCP.BRepMesh import BRepMesh_IncrementalMesh
+    BRepMesh_IncrementalMesh(face.wrapped, deflection, False, tol.TARGET_TESSELLATION_ANGLE)
+    vs, ts = face.tessellate(deflection, tol.TARGET_TESSELLATION_ANGLE)   # reads that mesh
+    V = np.array([[v.x, v.y, v.z] for v in vs], dtype=float).reshape(-1, 3)
+    return V, np.asarray(ts, dtype=np.int64).reshape(-1, 3)

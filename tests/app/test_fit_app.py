@@ -475,5 +475,61 @@ class TestFitErrors(FitCase):
         self.assertEqual(float(fit.Tolerance.Value), 0.0)
 
 
+class TestFitTargetScale(FitCase):
+    """A face of any size is meshed the same (scaled to tolerances.TARGET_MESH_SCALE): a
+    0.01 mm sphere face meshed at its own size did not finish; a huge or far face is fitted
+    with warnings that say so."""
+
+    def sphere(self, radius, name):
+        sph = self.doc.addObject("Part::Sphere", name)
+        sph.Radius = radius
+        self.doc.recompute()
+        return sph
+
+    def test_a_tiny_sphere_face_is_meshed_like_a_large_one(self):
+        tiny = self.sphere(0.01, "Tiny").Shape.Faces[0]
+        big = self.sphere(5.0, "Big").Shape.Faces[0]
+        Vt, Tt = fo.face_mesh(tiny)
+        Vb, Tb = fo.face_mesh(big)
+        self.assertEqual(len(Tt), len(Tb))
+        self.assertLessEqual(len(Tb), tol.TARGET_MAX_TRIANGLES)
+        np.testing.assert_allclose(Vt * 500.0, Vb, atol=1e-9 * 10.0)
+        self.assertLessEqual(np.abs(np.linalg.norm(Vt, axis=1) - 0.01).max(), 1e-12)
+
+    def test_a_tolerance_finer_than_auto_is_raised_to_it(self):
+        face = self.sphere(5.0, "Big").Shape.Faces[0]
+        auto = tol.TARGET_TESSELLATION_REL * float(face.BoundBox.DiagonalLength)
+        self.assertEqual(fo.mesh_tolerance(face, 1e-9), auto)
+        self.assertEqual(fo.mesh_tolerance(face, 0.5), 0.5)
+        fit = api.fit_to_face(self.design, (self.cyl, "Face1"))
+        fit.Tolerance = 1e-9
+        self.doc.recompute()
+        self.assertIn("(raised from 1e-09 mm: the finest is auto)", fit.Status)
+
+    def test_a_face_over_the_triangle_budget_is_one_error(self):
+        face = self.sphere(5.0, "Big").Shape.Faces[0]
+        saved = tol.TARGET_MAX_TRIANGLES
+        tol.TARGET_MAX_TRIANGLES = 100
+        try:
+            with self.assertRaisesRegex(OrigamiError, "too finely curved for a mesh of at "
+                                                      "most 100 triangles"):
+                fo.face_mesh(face)
+        finally:
+            tol.TARGET_MAX_TRIANGLES = saved
+
+    def test_a_far_huge_face_is_fitted_with_warnings(self):
+        box = self.doc.addObject("Part::Box", "FarBox")
+        box.Length = box.Width = box.Height = 1000.0
+        box.Placement.Base = FreeCAD.Vector(1e4, 0, 0)
+        self.doc.recompute()
+        fit = api.fit_to_face(self.design, (box, "Face1"))
+        self.assertTrue(fit.Status.startswith("fitted"), fit.Status)
+        self.assertIn("the design covers a small part of the target", fit.Status)
+        self.assertIn("the rigid alignment moved the design by", fit.Status)
+        self.assertIn("rigidly moved", fit.Status)
+        # the fitted points lie on the face x = 1e4 (Face1 of a box is its x = 0 side)
+        self.assertLessEqual(np.abs(_global(fit, fitted_points(fit))[:, 0] - 1e4).max(), 1e-6)
+
+
 if __name__ == "__main__":
     unittest.main()
