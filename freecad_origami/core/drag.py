@@ -66,7 +66,7 @@ from .constraints import DesignError
 from .drag_guards import (_EDGE_BOUNDS, _FOLD_ANGLES, _EdgeCheck,  # noqa: F401
                           _FoldAngleGeometry, _min_edge_check, _min_edge_guard, _through_180,
                           _through_180_angles)
-from .sparse_spd import SOLVE_ORDERING, SPDFactor
+from .sparse_spd import SOLVE_ORDERING, SPDFactor, ordering
 
 __all__ = ["StepResult", "drag_step", "translation", "rotation", "MinNormSolver",
            "MAX_CHORD_ITERATIONS"]
@@ -156,8 +156,9 @@ class MinNormSolver:
         """Numerical rank of C: the number of eigenvalues σ² + ε² of K above 100 ε².
 
         Cheap when the LDLᵀ pivots show no candidate null direction (all > 10⁶ ε²); otherwise
-        the smallest eigenvalues of K are computed (dense for m ≤ 400, else Lanczos on K⁻¹
-        with the existing factorisation)."""
+        the eigenvalues below the cut are counted: dense for m ≤ 400, else by Sylvester's law
+        of inertia (:meth:`_count_below`: one more factorisation), with Lanczos on K⁻¹ as the
+        fallback."""
         if self._rank is None:
             self._rank = self._estimate_rank()
         return self._rank
@@ -174,6 +175,9 @@ class MinNormSolver:
             with threads.dense(m):
                 lam = np.linalg.eigvalsh(self.K.toarray())
             return int((lam > cut).sum())
+        null = self._count_below(cut, cand)
+        if null is not None:
+            return m - null
         k = min(m - 2, 2 * cand + 6)
         op = spla.LinearOperator((m, m), matvec=self.factor.solve, dtype=float)
         while True:
@@ -183,6 +187,35 @@ class MinNormSolver:
             if null < k or k >= m - 2:
                 return m - null
             k = min(m - 2, 2 * k)
+
+    def _count_below(self, cut, cand):
+        """How many eigenvalues of K lie below ``cut``, or None when this cannot tell.
+
+        Sylvester's law of inertia: K − cut·I = L D Lᵀ has as many negative pivots in D as K
+        has eigenvalues below the cut. The LDLᵀ is SuperLU's with diagonal pivots only, in the
+        drag factor's own ordering; a redundant constraint set (a quad mesh held developable,
+        flat-foldable and planar: 484 null directions among 3,222 rows at 625 vertices) made
+        the Lanczos count need ~1,000 eigenvalues, 10 s, where this is one factorisation.
+        Without numerical pivoting an indefinite LDLᵀ can lose accuracy, so the count is
+        trusted only when every pivot is finite and clear of zero (|d| above the eigenvalue
+        gap's scale, ε²) and it does not exceed the ``cand`` small pivots of K itself."""
+        n = self.m
+        perm = getattr(self.factor, "perm", None)
+        if perm is None:
+            perm = ordering(self.K)
+        A = (self.K - cut * sp.identity(n, format="csc"))[perm][:, perm].tocsc()
+        try:
+            lu = spla.splu(A, permc_spec="NATURAL", diag_pivot_thresh=0.0,
+                           options=dict(SymmetricMode=True))
+        except RuntimeError:             # an exactly zero pivot: ask Lanczos
+            return None
+        d = lu.U.diagonal()
+        if not np.all(np.isfinite(d)) or np.abs(d).min(initial=np.inf) < self.eps2 \
+                or not np.array_equal(lu.perm_c, np.arange(n)) \
+                or not np.array_equal(lu.perm_r, np.arange(n)):
+            return None
+        null = int((d < 0).sum())
+        return null if null <= cand else None
 
     def solve(self, b, refine=None):
         """x ≈ C⁺ b (truncated): the minimum-norm x with C x = b on the well-conditioned part.

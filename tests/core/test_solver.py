@@ -220,6 +220,45 @@ def test_min_norm_rank_on_redundant_constraints():
     assert MinNormSolver(C).rank == dense_rank == res.rank
 
 
+def _miura_fit_solver(n):
+    from freecad_origami.core.fitting import fitting_state
+    from freecad_origami.core.patterns import make_pattern
+    st = fitting_state(make_pattern("miura", rows=n, columns=n, fold=0.5))
+    return MinNormSolver(_scaled_jacobian(st, st.z, st.constraints, st.variable_scale))
+
+
+def test_rank_of_many_redundant_rows_by_inertia(monkeypatch):
+    """A quad mesh held developable, flat-foldable and planar has many redundant rows (100 of
+    750 at 12 × 12). Before, the rank took Lanczos for 2·100 + 6 eigenvalues (at 24 × 24:
+    974 eigenvalues, 10 s of a 17 s design). Now one LDLᵀ of K − cut·I counts them
+    (Sylvester's inertia); the count must equal the dense eigenvalue count of K."""
+    import freecad_origami.core.drag as drag_mod
+    from freecad_origami import tolerances as tol
+    calls = []
+    real = drag_mod.MinNormSolver._count_below
+    monkeypatch.setattr(drag_mod.MinNormSolver, "_count_below",
+                        lambda self, cut, cand: calls.append(real(self, cut, cand)) or calls[-1])
+    mn = _miura_fit_solver(12)
+    assert mn.m > 400                      # not the dense path
+    lam = np.linalg.eigvalsh(mn.K.toarray())
+    cut = tol.RANK_CUT_REL * mn.eps2
+    dense_null = int((lam <= cut).sum())
+    assert dense_null >= 50                # the case this is about
+    assert mn.rank == mn.m - dense_null
+    assert calls and calls[-1] == dense_null      # counted by inertia, not by the fallback
+
+
+def test_rank_falls_back_to_lanczos_when_the_inertia_cannot_tell(monkeypatch):
+    """An LDLᵀ that fails (or a count it cannot vouch for) leaves the rank to Lanczos."""
+    import freecad_origami.core.drag as drag_mod
+    monkeypatch.setattr(drag_mod.MinNormSolver, "_count_below", lambda self, cut, cand: None)
+    mn = _miura_fit_solver(12)
+    lam = np.linalg.eigvalsh(mn.K.toarray())
+    from freecad_origami import tolerances as tol
+    assert mn.m > 400                      # the Lanczos path, not the dense one
+    assert mn.rank == int((lam > tol.RANK_CUT_REL * mn.eps2).sum())
+
+
 # ------------------------------------------------------------------ drag steps
 def _edge_stats(state):
     L = state.current_surface().edge_lengths
