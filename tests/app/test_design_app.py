@@ -300,9 +300,10 @@ class TestPanelDragCost(_DocCase):
             else:
                 ses.cancel()
         self.assertLessEqual(counts[None], 3)   # the panel's limit: the factor is kept
-        # the solver's default refactorises more often (≥ 6 of 12 before the drag path's
-        # secant predictor, core/drag.py _DragPath; 4 with it)
-        self.assertGreater(counts[4], counts[None])
+        # the solver's default refactorises at least as often (≥ 6 of 12 before the drag
+        # path's secant predictor, core/drag.py _DragPath; 4 with it; 1 since the corrector
+        # mixes its corrections along a path, as often as the panel's own limit)
+        self.assertGreaterEqual(counts[4], counts[None])
 
 
 GOLDEN = os.path.join(os.path.dirname(os.path.abspath(__file__)), "golden_design")

@@ -81,8 +81,8 @@ def test_a_given_scale_below_the_material_is_refused(miura):
     assert short * kit.scale >= need
 
 
-def test_cli_refuses_the_unbuildable_kit_and_writes_nothing(tmp_path, capsys):
-    os.chdir(tmp_path)
+def test_cli_refuses_the_unbuildable_kit_and_writes_nothing(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)          # restored after the test: later tests run from the checkout
     assert main(["design", "--example", "snub-dodecahedron", "--out", "snub.fold"]) == 0
     capsys.readouterr()
     assert main(["export", "snub.fold", "--net", "--kit", "kitE", "--material", "cardstock",
