@@ -132,8 +132,11 @@ def analyze(obj):
         exact_by = (rep.continuation.details.get("exact_by")
                     if rep.continuation is not None else None)
         if out.reason and exact_by:          # FreeCAD's way to make the drawing exact
-            out.reason += ("; Origami → Solve design on the surface makes it exact (Eq. 10), "
-                           "moving its vertices by about that precision")
+            # the core's reason already says what designing does; name FreeCAD's command,
+            # as the command line names its own (cli_words.EXACT_BY)
+            out.reason += ("; Origami → Solve design on the surface does that"
+                           if exact_by == "design" else
+                           "; Origami → Solve design on the surface makes such a drawing exact")
         lines.append(f"classification: {rep.classification} (dof {rep.dof}, "
                      f"{rep.first_order_modes} first-order modes, "
                      f"{rep.self_stresses} self-stresses)")

@@ -156,9 +156,9 @@ class TestAnalyze(_Doc):
         res = api.analyze(api.make_surface(self.doc, path))
         self.assertEqual(res.classification, "finite")
         self.assertIn("designing it (Eq. 10)", res.reason)
-        self.assertTrue(res.reason.endswith("; Origami → Solve design on the surface makes "
-                                            "it exact (Eq. 10), moving its vertices by "
-                                            "about that precision"), res.reason)
+        self.assertTrue(res.reason.endswith("; Origami → Solve design on the surface does "
+                                            "that"), res.reason)
+        self.assertEqual(res.reason.count("Eq. 10"), 1, res.reason)   # said once, not twice
         self.assertNotIn("`", res.message)
         self.assertNotIn("--", res.message)
 
